@@ -1,0 +1,193 @@
+#include "problems/plant_table.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "problems/hydraulic_axis.h"
+#include "problems/robot_2dof.h"
+#include "src/core/config_error.h"
+
+namespace smctune {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+const double kInf = HUGE_VAL;
+
+// ---- robot_2dof ------------------------------------------------------------------------------
+
+std::unique_ptr<Plant> MakeRobot(const ParamValues& params, const ParamValues& truth) {
+  return std::make_unique<Robot2Dof>(Robot2Dof::FromValues(params, truth));
+}
+
+// Eq. 18: q_d = c + a (1 - cos(phi - w t)) = (c + a) - a sin(w t + pi/2 - phi).
+Sinusoid PaperJointReference(double c, double a, double w, double phi) {
+  return Sinusoid{c + a, -a, w, kPi / 2 - phi};
+}
+
+Scenario MakeRobotScenario(const std::string& name, const ParamValues& values, const Plant&) {
+  Scenario s;
+  s.name = name;
+  s.horizon_s = Get(values, "horizon_s");
+  s.x0.resize(4);
+  s.x0 << Get(values, "q1_0"), Get(values, "q2_0"), Get(values, "dq1_0"), Get(values, "dq2_0");
+  s.reference = std::make_shared<SinusoidReference>(std::vector<Sinusoid>{
+      PaperJointReference(-kPi / 2, 0.92, 0.5, 1.26), PaperJointReference(-kPi / 5, 0.92, 1.0, 1.26)});
+  return s;
+}
+
+std::vector<ParamSpec> RobotScenarioSpecs() {
+  return {
+      {"horizon_s", 20, "s", "simulated time span", "[A] covers transient, disturbance, recovery",
+       0, kInf, true},
+      {"q1_0", 1.0, "rad", "initial joint angle 1", "[P]"},
+      {"q2_0", 1.5, "rad", "initial joint angle 2", "[P]"},
+      {"dq1_0", 0.0, "rad/s", "initial joint rate 1", "[P]"},
+      {"dq2_0", 0.0, "rad/s", "initial joint rate 2", "[P]"},
+  };
+}
+
+// ---- hydraulic_axis ---------------------------------------------------------------------------
+
+std::unique_ptr<Plant> MakeHydraulic(const ParamValues& params, const ParamValues& truth) {
+  return std::make_unique<HydraulicAxis>(HydraulicAxis::FromValues(params, truth));
+}
+
+Scenario MakeHydraulicScenario(const std::string& name, const ParamValues& values,
+                               const Plant& truth) {
+  const auto& axis = dynamic_cast<const HydraulicAxis&>(truth);
+  const double stroke = axis.params().stroke;
+  Violations v;
+  v.RequireInRange("scenario.x0_position", Get(values, "x0_position"), 0.0, stroke);
+  v.RequireInRange("scenario.reference_offset", Get(values, "reference_offset"), 0.0, stroke);
+  v.ThrowIfAny();
+  Scenario s;
+  s.name = name;
+  s.horizon_s = Get(values, "horizon_s");
+  s.x0 = axis.InitialState(Get(values, "x0_position"), Get(values, "x0_velocity"),
+                           Get(values, "x0_acceleration"));
+  s.reference = std::make_shared<SinusoidReference>(std::vector<Sinusoid>{
+      Sinusoid{Get(values, "reference_offset"), Get(values, "reference_amplitude"),
+               Get(values, "reference_omega"), 0.0}});
+  return s;
+}
+
+std::vector<ParamSpec> HydraulicScenarioSpecs(double offset, double amplitude, double omega,
+                                              const std::string& reference_source) {
+  return {
+      {"horizon_s", 10, "s", "simulated time span", "[A] (the paper states none)", 0, kInf, true},
+      {"x0_position", 0.4, "m", "initial piston position x1(0)", "[P] X0"},
+      {"x0_velocity", 0.005, "m/s", "initial velocity x2(0)", "[P] X0"},
+      {"x0_acceleration", 0.0, "m/s^2", "initial acceleration x3(0); pressures follow (spec 4.6)",
+       "[P] X0"},
+      {"reference_offset", offset, "m", "x_d = offset + amplitude sin(omega t)", reference_source},
+      {"reference_amplitude", amplitude, "m", "reference amplitude", reference_source},
+      {"reference_omega", omega, "rad/s", "reference angular frequency", reference_source, 0,
+       kInf},
+  };
+}
+
+std::vector<PlantEntry> BuildTable() {
+  std::vector<PlantEntry> table;
+  {
+    PlantEntry e;
+    e.name = "robot_2dof";
+    e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (spec 3, paper Eqs. 16-18)";
+    e.params = Robot2Dof::ParamSpecs();
+    e.truth = Robot2Dof::TruthSpecs();
+    e.scenarios = {{"tracking", "Eq. 18 joint trajectories from x0 = [1, 1.5, 0, 0]",
+                    RobotScenarioSpecs()}};
+    e.presets = {
+        {"intsmc", "paper", "Table 2",
+         {{"c1", 0.1}, {"c2", 0.1}, {"alpha1", 1.001}, {"lambda", 10}, {"K", 50}}},
+        {"ntsmc", "paper", "Table 2 with 1/beta = c1, p/q = alpha1 (E10), same K",
+         {{"beta", 10}, {"p_over_q", 1.001}, {"K", 50}}},
+    };
+    // Not stiff: Adams (spec §9), control evaluated continuously.
+    e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0"}};
+    e.make_plant = &MakeRobot;
+    e.make_scenario = &MakeRobotScenario;
+    table.push_back(std::move(e));
+  }
+  {
+    PlantEntry e;
+    e.name = "hydraulic_axis";
+    e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (spec 4, paper Eqs. 19-30)";
+    e.params = HydraulicAxis::ParamSpecs();
+    e.truth = HydraulicAxis::TruthSpecs();
+    e.scenarios = {
+        {"tracking", "x_d = 0.3 + 0.15 sin 2t (E1 corrected) from X0",
+         HydraulicScenarioSpecs(0.3, 0.15, 2.0, "[P*] Eq. 30, E1")},
+        {"regulation", "x_d = 0 from X0 = [0.4, 0.005, 0]",
+         HydraulicScenarioSpecs(0.0, 0.0, 0.0, "[P]")},
+    };
+    e.presets = {
+        {"intsmc", "paper", "Table 4",
+         {{"c1", 2.1}, {"c2", 4.7}, {"c3", 1.5}, {"alpha1", 1.001}, {"lambda", 3}, {"K", 10}}},
+        {"ntsmc", "paper", "Table 4 with 1/beta = c1, p/q = alpha1, k0 = c3 [A, spec 1.4]",
+         {{"beta", 1.0 / 2.1}, {"p_over_q", 1.001}, {"k0", 1.5}, {"K", 10}}},
+    };
+    // 1 kHz zero-order hold as on the LUT dSPACE (spec §4.7). The axis is moderately stiff
+    // (eigenvalues to -830 1/s), but the hold restarts the integrator every 1 ms, which bounds
+    // the step so that |h lambda| stays small: Adams is then faster than BDF at equal accuracy
+    // (measured: tests/sim/convergence_test.cc, tests/bench). BDF remains selectable and every
+    // plant x controller is cross-checked BDF vs Adams vs fixed-step RK4 (spec §9).
+    e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0.001"}};
+    e.make_plant = &MakeHydraulic;
+    e.make_scenario = &MakeHydraulicScenario;
+    table.push_back(std::move(e));
+  }
+  // Sorted by name, as the table's contract says.
+  std::sort(table.begin(), table.end(),
+            [](const PlantEntry& a, const PlantEntry& b) { return a.name < b.name; });
+  return table;
+}
+
+}  // namespace
+
+const ScenarioEntry& PlantEntry::FindScenario(std::string_view scenario,
+                                              const std::string& key) const {
+  std::vector<std::string> names;
+  for (const auto& s : scenarios) {
+    if (s.name == scenario) return s;
+    names.push_back(s.name);
+  }
+  throw ConfigError(key + " = " + std::string(scenario) + " violates: valid choices for " + name +
+                    " are: " + JoinNames(names));
+}
+
+const GainPreset* PlantEntry::FindPreset(std::string_view controller,
+                                         std::string_view preset) const {
+  for (const auto& p : presets) {
+    if (p.controller == controller && p.name == preset) return &p;
+  }
+  return nullptr;
+}
+
+const std::vector<PlantEntry>& PlantTable() {
+  static const std::vector<PlantEntry> table = BuildTable();
+  return table;
+}
+
+std::vector<std::string> PlantNames() {
+  std::vector<std::string> names;
+  for (const auto& e : PlantTable()) names.push_back(e.name);
+  return names;
+}
+
+const PlantEntry& FindPlant(std::string_view name, const std::string& key) {
+  for (const auto& e : PlantTable()) {
+    if (e.name == name) return e;
+  }
+  throw ConfigError(key + " = " + std::string(name) +
+                    " violates: valid choices are: " + JoinNames(PlantNames()));
+}
+
+PlantPair MakePlantPair(const PlantEntry& entry, const ParamValues& params,
+                        const ParamValues& truth) {
+  PlantPair pair;
+  pair.nominal = entry.make_plant(params, NominalValues(entry.truth));
+  pair.truth = entry.make_plant(params, truth);
+  return pair;
+}
+
+}  // namespace smctune

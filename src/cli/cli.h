@@ -1,0 +1,26 @@
+#pragma once
+// The command-line interface. Exit codes: 0 success, 1 runtime failure (a simulation that did
+// not finish, an I/O error), 2 usage or configuration error (nothing is written then), 130
+// interrupted.
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "src/cli/run_config.h"
+
+namespace smctune {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+// args excludes the program name. Never throws.
+int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+// Loads an INI config (path may be empty) plus "KEY=VALUE" overrides (they win over the file),
+// validates every value and builds plants, controller and scenario. Throws ConfigError with one
+// line per violated rule, each naming the source, the key, the value and the rule.
+RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides);
+
+}  // namespace smctune

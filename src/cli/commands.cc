@@ -1,0 +1,160 @@
+#include "src/cli/commands.h"
+
+#include <cstdio>
+#include <ostream>
+
+#include "src/cli/cli.h"
+#include "src/core/atomic_file.h"
+#include "src/report/trajectory_csv.h"
+#include "src/report/validate.h"
+#include "src/sim/simulate.h"
+
+namespace smctune {
+namespace {
+
+std::string Sig(double v, int digits = 4) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.*g", digits, v);
+  return buffer;
+}
+
+SimulationResult SimulateRun(const RunConfig& run) {
+  return Simulate(*run.plants.truth, *run.plants.nominal, *run.controller, run.gains, run.scenario,
+                  run.simulation);
+}
+
+// Index of an error signal ("e_x_p") in TrackingMetrics::error_rmse.
+int ErrorIndex(const Plant& plant, const std::string& signal) {
+  for (int i = 0; i < plant.num_channels(); ++i) {
+    for (int k = 0; k < plant.chain_order(); ++k) {
+      if (ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k).name == signal) {
+        return i * plant.chain_order() + k;
+      }
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+int RunSimulateCommand(const RunConfig& run, const std::string& dir, bool quiet,
+                       std::ostream& out, std::ostream& err) {
+  const SimulationResult result = SimulateRun(run);
+  const Plant& plant = *run.plants.truth;
+  const TrackingMetrics metrics = ComputeMetrics(result.trajectory, plant, run.window);
+  WriteFileAtomically(dir + "/trajectory.csv",
+                      TrajectoryCsv(result.trajectory, plant, *run.controller));
+  WriteFileAtomically(dir + "/summary.json",
+                      SimulationSummaryJson(run.effective, plant, *run.controller, run.gains,
+                                            result, metrics));
+  if (!quiet) {
+    out << plant.name() << " / " << run.controller->name() << " / " << run.scenario_name
+        << ": " << result.message << "\n";
+    out << "RMSE over " << run.window.start_s << "-" << run.window.end_s << " s:";
+    const int n = plant.chain_order();
+    for (int i = 0; i < plant.num_channels(); ++i) {
+      for (int k = 0; k < n; ++k) {
+        const auto s = ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k);
+        out << "  " << s.name << " = " << Sig(metrics.error_rmse[static_cast<std::size_t>(i * n + k)])
+            << " " << s.unit;
+      }
+    }
+    out << "\n";
+    for (int j = 0; j < plant.num_inputs(); ++j) {
+      const auto& in = plant.shape().inputs[static_cast<std::size_t>(j)];
+      const auto& e = metrics.effort[static_cast<std::size_t>(j)];
+      out << in.name << ": max |u| = " << Sig(e.max_abs) << " " << in.unit
+          << ", RMS = " << Sig(e.rms) << " " << in.unit << ", TV = " << Sig(e.total_variation_per_s)
+          << " " << in.unit << "/s, saturated " << Sig(100 * e.saturated_fraction, 3) << " %\n";
+    }
+    const auto& st = result.stats;
+    out << "CVODE: " << st.steps << " steps, " << st.total_rhs_evals() << " RHS evaluations, "
+        << st.restarts << " restarts, " << Sig(1e3 * st.wall_time_s, 3) << " ms\n";
+    out << "wrote " << dir << "/trajectory.csv, " << dir << "/summary.json\n";
+  }
+  if (!result.ok()) {
+    err << "smctune simulate: the simulation did not finish: " << result.message << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+int RunValidateCommand(const std::vector<std::string>& plants, const std::string& dir,
+                       std::ostream& out, std::ostream& err) {
+  // Build every run first: a bad case is a bug, found before anything is written.
+  std::vector<ValidationRow> rows;
+  std::vector<SweepRow> sweeps;
+  bool all_ok = true;
+  for (const auto& plant_name : plants) {
+    for (const auto& c : PaperValidationCases(plant_name)) {
+      const RunConfig run = LoadRunConfig(
+          "", {"plant.name=" + c.plant, "controller.name=" + c.controller,
+               "scenario.name=" + c.scenario, "scenario.horizon_s=" + FormatNumber(c.horizon_s)});
+      const SimulationResult result = SimulateRun(run);
+      if (!result.ok()) {
+        err << "smctune validate: " << c.plant << "/" << c.controller << "/" << c.scenario << ": "
+            << result.message << "\n";
+        all_ok = false;
+      }
+      for (const auto& window : c.windows) {
+        const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, window);
+        for (const auto& [signal, paper] : c.paper) {
+          const int index = ErrorIndex(*run.plants.truth, signal);
+          ValidationRow row{c.plant, c.controller, c.scenario, window, signal, "", paper,
+                            m.error_rmse[static_cast<std::size_t>(index)], ""};
+          const int channel = index / run.plants.truth->chain_order();
+          row.unit = ErrorSignal(run.plants.truth->shape().outputs[static_cast<std::size_t>(channel)],
+                                 index % run.plants.truth->chain_order())
+                         .unit;
+          row.note = ExplainDifference(row);
+          rows.push_back(row);
+        }
+      }
+    }
+    for (const auto& s : AssumptionSweeps(plant_name)) {
+      std::vector<std::string> keys = {"plant.name=" + s.plant, "controller.name=" + s.controller,
+                                       "scenario.name=" + s.scenario};
+      keys.insert(keys.end(), s.overrides.begin(), s.overrides.end());
+      const RunConfig run = LoadRunConfig("", keys);
+      const SimulationResult result = SimulateRun(run);
+      const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, s.window);
+      sweeps.push_back({s, m.error_rmse[static_cast<std::size_t>(ErrorIndex(*run.plants.truth, s.signal))],
+                        std::string(ToString(result.status))});
+    }
+  }
+  const std::string markdown = ValidateMarkdown(rows, sweeps);
+  WriteFileAtomically(dir + "/validate.csv", ValidateCsv(rows));
+  WriteFileAtomically(dir + "/validate.md", markdown);
+  out << markdown << "\nwrote " << dir << "/validate.csv, " << dir << "/validate.md\n";
+  return all_ok ? kExitOk : kExitFailure;
+}
+
+int RunListCommand(std::ostream& out) {
+  out << "plants (plant.name):\n";
+  for (const auto& p : PlantTable()) {
+    out << "  " << p.name << ": " << p.summary << "\n    scenarios (scenario.name):";
+    for (const auto& s : p.scenarios) out << " " << s.name;
+    out << "\n    parameters [plant]:";
+    for (const auto& s : p.params) out << " " << s.name << (s.unit == "1" ? "" : "[" + s.unit + "]");
+    out << "\n    true-plant deviations [scenario]:";
+    for (const auto& s : p.truth) out << " " << s.name << (s.unit == "1" ? "" : "[" + s.unit + "]");
+    out << "\n    presets (controller.preset):";
+    for (const auto& g : p.presets) out << " " << g.controller << ":" << g.name << " (" << g.source << ");";
+    out << "\n";
+  }
+  out << "controllers (controller.name):\n";
+  for (const auto& c : ControllerTable()) {
+    out << "  " << c.name << ": " << c.summary << "\n";
+    for (int order : {2, 3}) {
+      const auto law = c.make(order, ControllerOptions{}, "y");
+      out << "    gains for chain order " << order << ":";
+      for (const auto& g : law->gain_specs()) {
+        out << " " << g.name << (g.unit == "1" ? "" : "[" + g.unit + "]");
+      }
+      out << "\n";
+    }
+  }
+  return kExitOk;
+}
+
+}  // namespace smctune

@@ -1,0 +1,24 @@
+#pragma once
+// The subcommands, after their arguments have been parsed and validated (no Boost here).
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "src/cli/run_config.h"
+
+namespace smctune {
+
+// One closed-loop run: DIR/trajectory.csv, DIR/summary.json and a short printed summary.
+// Returns 0, or 1 when the simulation did not finish (the files are written all the same).
+int RunSimulateCommand(const RunConfig& run, const std::string& dir, bool quiet,
+                       std::ostream& out, std::ostream& err);
+
+// Published gains vs the paper for the given plants: DIR/validate.csv, DIR/validate.md.
+int RunValidateCommand(const std::vector<std::string>& plants, const std::string& dir,
+                       std::ostream& out, std::ostream& err);
+
+// Lists plants (with scenarios, parameters and presets) and controllers (with their gains).
+int RunListCommand(std::ostream& out);
+
+}  // namespace smctune

@@ -1,0 +1,61 @@
+#include "src/controllers/controller_table.h"
+
+#include "src/controllers/intsmc.h"
+#include "src/controllers/ntsmc.h"
+#include "src/core/config_error.h"
+#include "src/core/param_spec.h"
+
+namespace smctune {
+namespace {
+
+template <typename T>
+std::unique_ptr<Controller> Make(int order, const ControllerOptions& options,
+                                 const std::string& output_unit) {
+  return std::make_unique<T>(order, options, output_unit);
+}
+
+}  // namespace
+
+Violations FindViolations(const ControllerOptions& options, const std::string& section) {
+  Violations v;
+  v.RequirePositive(section + ".smoothing_width", options.smoothing_width);
+  v.RequireNonNegative(section + ".singularity_guard", options.singularity_guard);
+  return v;
+}
+
+std::string_view ToString(IntsmcSurface surface) {
+  return surface == IntsmcSurface::kPublished ? "published" : "nonsingular";
+}
+
+std::vector<std::string> IntsmcSurfaceNames() { return {"published", "nonsingular"}; }
+
+IntsmcSurface ParseIntsmcSurface(std::string_view text, const std::string& key) {
+  if (text == "published") return IntsmcSurface::kPublished;
+  if (text == "nonsingular") return IntsmcSurface::kNonsingular;
+  throw ConfigError(key + " = " + std::string(text) +
+                    " violates: valid choices are: " + JoinNames(IntsmcSurfaceNames()));
+}
+
+const std::vector<ControllerEntry>& ControllerTable() {
+  static const std::vector<ControllerEntry> table = {
+      {"intsmc", "integral non-singular terminal SMC (the seed paper, Eqs. 3-14)", &Make<Intsmc>},
+      {"ntsmc", "non-singular terminal SMC of Feng, Yu, Man (2002), the baseline", &Make<Ntsmc>},
+  };
+  return table;
+}
+
+std::vector<std::string> ControllerNames() {
+  std::vector<std::string> names;
+  for (const auto& entry : ControllerTable()) names.emplace_back(entry.name);
+  return names;
+}
+
+const ControllerEntry& FindController(std::string_view name, const std::string& key) {
+  for (const auto& entry : ControllerTable()) {
+    if (entry.name == name) return entry;
+  }
+  throw ConfigError(key + " = " + std::string(name) +
+                    " violates: valid choices are: " + JoinNames(ControllerNames()));
+}
+
+}  // namespace smctune

@@ -1,0 +1,112 @@
+#include "src/controllers/intsmc.h"
+
+#include <cmath>
+
+#include "src/core/config_error.h"
+#include "src/core/signed_power.h"  // AbsPower
+
+namespace smctune {
+namespace {
+
+std::string PowerOfSeconds(int exponent) {
+  if (exponent == 0) return "1";
+  if (exponent == 1) return "s";
+  if (exponent == -1) return "1/s";
+  if (exponent > 0) return "s^" + std::to_string(exponent);
+  return "1/s^" + std::to_string(-exponent);
+}
+
+// alpha_i = alpha1 / (2^(i-1) - (2^(i-1) - 1) alpha1), the closed form of the recursion
+// alpha_i = alpha_{i-1} / (2 - alpha_{i-1}).
+double DerivedAlpha(double alpha1, int i) {
+  const double p = static_cast<double>(1L << (i - 1));  // 2^(i-1)
+  return alpha1 / (p - (p - 1.0) * alpha1);
+}
+
+}  // namespace
+
+double Intsmc::Alpha1UpperBound(int order) {
+  const double two_n = std::ldexp(1.0, order);
+  return two_n / (two_n - 1.0);
+}
+
+std::vector<double> Intsmc::Alphas(double alpha1, int order) {
+  std::vector<double> alpha(static_cast<std::size_t>(order));
+  for (int i = 1; i <= order; ++i) alpha[static_cast<std::size_t>(i - 1)] = DerivedAlpha(alpha1, i);
+  return alpha;
+}
+
+Intsmc::Intsmc(int order, const ControllerOptions& options, const std::string& output_unit)
+    : order_(order), options_(options) {
+  if (order < 2 || order > kMaxOrder) {
+    throw ConfigError("intsmc supports chain orders 2.." + std::to_string(kMaxOrder) + ", got " +
+                      std::to_string(order));
+  }
+  FindViolations(options, "controller").ThrowIfAny();
+  for (int i = 1; i <= order; ++i) {
+    // Unit of c_i at alpha = 1: z' has the unit of s', and c_i multiplies e^(n-i).
+    const int exponent = nonsingular() ? -(i - 1) : order - i - 1;
+    specs_.push_back({"c" + std::to_string(i), PowerOfSeconds(exponent),
+                      "weight of sig(e^(" + std::to_string(order - i) + "))^alpha" +
+                          std::to_string(i) + " in the integral",
+                      0.0, HUGE_VAL, true, true, 1e-2, 1e2, true});
+  }
+  const double alpha_max = Alpha1UpperBound(order);
+  specs_.push_back({"alpha1", "1",
+                    "exponent on e^(n-1); alpha_i follow from the recursion (E9)", 1.0, alpha_max,
+                    true, true, 1.0001, std::min(1.1, 1.0 + 0.75 * (alpha_max - 1.0)), false,
+                    "E9: all alpha_i = alpha1/(2^(i-1) - (2^(i-1)-1) alpha1) must lie in (1, 2) "
+                    "for n = " + std::to_string(order)});
+  specs_.push_back({"lambda", "1/s", "slope of sigma = s' + lambda s", 0.0, HUGE_VAL, true, true,
+                    1e-1, 1e2, true});
+  specs_.push_back({"K", output_unit + "/s^" + std::to_string(order),
+                    "switching gain K = zeta_d + eta (must exceed the matched disturbance)", 0.0,
+                    HUGE_VAL, true, true, 1e-1, 1e3, true});
+}
+
+LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
+                          double* zdot) const {
+  const int n = order_;
+  const double* c = gains;  // c[0..n-1] = c1..cn
+  const double alpha1 = gains[n];
+  const double lambda = gains[n + 1];
+  const double k_switch = gains[n + 2];
+
+  double alpha[kMaxOrder];
+  for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(alpha1, i);
+
+  // z' = sum_i c_i sig(e^(n-i))^alpha_i, and the part of s'' that does not contain e^(n):
+  // sum_{i>=2} alpha_i c_i |e^(n-i)|^(alpha_i-1) e^(n-i+1). One pow per term: the law needs
+  // |e|^(alpha-1) anyway, and sig(e)^alpha = |e|^(alpha-1) * e (both exactly 0 at e = 0).
+  double integrand = 0.0;
+  double coupling = 0.0;
+  double first_factor = 0.0;  // |e^(n-1)|^(alpha1-1)
+  for (int i = 1; i <= n; ++i) {
+    const double ei = e[n - i];
+    const double factor = AbsPower(ei, alpha[i - 1] - 1.0);
+    integrand += c[i - 1] * factor * ei;
+    if (i == 1) first_factor = factor;
+    if (i >= 2) coupling += alpha[i - 1] * c[i - 1] * factor * e[n - i + 1];
+  }
+  zdot[0] = integrand;
+
+  const bool nonsingular_surface = nonsingular();
+  const double s = (nonsingular_surface ? e[n - 2] : e[0]) + z[0];
+  const double s_dot = (nonsingular_surface ? e[n - 1] : e[1]) + integrand;
+  const double sigma = s_dot + lambda * s;
+  const double switching = k_switch * std::tanh(sigma / options_.smoothing_width);
+
+  LawOutput out;
+  out.sliding = sigma;
+  if (nonsingular_surface) {
+    const double denominator = 1.0 + c[0] * alpha1 * first_factor;
+    out.nu = yd_n - (lambda * s_dot + coupling) / denominator - switching;
+  } else {
+    const double big_n = e[2] + lambda * s_dot + coupling;
+    const double guarded = std::max(std::abs(e[n - 1]), options_.singularity_guard);
+    out.nu = yd_n - std::pow(guarded, 1.0 - alpha1) * big_n / (c[0] * alpha1) - switching;
+  }
+  return out;
+}
+
+}  // namespace smctune

@@ -1,0 +1,30 @@
+#include "src/model/controller.h"
+
+#include <cmath>
+
+namespace smctune {
+
+Violations Controller::ValidateGains(const Gains& gains, const std::string& section) const {
+  Violations v;
+  const auto& specs = gain_specs();
+  if (gains.size() != static_cast<Eigen::Index>(specs.size())) {
+    v.AddMessage(section + ": expected " + std::to_string(specs.size()) + " gains, got " +
+                 std::to_string(gains.size()));
+    return v;
+  }
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const auto& s = specs[i];
+    const std::string key = section + "." + s.name;
+    const double value = gains[static_cast<Eigen::Index>(i)];
+    const bool ok = std::isfinite(value) && (s.lower_open ? value > s.lower : value >= s.lower) &&
+                    (s.upper_open ? value < s.upper : value <= s.upper);
+    if (!ok) {
+      std::string rule = IntervalRule(key, s.lower, s.upper, s.lower_open, s.upper_open);
+      if (!s.rule_note.empty()) rule += " (" + s.rule_note + ")";
+      v.Add(key, value, rule);
+    }
+  }
+  return v;
+}
+
+}  // namespace smctune

@@ -1,0 +1,72 @@
+#pragma once
+// The controller interface: a per-channel sliding-mode law on the chain form.
+//
+// A Controller is immutable; gains are passed in on every call. Internal states (such as the
+// INTSMC integral z) are declared by num_internal_states() and integrated by the simulator inside
+// the CVODE state vector: the controller only returns their derivatives.
+//
+// For channel i with chain order n, the law receives the error chain
+//   e[k] = y^(k) - y_d^(k),  k = 0..n-1,
+// the reference's n-th derivative y_d^(n), the channel's internal states z, and returns the
+// desired n-th derivative nu (the plant's nominal inverse turns it into u), the sliding variable
+// that the switching term acts on, and zdot.
+
+#include <Eigen/Core>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "src/core/violations.h"
+
+namespace smctune {
+
+// One tunable gain: the tuner searches exactly these.
+struct GainSpec {
+  std::string name;         // config key within [controller], e.g. "lambda"
+  std::string unit;         // SI unit (for fractional powers: the unit at alpha = 1)
+  std::string description;  // one line
+  // Admissible range (the law is defined and the stability argument holds).
+  double lower = 0;
+  double upper = std::numeric_limits<double>::infinity();
+  bool lower_open = true;
+  bool upper_open = true;
+  // Default search range for the tuner, inside the admissible range.
+  double search_lower = 0;
+  double search_upper = 0;
+  bool log_scale = false;  // positive gains spanning decades are searched in log scale
+  std::string rule_note;   // why the admissible range is what it is (shown in messages)
+};
+
+using Gains = Eigen::VectorXd;  // ordered as gain_specs()
+
+struct LawOutput {
+  double nu = 0;       // desired y^(n)
+  double sliding = 0;  // the variable inside the switching term (sigma or s)
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string_view name() const = 0;
+  virtual int order() const = 0;  // chain order n the law is built for
+  virtual const std::vector<GainSpec>& gain_specs() const = 0;
+  int num_gains() const { return static_cast<int>(gain_specs().size()); }
+  virtual int num_internal_states() const = 0;  // per channel
+  // Units, for output headers: the sliding variable has the unit of y / s^k and an internal
+  // state that of y / s^m, with k and m returned here.
+  virtual int sliding_time_exponent() const = 0;
+  virtual int internal_state_time_exponent() const { return 0; }
+
+  // Checks each gain against its admissible range; keys are prefixed with `section`
+  // (e.g. "controller"). One message per violated rule.
+  Violations ValidateGains(const Gains& gains, const std::string& section) const;
+
+  // Evaluates the law for one channel. `e` has order() entries, `z` and `zdot` have
+  // num_internal_states() entries, `gains` has num_gains() entries. A non-finite nu means the law
+  // is singular at this point (the simulator reports it as such).
+  virtual LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
+                            double* zdot) const = 0;
+};
+
+}  // namespace smctune

@@ -1,0 +1,92 @@
+#include "src/objective/metrics.h"
+
+#include <cmath>
+#include <limits>
+
+namespace smctune {
+namespace {
+
+constexpr double kWindowEps = 1e-9;  // s; grid points within this of a window end are inside
+
+bool Inside(double t, const TimeWindow& w) {
+  return t >= w.start_s - kWindowEps && t <= w.end_s + kWindowEps;
+}
+
+}  // namespace
+
+Violations FindViolations(const TimeWindow& window, double horizon_s, const std::string& section) {
+  Violations v;
+  v.RequireInRange(section + ".window_start_s", window.start_s, 0.0, horizon_s);
+  if (!(window.end_s > window.start_s && window.end_s <= horizon_s + kWindowEps)) {
+    v.Add(section + ".window_end_s", window.end_s,
+          section + ".window_start_s = " + FormatNumber(window.start_s) + " < " + section +
+              ".window_end_s <= horizon_s = " + FormatNumber(horizon_s));
+  }
+  return v;
+}
+
+double Rmse(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& signal,
+            const TimeWindow& window) {
+  double sum = 0;
+  long count = 0;
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    sum += signal[k] * signal[k];
+    ++count;
+  }
+  return count > 0 ? std::sqrt(sum / static_cast<double>(count))
+                   : std::numeric_limits<double>::quiet_NaN();
+}
+
+InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u,
+                          double lower, double upper, const TimeWindow& window) {
+  InputEffort e;
+  double sum_sq = 0, variation = 0;
+  long count = 0, saturated = 0;
+  bool have_previous = false;
+  double previous = 0;
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    const double value = u[k];
+    e.max_abs = std::max(e.max_abs, std::abs(value));
+    sum_sq += value * value;
+    if (value >= upper || value <= lower) ++saturated;
+    if (have_previous) variation += std::abs(value - previous);
+    previous = value;
+    have_previous = true;
+    ++count;
+  }
+  if (count == 0) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {nan, nan, nan, nan};
+  }
+  e.rms = std::sqrt(sum_sq / static_cast<double>(count));
+  e.total_variation_per_s = variation / (window.end_s - window.start_s);
+  e.saturated_fraction = static_cast<double>(saturated) / static_cast<double>(count);
+  return e;
+}
+
+TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
+                               const TimeWindow& window) {
+  TrackingMetrics m;
+  m.window = window;
+  for (Eigen::Index c = 0; c < trajectory.errors.cols(); ++c) {
+    m.error_rmse.push_back(Rmse(trajectory.time, trajectory.errors.col(c), window));
+  }
+  const auto& shape = plant.shape();
+  for (int j = 0; j < plant.num_inputs(); ++j) {
+    m.effort.push_back(ComputeEffort(trajectory.time, trajectory.inputs.col(j),
+                                     shape.input_lower[j], shape.input_upper[j], window));
+  }
+  return m;
+}
+
+SignalInfo ErrorSignal(const SignalInfo& output, int k) {
+  static const char* const kPrefix[] = {"e_", "de_", "dde_", "d3e_", "d4e_", "d5e_", "d6e_", "d7e_"};
+  std::string unit = output.unit;
+  if (k == 1) unit += "/s";
+  if (k >= 2) unit += "/s^" + std::to_string(k);
+  return {kPrefix[k] + output.name, unit};
+}
+
+}  // namespace smctune

@@ -1,0 +1,83 @@
+#include "src/report/trajectory_csv.h"
+
+#include <cstdio>
+
+#include "src/objective/metrics.h"
+
+namespace smctune {
+namespace {
+
+std::string PerSecondUnit(const std::string& unit, int exponent) {
+  if (exponent == 0) return unit;
+  return unit + "/s" + (exponent > 1 ? "^" + std::to_string(exponent) : "");
+}
+
+}  // namespace
+
+std::string UnitSuffix(const std::string& unit) {
+  if (unit.empty() || unit == "1") return "";
+  std::string out;
+  for (char c : unit) {
+    if (c == '/') {
+      out += "_per_";
+    } else if (c == '*') {
+      out += '_';
+    } else if (c != '^' && c != '(' && c != ')') {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string ColumnName(const SignalInfo& signal) {
+  const std::string suffix = UnitSuffix(signal.unit);
+  return suffix.empty() ? signal.name : signal.name + "_" + suffix;
+}
+
+std::vector<std::string> TrajectoryColumns(const Plant& plant, const Controller& controller) {
+  const auto& shape = plant.shape();
+  std::vector<std::string> columns = {"t_s"};
+  for (const auto& s : shape.states) columns.push_back(ColumnName(s));
+  for (const auto& y : shape.outputs) {
+    for (int m = 0; m < controller.num_internal_states(); ++m) {
+      columns.push_back(ColumnName(
+          {"z" + std::to_string(m + 1) + "_" + y.name,
+           PerSecondUnit(y.unit, controller.internal_state_time_exponent())}));
+    }
+  }
+  for (const auto& y : shape.outputs) columns.push_back(ColumnName({y.name + "_ref", y.unit}));
+  for (const auto& y : shape.outputs) {
+    for (int k = 0; k < plant.chain_order(); ++k) columns.push_back(ColumnName(ErrorSignal(y, k)));
+  }
+  for (const auto& u : shape.inputs) columns.push_back(ColumnName(u));
+  for (const auto& y : shape.outputs) {
+    columns.push_back(
+        ColumnName({"sliding_" + y.name, PerSecondUnit(y.unit, controller.sliding_time_exponent())}));
+  }
+  return columns;
+}
+
+std::string TrajectoryCsv(const Trajectory& t, const Plant& plant, const Controller& controller) {
+  std::string out;
+  const auto columns = TrajectoryColumns(plant, controller);
+  for (std::size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + columns[i];
+  out += '\n';
+  char buffer[32];
+  auto append = [&](double v) {
+    std::snprintf(buffer, sizeof(buffer), ",%.10g", v);
+    out += buffer;
+  };
+  for (Eigen::Index k = 0; k < t.num_samples(); ++k) {
+    std::snprintf(buffer, sizeof(buffer), "%.10g", t.time[k]);
+    out += buffer;
+    for (Eigen::Index c = 0; c < t.states.cols(); ++c) append(t.states(k, c));
+    for (Eigen::Index c = 0; c < t.reference.cols(); ++c) append(t.reference(k, c));
+    for (Eigen::Index c = 0; c < t.errors.cols(); ++c) append(t.errors(k, c));
+    for (Eigen::Index c = 0; c < t.inputs.cols(); ++c) append(t.inputs(k, c));
+    for (Eigen::Index c = 0; c < t.sliding.cols(); ++c) append(t.sliding(k, c));
+    out += '\n';
+  }
+  return out;
+}
+
+}  // namespace smctune

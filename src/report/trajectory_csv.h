@@ -1,0 +1,24 @@
+#pragma once
+// The trajectory as CSV: a header row, one column per signal, SI units in the header names
+// ("q1_rad", "dq1_rad_per_s", "u_V", "p1_Pa"). Ready for pandas or MATLAB.
+
+#include <string>
+#include <vector>
+
+#include "src/model/controller.h"
+#include "src/model/plant.h"
+#include "src/sim/simulate.h"
+
+namespace smctune {
+
+// "rad/s^2" -> "rad_per_s2", "N*m" -> "N_m"; "" or "1" -> no suffix.
+std::string UnitSuffix(const std::string& unit);
+// name + "_" + UnitSuffix(unit).
+std::string ColumnName(const SignalInfo& signal);
+
+// Header names, in the column order of TrajectoryCsv.
+std::vector<std::string> TrajectoryColumns(const Plant& plant, const Controller& controller);
+std::string TrajectoryCsv(const Trajectory& trajectory, const Plant& plant,
+                          const Controller& controller);
+
+}  // namespace smctune

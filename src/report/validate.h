@@ -1,0 +1,59 @@
+#pragma once
+// `smctune validate`: the paper's published RMSEs, the cases that reproduce them, and the
+// tables comparing both (validate.csv, validate.md).
+
+#include <string>
+#include <vector>
+
+#include "src/objective/metrics.h"
+
+namespace smctune {
+
+// One simulation of the paper with published gains, read over several windows.
+struct ValidationCase {
+  std::string plant;
+  std::string controller;
+  std::string scenario;
+  double horizon_s = 0;
+  std::vector<TimeWindow> windows;
+  // Published RMSE per error signal (name as ErrorSignal gives it, e.g. "e_q1").
+  std::vector<std::pair<std::string, double>> paper;
+};
+
+std::vector<ValidationCase> PaperValidationCases(const std::string& plant);
+
+struct ValidationRow {
+  std::string plant, controller, scenario;
+  TimeWindow window;
+  std::string signal;  // error signal name
+  std::string unit;
+  double rmse_paper = 0;
+  double rmse_reproduced = 0;
+  std::string note;  // the erratum or assumption that explains the difference
+};
+
+// The erratum or assumption behind the difference of a row (spec §3.8, §4.10, errata).
+std::string ExplainDifference(const ValidationRow& row);
+
+// A reproduction run under a changed assumption (not in the CSV; a second table in the .md).
+struct SweepCase {
+  std::string plant, controller, scenario;
+  std::string setting;                 // human-readable, e.g. "k0 = 0.3 1/s"
+  std::vector<std::string> overrides;  // config KEY=VALUE
+  TimeWindow window;
+  std::string signal;
+};
+std::vector<SweepCase> AssumptionSweeps(const std::string& plant);
+
+struct SweepRow {
+  SweepCase sweep;
+  double rmse = 0;
+  std::string status;  // simulation status
+};
+
+// Columns: plant,controller,scenario,window_start_s,window_end_s,signal,rmse_paper,rmse_reproduced
+std::string ValidateCsv(const std::vector<ValidationRow>& rows);
+std::string ValidateMarkdown(const std::vector<ValidationRow>& rows,
+                             const std::vector<SweepRow>& sweeps);
+
+}  // namespace smctune

@@ -1,0 +1,91 @@
+#include "src/sim/closed_loop.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "src/core/config_error.h"
+
+namespace smctune {
+
+ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controller& controller,
+                       const Gains& gains, const Reference& reference)
+    : truth_(truth),
+      nominal_(nominal),
+      controller_(controller),
+      gains_(gains),
+      reference_model_(reference),
+      nx_(truth.num_states()),
+      channels_(truth.num_channels()),
+      order_(truth.chain_order()),
+      nz_per_channel_(controller.num_internal_states()),
+      nz_(channels_ * nz_per_channel_) {
+  SMCTUNE_CHECK(nominal.num_states() == nx_ && nominal.num_channels() == channels_);
+  SMCTUNE_CHECK(controller.order() == order_);
+  SMCTUNE_CHECK(reference.num_channels() == channels_);
+  SMCTUNE_CHECK(gains.size() == controller.num_gains());
+  chain_.resize(channels_ * order_);
+  errors_.resize(channels_ * order_);
+  sliding_.resize(channels_);
+  reference_.resize(channels_ * (order_ + 1));
+  nu_.resize(channels_);
+  u_.resize(channels_);
+  zdot_.resize(nz_);
+}
+
+Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
+  SMCTUNE_CHECK(x0.size() == nx_);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(num_states());
+  y.head(nx_) = x0;
+  return y;
+}
+
+ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
+  const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
+  reference_model_.Evaluate(t, order_, reference_.data());
+  truth_.CalcChainState(t, x, chain_);  // measurements come from the true plant
+  bool finite = true;
+  for (int i = 0; i < channels_; ++i) {
+    for (int k = 0; k < order_; ++k) {
+      errors_[i * order_ + k] = chain_[i * order_ + k] - reference_[i * (order_ + 1) + k];
+    }
+    const LawOutput out = controller_.CalcLaw(
+        errors_.data() + i * order_, reference_[i * (order_ + 1) + order_],
+        y + nx_ + i * nz_per_channel_, gains_.data(), zdot_.data() + i * nz_per_channel_);
+    nu_[i] = out.nu;
+    sliding_[i] = out.sliding;
+    finite = finite && std::isfinite(out.nu);
+  }
+  return finite ? ControlStatus::kOk : ControlStatus::kSingularLaw;
+}
+
+ControlStatus ClosedLoop::CalcControl(double t, const double* y, double* u) {
+  const ControlStatus law = EvaluateLaw(t, y);
+  if (law != ControlStatus::kOk) return law;
+  const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
+  Eigen::Map<Eigen::VectorXd> u_out(u, channels_);
+  if (!nominal_.CalcInput(t, x, chain_, nu_, u_out)) return ControlStatus::kSingularInput;
+  const auto& shape = truth_.shape();
+  for (int j = 0; j < channels_; ++j) {
+    u[j] = std::clamp(u[j], shape.input_lower[j], shape.input_upper[j]);
+  }
+  return ControlStatus::kOk;
+}
+
+ControlStatus ClosedLoop::CalcDerivatives(double t, const double* y, const double* u_held,
+                                          double* ydot) {
+  ControlStatus status = ControlStatus::kOk;
+  if (u_held == nullptr) {
+    status = CalcControl(t, y, u_.data());
+    if (status != ControlStatus::kOk) return status;
+  } else {
+    EvaluateLaw(t, y);  // z' only: a held input does not depend on nu
+    u_ = Eigen::Map<const Eigen::VectorXd>(u_held, channels_);
+  }
+  Eigen::Map<Eigen::VectorXd>(ydot + nx_, nz_) = zdot_;
+  const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
+  Eigen::Map<Eigen::VectorXd> xdot(ydot, nx_);
+  truth_.CalcDerivatives(t, x, u_, xdot);
+  return status;
+}
+
+}  // namespace smctune

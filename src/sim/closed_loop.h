@@ -1,0 +1,67 @@
+#pragma once
+// The one closed-loop composition: true plant + controller (acting through the nominal plant's
+// inverse) + reference. Independent of any integrator, so the tests' fixed-step RK4 oracle and
+// the CVODE simulator integrate exactly the same right-hand side.
+//
+// Full state y = [x (plant states), z (controller states, channel-major)].
+// The model objects are shared and immutable; a ClosedLoop holds references to them plus a
+// preallocated workspace, so it is cheap to create one per simulation and it never allocates
+// while evaluating (one ClosedLoop per thread, like Pinocchio's Data).
+
+#include <Eigen/Core>
+
+#include "src/model/controller.h"
+#include "src/model/plant.h"
+#include "src/model/reference.h"
+
+namespace smctune {
+
+enum class ControlStatus {
+  kOk,
+  kSingularLaw,    // the law returned a non-finite nu (e.g. Eq. 14 unguarded at e^(n-1) = 0)
+  kSingularInput,  // the nominal inverse u = b^-1 (nu - f) does not exist or is not finite
+};
+
+class ClosedLoop {
+ public:
+  // All references must outlive the ClosedLoop. Sizes are checked (internal invariants).
+  ClosedLoop(const Plant& truth, const Plant& nominal, const Controller& controller,
+             const Gains& gains, const Reference& reference);
+
+  int num_states() const { return nx_ + nz_; }
+  int num_plant_states() const { return nx_; }
+  int num_channels() const { return channels_; }
+  int order() const { return order_; }
+  const Plant& truth() const { return truth_; }
+
+  // [x0; 0].
+  Eigen::VectorXd InitialState(const Eigen::VectorXd& x0) const;
+
+  // Evaluates the law at (t, y): fills the diagnostics below and, in `u`, the saturated input.
+  ControlStatus CalcControl(double t, const double* y, double* u);
+
+  // y' = [F(x, u, t); z'] with u computed from the law (u_held == nullptr: continuous control)
+  // or held (zero-order hold). Returns the law's status (continuous control only: a held input
+  // makes the RHS independent of nu).
+  ControlStatus CalcDerivatives(double t, const double* y, const double* u_held, double* ydot);
+
+  // Diagnostics of the last CalcControl/CalcDerivatives call.
+  const Eigen::VectorXd& errors() const { return errors_; }        // channels*n, e^(k)
+  const Eigen::VectorXd& sliding() const { return sliding_; }      // channels
+  const Eigen::VectorXd& reference() const { return reference_; }  // channels*(n+1)
+  const Eigen::VectorXd& nu() const { return nu_; }                // channels
+
+ private:
+  // Evaluates reference, measured chain and the law of every channel (fills the workspace).
+  ControlStatus EvaluateLaw(double t, const double* y);
+
+  const Plant& truth_;
+  const Plant& nominal_;
+  const Controller& controller_;
+  const Gains gains_;
+  const Reference& reference_model_;
+  int nx_, channels_, order_, nz_per_channel_, nz_;
+  Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, zdot_;
+};
+
+}  // namespace smctune

@@ -1,0 +1,423 @@
+// CVODE driver of the closed loop. The only translation unit that includes SUNDIALS.
+//
+// Lifecycle per simulation (RAII handles below): context -> vector -> CVODE memory -> (BDF) dense
+// matrix + dense linear solver, (Adams) fixed-point nonlinear solver. The loop integrates from
+// one discontinuity to the next with CVodeSetStopTime, records the uniform output grid by
+// CVODE's interpolation in between, and restarts with CVodeReInit at each discontinuity
+// (SUNDIALS 6.4.1 resets the counters there, so the statistics are summed here).
+
+#include "src/sim/simulate.h"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_version.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "src/core/config_error.h"
+#include "src/core/violations.h"
+#include "src/sim/closed_loop.h"
+
+namespace smctune {
+namespace {
+
+// ---- RAII handles ---------------------------------------------------------------------------
+struct ContextDeleter {
+  void operator()(SUNContext ctx) const { SUNContext_Free(&ctx); }
+};
+struct VectorDeleter {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct LinearSolverDeleter {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct NonlinearSolverDeleter {
+  void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
+};
+struct CvodeDeleter {
+  void operator()(void* mem) const { CVodeFree(&mem); }
+};
+using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
+using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
+using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
+using LinearSolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinearSolverDeleter>;
+using NonlinearSolverPtr =
+    std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
+using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
+
+// ---- Callbacks ------------------------------------------------------------------------------
+struct RhsData {
+  ClosedLoop* loop = nullptr;
+  const double* u_held = nullptr;  // nullptr: continuous control
+  int size = 0;
+  ControlStatus control_status = ControlStatus::kOk;
+  bool non_finite = false;
+  double failure_time = 0;
+  std::string cvode_message;
+};
+
+int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* data = static_cast<RhsData*>(user_data);
+  double* out = N_VGetArrayPointer(ydot);
+  // Poison the output (Ceres' InvalidateArray): an entry the model forgot to write is caught.
+  std::fill(out, out + data->size, std::numeric_limits<double>::quiet_NaN());
+  const ControlStatus status = data->loop->CalcDerivatives(t, N_VGetArrayPointer(y), data->u_held, out);
+  if (status != ControlStatus::kOk) {
+    data->control_status = status;
+    data->failure_time = t;
+    return -1;  // unrecoverable: the law itself is undefined here
+  }
+  for (int i = 0; i < data->size; ++i) {
+    if (!std::isfinite(out[i])) {
+      data->non_finite = true;
+      data->failure_time = t;
+      return 1;  // recoverable: CVODE retries with a smaller step
+    }
+  }
+  data->non_finite = false;
+  return 0;
+}
+
+void SilentErrorHandler(int /*error_code*/, const char* /*module*/, const char* function,
+                        char* message, void* user_data) {
+  auto* data = static_cast<RhsData*>(user_data);
+  data->cvode_message = std::string(function) + ": " + message;
+}
+
+std::string FlagName(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string result = name != nullptr ? name : "CV_UNKNOWN";
+  std::free(name);
+  return result;
+}
+
+void AddStats(void* mem, IntegrationMethod method, SimulationStats* stats) {
+  long value = 0;
+  if (CVodeGetNumSteps(mem, &value) == CV_SUCCESS) stats->steps += value;
+  if (CVodeGetNumRhsEvals(mem, &value) == CV_SUCCESS) stats->rhs_evals += value;
+  if (CVodeGetNumErrTestFails(mem, &value) == CV_SUCCESS) stats->error_test_failures += value;
+  if (CVodeGetNumNonlinSolvIters(mem, &value) == CV_SUCCESS) stats->nonlinear_iterations += value;
+  if (CVodeGetNumNonlinSolvConvFails(mem, &value) == CV_SUCCESS) {
+    stats->nonlinear_failures += value;
+  }
+  if (method == IntegrationMethod::kBdf) {
+    if (CVodeGetNumLinRhsEvals(mem, &value) == CV_SUCCESS) stats->jacobian_rhs_evals += value;
+    if (CVodeGetNumJacEvals(mem, &value) == CV_SUCCESS) stats->jacobian_evals += value;
+  }
+}
+
+std::string_view ControlStatusText(ControlStatus status) {
+  return status == ControlStatus::kSingularLaw
+             ? "the control law is singular (non-finite nu)"
+             : "the nominal inverse u = b^-1 (nu - f) is singular or non-finite";
+}
+
+// The simulation proper; a class only to share state between the loop's small steps.
+class Run {
+ public:
+  Run(const Plant& truth, const Plant& nominal, const Controller& controller, const Gains& gains,
+      const Scenario& scenario, const SimulationOptions& options)
+      : truth_(truth),
+        scenario_(scenario),
+        options_(options),
+        loop_(truth, nominal, controller, gains, *scenario.reference) {}
+
+  SimulationResult Execute();
+
+ private:
+  bool Setup();
+  bool Record(double t, const double* y);
+  bool Sample(double t, const double* y);
+  bool CheckState(double t, const double* y);
+  void Fail(SimulationStatus status, double t, const std::string& message);
+  void FailFromFlag(int flag, double t);
+  double NextEvent(double t) const;
+
+  const Plant& truth_;
+  const Scenario& scenario_;
+  const SimulationOptions& options_;
+  ClosedLoop loop_;
+  SimulationResult result_;
+  RhsData data_;
+  ContextPtr context_;
+  VectorPtr y_;
+  VectorPtr abs_tol_;
+  MatrixPtr matrix_;
+  LinearSolverPtr linear_solver_;
+  NonlinearSolverPtr nonlinear_solver_;
+  CvodePtr mem_;
+  Eigen::VectorXd u_held_, u_row_, scales_;
+  std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
+  std::size_t next_switch_ = 0;
+  long next_sample_ = 1;                  // index k of the next sample time k * h
+  long row_ = 0;
+  double time_eps_ = 0;
+};
+
+void Run::Fail(SimulationStatus status, double t, const std::string& message) {
+  result_.status = status;
+  result_.t_reached = t;
+  result_.message = std::string(ToString(status)) + " at t = " + FormatNumber(t) + " s: " + message;
+}
+
+void Run::FailFromFlag(int flag, double t) {
+  result_.cvode_flag = FlagName(flag);
+  if (data_.control_status != ControlStatus::kOk) {
+    Fail(SimulationStatus::kSingularControl, data_.failure_time,
+         std::string(ControlStatusText(data_.control_status)));
+  } else if (data_.non_finite) {
+    Fail(SimulationStatus::kNonFiniteState, data_.failure_time,
+         "the right-hand side is not finite (" + result_.cvode_flag + ")");
+  } else if (flag == CV_TOO_MUCH_WORK) {
+    Fail(SimulationStatus::kTooMuchWork, t,
+         "more than simulation.max_num_steps = " + std::to_string(options_.max_num_steps) +
+             " steps (" + result_.cvode_flag + ")");
+  } else {
+    Fail(SimulationStatus::kSolverFailure, t, result_.cvode_flag + ": " + data_.cvode_message);
+  }
+}
+
+bool Run::CheckState(double t, const double* y) {
+  for (int i = 0; i < loop_.num_states(); ++i) {
+    if (!std::isfinite(y[i])) {
+      Fail(SimulationStatus::kNonFiniteState, t, "state " + std::to_string(i) + " is not finite");
+      return false;
+    }
+    if (std::abs(y[i]) > options_.divergence_bound * scales_[i]) {
+      Fail(SimulationStatus::kDiverged, t,
+           "|y[" + std::to_string(i) + "]| = " + FormatNumber(std::abs(y[i])) +
+               " > simulation.divergence_bound * scale = " +
+               FormatNumber(options_.divergence_bound * scales_[i]));
+      return false;
+    }
+  }
+  return true;
+}
+
+bool Run::Sample(double t, const double* y) {
+  const ControlStatus status = loop_.CalcControl(t, y, u_held_.data());
+  ++result_.stats.control_samples;
+  if (status != ControlStatus::kOk) {
+    Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
+    return false;
+  }
+  return true;
+}
+
+bool Run::Record(double t, const double* y) {
+  if (!CheckState(t, y)) return false;
+  const ControlStatus status = loop_.CalcControl(t, y, u_row_.data());
+  const bool continuous = options_.control_period_s == 0;
+  if (continuous && status != ControlStatus::kOk) {
+    Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
+    return false;
+  }
+  auto& traj = result_.trajectory;
+  const int n = loop_.order();
+  traj.time[row_] = t;
+  traj.states.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(y, loop_.num_states());
+  for (int i = 0; i < loop_.num_channels(); ++i) {
+    traj.reference(row_, i) = loop_.reference()[i * (n + 1)];
+  }
+  traj.errors.row(row_) = loop_.errors().transpose();
+  traj.sliding.row(row_) = loop_.sliding().transpose();
+  traj.inputs.row(row_) = (continuous ? u_row_ : u_held_).transpose();
+  ++row_;
+  return true;
+}
+
+double Run::NextEvent(double t) const {
+  double next = scenario_.horizon_s;
+  if (next_switch_ < switching_times_.size()) next = std::min(next, switching_times_[next_switch_]);
+  if (options_.control_period_s > 0) {
+    next = std::min(next, static_cast<double>(next_sample_) * options_.control_period_s);
+  }
+  SMCTUNE_CHECK(next > t);
+  return next;
+}
+
+bool Run::Setup() {
+  const int n = loop_.num_states();
+  data_.loop = &loop_;
+  data_.size = n;
+  SUNContext raw_context = nullptr;
+  if (SUNContext_Create(nullptr, &raw_context) != 0) {
+    Fail(SimulationStatus::kSolverFailure, 0, "SUNContext_Create failed");
+    return false;
+  }
+  context_.reset(raw_context);
+  y_.reset(N_VNew_Serial(n, context_.get()));
+  abs_tol_.reset(N_VNew_Serial(n, context_.get()));
+  const bool bdf = options_.method == IntegrationMethod::kBdf;
+  mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context_.get()));
+  if (!y_ || !abs_tol_ || !mem_) {
+    Fail(SimulationStatus::kSolverFailure, 0, "CVODE allocation failed");
+    return false;
+  }
+  Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y_.get()), n) = loop_.InitialState(scenario_.x0);
+  scales_ = Eigen::VectorXd::Ones(n);
+  scales_.head(loop_.num_plant_states()) = truth_.shape().state_scales;
+  Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(abs_tol_.get()), n) = options_.abs_tol * scales_;
+
+  void* mem = mem_.get();
+  int flag = CVodeInit(mem, Rhs, 0.0, y_.get());
+  if (flag == CV_SUCCESS) flag = CVodeSetUserData(mem, &data_);
+  if (flag == CV_SUCCESS) flag = CVodeSetErrHandlerFn(mem, SilentErrorHandler, &data_);
+  if (flag == CV_SUCCESS) flag = CVodeSVtolerances(mem, options_.rel_tol, abs_tol_.get());
+  if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(mem, options_.max_num_steps);
+  if (flag == CV_SUCCESS && options_.max_step_s > 0) flag = CVodeSetMaxStep(mem, options_.max_step_s);
+  if (flag == CV_SUCCESS && bdf) {
+    matrix_.reset(SUNDenseMatrix(n, n, context_.get()));
+    linear_solver_.reset(SUNLinSol_Dense(y_.get(), matrix_.get(), context_.get()));
+    flag = CVodeSetLinearSolver(mem, linear_solver_.get(), matrix_.get());
+  } else if (flag == CV_SUCCESS) {
+    nonlinear_solver_.reset(SUNNonlinSol_FixedPoint(y_.get(), 0, context_.get()));
+    flag = CVodeSetNonlinearSolver(mem, nonlinear_solver_.get());
+  }
+  if (flag != CV_SUCCESS) {
+    FailFromFlag(flag, 0);
+    return false;
+  }
+  return true;
+}
+
+SimulationResult Run::Execute() {
+  const auto start = std::chrono::steady_clock::now();
+  const double horizon = scenario_.horizon_s;
+  const double dt = options_.output_interval_s;
+  const long last_row = static_cast<long>(std::floor(horizon / dt + 1e-9));
+  time_eps_ = 1e-10 * std::max(1.0, horizon);
+  for (double ts : truth_.DiscontinuityTimes()) {
+    if (ts > time_eps_ && ts < horizon - time_eps_) switching_times_.push_back(ts);
+  }
+  std::sort(switching_times_.begin(), switching_times_.end());
+
+  const int channels = loop_.num_channels();
+  auto& traj = result_.trajectory;
+  traj.time.resize(last_row + 1);
+  traj.states.resize(last_row + 1, loop_.num_states());
+  traj.reference.resize(last_row + 1, channels);
+  traj.errors.resize(last_row + 1, channels * loop_.order());
+  traj.inputs.resize(last_row + 1, channels);
+  traj.sliding.resize(last_row + 1, channels);
+  u_held_ = Eigen::VectorXd::Zero(channels);
+  u_row_ = Eigen::VectorXd::Zero(channels);
+  const bool sampled = options_.control_period_s > 0;
+  data_.u_held = sampled ? u_held_.data() : nullptr;
+
+  bool ok = Setup();
+  double* y = ok ? N_VGetArrayPointer(y_.get()) : nullptr;
+  if (ok && sampled) ok = Sample(0.0, y);
+  if (ok) ok = Record(0.0, y);
+  double segment_end = ok ? NextEvent(0.0) : 0.0;
+  if (ok && CVodeSetStopTime(mem_.get(), segment_end) != CV_SUCCESS) ok = false;
+  long next_row = 1;
+  while (ok && next_row <= last_row) {
+    const double t_out = static_cast<double>(next_row) * dt;
+    const bool reaches_event = t_out >= segment_end - time_eps_;
+    const double target = reaches_event ? segment_end : t_out;
+    double t_returned = 0;
+    const int flag = CVode(mem_.get(), target, y_.get(), &t_returned, CV_NORMAL);
+    if (flag < 0) {
+      FailFromFlag(flag, t_returned);
+      break;
+    }
+    long steps_now = 0;
+    CVodeGetNumSteps(mem_.get(), &steps_now);
+    if (result_.stats.steps + steps_now > options_.max_num_steps) {
+      FailFromFlag(CV_TOO_MUCH_WORK, t_returned);
+      break;
+    }
+    if (!reaches_event) {
+      ok = Record(t_out, y);
+      ++next_row;
+      continue;
+    }
+    // At a discontinuity: apply the events at this time, record, restart.
+    const double t = segment_end;
+    if (sampled && std::abs(t - next_sample_ * options_.control_period_s) <= time_eps_) {
+      ok = Sample(t, y);
+      ++next_sample_;
+    }
+    while (next_switch_ < switching_times_.size() &&
+           switching_times_[next_switch_] <= t + time_eps_) {
+      ++next_switch_;
+    }
+    if (ok && std::abs(t_out - t) <= time_eps_) {
+      ok = Record(t_out, y);
+      ++next_row;
+    }
+    if (!ok || next_row > last_row || t >= horizon - time_eps_) break;
+    AddStats(mem_.get(), options_.method, &result_.stats);
+    ++result_.stats.restarts;
+    segment_end = NextEvent(t);
+    if (CVodeReInit(mem_.get(), t, y_.get()) != CV_SUCCESS ||
+        CVodeSetStopTime(mem_.get(), segment_end) != CV_SUCCESS) {
+      Fail(SimulationStatus::kSolverFailure, t, "CVodeReInit failed: " + data_.cvode_message);
+      ok = false;
+    }
+  }
+  if (mem_) AddStats(mem_.get(), options_.method, &result_.stats);
+  if (result_.status == SimulationStatus::kNotRun && ok) {
+    result_.status = SimulationStatus::kOk;
+    result_.t_reached = traj.time[row_ - 1];
+    result_.message = "ok";
+  }
+  // Keep the rows that were filled.
+  traj.time.conservativeResize(row_);
+  traj.states.conservativeResize(row_, Eigen::NoChange);
+  traj.reference.conservativeResize(row_, Eigen::NoChange);
+  traj.errors.conservativeResize(row_, Eigen::NoChange);
+  traj.inputs.conservativeResize(row_, Eigen::NoChange);
+  traj.sliding.conservativeResize(row_, Eigen::NoChange);
+  result_.stats.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return std::move(result_);
+}
+
+}  // namespace
+
+std::string_view ToString(SimulationStatus status) {
+  switch (status) {
+    case SimulationStatus::kOk: return "ok";
+    case SimulationStatus::kDiverged: return "diverged";
+    case SimulationStatus::kTooMuchWork: return "too_much_work";
+    case SimulationStatus::kSolverFailure: return "solver_failure";
+    case SimulationStatus::kNonFiniteState: return "non_finite_state";
+    case SimulationStatus::kSingularControl: return "singular_control";
+    case SimulationStatus::kNotRun: return "not_run";
+  }
+  return "unknown";
+}
+
+SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
+                          const Gains& gains, const Scenario& scenario,
+                          const SimulationOptions& options) {
+  SMCTUNE_CHECK(FindViolations(options, "simulation").empty());
+  SMCTUNE_CHECK(scenario.reference != nullptr && scenario.horizon_s > 0);
+  SMCTUNE_CHECK(scenario.x0.size() == truth.num_states());
+  SMCTUNE_CHECK(truth.name() == nominal.name());
+  Run run(truth, nominal, controller, gains, scenario, options);
+  return run.Execute();
+}
+
+std::string SundialsVersion() {
+  char version[64];
+  SUNDIALSGetVersion(version, sizeof(version));
+  return std::string("SUNDIALS ") + version;
+}
+
+}  // namespace smctune

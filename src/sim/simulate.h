@@ -1,0 +1,75 @@
+#pragma once
+// Closed-loop simulation with SUNDIALS CVODE (the only unit that includes SUNDIALS).
+//
+// Never throws for numerical trouble: the result carries a status, the time reached and the
+// statistics. The integrator restarts (CVodeReInit) at every discontinuity: each control sample
+// of a zero-order hold and each switching time of the plant (e.g. a disturbance window).
+
+#include <Eigen/Core>
+#include <string>
+#include <string_view>
+
+#include "src/model/controller.h"
+#include "src/model/plant.h"
+#include "src/model/scenario.h"
+#include "src/sim/simulation_options.h"
+
+namespace smctune {
+
+enum class SimulationStatus {
+  kOk,
+  kDiverged,         // |y_i| exceeded divergence_bound * scale_i
+  kTooMuchWork,      // more than max_num_steps CVODE steps
+  kSolverFailure,    // any other CVODE failure (flag name in cvode_flag)
+  kNonFiniteState,   // the right-hand side or the state became NaN/inf
+  kSingularControl,  // the law or the nominal inverse is singular (e.g. Eq. 14 unguarded)
+  kNotRun,
+};
+std::string_view ToString(SimulationStatus status);
+
+struct SimulationStats {
+  long steps = 0;                 // CVODE steps, summed over restarts
+  long rhs_evals = 0;             // right-hand-side evaluations by the integrator
+  long jacobian_rhs_evals = 0;    // extra evaluations for difference-quotient Jacobians (BDF)
+  long error_test_failures = 0;
+  long nonlinear_iterations = 0;
+  long nonlinear_failures = 0;
+  long jacobian_evals = 0;
+  long restarts = 0;              // CVodeReInit calls (samples and plant switching times)
+  long control_samples = 0;       // zero-order-hold updates (0 for continuous control)
+  double wall_time_s = 0;         // not reproducible; kept apart in reports
+  long total_rhs_evals() const { return rhs_evals + jacobian_rhs_evals; }
+};
+
+// Samples on the uniform output grid t_k = k * output_interval_s.
+struct Trajectory {
+  Eigen::VectorXd time;       // s
+  Eigen::MatrixXd states;     // [plant states, controller states] per row
+  Eigen::MatrixXd reference;  // y_d per channel
+  Eigen::MatrixXd errors;     // e^(k), channel-major: column i*n + k
+  Eigen::MatrixXd inputs;     // applied (saturated) input per channel
+  Eigen::MatrixXd sliding;    // sliding variable (sigma for INTSMC, s for NTSMC) per channel
+  Eigen::Index num_samples() const { return time.size(); }
+};
+
+struct SimulationResult {
+  SimulationStatus status = SimulationStatus::kNotRun;
+  std::string message = "Simulate was not called";
+  double t_reached = 0;     // s; the horizon when ok
+  std::string cvode_flag;   // CVODE's flag name on kSolverFailure/kTooMuchWork
+  SimulationStats stats;
+  Trajectory trajectory;    // up to t_reached
+  bool ok() const { return status == SimulationStatus::kOk; }
+};
+
+// Simulates [0, scenario.horizon_s]. Preconditions (checked, internal invariants): the plants are
+// two instances of one plant type, the controller's order equals the chain order, gains have the
+// controller's size (their admissibility is the caller's job), options are valid.
+SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
+                          const Gains& gains, const Scenario& scenario,
+                          const SimulationOptions& options);
+
+// "CVODE 6.4.1" (for result files).
+std::string SundialsVersion();
+
+}  // namespace smctune

@@ -1,0 +1,36 @@
+#include "src/sim/simulation_options.h"
+
+#include "src/core/config_error.h"
+#include "src/core/param_spec.h"
+
+namespace smctune {
+
+Violations FindViolations(const SimulationOptions& o, const std::string& section) {
+  Violations v;
+  v.RequireInRange(section + ".rel_tol", o.rel_tol, 0.0, 1.0, true, true);
+  v.RequirePositive(section + ".abs_tol", o.abs_tol);
+  v.RequireNonNegative(section + ".max_step_s", o.max_step_s);
+  if (o.max_num_steps < 1) {
+    v.Add(section + ".max_num_steps", static_cast<double>(o.max_num_steps),
+          section + ".max_num_steps >= 1");
+  }
+  v.RequireNonNegative(section + ".control_period_s", o.control_period_s);
+  v.RequirePositive(section + ".output_interval_s", o.output_interval_s);
+  v.RequirePositive(section + ".divergence_bound", o.divergence_bound);
+  return v;
+}
+
+std::string_view ToString(IntegrationMethod method) {
+  return method == IntegrationMethod::kBdf ? "bdf" : "adams";
+}
+
+std::vector<std::string> IntegrationMethodNames() { return {"adams", "bdf"}; }
+
+IntegrationMethod ParseIntegrationMethod(std::string_view text, const std::string& key) {
+  if (text == "bdf") return IntegrationMethod::kBdf;
+  if (text == "adams") return IntegrationMethod::kAdams;
+  throw ConfigError(key + " = " + std::string(text) +
+                    " violates: valid choices are: " + JoinNames(IntegrationMethodNames()));
+}
+
+}  // namespace smctune

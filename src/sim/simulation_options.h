@@ -1,0 +1,47 @@
+#pragma once
+// Options of one closed-loop simulation (config section [simulation]).
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "src/core/violations.h"
+
+namespace smctune {
+
+enum class IntegrationMethod {
+  kBdf,    // CVODE BDF + Newton with a dense direct solver: the stiff hydraulic axis (spec §4.7)
+  kAdams,  // CVODE Adams-Moulton + fixed-point iteration: the non-stiff robot (spec §9)
+};
+
+struct SimulationOptions {
+  // Multistep family; config values "bdf", "adams". The plant table recommends one per plant.
+  IntegrationMethod method = IntegrationMethod::kBdf;
+  // CVODE relative tolerance, 0 < rel_tol < 1. 1e-6 changes the RMSEs of both seed plants by
+  // < 1e-4 relative against 100x tighter tolerances (tests/sim/convergence_test.cc).
+  double rel_tol = 1e-6;
+  // Absolute tolerance of state i is abs_tol * state_scale_i (the plant's typical magnitude:
+  // 1 rad, 1 m, 1 m/s, Ps for pressures; 1 for controller states). Must be > 0.
+  double abs_tol = 1e-8;
+  // Largest CVODE step in s; 0 = no limit. Must be >= 0.
+  double max_step_s = 0;
+  // Total CVODE steps allowed over the whole run (summed over restarts); beyond it the run ends
+  // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws.
+  long max_num_steps = 2000000;
+  // Control sample period in s for a zero-order hold (the integrator restarts at every sample);
+  // 0 = continuous control evaluated in the right-hand side. Must be >= 0.
+  double control_period_s = 0;
+  // Period of the stored uniform trajectory grid in s; RMSEs are computed on it. Must be > 0.
+  double output_interval_s = 1e-3;
+  // The run ends as kDiverged once |y_i| > divergence_bound * state_scale_i at an output.
+  double divergence_bound = 1e4;
+};
+
+Violations FindViolations(const SimulationOptions& options, const std::string& section);
+
+std::string_view ToString(IntegrationMethod method);
+std::vector<std::string> IntegrationMethodNames();
+// Throws ConfigError naming `key` and listing the valid choices.
+IntegrationMethod ParseIntegrationMethod(std::string_view text, const std::string& key);
+
+}  // namespace smctune

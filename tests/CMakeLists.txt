@@ -1,0 +1,35 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# One executable per unit test file; tests read fixtures from SMCTUNE_TEST_DATA_DIR and configs
+# from SMCTUNE_SOURCE_DIR, and write only below the build tree.
+function(smctune_add_test name source)
+  add_executable(${name} ${source} test_util.cc)
+  target_link_libraries(${name} PRIVATE smctune_cli GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SMCTUNE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    SMCTUNE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
+  smctune_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+smctune_add_test(violations_test core/violations_test.cc)
+smctune_add_test(signed_power_test core/signed_power_test.cc)
+smctune_add_test(atomic_file_test core/atomic_file_test.cc)
+smctune_add_test(reference_test model/reference_test.cc)
+smctune_add_test(plant_conformance_test problems/plant_conformance_test.cc)
+smctune_add_test(robot_2dof_test problems/robot_2dof_test.cc)
+smctune_add_test(hydraulic_axis_test problems/hydraulic_axis_test.cc)
+smctune_add_test(intsmc_test controllers/intsmc_test.cc)
+smctune_add_test(ntsmc_test controllers/ntsmc_test.cc)
+smctune_add_test(closed_loop_test sim/closed_loop_test.cc)
+smctune_add_test(simulate_test sim/simulate_test.cc)
+smctune_add_test(oracle_test sim/oracle_test.cc)
+smctune_add_test(convergence_test sim/convergence_test.cc)
+smctune_add_test(acceptance_test sim/acceptance_test.cc)
+smctune_add_test(metrics_test objective/metrics_test.cc)
+smctune_add_test(trajectory_csv_test report/trajectory_csv_test.cc)
+smctune_add_test(validate_test report/validate_test.cc)
+smctune_add_test(cli_test cli/cli_test.cc)
