@@ -64,7 +64,8 @@ struct RhsData {
   const double* u_held = nullptr;  // nullptr: continuous control
   int size = 0;
   ControlStatus control_status = ControlStatus::kOk;
-  bool non_finite = false;
+  bool non_finite = false;  // a non-finite derivative since the last successful CVode call
+  long non_finite_count = 0;
   double failure_time = 0;
   std::string cvode_message;
 };
@@ -84,10 +85,13 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
     if (!std::isfinite(out[i])) {
       data->non_finite = true;
       data->failure_time = t;
-      return 1;  // recoverable: CVODE retries with a smaller step
+      // Recoverable: CVODE retries with a smaller step (a trial point may have overshot). A
+      // model that stays non-finite would otherwise creep towards the bad point in ever smaller
+      // steps until max_num_steps; after kMaxNonFinite evaluations the failure is final.
+      constexpr long kMaxNonFinite = 100;
+      return ++data->non_finite_count < kMaxNonFinite ? 1 : -1;
     }
   }
-  data->non_finite = false;
   return 0;
 }
 
@@ -335,6 +339,7 @@ SimulationResult Run::Execute() {
       FailFromFlag(flag, t_returned);
       break;
     }
+    data_.non_finite = false;
     long steps_now = 0;
     CVodeGetNumSteps(mem_.get(), &steps_now);
     if (result_.stats.steps + steps_now > options_.max_num_steps) {
@@ -348,7 +353,8 @@ SimulationResult Run::Execute() {
     }
     // At a discontinuity: apply the events at this time, record, restart.
     const double t = segment_end;
-    if (sampled && std::abs(t - next_sample_ * options_.control_period_s) <= time_eps_) {
+    if (sampled && std::abs(t - next_sample_ * options_.control_period_s) <= time_eps_ &&
+        t < horizon - time_eps_) {
       ok = Sample(t, y);
       ++next_sample_;
     }

@@ -17,8 +17,9 @@ enum class IntegrationMethod {
 struct SimulationOptions {
   // Multistep family; config values "bdf", "adams". The plant table recommends one per plant.
   IntegrationMethod method = IntegrationMethod::kBdf;
-  // CVODE relative tolerance, 0 < rel_tol < 1. 1e-6 changes the RMSEs of both seed plants by
-  // < 1e-4 relative against 100x tighter tolerances (tests/sim/convergence_test.cc).
+  // CVODE relative tolerance, 0 < rel_tol < 1. Against 100x tighter tolerances, 1e-6 changes
+  // every RMSE and input peak of the seed cases by < 1e-5 (robot) and < 2e-3 (hydraulic axis
+  // under its 1 kHz hold) relative (tests/sim/convergence_test.cc).
   double rel_tol = 1e-6;
   // Absolute tolerance of state i is abs_tol * state_scale_i (the plant's typical magnitude:
   // 1 rad, 1 m, 1 m/s, Ps for pressures; 1 for controller states). Must be > 0.
@@ -26,8 +27,9 @@ struct SimulationOptions {
   // Largest CVODE step in s; 0 = no limit. Must be >= 0.
   double max_step_s = 0;
   // Total CVODE steps allowed over the whole run (summed over restarts); beyond it the run ends
-  // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws.
-  long max_num_steps = 2000000;
+  // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws; the
+  // seed cases need 2e3 (robot) to 1.5e5 (hydraulic, BDF at 1e-8) steps.
+  long max_num_steps = 500000;
   // Control sample period in s for a zero-order hold (the integrator restarts at every sample);
   // 0 = continuous control evaluated in the right-hand side. Must be >= 0.
   double control_period_s = 0;

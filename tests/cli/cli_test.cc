@@ -1,0 +1,194 @@
+// The command line: successful runs, and every class of bad input (exit code 2, a message naming
+// the key, the value and the rule, nothing written).
+
+#include "src/cli/cli.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "src/core/config_error.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string WriteConfig(const std::string& name, const std::string& text) {
+  const std::string dir = test::FreshOutputDir("cli_configs/" + name);
+  fs::create_directories(dir);
+  const std::string path = dir + "/config.ini";
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* const kRobot = "[plant]\nname = robot_2dof\n[controller]\nname = intsmc\n";
+const char* const kHydraulic = "[plant]\nname = hydraulic_axis\n[controller]\nname = intsmc\n";
+
+TEST(Cli, SimulateWritesTrajectoryAndSummary) {
+  const std::string out = test::FreshOutputDir("cli_simulate_ok");
+  const auto r = test::RunCliCaptured({"simulate", test::ConfigPath("robot_2dof_ntsmc_tracking.ini"),
+                                       "--out", out, "--set", "scenario.horizon_s=2",
+                                       "--set", "metrics.window_end_s=2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("robot_2dof / ntsmc / tracking: ok"));
+  EXPECT_THAT(ReadAll(out + "/trajectory.csv"), HasSubstr("t_s,q1_rad"));
+  const std::string summary = ReadAll(out + "/summary.json");
+  EXPECT_THAT(summary, HasSubstr("\"status\": \"ok\""));
+  EXPECT_THAT(summary, HasSubstr("\"scenario.horizon_s\": 2"));
+  EXPECT_THAT(summary, HasSubstr("\"e_q1\""));
+  EXPECT_THAT(summary, HasSubstr("\"wall_time_s\""));
+}
+
+// The command line wins over the file (pinned: Boost.PO keeps the first stored value, so the
+// loader must apply --set after the file).
+TEST(Cli, SetOverridesTheConfigFile) {
+  const RunConfig file_only =
+      LoadRunConfig(test::ConfigPath("hydraulic_axis_intsmc_tracking.ini"), {});
+  EXPECT_EQ(file_only.simulation.rel_tol, 1e-6);
+  const RunConfig overridden = LoadRunConfig(test::ConfigPath("hydraulic_axis_intsmc_tracking.ini"),
+                                             {"simulation.rel_tol=1e-8", "controller.lambda=4"});
+  EXPECT_EQ(overridden.simulation.rel_tol, 1e-8);
+  EXPECT_EQ(overridden.gains[4], 4.0);
+}
+
+TEST(Cli, EveryShippedConfigLoadsAndEqualsTheDefaults) {
+  for (const auto& entry : fs::directory_iterator(std::string(SMCTUNE_SOURCE_DIR) + "/configs")) {
+    if (entry.path().extension() != ".ini") continue;
+    const RunConfig run = LoadRunConfig(entry.path().string(), {});
+    // The shipped configs spell out the defaults: the same run from the names alone.
+    const RunConfig bare = test::PaperRun(run.plant->name, run.controller_name, run.scenario_name);
+    ASSERT_EQ(run.effective.size(), bare.effective.size()) << entry.path();
+    for (std::size_t i = 0; i < run.effective.size(); ++i) {
+      EXPECT_EQ(run.effective[i].key, bare.effective[i].key);
+      if (run.effective[i].numeric) {
+        EXPECT_DOUBLE_EQ(std::stod(run.effective[i].value), std::stod(bare.effective[i].value))
+            << entry.path() << " " << run.effective[i].key;
+      } else {
+        EXPECT_EQ(run.effective[i].value, bare.effective[i].value) << run.effective[i].key;
+      }
+    }
+  }
+}
+
+struct BadInput {
+  std::string name;
+  std::string config;                // INI text ("" = pass a missing file)
+  std::vector<std::string> extra;    // more arguments
+  std::vector<std::string> expected;  // substrings of the error output
+};
+
+void PrintTo(const BadInput& c, std::ostream* os) { *os << c.name; }
+
+class BadInputs : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(BadInputs, ExitTwoWithAClearMessageAndNothingWritten) {
+  const BadInput& c = GetParam();
+  const std::string path = c.config.empty() ? test::FreshOutputDir("no_such") + "/missing.ini"
+                                            : WriteConfig(c.name, c.config);
+  const std::string out = test::FreshOutputDir("cli_bad/" + c.name);
+  std::vector<std::string> args = {"simulate", path, "--out", out};
+  args.insert(args.end(), c.extra.begin(), c.extra.end());
+  const auto r = test::RunCliCaptured(args);
+  EXPECT_EQ(r.code, 2) << r.err;
+  for (const auto& s : c.expected) EXPECT_THAT(r.err, HasSubstr(s));
+  EXPECT_FALSE(fs::exists(out)) << "something was written";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cli, BadInputs,
+    ::testing::Values(
+        BadInput{"missing_file", "", {}, {"cannot read config file", "missing.ini"}},
+        BadInput{"unknown_key", std::string(kRobot) + "[plant]\nmass = 3\n", {},
+                 {"unknown key plant.mass", "valid keys in [plant] are: plant.name, plant.m1"}},
+        BadInput{"unknown_section", std::string(kRobot) + "[solver]\ntol = 3\n", {},
+                 {"unknown key solver.tol", "valid sections are"}},
+        BadInput{"malformed_number", std::string(kRobot) + "[simulation]\nrel_tol = 1e-6x\n", {},
+                 {"simulation.rel_tol = 1e-6x violates: must be a number"}},
+        BadInput{"negative_tolerance", std::string(kRobot) + "[simulation]\nabs_tol = -1e-8\n", {},
+                 {"simulation.abs_tol = -1e-08 violates: simulation.abs_tol > 0"}},
+        BadInput{"alpha_outside_e9", std::string(kHydraulic) + "[controller]\nalpha1 = 1.2\n", {},
+                 {"controller.alpha1 = 1.2 violates: 1 < controller.alpha1 < 1.1428571428571428",
+                  "E9"}},
+        BadInput{"negative_gain", std::string(kRobot) + "[controller]\nlambda = -3\n", {},
+                 {"controller.lambda = -3 violates: 0 < controller.lambda"}},
+        BadInput{"unknown_plant", "[plant]\nname = robot_3dof\n[controller]\nname = intsmc\n", {},
+                 {"plant.name = robot_3dof violates: valid choices are: hydraulic_axis, robot_2dof"}},
+        BadInput{"unknown_controller", "[plant]\nname = robot_2dof\n[controller]\nname = pid\n", {},
+                 {"controller.name = pid violates: valid choices are: intsmc, ntsmc"}},
+        BadInput{"missing_controller", "[plant]\nname = robot_2dof\n", {},
+                 {"controller.name is missing; valid choices are: intsmc, ntsmc"}},
+        BadInput{"unknown_scenario", std::string(kHydraulic) + "[scenario]\nname = step\n", {},
+                 {"scenario.name = step violates: valid choices for hydraulic_axis are: tracking, "
+                  "regulation"}},
+        BadInput{"bad_choice", std::string(kRobot) + "[plant]\nmodel_variant = printed\n", {},
+                 {"plant.model_variant = printed violates: valid choices are: corrected, "
+                  "as_published"}},
+        BadInput{"all_violations_at_once",
+                 std::string(kRobot) + "[plant]\nm1 = -1\n[simulation]\nrel_tol = 2\n", {},
+                 {"plant.m1 = -1 violates: 0 < plant.m1", "simulation.rel_tol = 2 violates"}},
+        BadInput{"window_beyond_horizon", std::string(kRobot) + "[metrics]\nwindow_end_s = 30\n", {},
+                 {"metrics.window_end_s = 30 violates", "horizon_s = 20"}},
+        BadInput{"duplicate_key", std::string(kRobot) + "[simulation]\nrel_tol = 1e-6\nrel_tol = 1e-7\n",
+                 {}, {"simulation.rel_tol is given more than once"}},
+        BadInput{"initial_position_off_stroke", std::string(kHydraulic) + "[scenario]\nx0_position = 1.5\n",
+                 {}, {"scenario.x0_position = 1.5 violates: 0 <= scenario.x0_position <= 1"}},
+        BadInput{"pressure_order", std::string(kHydraulic) + "[plant]\ntank_pressure = 2e7\n", {},
+                 {"plant.tank_pressure = 20000000 violates: plant.tank_pressure < plant.supply_pressure"}},
+        BadInput{"set_without_equals", kRobot, {"--set", "simulation.rel_tol"},
+                 {"--set simulation.rel_tol: expected KEY=VALUE"}},
+        BadInput{"set_unknown_key", kRobot, {"--set", "simulation.tolerance=1"},
+                 {"--set: unknown key simulation.tolerance", "simulation.rel_tol"}},
+        BadInput{"set_bad_value", kRobot, {"--set", "simulation.max_num_steps=2.5"},
+                 {"--set: simulation.max_num_steps = 2.5 violates: a whole number >= 1"}},
+        BadInput{"zero_output_interval", std::string(kRobot) + "[simulation]\noutput_interval_s = 0\n",
+                 {}, {"simulation.output_interval_s = 0 violates"}},
+        BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+TEST(Cli, UsageErrors) {
+  EXPECT_EQ(test::RunCliCaptured({}).code, 2);
+  const auto unknown = test::RunCliCaptured({"optimise"});
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("unknown command 'optimise'; valid commands are: simulate"));
+  EXPECT_THAT(test::RunCliCaptured({"simulate"}).err, HasSubstr("CONFIG is missing"));
+  const auto plant = test::RunCliCaptured({"validate", "--plant", "crane", "--out",
+                                           test::FreshOutputDir("cli_validate_bad")});
+  EXPECT_EQ(plant.code, 2);
+  EXPECT_THAT(plant.err, HasSubstr("--plant = crane violates: valid choices are: hydraulic_axis"));
+}
+
+TEST(Cli, HelpAndListSucceed) {
+  EXPECT_EQ(test::RunCliCaptured({"--help"}).code, 0);
+  EXPECT_THAT(test::RunCliCaptured({"simulate", "--help"}).out, HasSubstr("--set"));
+  EXPECT_THAT(test::RunCliCaptured({"validate", "--help"}).out, HasSubstr("--plant"));
+  const auto list = test::RunCliCaptured({"list"});
+  EXPECT_EQ(list.code, 0);
+  EXPECT_THAT(list.out, AllOf(HasSubstr("hydraulic_axis"), HasSubstr("alpha1"), HasSubstr("k0")));
+}
+
+TEST(Cli, AFailedSimulationExitsOneButReportsItsStatus) {
+  const std::string out = test::FreshOutputDir("cli_simulate_singular");
+  const auto r = test::RunCliCaptured(
+      {"simulate", test::ConfigPath("hydraulic_axis_intsmc_regulation.ini"), "--out", out,
+       "--set", "controller.singularity_guard=0"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr("singular_control at t = 0 s"));
+  EXPECT_THAT(ReadAll(out + "/summary.json"), HasSubstr("\"status\": \"singular_control\""));
+}
+
+}  // namespace
+}  // namespace smctune

@@ -1,0 +1,196 @@
+// The CVODE driver against a closed-form solution, and its failure statuses.
+
+#include "src/sim/simulate.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::HasSubstr;
+
+// y'' = -w^2 y + u (chain order 2, y = x1); the nominal inverse is u = nu + w^2 y.
+// Failure modes for the status tests.
+class Oscillator final : public Plant {
+ public:
+  enum class Mode { kNormal, kNanAfterOneSecond, kBlowUp };
+  explicit Oscillator(Mode mode = Mode::kNormal) : Plant(Shape()), mode_(mode) {}
+  std::string_view name() const override { return "oscillator"; }
+
+ private:
+  static PlantShape Shape() {
+    PlantShape s;
+    s.states = {{"y", "m"}, {"dy", "m/s"}};
+    s.inputs = {{"u", "m/s^2"}};
+    s.outputs = {{"y", "m"}};
+    s.state_scales = Eigen::VectorXd::Ones(2);
+    s.input_lower = Eigen::VectorXd::Constant(1, -HUGE_VAL);
+    s.input_upper = Eigen::VectorXd::Constant(1, HUGE_VAL);
+    return s;
+  }
+  void DoCalcDerivatives(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                         const Eigen::Ref<const Eigen::VectorXd>& u,
+                         Eigen::Ref<Eigen::VectorXd> xdot) const override {
+    xdot[0] = x[1];
+    xdot[1] = mode_ == Mode::kBlowUp ? x[1] * x[1] : -kOmega2 * x[0] + u[0];
+    if (mode_ == Mode::kNanAfterOneSecond && t > 1.0) xdot[1] = std::nan("");
+  }
+  void DoCalcChainState(double, const Eigen::Ref<const Eigen::VectorXd>& x,
+                        Eigen::Ref<Eigen::VectorXd> chain) const override {
+    chain = x;
+  }
+  bool DoCalcInput(double, const Eigen::Ref<const Eigen::VectorXd>& x,
+                   const Eigen::Ref<const Eigen::VectorXd>&,
+                   const Eigen::Ref<const Eigen::VectorXd>& nu,
+                   Eigen::Ref<Eigen::VectorXd> u) const override {
+    u[0] = nu[0] + kOmega2 * x[0];
+    return true;
+  }
+  static constexpr double kOmega2 = 9.0;
+  Mode mode_;
+};
+
+// nu = y_d'' - k1 e' - k0 e: with y_d = 0 the loop is y'' + k1 y' + k0 y = 0.
+class PdLaw final : public Controller {
+ public:
+  std::string_view name() const override { return "pd"; }
+  int order() const override { return 2; }
+  const std::vector<GainSpec>& gain_specs() const override { return specs_; }
+  int num_internal_states() const override { return 0; }
+  int sliding_time_exponent() const override { return 0; }
+  LawOutput CalcLaw(const double* e, double yd_n, const double*, const double* g,
+                    double*) const override {
+    return {yd_n - g[1] * e[1] - g[0] * e[0], e[0]};
+  }
+
+ private:
+  std::vector<GainSpec> specs_ = {{"k0", "1/s^2"}, {"k1", "1/s"}};
+};
+
+struct Fixture {
+  explicit Fixture(Oscillator::Mode mode = Oscillator::Mode::kNormal) : truth(mode), nominal(mode) {
+    gains.resize(2);
+    gains << 4.0, 0.4;  // omega_n = 2 rad/s, zeta = 0.1
+    scenario.name = "decay";
+    scenario.x0 = Eigen::Vector2d(1.0, 0.5);
+    scenario.horizon_s = 10;
+    scenario.reference = std::make_shared<SinusoidReference>(std::vector<Sinusoid>{{}});
+  }
+  SimulationResult Run(const SimulationOptions& options) const {
+    return Simulate(truth, nominal, law, gains, scenario, options);
+  }
+  Oscillator truth, nominal;
+  PdLaw law;
+  Gains gains;
+  Scenario scenario;
+};
+
+double ExactDecay(double t) {
+  const double zeta = 0.1, wn = 2.0, wd = wn * std::sqrt(1 - zeta * zeta);
+  return std::exp(-zeta * wn * t) * (std::cos(wd * t) + (zeta * wn + 0.5) / wd * std::sin(wd * t));
+}
+
+double MaxError(const SimulationResult& r) {
+  double worst = 0;
+  for (Eigen::Index k = 0; k < r.trajectory.num_samples(); ++k) {
+    worst = std::max(worst, std::abs(r.trajectory.states(k, 0) - ExactDecay(r.trajectory.time[k])));
+  }
+  return worst;
+}
+
+// CVODE controls the local error to rel_tol |y| + abs_tol; for this stable loop over 10 s
+// (about 3 time constants 1/(zeta wn) = 5 s) the global error stays within 1000 (rel_tol +
+// abs_tol), and it must shrink as the tolerances do.
+TEST(Simulate, MatchesTheClosedFormSolutionForBothMethods) {
+  const Fixture f;
+  for (IntegrationMethod method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf}) {
+    SimulationOptions loose, tight;
+    loose.method = tight.method = method;
+    loose.rel_tol = 1e-6;
+    loose.abs_tol = 1e-8;
+    tight.rel_tol = 1e-10;
+    tight.abs_tol = 1e-12;
+    const auto a = f.Run(loose), b = f.Run(tight);
+    ASSERT_TRUE(a.ok() && b.ok()) << a.message << b.message;
+    EXPECT_LE(MaxError(a), 1e3 * (loose.rel_tol + loose.abs_tol)) << ToString(method);
+    EXPECT_LE(MaxError(b), 1e3 * (tight.rel_tol + tight.abs_tol)) << ToString(method);
+    EXPECT_LT(MaxError(b), MaxError(a));
+  }
+}
+
+TEST(Simulate, UniformOutputGridAndStatistics) {
+  const Fixture f;
+  SimulationOptions o;
+  o.output_interval_s = 0.01;
+  const auto r = f.Run(o);
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r.trajectory.num_samples(), 1001);
+  for (Eigen::Index k = 0; k < r.trajectory.num_samples(); ++k) {
+    EXPECT_EQ(r.trajectory.time[k], static_cast<double>(k) * 0.01);
+  }
+  EXPECT_EQ(r.t_reached, 10.0);
+  EXPECT_GT(r.stats.steps, 0);
+  EXPECT_GE(r.stats.rhs_evals, r.stats.steps);
+  EXPECT_EQ(r.stats.restarts, 0);
+}
+
+// A zero-order hold restarts CVODE at every sample and holds u in between.
+TEST(Simulate, ZeroOrderHoldRestartsAtEverySample) {
+  const Fixture f;
+  SimulationOptions o;
+  o.control_period_s = 0.05;
+  const auto r = f.Run(o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.stats.control_samples, 200);  // t = 0, 0.05, ..., 9.95
+  EXPECT_EQ(r.stats.restarts, 199);
+  // Held: u changes only at the samples (every 50th point of the 1 ms grid).
+  for (Eigen::Index k = 1; k < r.trajectory.num_samples(); ++k) {
+    if (k % 50 != 0) {
+      EXPECT_EQ(r.trajectory.inputs(k, 0), r.trajectory.inputs(k - 1, 0)) << k;
+    }
+  }
+}
+
+TEST(Simulate, NonFiniteRightHandSideIsAStatus) {
+  const Fixture f(Oscillator::Mode::kNanAfterOneSecond);
+  const auto r = f.Run(SimulationOptions{});
+  EXPECT_EQ(r.status, SimulationStatus::kNonFiniteState);
+  EXPECT_NEAR(r.t_reached, 1.0, 1e-3);
+  EXPECT_THAT(r.message, HasSubstr("non_finite_state at t = 1"));
+  EXPECT_EQ(r.trajectory.num_samples(), 1001);  // the grid up to t = 1 s is kept
+}
+
+TEST(Simulate, DivergenceIsAStatus) {
+  // y'' = y'^2 with y'(0) = 0.5: y' = 1/(2 - t) blows up at t = 2 s; |y'| > 100 at t = 1.99 s.
+  const Fixture f(Oscillator::Mode::kBlowUp);
+  SimulationOptions o;
+  o.divergence_bound = 100;
+  const auto r = f.Run(o);
+  EXPECT_EQ(r.status, SimulationStatus::kDiverged);
+  EXPECT_NEAR(r.t_reached, 1.99, 2e-3);
+  EXPECT_THAT(r.message, HasSubstr("simulation.divergence_bound"));
+}
+
+TEST(Simulate, TooMuchWorkIsAStatus) {
+  const Fixture f;
+  SimulationOptions o;
+  o.max_num_steps = 5;
+  const auto r = f.Run(o);
+  EXPECT_EQ(r.status, SimulationStatus::kTooMuchWork);
+  EXPECT_THAT(r.message, HasSubstr("simulation.max_num_steps = 5"));
+  EXPECT_LT(r.t_reached, 10.0);
+}
+
+TEST(Simulate, StatusNames) {
+  EXPECT_EQ(ToString(SimulationStatus::kSingularControl), "singular_control");
+  EXPECT_EQ(ToString(SimulationStatus::kTooMuchWork), "too_much_work");
+  EXPECT_THAT(SundialsVersion(), HasSubstr("SUNDIALS 6."));
+}
+
+}  // namespace
+}  // namespace smctune

@@ -1,0 +1,79 @@
+#include "tests/test_util.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include "src/cli/cli.h"
+#include "src/core/config_error.h"
+#include "src/objective/metrics.h"
+
+namespace smctune::test {
+
+std::string FreshOutputDir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(SMCTUNE_TEST_OUTPUT_DIR) / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir.parent_path());
+  return dir.string();
+}
+
+std::string ConfigPath(const std::string& file) {
+  return std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + file;
+}
+
+CliResult RunCliCaptured(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  CliResult r;
+  r.code = RunCli(args, out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+RunConfig PaperRun(const std::string& plant, const std::string& controller,
+                   const std::string& scenario, std::vector<std::string> overrides) {
+  overrides.insert(overrides.begin(), {"plant.name=" + plant, "controller.name=" + controller,
+                                       "scenario.name=" + scenario});
+  return LoadRunConfig("", overrides);
+}
+
+SimulationResult SimulateRun(const RunConfig& run) {
+  return Simulate(*run.plants.truth, *run.plants.nominal, *run.controller, run.gains, run.scenario,
+                  run.simulation);
+}
+
+double ErrorRmse(const RunConfig& run, const SimulationResult& result, const std::string& signal,
+                 double start_s, double end_s) {
+  const Plant& plant = *run.plants.truth;
+  for (int i = 0; i < plant.num_channels(); ++i) {
+    for (int k = 0; k < plant.chain_order(); ++k) {
+      if (ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k).name == signal) {
+        return Rmse(result.trajectory.time, result.trajectory.errors.col(i * plant.chain_order() + k),
+                    {start_s, end_s});
+      }
+    }
+  }
+  throw ConfigError("no error signal " + signal);
+}
+
+}  // namespace smctune::test
+
+namespace smctune::test {
+
+double SlidingRateAlongFlow(const Controller& law, const Gains& gains, const std::vector<double>& e,
+                            const std::vector<double>& z, double yd_n, double h) {
+  const int n = law.order();
+  std::vector<double> zdot(z.size() + 1);
+  const LawOutput here = law.CalcLaw(e.data(), yd_n, z.data(), gains.data(), zdot.data());
+  std::vector<double> flow(e.size());
+  for (int k = 0; k + 1 < n; ++k) flow[static_cast<std::size_t>(k)] = e[static_cast<std::size_t>(k + 1)];
+  flow[static_cast<std::size_t>(n - 1)] = here.nu - yd_n;
+  auto sliding_at = [&](double step) {
+    std::vector<double> es(e), zs(z), scratch(z.size() + 1);
+    for (std::size_t k = 0; k < e.size(); ++k) es[k] += step * flow[k];
+    for (std::size_t m = 0; m < z.size(); ++m) zs[m] += step * zdot[m];
+    return law.CalcLaw(es.data(), yd_n, zs.data(), gains.data(), scratch.data()).sliding;
+  };
+  return (sliding_at(h) - sliding_at(-h)) / (2 * h);
+}
+
+}  // namespace smctune::test

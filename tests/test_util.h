@@ -1,0 +1,40 @@
+#pragma once
+// Shared helpers of the test suite.
+
+#include <string>
+#include <vector>
+
+#include "src/cli/run_config.h"
+#include "src/sim/simulate.h"
+
+namespace smctune::test {
+
+// A fresh, empty folder below the build tree (never results/).
+std::string FreshOutputDir(const std::string& name);
+std::string ConfigPath(const std::string& file);  // <source>/configs/<file>
+
+struct CliResult {
+  int code = -1;
+  std::string out, err;
+};
+CliResult RunCliCaptured(const std::vector<std::string>& args);
+
+// A validated run of the paper's presets: "plant.name=...", "controller.name=..." plus extras.
+RunConfig PaperRun(const std::string& plant, const std::string& controller,
+                   const std::string& scenario, std::vector<std::string> overrides = {});
+SimulationResult SimulateRun(const RunConfig& run);
+// RMSE of an error signal ("e_q1") over [start, end].
+double ErrorRmse(const RunConfig& run, const SimulationResult& result, const std::string& signal,
+                 double start_s, double end_s);
+
+}  // namespace smctune::test
+
+namespace smctune::test {
+
+// The rate of a law's sliding variable along the exact closed-loop error flow of one channel:
+// e^(k)' = e^(k+1) for k < n-1, e^(n-1)' = nu - y_d^(n) (no disturbance), z' from the law.
+// Central difference along that flow with step h (s).
+double SlidingRateAlongFlow(const Controller& law, const Gains& gains, const std::vector<double>& e,
+                            const std::vector<double>& z, double yd_n, double h);
+
+}  // namespace smctune::test
