@@ -39,42 +39,55 @@ double Robot2Dof::Disturbance(double t) const {
   return params_.disturbance_amplitude * std::sin(params_.disturbance_omega * t);
 }
 
-void Robot2Dof::CalcInertia(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Matrix2d* d) const {
-  const auto& p = params_;
-  const double c2 = std::cos(x[1]);
-  const double m2l2l2 = p.m2 * p.l2 * p.l2;
-  const double m2l1l2c2 = p.m2 * p.l1 * p.l2 * c2;
-  (*d)(0, 0) = (p.m1 + p.m2) * p.l1 * p.l1 + m2l2l2 + 2.0 * m2l1l2c2;
-  (*d)(0, 1) = m2l2l2 + m2l1l2c2;
-  (*d)(1, 0) = (*d)(0, 1);
-  (*d)(1, 1) = m2l2l2;
+Robot2Dof::Trig Robot2Dof::CalcTrig(const Eigen::Ref<const Eigen::VectorXd>& x) {
+  return {std::cos(x[0]), std::cos(x[1]), std::sin(x[1]), std::cos(x[0] + x[1])};
 }
 
-Eigen::Vector2d Robot2Dof::CalcBias(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+Eigen::Matrix2d Robot2Dof::Inertia(const Trig& trig) const {
   const auto& p = params_;
-  const double q1 = x[0], q2 = x[1], dq1 = x[2], dq2 = x[3];
-  const double h = p.m2 * p.l1 * p.l2 * std::sin(q2);
-  const double c12 = std::cos(q1 + q2);
+  const double m2l2l2 = p.m2 * p.l2 * p.l2;
+  const double m2l1l2c2 = p.m2 * p.l1 * p.l2 * trig.c2;
+  Eigen::Matrix2d d;
+  d(0, 0) = (p.m1 + p.m2) * p.l1 * p.l1 + m2l2l2 + 2.0 * m2l1l2c2;
+  d(0, 1) = m2l2l2 + m2l1l2c2;
+  d(1, 0) = d(0, 1);
+  d(1, 1) = m2l2l2;
+  return d;
+}
+
+Eigen::Vector2d Robot2Dof::Bias(const Eigen::Ref<const Eigen::VectorXd>& x, const Trig& trig) const {
+  const auto& p = params_;
+  const double dq1 = x[2], dq2 = x[3];
+  const double h = p.m2 * p.l1 * p.l2 * trig.s2;
   Eigen::Vector2d bias;
   if (p.model_variant == ModelVariant::kCorrected) {
     bias[0] = -h * (2.0 * dq1 * dq2 + dq2 * dq2) +
-              ((p.m1 + p.m2) * p.l1 * std::cos(q1) + p.m2 * p.l2 * c12) * p.g;
-    bias[1] = h * dq1 * dq1 + p.m2 * p.l2 * c12 * p.g;
+              ((p.m1 + p.m2) * p.l1 * trig.c1 + p.m2 * p.l2 * trig.c12) * p.g;
+    bias[1] = h * dq1 * dq1 + p.m2 * p.l2 * trig.c12 * p.g;
   } else {
     bias[0] = -h * dq1 * dq1 - 2.0 * h * dq1 * dq2 +
-              ((p.m1 + p.m2) * p.l1 * std::cos(q2) + p.m2 * p.l2 * c12) * p.g;
-    bias[1] = h * dq2 * dq2 + p.m2 * p.l2 * c12 * p.g;
+              ((p.m1 + p.m2) * p.l1 * trig.c2 + p.m2 * p.l2 * trig.c12) * p.g;
+    bias[1] = h * dq2 * dq2 + p.m2 * p.l2 * trig.c12 * p.g;
   }
   return bias;
+}
+
+void Robot2Dof::CalcInertia(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Matrix2d* d) const {
+  *d = Inertia(CalcTrig(x));
+}
+
+Eigen::Vector2d Robot2Dof::CalcBias(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  return Bias(x, CalcTrig(x));
 }
 
 void Robot2Dof::DoCalcDerivatives(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                                   const Eigen::Ref<const Eigen::VectorXd>& u,
                                   Eigen::Ref<Eigen::VectorXd> xdot) const {
-  Eigen::Matrix2d d;
-  CalcInertia(x, &d);
-  // q'' = D^-1 (tau - C q' - G) + d(t); D is 2x2 SPD, solved in closed form.
-  const Eigen::Vector2d rhs = u - CalcBias(x);
+  const Trig trig = CalcTrig(x);
+  const Eigen::Matrix2d d = Inertia(trig);
+  // q'' = D^-1 (tau - C q' - G) + d(t); D is 2x2 SPD, solved in closed form (fixed-size Eigen
+  // only: the right-hand side allocates nothing).
+  const Eigen::Vector2d rhs = Eigen::Vector2d(u[0], u[1]) - Bias(x, trig);
   const double det = d(0, 0) * d(1, 1) - d(0, 1) * d(1, 0);
   const double disturbance = Disturbance(t);
   xdot[0] = x[2];
@@ -96,10 +109,11 @@ bool Robot2Dof::DoCalcInput(double /*t*/, const Eigen::Ref<const Eigen::VectorXd
                             const Eigen::Ref<const Eigen::VectorXd>& nu,
                             Eigen::Ref<Eigen::VectorXd> u) const {
   // Computed torque: tau = D nu + C q' + G, so that q'' = nu under this model.
-  Eigen::Matrix2d d;
-  CalcInertia(x, &d);
-  u = d * nu + CalcBias(x);
-  return u.allFinite();
+  const Trig trig = CalcTrig(x);
+  const Eigen::Vector2d tau = Inertia(trig) * Eigen::Vector2d(nu[0], nu[1]) + Bias(x, trig);
+  u[0] = tau[0];
+  u[1] = tau[1];
+  return tau.allFinite();
 }
 
 std::vector<ParamSpec> Robot2Dof::ParamSpecs() {

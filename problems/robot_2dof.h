@@ -53,6 +53,13 @@ class Robot2Dof final : public Plant {
   static Params FromValues(const ParamValues& params, const ParamValues& truth);
 
  private:
+  struct Trig {
+    double c1, c2, s2, c12;  // cos q1, cos q2, sin q2, cos(q1 + q2)
+  };
+  static Trig CalcTrig(const Eigen::Ref<const Eigen::VectorXd>& x);
+  Eigen::Matrix2d Inertia(const Trig& trig) const;
+  Eigen::Vector2d Bias(const Eigen::Ref<const Eigen::VectorXd>& x, const Trig& trig) const;
+
   void DoCalcDerivatives(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                          const Eigen::Ref<const Eigen::VectorXd>& u,
                          Eigen::Ref<Eigen::VectorXd> xdot) const override;

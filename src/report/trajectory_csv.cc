@@ -1,6 +1,6 @@
 #include "src/report/trajectory_csv.h"
 
-#include <cstdio>
+#include <charconv>
 
 #include "src/objective/metrics.h"
 
@@ -62,19 +62,21 @@ std::string TrajectoryCsv(const Trajectory& t, const Plant& plant, const Control
   const auto columns = TrajectoryColumns(plant, controller);
   for (std::size_t i = 0; i < columns.size(); ++i) out += (i ? "," : "") + columns[i];
   out += '\n';
+  // std::to_chars is several times faster than printf-style formatting; 10 significant digits.
   char buffer[32];
-  auto append = [&](double v) {
-    std::snprintf(buffer, sizeof(buffer), ",%.10g", v);
-    out += buffer;
+  auto append = [&](double v, bool first) {
+    if (!first) out += ',';
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), v, std::chars_format::general, 10);
+    out.append(buffer, result.ptr);
   };
+  out.reserve(out.size() + static_cast<std::size_t>(t.num_samples()) * columns.size() * 14);
   for (Eigen::Index k = 0; k < t.num_samples(); ++k) {
-    std::snprintf(buffer, sizeof(buffer), "%.10g", t.time[k]);
-    out += buffer;
-    for (Eigen::Index c = 0; c < t.states.cols(); ++c) append(t.states(k, c));
-    for (Eigen::Index c = 0; c < t.reference.cols(); ++c) append(t.reference(k, c));
-    for (Eigen::Index c = 0; c < t.errors.cols(); ++c) append(t.errors(k, c));
-    for (Eigen::Index c = 0; c < t.inputs.cols(); ++c) append(t.inputs(k, c));
-    for (Eigen::Index c = 0; c < t.sliding.cols(); ++c) append(t.sliding(k, c));
+    append(t.time[k], true);
+    for (Eigen::Index c = 0; c < t.states.cols(); ++c) append(t.states(k, c), false);
+    for (Eigen::Index c = 0; c < t.reference.cols(); ++c) append(t.reference(k, c), false);
+    for (Eigen::Index c = 0; c < t.errors.cols(); ++c) append(t.errors(k, c), false);
+    for (Eigen::Index c = 0; c < t.inputs.cols(); ++c) append(t.inputs(k, c), false);
+    for (Eigen::Index c = 0; c < t.sliding.cols(); ++c) append(t.sliding(k, c), false);
     out += '\n';
   }
   return out;

@@ -265,6 +265,9 @@ bool Run::Setup() {
   context_.reset(raw_context);
   y_.reset(N_VNew_Serial(n, context_.get()));
   abs_tol_.reset(N_VNew_Serial(n, context_.get()));
+  // Fused vector kernels (off by default for serial vectors): CVODE's vectors are cloned from y,
+  // and the interpolation at each output point is one linear combination of the Nordsieck array.
+  if (y_) N_VEnableFusedOps_Serial(y_.get(), SUNTRUE);
   const bool bdf = options_.method == IntegrationMethod::kBdf;
   mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context_.get()));
   if (!y_ || !abs_tol_ || !mem_) {
@@ -333,8 +336,14 @@ SimulationResult Run::Execute() {
     const double t_out = static_cast<double>(next_row) * dt;
     const bool reaches_event = t_out >= segment_end - time_eps_;
     const double target = reaches_event ? segment_end : t_out;
-    double t_returned = 0;
-    const int flag = CVode(mem_.get(), target, y_.get(), &t_returned, CV_NORMAL);
+    double t_returned = target;
+    // Output points inside the step CVODE has already taken are interpolated directly, which
+    // skips CVode's per-call bookkeeping (the robot has ~10 outputs per step).
+    double t_internal = 0;
+    CVodeGetCurrentTime(mem_.get(), &t_internal);
+    const int flag = !reaches_event && t_out <= t_internal
+                         ? CVodeGetDky(mem_.get(), t_out, 0, y_.get())
+                         : CVode(mem_.get(), target, y_.get(), &t_returned, CV_NORMAL);
     if (flag < 0) {
       FailFromFlag(flag, t_returned);
       break;

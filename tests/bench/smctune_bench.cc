@@ -41,8 +41,8 @@ void Simulation(benchmark::State& state, const std::string& plant, const std::st
   // Reference: the same settings with 100x tighter tolerances.
   const RunConfig tight = Load(plant, controller, scenario, [&] {
     auto s = settings;
-    s.push_back("simulation.rel_tol=" + std::to_string(run.simulation.rel_tol / 100));
-    s.push_back("simulation.abs_tol=" + std::to_string(run.simulation.abs_tol / 100));
+    s.push_back("simulation.rel_tol=" + FormatNumber(run.simulation.rel_tol / 100));
+    s.push_back("simulation.abs_tol=" + FormatNumber(run.simulation.abs_tol / 100));
     return s;
   }());
   const auto reference = Rmses(tight, Run(tight));
