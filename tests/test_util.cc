@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "src/cli/cli.h"
+#include "src/cli/commands.h"
 #include "src/core/config_error.h"
 #include "src/objective/metrics.h"
 
@@ -31,15 +32,10 @@ CliResult RunCliCaptured(const std::vector<std::string>& args) {
 
 RunConfig PaperRun(const std::string& plant, const std::string& controller,
                    const std::string& scenario, std::vector<std::string> overrides) {
-  overrides.insert(overrides.begin(), {"plant.name=" + plant, "controller.name=" + controller,
-                                       "scenario.name=" + scenario});
-  return LoadRunConfig("", overrides);
+  return LoadNamedRun(plant, controller, scenario, std::move(overrides));
 }
 
-SimulationResult SimulateRun(const RunConfig& run) {
-  return Simulate(*run.plants.truth, *run.plants.nominal, *run.controller, run.gains, run.scenario,
-                  run.simulation);
-}
+SimulationResult SimulateRun(const RunConfig& run) { return smctune::SimulateRun(run); }
 
 double ErrorRmse(const RunConfig& run, const SimulationResult& result, const std::string& signal,
                  double start_s, double end_s) {

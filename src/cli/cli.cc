@@ -498,6 +498,13 @@ RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>&
   return loader.Load();
 }
 
+RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,
+                       const std::string& scenario, std::vector<std::string> overrides) {
+  overrides.insert(overrides.begin(), {"plant.name=" + plant, "controller.name=" + controller,
+                                       "scenario.name=" + scenario});
+  return LoadRunConfig("", overrides);
+}
+
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   try {
     if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {

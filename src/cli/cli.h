@@ -23,4 +23,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
 // line per violated rule, each naming the source, the key, the value and the rule.
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides);
 
+// LoadRunConfig without a file: plant, controller and scenario by name (published presets and
+// defaults for everything else), plus overrides.
+RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,
+                       const std::string& scenario, std::vector<std::string> overrides = {});
+
 }  // namespace smctune

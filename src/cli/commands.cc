@@ -1,6 +1,5 @@
 #include "src/cli/commands.h"
 
-#include <cstdio>
 #include <ostream>
 
 #include "src/cli/cli.h"
@@ -12,16 +11,7 @@
 namespace smctune {
 namespace {
 
-std::string Sig(double v, int digits = 4) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.*g", digits, v);
-  return buffer;
-}
-
-SimulationResult SimulateRun(const RunConfig& run) {
-  return Simulate(*run.plants.truth, *run.plants.nominal, *run.controller, run.gains, run.scenario,
-                  run.simulation);
-}
+std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits); }
 
 // Index of an error signal ("e_x_p") in TrackingMetrics::error_rmse.
 int ErrorIndex(const Plant& plant, const std::string& signal) {
@@ -36,6 +26,11 @@ int ErrorIndex(const Plant& plant, const std::string& signal) {
 }
 
 }  // namespace
+
+SimulationResult SimulateRun(const RunConfig& run) {
+  return Simulate(*run.plants.truth, *run.plants.nominal, *run.controller, run.gains, run.scenario,
+                  run.simulation);
+}
 
 int RunSimulateCommand(const RunConfig& run, const std::string& dir, bool quiet,
                        std::ostream& out, std::ostream& err) {
@@ -87,9 +82,8 @@ int RunValidateCommand(const std::vector<std::string>& plants, const std::string
   bool all_ok = true;
   for (const auto& plant_name : plants) {
     for (const auto& c : PaperValidationCases(plant_name)) {
-      const RunConfig run = LoadRunConfig(
-          "", {"plant.name=" + c.plant, "controller.name=" + c.controller,
-               "scenario.name=" + c.scenario, "scenario.horizon_s=" + FormatNumber(c.horizon_s)});
+      const RunConfig run = LoadNamedRun(c.plant, c.controller, c.scenario,
+                                         {"scenario.horizon_s=" + FormatNumber(c.horizon_s)});
       const SimulationResult result = SimulateRun(run);
       if (!result.ok()) {
         err << "smctune validate: " << c.plant << "/" << c.controller << "/" << c.scenario << ": "
@@ -112,10 +106,7 @@ int RunValidateCommand(const std::vector<std::string>& plants, const std::string
       }
     }
     for (const auto& s : AssumptionSweeps(plant_name)) {
-      std::vector<std::string> keys = {"plant.name=" + s.plant, "controller.name=" + s.controller,
-                                       "scenario.name=" + s.scenario};
-      keys.insert(keys.end(), s.overrides.begin(), s.overrides.end());
-      const RunConfig run = LoadRunConfig("", keys);
+      const RunConfig run = LoadNamedRun(s.plant, s.controller, s.scenario, s.overrides);
       const SimulationResult result = SimulateRun(run);
       const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, s.window);
       sweeps.push_back({s, m.error_rmse[static_cast<std::size_t>(ErrorIndex(*run.plants.truth, s.signal))],

@@ -6,8 +6,12 @@
 #include <vector>
 
 #include "src/cli/run_config.h"
+#include "src/sim/simulate.h"
 
 namespace smctune {
+
+// Simulates a loaded run (its plants, controller, gains, scenario and simulation options).
+SimulationResult SimulateRun(const RunConfig& run);
 
 // One closed-loop run: DIR/trajectory.csv, DIR/summary.json and a short printed summary.
 // Returns 0, or 1 when the simulation did not finish (the files are written all the same).

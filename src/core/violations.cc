@@ -23,6 +23,18 @@ std::string FormatNumber(double value) {
   return buffer;
 }
 
+std::string FormatSignificant(double value, int digits) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof(buffer), "%.*g", digits, value);
+  return buffer;
+}
+
+std::string FormatFixed(double value, int digits) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
 void Violations::Add(std::string_view key, double value, std::string_view rule) {
   Add(key, FormatNumber(value), rule);
 }

@@ -13,6 +13,9 @@ namespace smctune {
 
 // Formats a double the way it should be echoed back to a user: shortest round-trip form.
 std::string FormatNumber(double value);
+// printf "%.*g" and "%.*f" for tables.
+std::string FormatSignificant(double value, int digits);
+std::string FormatFixed(double value, int digits);
 
 class Violations {
  public:

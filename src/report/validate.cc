@@ -1,17 +1,11 @@
 #include "src/report/validate.h"
 
-#include <cstdio>
-
 #include "src/core/violations.h"
 
 namespace smctune {
 namespace {
 
-std::string Fixed(double v, int digits = 4) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
-  return buffer;
-}
+std::string Fixed(double v, int digits = 4) { return FormatFixed(v, digits); }
 
 std::string WindowText(const TimeWindow& w) {
   return FormatNumber(w.start_s) + "-" + FormatNumber(w.end_s) + " s";

@@ -13,23 +13,12 @@
 #include <cmath>
 
 #include "src/cli/cli.h"
+#include "src/cli/commands.h"
 #include "src/objective/metrics.h"
 #include "src/sim/simulate.h"
 
 namespace smctune {
 namespace {
-
-RunConfig Load(const std::string& plant, const std::string& controller, const std::string& scenario,
-               std::vector<std::string> extra) {
-  extra.insert(extra.begin(), {"plant.name=" + plant, "controller.name=" + controller,
-                               "scenario.name=" + scenario});
-  return LoadRunConfig("", extra);
-}
-
-SimulationResult Run(const RunConfig& r) {
-  return Simulate(*r.plants.truth, *r.plants.nominal, *r.controller, r.gains, r.scenario,
-                  r.simulation);
-}
 
 std::vector<double> Rmses(const RunConfig& r, const SimulationResult& s) {
   return ComputeMetrics(s.trajectory, *r.plants.truth, {0, r.scenario.horizon_s}).error_rmse;
@@ -37,18 +26,18 @@ std::vector<double> Rmses(const RunConfig& r, const SimulationResult& s) {
 
 void Simulation(benchmark::State& state, const std::string& plant, const std::string& controller,
                 const std::string& scenario, const std::vector<std::string>& settings) {
-  const RunConfig run = Load(plant, controller, scenario, settings);
+  const RunConfig run = LoadNamedRun(plant, controller, scenario, settings);
   // Reference: the same settings with 100x tighter tolerances.
-  const RunConfig tight = Load(plant, controller, scenario, [&] {
+  const RunConfig tight = LoadNamedRun(plant, controller, scenario, [&] {
     auto s = settings;
     s.push_back("simulation.rel_tol=" + FormatNumber(run.simulation.rel_tol / 100));
     s.push_back("simulation.abs_tol=" + FormatNumber(run.simulation.abs_tol / 100));
     return s;
   }());
-  const auto reference = Rmses(tight, Run(tight));
+  const auto reference = Rmses(tight, SimulateRun(tight));
   SimulationResult last;
   for (auto _ : state) {
-    last = Run(run);
+    last = SimulateRun(run);
     benchmark::DoNotOptimize(last.trajectory.errors.data());
   }
   const auto rmse = Rmses(run, last);
