@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -85,6 +86,10 @@ using TextMap = std::map<std::string, std::string>;
 
 // Reads `key = value` pairs of an INI file; duplicates are an error.
 TextMap ReadIniFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError("cannot read config file '" + path + "': it is a folder");
+  }
   std::ifstream in(path);
   if (!in) {
     throw ConfigError("cannot read config file '" + path + "': " + std::strerror(errno));

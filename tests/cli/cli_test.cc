@@ -159,6 +159,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),
     [](const auto& param_info) { return param_info.param.name; });
 
+TEST(Cli, AFolderIsNotAConfigFile) {
+  const std::string dir = test::FreshOutputDir("cli_folder_config");
+  fs::create_directories(dir);
+  const auto r = test::RunCliCaptured({"simulate", dir, "--out", dir + "/out"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("cannot read config file '" + dir + "': it is a folder"));
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
 TEST(Cli, UsageErrors) {
   EXPECT_EQ(test::RunCliCaptured({}).code, 2);
   const auto unknown = test::RunCliCaptured({"optimise"});
