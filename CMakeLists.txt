@@ -25,6 +25,12 @@ endif()
 find_package(Ceres CONFIG REQUIRED)
 find_package(Boost 1.71 CONFIG REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.2 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+if(TARGET NLopt::nlopt_cxx)
+  set(SMCTUNE_NLOPT_TARGET NLopt::nlopt_cxx)
+else()
+  set(SMCTUNE_NLOPT_TARGET NLopt::nlopt)
+endif()
 
 function(smctune_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -49,6 +55,9 @@ add_library(smctune_lib STATIC
   src/sim/simulation_options.cc
   src/sim/simulate.cc
   src/objective/metrics.cc
+  src/objective/robust_objective.cc
+  src/optim/global_search.cc
+  src/optim/local_refine.cc
   src/report/json_io.cc
   src/report/trajectory_csv.cc
   src/report/validate.cc
@@ -61,13 +70,14 @@ target_compile_features(smctune_lib PUBLIC cxx_std_17)
 target_link_libraries(smctune_lib
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          nlohmann_json::nlohmann_json)
+          ${SMCTUNE_NLOPT_TARGET} Ceres::ceres nlohmann_json::nlohmann_json Threads::Threads)
 smctune_set_warnings(smctune_lib)
 
 # --- The command-line application (Boost.Program_options lives only in src/cli) --------------
 add_library(smctune_cli STATIC
   src/cli/cli.cc
   src/cli/commands.cc
+  src/cli/tune.cc
 )
 target_link_libraries(smctune_cli PUBLIC smctune_lib PRIVATE Boost::program_options)
 smctune_set_warnings(smctune_cli)

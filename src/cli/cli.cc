@@ -26,7 +26,6 @@ namespace smctune {
 namespace po = boost::program_options;
 namespace {
 
-const char* const kSections[] = {"plant", "scenario", "controller", "simulation", "metrics"};
 
 std::string Trim(const std::string& s) {
   const auto begin = s.find_first_not_of(" \t\r\n");
@@ -133,11 +132,13 @@ std::string Lookup(const TextMap& values, const std::string& key, const std::str
   return it != values.end() ? it->second : fallback;
 }
 
-// Everything the loader reads, with the source of each given value for messages.
-class Loader {
+// Reads typed values of declared keys from the given texts (file, then --set), collecting every
+// violation with the source of the offending value.
+class KeyReader {
  public:
-  Loader(const std::string& path, const std::vector<std::string>& overrides)
-      : source_(path.empty() ? "--set" : path) {
+  KeyReader(const std::string& path, const std::vector<std::string>& overrides,
+            std::vector<std::string> sections)
+      : source_(path.empty() ? "--set" : path), sections_(std::move(sections)) {
     if (!path.empty()) given_ = ReadIniFile(path);
     for (const auto& [key, value] : ParseOverrides(overrides)) {
       given_[key] = value;
@@ -145,9 +146,7 @@ class Loader {
     }
   }
 
-  RunConfig Load();
-
- private:
+ protected:
   std::string Where(const std::string& key) const {
     return from_cli_.count(key) ? "--set" : source_;
   }
@@ -168,6 +167,18 @@ class Loader {
     }
     return value;
   }
+  // A whole number in [lower, upper].
+  long Whole(const std::string& key, long lower, long upper, long fallback) {
+    const double v = Number(key);
+    if (std::isnan(v)) return fallback;
+    if (!(v == std::floor(v) && v >= static_cast<double>(lower) && v <= static_cast<double>(upper))) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+                             " violates: a whole number in [" + std::to_string(lower) + ", " +
+                             std::to_string(upper) + "]");
+      return fallback;
+    }
+    return static_cast<long>(v);
+  }
   ParamValues Params(const std::string& section, const std::vector<ParamSpec>& specs) {
     ParamValues values;
     for (const auto& s : specs) {
@@ -184,24 +195,89 @@ class Loader {
       violations_.AddMessage(Where(key) + ": " + m);
     }
   }
+  const PlantEntry& ReadPlant() {
+    const std::string plant_name = Lookup(given_, "plant.name", "");
+    if (plant_name.empty()) {
+      throw ConfigError(source_ + ": plant.name is missing; valid choices are: " +
+                        JoinNames(PlantNames()));
+    }
+    try {
+      return FindPlant(plant_name, "plant.name");
+    } catch (const ConfigError& e) {
+      throw ConfigError(Where("plant.name") + ": " + e.what());
+    }
+  }
+  void DeclareSimulation(const PlantEntry& plant) {
+    const SimulationOptions defaults;
+    const auto recommended = [&](const std::string& key, const std::string& fallback) {
+      auto it = plant.recommended.find(key);
+      return it != plant.recommended.end() ? it->second : fallback;
+    };
+    table_.Add({"simulation.method", recommended("simulation.method", "bdf"), false,
+                IntegrationMethodNames()});
+    for (const auto& [key, value] :
+         std::vector<std::pair<std::string, double>>{
+             {"rel_tol", defaults.rel_tol},
+             {"abs_tol", defaults.abs_tol},
+             {"max_step_s", defaults.max_step_s},
+             {"max_num_steps", static_cast<double>(defaults.max_num_steps)},
+             {"control_period_s", defaults.control_period_s},
+             {"output_interval_s", defaults.output_interval_s},
+             {"divergence_bound", defaults.divergence_bound}}) {
+      table_.Add({"simulation." + key, recommended("simulation." + key, FormatNumber(value))});
+    }
+  }
+  SimulationOptions ReadSimulation() {
+    SimulationOptions o;
+    o.method = Text("simulation.method") == "adams" ? IntegrationMethod::kAdams
+                                                    : IntegrationMethod::kBdf;
+    o.rel_tol = Number("simulation.rel_tol");
+    o.abs_tol = Number("simulation.abs_tol");
+    o.max_step_s = Number("simulation.max_step_s");
+    o.max_num_steps = Whole("simulation.max_num_steps", 1, 1L << 50, o.max_num_steps);
+    o.control_period_s = Number("simulation.control_period_s");
+    o.output_interval_s = Number("simulation.output_interval_s");
+    o.divergence_bound = Number("simulation.divergence_bound");
+    return o;
+  }
+  void DeclareControllerOptions() {
+    const ControllerOptions defaults;
+    table_.Add({"controller.smoothing_width", FormatNumber(defaults.smoothing_width)});
+    table_.Add({"controller.singularity_guard", FormatNumber(defaults.singularity_guard)});
+    table_.Add({"controller.surface", std::string(ToString(defaults.surface)), false,
+                IntsmcSurfaceNames()});
+  }
+  ControllerOptions ReadControllerOptions() {
+    ControllerOptions o;
+    o.smoothing_width = Number("controller.smoothing_width");
+    o.singularity_guard = Number("controller.singularity_guard");
+    if (Text("controller.surface") == "nonsingular") o.surface = IntsmcSurface::kNonsingular;
+    AddSourced(FindViolations(o, "controller"));
+    return o;
+  }
+  std::vector<ConfigEntry> Effective() const {
+    std::vector<ConfigEntry> entries;
+    for (const auto& decl : table_.keys()) entries.push_back({decl.key, Text(decl.key), decl.numeric});
+    return entries;
+  }
 
   std::string source_;
+  std::vector<std::string> sections_;
   TextMap given_;
   std::set<std::string> from_cli_;
   KeyTable table_;
   Violations violations_;
 };
 
-void Loader::CheckKnownKeys() {
+void KeyReader::CheckKnownKeys() {
   for (const auto& [key, value] : given_) {
     if (table_.Find(key) != nullptr) continue;
     const std::string section = key.substr(0, key.find('.'));
     bool known_section = false;
-    for (const char* s : kSections) known_section = known_section || section == s;
+    for (const auto& s : sections_) known_section = known_section || section == s;
     if (key.find('.') == std::string::npos || !known_section) {
-      violations_.AddMessage(Where(key) + ": unknown key " + key +
-                             "; valid sections are: plant, scenario, controller, simulation, "
-                             "metrics");
+      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid sections are: " +
+                             JoinNames(sections_));
     } else {
       violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid keys in [" + section +
                              "] are: " + JoinNames(table_.KeysOfSection(section)));
@@ -219,24 +295,23 @@ void Loader::CheckKnownKeys() {
   }
 }
 
+// The config of `smctune simulate`.
+class Loader : public KeyReader {
+ public:
+  Loader(const std::string& path, const std::vector<std::string>& overrides)
+      : KeyReader(path, overrides, {"plant", "scenario", "controller", "simulation", "metrics"}) {}
+  RunConfig Load();
+};
+
 RunConfig Loader::Load() {
   RunConfig run;
   run.source = source_ == "--set" ? "" : source_;
   // Names first: they decide which keys exist.
-  const std::string plant_name = Lookup(given_, "plant.name", "");
-  if (plant_name.empty()) {
-    throw ConfigError(source_ + ": plant.name is missing; valid choices are: " +
-                      JoinNames(PlantNames()));
-  }
+  run.plant = &ReadPlant();
   const std::string controller_name = Lookup(given_, "controller.name", "");
   if (controller_name.empty()) {
     throw ConfigError(source_ + ": controller.name is missing; valid choices are: " +
                       JoinNames(ControllerNames()));
-  }
-  try {
-    run.plant = &FindPlant(plant_name, "plant.name");
-  } catch (const ConfigError& e) {
-    throw ConfigError(Where("plant.name") + ": " + e.what());
   }
   const PlantEntry& plant = *run.plant;
   const ControllerEntry* controller_entry = nullptr;
@@ -269,38 +344,13 @@ RunConfig Loader::Load() {
   }
   const ControllerOptions default_options;
   table_.Add({"controller.preset", presets.size() > 1 ? presets[1] : "none", false, presets});
-  table_.Add({"controller.smoothing_width", FormatNumber(default_options.smoothing_width)});
-  table_.Add({"controller.singularity_guard", FormatNumber(default_options.singularity_guard)});
-  table_.Add({"controller.surface", std::string(ToString(default_options.surface)), false,
-              IntsmcSurfaceNames()});
-  const SimulationOptions sim_defaults;
-  const auto recommended = [&](const std::string& key, const std::string& fallback) {
-    auto it = plant.recommended.find(key);
-    return it != plant.recommended.end() ? it->second : fallback;
-  };
-  table_.Add({"simulation.method", recommended("simulation.method", "bdf"), false,
-              IntegrationMethodNames()});
-  for (const auto& [key, value] :
-       std::vector<std::pair<std::string, double>>{
-           {"rel_tol", sim_defaults.rel_tol},
-           {"abs_tol", sim_defaults.abs_tol},
-           {"max_step_s", sim_defaults.max_step_s},
-           {"max_num_steps", static_cast<double>(sim_defaults.max_num_steps)},
-           {"control_period_s", sim_defaults.control_period_s},
-           {"output_interval_s", sim_defaults.output_interval_s},
-           {"divergence_bound", sim_defaults.divergence_bound}}) {
-    table_.Add({"simulation." + key, recommended("simulation." + key, FormatNumber(value))});
-  }
+  DeclareControllerOptions();
+  DeclareSimulation(plant);
   table_.Add({"metrics.window_start_s", "0"});
   table_.Add({"metrics.window_end_s", ""});  // default: the horizon, filled in below
 
   // The controller (its gains are keys too). Options first: they must be valid to build it.
-  run.controller_options.smoothing_width = Number("controller.smoothing_width");
-  run.controller_options.singularity_guard = Number("controller.singularity_guard");
-  if (Text("controller.surface") == "nonsingular") {
-    run.controller_options.surface = IntsmcSurface::kNonsingular;
-  }
-  AddSourced(FindViolations(run.controller_options, "controller"));
+  run.controller_options = ReadControllerOptions();
   // The tracked output's unit names K's unit; take it from a nominal instance.
   PlantPair probe;
   try {
@@ -353,22 +403,7 @@ RunConfig Loader::Load() {
   }
   AddSourced(run.controller->ValidateGains(run.gains, "controller"));
 
-  run.simulation.method = Text("simulation.method") == "adams" ? IntegrationMethod::kAdams
-                                                               : IntegrationMethod::kBdf;
-  run.simulation.rel_tol = Number("simulation.rel_tol");
-  run.simulation.abs_tol = Number("simulation.abs_tol");
-  run.simulation.max_step_s = Number("simulation.max_step_s");
-  const double max_steps = Number("simulation.max_num_steps");
-  if (!(max_steps >= 1 && max_steps == std::floor(max_steps) && max_steps < 1e15)) {
-    violations_.AddMessage(Where("simulation.max_num_steps") + ": simulation.max_num_steps = " +
-                           Text("simulation.max_num_steps") +
-                           " violates: a whole number >= 1");
-  } else {
-    run.simulation.max_num_steps = static_cast<long>(max_steps);
-  }
-  run.simulation.control_period_s = Number("simulation.control_period_s");
-  run.simulation.output_interval_s = Number("simulation.output_interval_s");
-  run.simulation.divergence_bound = Number("simulation.divergence_bound");
+  run.simulation = ReadSimulation();
   Violations sim = FindViolations(run.simulation, "simulation");
   if (sim.empty() && std::isfinite(run.scenario_values["horizon_s"]) &&
       run.simulation.output_interval_s > run.scenario_values["horizon_s"]) {
@@ -376,7 +411,7 @@ RunConfig Loader::Load() {
             "simulation.output_interval_s <= scenario.horizon_s = " +
                 FormatNumber(run.scenario_values["horizon_s"]));
   }
-  AddSourced(sim);  // an invalid max_num_steps text was reported above and left at its default
+  AddSourced(sim);  // an invalid max_num_steps text was reported by Whole and left at its default
 
   const double horizon = run.scenario_values["horizon_s"];
   run.window.start_s = Number("metrics.window_start_s");
@@ -394,10 +429,9 @@ RunConfig Loader::Load() {
   }
 
   // The effective configuration: every key with its final value.
-  for (const auto& decl : table_.keys()) {
-    std::string value = decl.key == "metrics.window_end_s" ? FormatNumber(run.window.end_s)
-                                                           : Text(decl.key);
-    run.effective.push_back({decl.key, value, decl.numeric});
+  run.effective = Effective();
+  for (auto& e : run.effective) {
+    if (e.key == "metrics.window_end_s") e.value = FormatNumber(run.window.end_s);
   }
   return run;
 }

@@ -87,4 +87,100 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
   return doc.dump(2) + "\n";
 }
 
+namespace {
+
+ordered_json EffortJson(const InputEffort& e) {
+  return {{"max_abs", Number(e.max_abs)},
+          {"rms", Number(e.rms)},
+          {"total_variation_per_s", Number(e.total_variation_per_s)},
+          {"saturated_fraction", Number(e.saturated_fraction)}};
+}
+
+ordered_json Vector(const std::vector<double>& v) {
+  ordered_json a = ordered_json::array();
+  for (double x : v) a.push_back(Number(x));
+  return a;
+}
+
+}  // namespace
+
+std::string TuneReportJson(const TuneReport& r) {
+  ordered_json doc;
+  doc["plant"] = r.plant;
+  doc["status"] = r.interrupted ? "interrupted" : "complete";
+  doc["seed"] = r.seed;
+  ordered_json scenarios = ordered_json::array();
+  for (std::size_t s = 0; s < r.scenario_labels.size(); ++s) {
+    ordered_json truth = ordered_json::object();
+    for (const auto& [k, v] : r.scenario_truth[s]) truth[k] = v;
+    scenarios.push_back({{"label", r.scenario_labels[s]},
+                         {"scenario", r.scenario_names[s]},
+                         {"truth", truth},
+                         {"window_s", {r.scenario_windows[s].first, r.scenario_windows[s].second}},
+                         {"normalisation", Vector(r.normalisation[s])},
+                         {"nominal", static_cast<int>(s) == r.nominal_member}});
+  }
+  doc["scenarios"] = scenarios;
+  doc["outputs"] = {{"names", r.output_names}, {"units", r.output_units}};
+  doc["inputs"] = {{"names", r.input_names}, {"units", r.input_units}};
+  doc["effort_limits"] = {{"max_abs", Vector(r.limits.max_abs)},
+                          {"rms", Vector(r.limits.rms)},
+                          {"total_variation_per_s", Vector(r.limits.total_variation_per_s)},
+                          {"saturated_fraction", Vector(r.limits.saturated_fraction)}};
+  ordered_json sets = ordered_json::array();
+  ordered_json timing = ordered_json::object();
+  for (const auto& g : r.gain_sets) {
+    ordered_json set;
+    set["name"] = g.name;
+    set["controller"] = g.controller;
+    ordered_json gains = ordered_json::object();
+    for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+      gains[g.gain_names[i]] = g.gains[static_cast<Eigen::Index>(i)];
+    }
+    set["gains"] = gains;
+    set["gain_units"] = g.gain_units;
+    const auto& e = g.evaluation;
+    set["ok"] = e.ok;
+    set["robust_objective"] = Number(e.cost);
+    set["aggregate"] = Number(e.aggregate);
+    set["penalty"] = Number(e.penalty);
+    set["scenario_score"] = Vector(e.scenario_score);
+    ordered_json rmse = ordered_json::array();
+    for (const auto& per_channel : e.rmse) rmse.push_back(Vector(per_channel));
+    set["scenario_rmse"] = rmse;
+    ordered_json effort = ordered_json::array();
+    for (const auto& u : e.nominal_effort) effort.push_back(EffortJson(u));
+    set["nominal_effort"] = effort;
+    set["failures"] = e.failures;
+    if (g.tuned) {
+      set["evaluations"] = g.evaluations;
+      set["global"] = {{"algorithm_status", g.global.status},
+                       {"evaluations", g.global.evaluations},
+                       {"cost", Number(g.global.cost)},
+                       {"best_cost_trace", Vector(g.global.trace.best_cost)}};
+      if (g.local_run) {
+        set["local"] = {{"start_cost", Number(g.local.start_cost)},
+                        {"final_cost", Number(g.local.final_cost)},
+                        {"accepted", g.local.accepted},
+                        {"relative_improvement",
+                         Number((g.local.start_cost - g.local.final_cost) / g.local.start_cost)},
+                        {"iterations", g.local.iterations},
+                        {"evaluations", g.local.evaluations},
+                        {"message", g.local.message}};
+      }
+      timing[g.name + "_wall_time_s"] = g.wall_time_s;
+    }
+    sets.push_back(set);
+  }
+  doc["gain_sets"] = sets;
+  doc["effective_config"] = ConfigJson(r.effective_config);
+  doc["versions"] = {{"smctune", SmctuneVersion()},
+                     {"sundials", SundialsVersion()},
+                     {"nlopt", NloptVersion()},
+                     {"ceres", CeresVersion()}};
+  timing["total_wall_time_s"] = r.wall_time_s;
+  doc["timing"] = timing;
+  return doc.dump(2) + "\n";
+}
+
 }  // namespace smctune

@@ -153,7 +153,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"set_unknown_key", kRobot, {"--set", "simulation.tolerance=1"},
                  {"--set: unknown key simulation.tolerance", "simulation.rel_tol"}},
         BadInput{"set_bad_value", kRobot, {"--set", "simulation.max_num_steps=2.5"},
-                 {"--set: simulation.max_num_steps = 2.5 violates: a whole number >= 1"}},
+                 {"--set: simulation.max_num_steps = 2.5 violates: a whole number in [1, "}},
         BadInput{"zero_output_interval", std::string(kRobot) + "[simulation]\noutput_interval_s = 0\n",
                  {}, {"simulation.output_interval_s = 0 violates"}},
         BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),

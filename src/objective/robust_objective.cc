@@ -1,0 +1,260 @@
+#include "src/objective/robust_objective.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <thread>
+
+#include "src/core/config_error.h"
+#include "src/sim/simulate.h"
+
+namespace smctune {
+
+std::string_view ToString(Aggregation a) {
+  switch (a) {
+    case Aggregation::kWorst: return "worst";
+    case Aggregation::kMean: return "mean";
+    case Aggregation::kCvar: return "cvar";
+  }
+  return "worst";
+}
+
+std::vector<std::string> AggregationNames() { return {"worst", "mean", "cvar"}; }
+
+void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
+  const int workers = std::max(1, std::min(threads, n));
+  if (workers == 1) {
+    for (int i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) {
+    pool.emplace_back([&, w] {
+      for (int i = w; i < n; i += workers) fn(i);
+    });
+  }
+  for (auto& t : pool) t.join();
+}
+
+struct RobustObjective::ScenarioRun {
+  bool ok = false;
+  double fraction_reached = 0;  // t_fail / T
+  std::string message;
+  Eigen::MatrixXd errors;       // samples x channels, e_y inside the window
+  std::vector<double> rmse;     // per channel
+  std::vector<InputEffort> effort;
+};
+
+RobustObjective::RobustObjective(const Controller& controller,
+                                 const std::vector<TuningScenario>& scenarios,
+                                 std::vector<SearchDimension> space, EffortLimits limits,
+                                 SimulationOptions simulation, RobustObjectiveOptions options)
+    : controller_(controller),
+      scenarios_(scenarios),
+      space_(std::move(space)),
+      limits_(std::move(limits)),
+      simulation_(simulation),
+      options_(options) {
+  SMCTUNE_CHECK(!scenarios_.empty() && static_cast<int>(space_.size()) == controller.num_gains());
+  for (const auto& s : scenarios_) {
+    const double dt = simulation_.output_interval_s;
+    long count = 0;
+    const long last = static_cast<long>(std::floor(s.scenario.horizon_s / dt + 1e-9));
+    for (long k = 0; k <= last; ++k) {
+      const double t = static_cast<double>(k) * dt;
+      if (t >= s.window.start_s - 1e-9 && t <= s.window.end_s + 1e-9) ++count;
+    }
+    samples_.push_back(count);
+    num_residuals_ += static_cast<int>(count) * s.plants.truth->num_channels();
+  }
+  num_residuals_ += 4 * scenarios_.front().plants.truth->num_inputs();
+  frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
+}
+
+Eigen::VectorXd RobustObjective::lower_bounds() const {
+  Eigen::VectorXd v(num_parameters());
+  for (int i = 0; i < num_parameters(); ++i) {
+    const auto& d = space_[static_cast<std::size_t>(i)];
+    v[i] = d.log_scale ? std::log(d.lower) : d.lower;
+  }
+  return v;
+}
+
+Eigen::VectorXd RobustObjective::upper_bounds() const {
+  Eigen::VectorXd v(num_parameters());
+  for (int i = 0; i < num_parameters(); ++i) {
+    const auto& d = space_[static_cast<std::size_t>(i)];
+    v[i] = d.log_scale ? std::log(d.upper) : d.upper;
+  }
+  return v;
+}
+
+Gains RobustObjective::Decode(const Eigen::VectorXd& x) const {
+  Gains g(num_parameters());
+  for (int i = 0; i < num_parameters(); ++i) {
+    const auto& d = space_[static_cast<std::size_t>(i)];
+    // Clamp in gain units: exp(log(upper)) may exceed upper by an ulp.
+    g[i] = std::clamp(d.log_scale ? std::exp(x[i]) : x[i], d.lower, d.upper);
+  }
+  return g;
+}
+
+Eigen::VectorXd RobustObjective::Encode(const Gains& gains) const {
+  Eigen::VectorXd x(num_parameters());
+  for (int i = 0; i < num_parameters(); ++i) {
+    const auto& d = space_[static_cast<std::size_t>(i)];
+    const double g = std::clamp(gains[i], d.lower, d.upper);
+    x[i] = d.log_scale ? std::log(g) : g;
+  }
+  return x;
+}
+
+std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& gains) const {
+  std::vector<ScenarioRun> runs(scenarios_.size());
+  ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int i) {
+    const TuningScenario& s = scenarios_[static_cast<std::size_t>(i)];
+    const Plant& truth = *s.plants.truth;
+    const SimulationResult result =
+        Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_);
+    ScenarioRun& run = runs[static_cast<std::size_t>(i)];
+    run.ok = result.ok();
+    run.message = result.message;
+    run.fraction_reached = result.t_reached / s.scenario.horizon_s;
+    if (!run.ok) return;
+    const int n = truth.chain_order(), channels = truth.num_channels();
+    const auto& traj = result.trajectory;
+    run.errors.resize(samples_[static_cast<std::size_t>(i)], channels);
+    long row = 0;
+    for (Eigen::Index k = 0; k < traj.num_samples(); ++k) {
+      const double t = traj.time[k];
+      if (t < s.window.start_s - 1e-9 || t > s.window.end_s + 1e-9) continue;
+      for (int c = 0; c < channels; ++c) run.errors(row, c) = traj.errors(k, c * n);
+      ++row;
+    }
+    SMCTUNE_CHECK(row == run.errors.rows());
+    for (int c = 0; c < channels; ++c) {
+      run.rmse.push_back(std::sqrt(run.errors.col(c).squaredNorm() / static_cast<double>(row)));
+    }
+    if (s.nominal) run.effort = ComputeMetrics(traj, truth, s.window).effort;
+  });
+  return runs;
+}
+
+std::vector<double> RobustObjective::AggregateWeights(const std::vector<double>& scores) const {
+  const std::size_t count = scores.size();
+  std::vector<double> w(count, 0.0);
+  if (options_.aggregation == Aggregation::kMean) {
+    std::fill(w.begin(), w.end(), 1.0 / static_cast<double>(count));
+    return w;
+  }
+  // Indices by decreasing score; ties broken by index, so the weights are deterministic.
+  std::vector<std::size_t> order(count);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return scores[a] > scores[b]; });
+  const std::size_t tail =
+      options_.aggregation == Aggregation::kWorst
+          ? 1
+          : std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(
+                                         (1.0 - options_.cvar_level) * static_cast<double>(count) - 1e-12)));
+  for (std::size_t i = 0; i < tail; ++i) w[order[i]] = 1.0 / static_cast<double>(tail);
+  return w;
+}
+
+std::vector<double> RobustObjective::PenaltyResiduals(const std::vector<InputEffort>& effort) const {
+  // p = weight * max(0, value - limit) / scale; no limit (NaN) gives 0.
+  auto hinge = [&](double value, double limit, double scale) {
+    return std::isfinite(limit) ? options_.constraint_weight * std::max(0.0, value - limit) / scale
+                                : 0.0;
+  };
+  std::vector<double> p;
+  for (std::size_t j = 0; j < effort.size(); ++j) {
+    const auto& u = effort[j];
+    p.push_back(hinge(u.max_abs, limits_.max_abs[j], limits_.max_abs[j]));
+    p.push_back(hinge(u.rms, limits_.rms[j], limits_.rms[j]));
+    p.push_back(hinge(u.total_variation_per_s, limits_.total_variation_per_s[j],
+                      limits_.total_variation_per_s[j]));
+    p.push_back(hinge(u.saturated_fraction, limits_.saturated_fraction[j], 0.01));
+  }
+  return p;
+}
+
+GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) const {
+  GainEvaluation e;
+  double worst_failure = -1;
+  for (std::size_t s = 0; s < runs.size(); ++s) {
+    if (!runs[s].ok) {
+      e.failures.push_back(scenarios_[s].label + ": " + runs[s].message);
+      worst_failure = std::max(worst_failure, 1.0 - runs[s].fraction_reached);
+    }
+  }
+  if (!e.failures.empty()) {
+    e.ok = false;
+    e.cost = options_.failure_penalty * (1.0 + worst_failure);
+    return e;
+  }
+  std::vector<double> squared;
+  for (std::size_t s = 0; s < runs.size(); ++s) {
+    double mean_sq = 0;
+    const auto& norm = scenarios_[s].normalisation;
+    for (std::size_t c = 0; c < runs[s].rmse.size(); ++c) {
+      mean_sq += std::pow(runs[s].rmse[c] / norm[c], 2);
+    }
+    mean_sq /= static_cast<double>(runs[s].rmse.size());
+    squared.push_back(mean_sq);
+    e.scenario_score.push_back(std::sqrt(mean_sq));
+    e.rmse.push_back(runs[s].rmse);
+    if (scenarios_[s].nominal) e.nominal_effort = runs[s].effort;
+  }
+  e.weights = AggregateWeights(squared);
+  for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];
+  e.penalty_residuals = PenaltyResiduals(e.nominal_effort);
+  for (double p : e.penalty_residuals) e.penalty += 0.5 * p * p;
+  e.ok = true;
+  e.cost = 0.5 * e.aggregate + e.penalty;
+  return e;
+}
+
+GainEvaluation RobustObjective::Evaluate(const Gains& gains) const {
+  return Summarise(RunAll(gains));
+}
+
+double RobustObjective::Cost(const Eigen::VectorXd& x) {
+  const double cost = Evaluate(Decode(x)).cost;
+  ++evaluations_;
+  best_cost_ = std::min(best_cost_, cost);
+  if (progress_) progress_(evaluations_, best_cost_);
+  return cost;
+}
+
+void RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
+  const GainEvaluation e = Evaluate(Decode(x));
+  if (e.ok) frozen_weights_ = e.weights;
+}
+
+bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
+  const auto runs = RunAll(Decode(x));
+  ++evaluations_;
+  const GainEvaluation e = Summarise(runs);
+  if (progress_) progress_(evaluations_, std::min(best_cost_, e.cost));
+  if (!e.ok) return false;
+  r->resize(num_residuals_);
+  Eigen::Index at = 0;
+  for (std::size_t s = 0; s < runs.size(); ++s) {
+    const auto& errors = runs[s].errors;
+    const double scale =
+        std::sqrt(frozen_weights_[s] / static_cast<double>(errors.rows() * errors.cols()));
+    for (Eigen::Index c = 0; c < errors.cols(); ++c) {
+      r->segment(at, errors.rows()) =
+          errors.col(c) * (scale / scenarios_[s].normalisation[static_cast<std::size_t>(c)]);
+      at += errors.rows();
+    }
+  }
+  for (double p : e.penalty_residuals) (*r)[at++] = p;
+  SMCTUNE_CHECK(at == num_residuals_);
+  return true;
+}
+
+bool RobustObjective::StopRequested() const { return stop_ != nullptr && stop_->load(); }
+
+}  // namespace smctune

@@ -1,0 +1,142 @@
+#pragma once
+// The tuning objective: gains -> closed-loop simulations over a scenario set -> one robust cost.
+//
+// Per scenario s (all channels c of the tracked output y = x1), on the scenario's window:
+//   J_s^2 = mean_c (RMSE_{s,c} / norm_{s,c})^2
+// with norm_{s,c} the published INTSMC gains' RMSE of that scenario and channel (so J_s = 1 means
+// "as good as the paper's gains here", and scenarios of very different size weigh alike), or 1
+// when normalisation is off.
+// Aggregate A over scenarios: worst = max_s J_s^2, mean = mean_s J_s^2, cvar(level) = mean of the
+// ceil((1 - level) S) largest J_s^2.
+// Effort constraints, on the nominal scenario and per input j, as smooth (quadratic hinge)
+// penalties p = weight * max(0, value - limit) / scale: max |u|, RMS u, total variation per
+// second, saturated fraction.
+//   cost = 0.5 * A + 0.5 * sum p^2 = 0.5 * ||r||^2
+// Residuals r: for each scenario, each channel and each grid sample k of the window,
+//   r = sqrt(w_s) e_{s,c}(t_k) / (norm_{s,c} sqrt(N_s C)),  so each block contributes w_s J_s^2,
+// with weights w reproducing the aggregate at the point (worst: 1 on the worst scenario; cvar:
+// 1/k on the k worst; mean: 1/S), followed by the penalty residuals. For the local stage the
+// weights are frozen at its start point (it refines the active scenarios), and its result is
+// accepted only if the true cost improves.
+// A failed simulation gives cost = failure_penalty * (1 + max_s (1 - t_fail,s / T_s)): finite,
+// and larger the earlier it failed.
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "problems/plant_table.h"
+#include "src/model/controller.h"
+#include "src/objective/metrics.h"
+#include "src/optim/least_squares_objective.h"
+#include "src/sim/simulation_options.h"
+
+namespace smctune {
+
+enum class Aggregation { kWorst, kMean, kCvar };
+std::string_view ToString(Aggregation a);
+std::vector<std::string> AggregationNames();
+
+// One member of the scenario set: a named scenario of the plant with one realisation of the
+// true plant's deviations.
+struct TuningScenario {
+  std::string label;          // e.g. "tracking, delta = 0 kg"
+  ParamValues truth;          // the deviations of this member
+  PlantPair plants;           // nominal (controller's model) and truth
+  Scenario scenario;
+  TimeWindow window;
+  bool nominal = false;       // the effort constraints are measured on this member
+  std::vector<double> normalisation;  // per channel, > 0
+};
+
+// One gain of the search: its range and whether the optimiser sees log(g).
+struct SearchDimension {
+  std::string name;
+  double lower = 0, upper = 0;  // in gain units
+  bool log_scale = false;
+};
+
+// Effort limits per input (NaN: no limit).
+struct EffortLimits {
+  std::vector<double> max_abs, rms, total_variation_per_s, saturated_fraction;
+};
+
+struct RobustObjectiveOptions {
+  Aggregation aggregation = Aggregation::kWorst;
+  double cvar_level = 0.8;         // (0, 1)
+  double constraint_weight = 10;   // penalty residual per unit of relative violation
+  double failure_penalty = 1e4;    // cost of a run that fails at t = 0 is 2x this
+  int threads = 1;                 // scenarios simulated in parallel; results are independent of it
+};
+
+// The evaluation of one gain set, in full (for reports).
+struct GainEvaluation {
+  bool ok = false;
+  double cost = 0;                            // the robust cost
+  double aggregate = 0;                       // A
+  double penalty = 0;                         // 0.5 sum p^2
+  std::vector<double> penalty_residuals;      // p, 4 per input
+  std::vector<double> scenario_score;         // J_s (normalised RMSE)
+  std::vector<std::vector<double>> rmse;      // [s][c] RMSE of e_y (output unit)
+  std::vector<InputEffort> nominal_effort;    // per input, on the nominal member
+  std::vector<std::string> failures;          // "label: message"
+  std::vector<double> weights;                // w_s of the aggregate at this point
+};
+
+class RobustObjective final : public LeastSquaresObjective {
+ public:
+  RobustObjective(const Controller& controller, const std::vector<TuningScenario>& scenarios,
+                  std::vector<SearchDimension> space, EffortLimits limits,
+                  SimulationOptions simulation, RobustObjectiveOptions options);
+
+  int num_parameters() const override { return static_cast<int>(space_.size()); }
+  int num_residuals() const override { return num_residuals_; }
+  Eigen::VectorXd lower_bounds() const override;
+  Eigen::VectorXd upper_bounds() const override;
+  double Cost(const Eigen::VectorXd& x) override;
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override;
+  void FreezeWeights(const Eigen::VectorXd& x) override;
+  bool StopRequested() const override;
+
+  Gains Decode(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd Encode(const Gains& gains) const;
+  GainEvaluation Evaluate(const Gains& gains) const;
+
+  void set_simulation(const SimulationOptions& simulation) { simulation_ = simulation; }
+  const SimulationOptions& simulation() const { return simulation_; }
+  long evaluations() const { return evaluations_; }
+  void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
+  // Called after every Cost() with (evaluations, best cost so far): progress reporting.
+  void set_progress(std::function<void(long, double)> progress) { progress_ = std::move(progress); }
+
+ private:
+  // Simulates every scenario (in parallel); fills per-scenario errors and metrics.
+  struct ScenarioRun;
+  std::vector<ScenarioRun> RunAll(const Gains& gains) const;
+  GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
+  std::vector<double> AggregateWeights(const std::vector<double>& scores) const;
+  std::vector<double> PenaltyResiduals(const std::vector<InputEffort>& effort) const;
+
+  const Controller& controller_;
+  const std::vector<TuningScenario>& scenarios_;
+  std::vector<SearchDimension> space_;
+  EffortLimits limits_;
+  SimulationOptions simulation_;
+  RobustObjectiveOptions options_;
+  int num_residuals_ = 0;
+  std::vector<long> samples_;  // grid samples inside each scenario's window
+  std::vector<double> frozen_weights_;
+  long evaluations_ = 0;
+  double best_cost_ = HUGE_VAL;
+  const std::atomic<bool>* stop_ = nullptr;
+  std::function<void(long, double)> progress_;
+};
+
+// Runs fn(i) for i in [0, n) on `threads` threads (static interleaved partition).
+void ParallelFor(int n, int threads, const std::function<void(int)>& fn);
+
+}  // namespace smctune

@@ -1,0 +1,153 @@
+// NLopt driver (the only unit that includes NLopt).
+
+#include "src/optim/global_search.h"
+
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <map>
+#include <stdexcept>
+
+#include "src/core/config_error.h"
+#include "src/core/param_spec.h"
+
+namespace smctune {
+namespace {
+
+const std::map<std::string, nlopt::algorithm>& Algorithms() {
+  static const std::map<std::string, nlopt::algorithm> table = {
+      {"GN_CRS2_LM", nlopt::GN_CRS2_LM},   {"GN_DIRECT", nlopt::GN_DIRECT},
+      {"GN_DIRECT_L", nlopt::GN_DIRECT_L}, {"GN_DIRECT_L_RAND", nlopt::GN_DIRECT_L_RAND},
+      {"GN_ESCH", nlopt::GN_ESCH},         {"GN_ISRES", nlopt::GN_ISRES},
+  };
+  return table;
+}
+
+struct CallbackData {
+  LeastSquaresObjective* objective;
+  long evaluations = 0;
+  long max_evaluations = 0;
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_x;
+  SearchTrace* trace;
+  std::exception_ptr error;
+  bool interrupted = false;
+};
+
+// NLopt replaces an exception's message by "nlopt failure": keep our own and rethrow it later.
+double Trampoline(unsigned n, const double* x, double* gradient, void* data_ptr) {
+  auto* data = static_cast<CallbackData*>(data_ptr);
+  (void)gradient;  // derivative-free algorithms only
+  if (data->objective->StopRequested()) {
+    data->interrupted = true;
+    throw nlopt::forced_stop();
+  }
+  try {
+    const Eigen::VectorXd point = Eigen::Map<const Eigen::VectorXd>(x, n);
+    const double cost = data->objective->Cost(point);
+    ++data->evaluations;
+    if (cost < data->best) {
+      data->best = cost;
+      data->best_x = point;
+    }
+    data->trace->best_cost.push_back(data->best);
+    return std::isfinite(cost) ? cost : std::numeric_limits<double>::max();
+  } catch (...) {
+    data->error = std::current_exception();
+    throw nlopt::forced_stop();
+  }
+}
+
+std::string ResultName(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "success";
+    case nlopt::STOPVAL_REACHED: return "stopval_reached";
+    case nlopt::FTOL_REACHED: return "ftol_reached";
+    case nlopt::XTOL_REACHED: return "xtol_reached";
+    case nlopt::MAXEVAL_REACHED: return "maxeval_reached";
+    case nlopt::MAXTIME_REACHED: return "maxtime_reached";
+    default: return "nlopt_result_" + std::to_string(static_cast<int>(r));
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> GlobalAlgorithmNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, algorithm] : Algorithms()) names.push_back(name);
+  return names;
+}
+
+Violations FindViolations(const GlobalSearchOptions& o, const std::string& section) {
+  Violations v;
+  if (Algorithms().count(o.algorithm) == 0) {
+    v.Add(section + ".algorithm", o.algorithm,
+          "valid choices are: " + JoinNames(GlobalAlgorithmNames()));
+  }
+  if (o.max_evaluations < 1) {
+    v.Add(section + ".max_evaluations", static_cast<double>(o.max_evaluations),
+          section + ".max_evaluations >= 1");
+  }
+  v.RequirePositive(section + ".max_time_s", o.max_time_s);
+  v.RequireNonNegative(section + ".xtol_rel", o.xtol_rel);
+  if (o.population < 0) {
+    v.Add(section + ".population", static_cast<double>(o.population), section + ".population >= 0");
+  }
+  return v;
+}
+
+GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
+                                   const GlobalSearchOptions& options) {
+  SMCTUNE_CHECK(FindViolations(options, "global").empty());
+  const int n = objective.num_parameters();
+  const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
+  SMCTUNE_CHECK(start.size() == n && (lower.array() < upper.array()).all());
+
+  GlobalSearchResult result;
+  CallbackData data{&objective};
+  data.max_evaluations = options.max_evaluations;
+  data.trace = &result.trace;
+
+  nlopt::opt opt(Algorithms().at(options.algorithm), static_cast<unsigned>(n));
+  opt.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + n));
+  opt.set_upper_bounds(std::vector<double>(upper.data(), upper.data() + n));
+  opt.set_min_objective(Trampoline, &data);
+  opt.set_maxeval(static_cast<int>(options.max_evaluations));
+  opt.set_maxtime(options.max_time_s);
+  opt.set_xtol_rel(options.xtol_rel);
+  if (options.population > 0) opt.set_population(static_cast<unsigned>(options.population));
+  std::vector<double> x(start.data(), start.data() + n);
+  for (int i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
+  double f = 0;
+  nlopt::srand(options.seed);  // process-global RNG: one seeded search at a time
+  try {
+    result.status = ResultName(opt.optimize(x, f));
+  } catch (const nlopt::forced_stop&) {
+    result.status = data.interrupted ? "interrupted" : "forced_stop";
+  } catch (const nlopt::roundoff_limited&) {
+    result.status = "roundoff_limited";
+  } catch (const std::exception& e) {
+    if (!data.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
+  }
+  if (data.error) std::rethrow_exception(data.error);
+  result.interrupted = data.interrupted;
+  result.evaluations = data.evaluations;
+  if (data.best_x.size() == n) {
+    result.x = data.best_x;
+    result.cost = data.best;
+  } else {  // interrupted before the first evaluation
+    result.x = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
+    result.cost = std::numeric_limits<double>::infinity();
+  }
+  return result;
+}
+
+std::string NloptVersion() {
+  return "NLopt " + std::to_string(nlopt::version_major()) + "." +
+         std::to_string(nlopt::version_minor()) + "." + std::to_string(nlopt::version_bugfix());
+}
+
+}  // namespace smctune

@@ -1,0 +1,39 @@
+#pragma once
+// What the optimisers see of a tuning problem: a bounded least-squares objective. No ODE here;
+// tests/optim runs both stages on Rosenbrock and a bounded quadratic.
+//
+// One cost convention for both stages: cost = 0.5 * ||r||^2 with r = Residuals(x). The global
+// stage minimises Cost(x), which for a robust aggregate (worst case, CVaR) weights the residual
+// blocks of the current point; the local stage first freezes those weights at its start point
+// (FreezeWeights), so that it refines a fixed sum of squares, and its result is accepted only if
+// Cost(x) improves.
+
+#include <Eigen/Core>
+#include <string>
+
+namespace smctune {
+
+class LeastSquaresObjective {
+ public:
+  virtual ~LeastSquaresObjective() = default;
+  virtual int num_parameters() const = 0;
+  virtual int num_residuals() const = 0;
+  virtual Eigen::VectorXd lower_bounds() const = 0;  // finite
+  virtual Eigen::VectorXd upper_bounds() const = 0;  // finite, > lower
+
+  // The objective of record: finite for every x in the bounds (a failed evaluation returns a
+  // finite penalty), never NaN.
+  virtual double Cost(const Eigen::VectorXd& x) = 0;
+
+  // Residuals of the (frozen) weighted sum of squares; false if the evaluation failed.
+  virtual bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) = 0;
+
+  // Fixes the aggregate's weights at x for a local refinement; the default is a plain sum of
+  // squares with nothing to freeze.
+  virtual void FreezeWeights(const Eigen::VectorXd& /*x*/) {}
+
+  // Polled by the optimisers between evaluations: true ends the search cleanly (Ctrl-C).
+  virtual bool StopRequested() const { return false; }
+};
+
+}  // namespace smctune

@@ -1,0 +1,136 @@
+// Ceres driver (the only unit that includes Ceres).
+//
+// The Jacobian is taken by central differences inside our own CostFunction rather than by
+// ceres::NumericDiffCostFunction, because Ceres' differences ignore parameter bounds (upstream
+// issues #657, #203) and a simulation outside its admissible gain range is meaningless: at a
+// bound the difference becomes one-sided.
+
+#include "src/optim/local_refine.h"
+
+#include <ceres/ceres.h>
+#include <ceres/version.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "src/core/config_error.h"
+
+namespace smctune {
+namespace {
+
+class BoundedDifferenceCost final : public ceres::CostFunction {
+ public:
+  BoundedDifferenceCost(LeastSquaresObjective* objective, double relative_step, long* evaluations)
+      : objective_(objective),
+        relative_step_(relative_step),
+        lower_(objective->lower_bounds()),
+        upper_(objective->upper_bounds()),
+        evaluations_(evaluations) {
+    mutable_parameter_block_sizes()->push_back(objective->num_parameters());
+    set_num_residuals(objective->num_residuals());
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const int n = objective_->num_parameters(), m = objective_->num_residuals();
+    const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(parameters[0], n);
+    Eigen::VectorXd r(m);
+    ++*evaluations_;
+    if (!objective_->Residuals(x, &r)) return false;  // Ceres rejects the step
+    Eigen::Map<Eigen::VectorXd>(residuals, m) = r;
+    if (jacobians == nullptr || jacobians[0] == nullptr) return true;
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(
+        jacobians[0], m, n);
+    Eigen::VectorXd r_plus(m), r_minus(m);
+    for (int j = 0; j < n; ++j) {
+      const double h = relative_step_ * std::max(std::abs(x[j]), 1.0);
+      Eigen::VectorXd xp = x, xm = x;
+      xp[j] = std::min(x[j] + h, upper_[j]);
+      xm[j] = std::max(x[j] - h, lower_[j]);
+      *evaluations_ += 2;
+      if (!objective_->Residuals(xp, &r_plus) || !objective_->Residuals(xm, &r_minus)) return false;
+      jac.col(j) = (r_plus - r_minus) / (xp[j] - xm[j]);
+    }
+    return true;
+  }
+
+ private:
+  LeastSquaresObjective* objective_;
+  double relative_step_;
+  Eigen::VectorXd lower_, upper_;
+  long* evaluations_;
+};
+
+class StopCallback final : public ceres::IterationCallback {
+ public:
+  explicit StopCallback(const LeastSquaresObjective& objective) : objective_(objective) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return objective_.StopRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const LeastSquaresObjective& objective_;
+};
+
+}  // namespace
+
+Violations FindViolations(const LocalRefineOptions& o, const std::string& section) {
+  Violations v;
+  if (o.max_iterations < 1) {
+    v.Add(section + ".max_iterations", o.max_iterations, section + ".max_iterations >= 1");
+  }
+  v.RequirePositive(section + ".function_tolerance", o.function_tolerance);
+  v.RequireInRange(section + ".relative_step", o.relative_step, 0.0, 0.1, true, false);
+  return v;
+}
+
+LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
+                                 const LocalRefineOptions& options) {
+  SMCTUNE_CHECK(FindViolations(options, "local").empty());
+  const int n = objective.num_parameters();
+  const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
+  LocalRefineResult result;
+  result.x = start;
+  result.start_cost = objective.Cost(start);
+  result.final_cost = result.start_cost;
+  objective.FreezeWeights(start);
+
+  std::vector<double> x(start.data(), start.data() + n);
+  ceres::Problem problem;
+  problem.AddResidualBlock(new BoundedDifferenceCost(&objective, options.relative_step,
+                                                     &result.evaluations),
+                           nullptr, x.data());
+  for (int i = 0; i < n; ++i) {
+    problem.SetParameterLowerBound(x.data(), i, lower[i]);
+    problem.SetParameterUpperBound(x.data(), i, upper[i]);
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = options.max_iterations;
+  solver.function_tolerance = options.function_tolerance;
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+  solver.num_threads = 1;  // the objective parallelises its scenarios itself
+  StopCallback stop(objective);
+  solver.callbacks.push_back(&stop);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.message = summary.message;
+  if (summary.IsSolutionUsable()) {
+    const Eigen::VectorXd candidate = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
+    const double cost = objective.Cost(candidate);
+    ++result.evaluations;
+    // Accept only if the true robust objective improves (the frozen weights are a surrogate).
+    if (cost < result.start_cost) {
+      result.x = candidate;
+      result.final_cost = cost;
+      result.accepted = true;
+    }
+  }
+  return result;
+}
+
+std::string CeresVersion() { return std::string("Ceres ") + CERES_VERSION_STRING; }
+
+}  // namespace smctune

@@ -1,0 +1,39 @@
+#pragma once
+// Local stage: Ceres' trust-region least squares on LeastSquaresObjective::Residuals, with
+// central differences whose steps are clamped to the bounds (one-sided at a bound).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "src/core/violations.h"
+#include "src/optim/least_squares_objective.h"
+
+namespace smctune {
+
+struct LocalRefineOptions {
+  int max_iterations = 15;          // Ceres iterations, >= 1
+  double function_tolerance = 1e-6;  // Ceres' relative cost decrease to stop
+  // Finite-difference step relative to max(|x_i|, 1). Must exceed the noise of the objective:
+  // with the simulation tightened to rel_tol 1e-8 (stage default) 1e-3 keeps it well above.
+  double relative_step = 1e-3;
+};
+
+Violations FindViolations(const LocalRefineOptions& options, const std::string& section);
+
+struct LocalRefineResult {
+  Eigen::VectorXd x;
+  double start_cost = 0;   // Cost() at the start point (true robust objective)
+  double final_cost = 0;   // Cost() at x
+  bool accepted = false;   // Cost improved, so x is the refined point; else x = start
+  int iterations = 0;
+  long evaluations = 0;    // residual evaluations, Jacobian columns included
+  std::string message;     // Ceres' termination message
+};
+
+LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
+                                 const LocalRefineOptions& options);
+
+std::string CeresVersion();
+
+}  // namespace smctune
