@@ -5,7 +5,8 @@ include(GoogleTest)
 # from SMCTUNE_SOURCE_DIR, and write only below the build tree.
 function(smctune_add_test name source)
   add_executable(${name} ${source} test_util.cc)
-  target_link_libraries(${name} PRIVATE smctune_cli GTest::gtest_main GTest::gmock)
+  target_link_libraries(${name} PRIVATE smctune_cli GTest::gtest_main GTest::gmock
+                        nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -33,3 +34,8 @@ smctune_add_test(metrics_test objective/metrics_test.cc)
 smctune_add_test(trajectory_csv_test report/trajectory_csv_test.cc)
 smctune_add_test(validate_test report/validate_test.cc)
 smctune_add_test(cli_test cli/cli_test.cc)
+smctune_add_test(global_search_test optim/global_search_test.cc)
+smctune_add_test(local_refine_test optim/local_refine_test.cc)
+smctune_add_test(robust_objective_test objective/robust_objective_test.cc)
+smctune_add_test(tune_test cli/tune_test.cc)
+smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc)

@@ -8,7 +8,10 @@
 #include "src/cli/cli.h"
 
 #include <boost/program_options.hpp>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <thread>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -20,6 +23,7 @@
 #include <sstream>
 
 #include "src/cli/commands.h"
+#include "src/cli/tune.h"
 #include "src/core/config_error.h"
 
 namespace smctune {
@@ -436,6 +440,229 @@ RunConfig Loader::Load() {
   return run;
 }
 
+// The config of `smctune tune`.
+class TuneLoader : public KeyReader {
+ public:
+  TuneLoader(const std::string& path, const std::vector<std::string>& overrides)
+      : KeyReader(path, overrides,
+                  {"plant", "scenario", "uncertainty", "tune", "constraints", "controller",
+                   "global", "local", "bounds", "simulation"}) {}
+  TuneConfig Load();
+
+ private:
+  std::vector<std::string> Words(const std::string& key) const {
+    std::istringstream in(Text(key));
+    std::vector<std::string> words;
+    for (std::string w; in >> w;) words.push_back(w);
+    return words;
+  }
+  // "lo hi" (or one number for a fixed value).
+  std::pair<double, double> Range(const std::string& key, bool allow_single) {
+    const auto words = Words(key);
+    double lo = 0, hi = 0;
+    const bool ok = (words.size() == 2 && ParseNumber(words[0], &lo) && ParseNumber(words[1], &hi)) ||
+                    (allow_single && words.size() == 1 && ParseNumber(words[0], &lo) && (hi = lo, true));
+    if (!ok) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " +
+                             (allow_single ? "one number, or two (lower upper)"
+                                           : "two numbers (lower upper)"));
+      return {std::nan(""), std::nan("")};
+    }
+    if (!(lo <= hi)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+                             " violates: lower <= upper");
+    }
+    return {lo, hi};
+  }
+  LimitSetting Limit(const std::string& key) {
+    const std::string text = Text(key);
+    if (text == "published") return {LimitSetting::Kind::kPublished, 0};
+    if (text == "none") return {LimitSetting::Kind::kNone, 0};
+    double v = 0;
+    if (!ParseNumber(text, &v) || !(v >= 0)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+                             " violates: published, none, or a number >= 0 (the input's unit)");
+    }
+    return {LimitSetting::Kind::kValue, v};
+  }
+};
+
+TuneConfig TuneLoader::Load() {
+  TuneConfig c;
+  c.source = source_;
+  c.plant = &ReadPlant();
+  const PlantEntry& plant = *c.plant;
+  std::vector<std::string> scenario_names;
+  for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
+
+  table_.Add({"plant.name", plant.name, false, PlantNames()});
+  table_.AddParams("plant", plant.params);
+  table_.Add({"scenario.names", JoinNames(scenario_names), false});
+  for (const auto& spec : plant.truth) {
+    const bool uncertain = !std::isnan(spec.uncertainty_lower) &&
+                           spec.uncertainty_lower < spec.uncertainty_upper;
+    table_.Add({"uncertainty." + spec.name,
+                uncertain ? FormatNumber(spec.uncertainty_lower) + " " +
+                                FormatNumber(spec.uncertainty_upper)
+                          : FormatNumber(spec.default_value),
+                false});
+  }
+  table_.Add({"tune.controllers", "intsmc ntsmc", false});
+  table_.Add({"tune.sampling", "corners", false, {"corners", "grid", "random"}});
+  table_.Add({"tune.grid_points", "3"});
+  table_.Add({"tune.random_samples", "8"});
+  table_.Add({"tune.seed", "1"});
+  table_.Add({"tune.aggregation", "worst", false, AggregationNames()});
+  table_.Add({"tune.cvar_level", "0.8"});
+  table_.Add({"tune.normalisation", "published", false, {"published", "none"}});
+  table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
+  table_.Add({"tune.failure_penalty", "10000"});
+  table_.Add({"tune.constraint_weight", "10"});
+  for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
+    table_.Add({std::string("constraints.") + key, "published", false});
+  }
+  DeclareControllerOptions();
+  const GlobalSearchOptions global;
+  table_.Add({"global.algorithm", global.algorithm, false, GlobalAlgorithmNames()});
+  table_.Add({"global.max_evaluations", std::to_string(global.max_evaluations)});
+  table_.Add({"global.max_time_s", FormatNumber(global.max_time_s)});
+  table_.Add({"global.xtol_rel", FormatNumber(global.xtol_rel)});
+  table_.Add({"global.population", std::to_string(global.population)});
+  const LocalRefineOptions local;
+  table_.Add({"local.enabled", "true", false, {"true", "false"}});
+  table_.Add({"local.max_iterations", std::to_string(local.max_iterations)});
+  table_.Add({"local.function_tolerance", FormatNumber(local.function_tolerance)});
+  table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
+  table_.Add({"local.rel_tol", FormatNumber(c.local_rel_tol)});
+  table_.Add({"local.abs_tol", FormatNumber(c.local_abs_tol)});
+  // Search ranges of every controller that can drive this plant's chain order.
+  PlantPair probe = MakePlantPair(plant, DefaultValues(plant.params), NominalValues(plant.truth));
+  const int order = probe.nominal->chain_order();
+  const std::string y_unit = probe.nominal->shape().outputs.front().unit;
+  std::map<std::string, std::unique_ptr<Controller>> laws;
+  for (const auto& entry : ControllerTable()) {
+    try {
+      laws[std::string(entry.name)] = entry.make(order, ControllerOptions{}, y_unit);
+    } catch (const ConfigError&) {
+      continue;  // this law does not support the plant's order
+    }
+    for (const auto& g : laws[std::string(entry.name)]->gain_specs()) {
+      table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
+                  FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
+    }
+  }
+  DeclareSimulation(plant);
+  CheckKnownKeys();
+
+  c.plant_params = Params("plant", plant.params);
+  AddSourced(ValidateValues(plant.params, c.plant_params, "plant"));
+  c.scenario_names = Words("scenario.names");
+  if (c.scenario_names.empty()) {
+    violations_.AddMessage(Where("scenario.names") + ": scenario.names is empty; valid choices are: " +
+                           JoinNames(scenario_names));
+  }
+  for (const auto& n : c.scenario_names) {
+    if (std::find(scenario_names.begin(), scenario_names.end(), n) == scenario_names.end()) {
+      violations_.AddMessage(Where("scenario.names") + ": scenario.names = " + Text("scenario.names") +
+                             " violates: " + n + " is not a scenario of " + plant.name +
+                             "; valid choices are: " + JoinNames(scenario_names));
+    }
+  }
+  for (const auto& spec : plant.truth) {
+    const std::string key = "uncertainty." + spec.name;
+    const auto range = Range(key, true);
+    c.uncertainty[spec.name] = range;
+    if (std::isnan(range.first)) continue;
+    for (double v : {range.first, range.second}) {
+      Violations one;
+      one.RequireInRange(key, v, spec.lower, spec.upper, spec.lower_open, spec.upper_open);
+      AddSourced(one);
+    }
+  }
+  c.controllers = Words("tune.controllers");
+  if (c.controllers.empty()) {
+    violations_.AddMessage(Where("tune.controllers") + ": tune.controllers is empty; valid choices are: " +
+                           JoinNames(ControllerNames()));
+  }
+  for (const auto& n : c.controllers) {
+    if (laws.count(n) == 0) {
+      std::vector<std::string> valid;
+      for (const auto& [name, law] : laws) valid.push_back(name);
+      violations_.AddMessage(Where("tune.controllers") + ": tune.controllers = " +
+                             Text("tune.controllers") + " violates: valid choices are: " +
+                             JoinNames(valid));
+    }
+  }
+  const std::string sampling = Text("tune.sampling");
+  c.sampling = sampling == "grid" ? Sampling::kGrid
+               : sampling == "random" ? Sampling::kRandom : Sampling::kCorners;
+  c.grid_points = static_cast<int>(Whole("tune.grid_points", 2, 100, 3));
+  c.random_samples = static_cast<int>(Whole("tune.random_samples", 1, 100000, 8));
+  c.seed = static_cast<unsigned>(Whole("tune.seed", 0, 4294967295L, 1));
+  c.global.seed = c.seed;
+  const std::string aggregation = Text("tune.aggregation");
+  c.objective.aggregation = aggregation == "mean" ? Aggregation::kMean
+                            : aggregation == "cvar" ? Aggregation::kCvar : Aggregation::kWorst;
+  c.objective.cvar_level = Number("tune.cvar_level");
+  {
+    Violations v;
+    v.RequireInRange("tune.cvar_level", c.objective.cvar_level, 0.0, 1.0, true, true);
+    v.RequirePositive("tune.failure_penalty", c.objective.failure_penalty = Number("tune.failure_penalty"));
+    v.RequirePositive("tune.constraint_weight",
+                      c.objective.constraint_weight = Number("tune.constraint_weight"));
+    AddSourced(v);
+  }
+  c.normalise = Text("tune.normalisation") == "published";
+  c.objective.threads = static_cast<int>(Whole("tune.threads", 1, 1024, 1));
+  c.max_abs_u = Limit("constraints.max_abs_u");
+  c.rms_u = Limit("constraints.rms_u");
+  c.total_variation_per_s = Limit("constraints.total_variation_per_s");
+  c.saturated_fraction = Limit("constraints.saturated_fraction");
+  c.controller_options = ReadControllerOptions();
+  c.global.algorithm = Text("global.algorithm");
+  c.global.max_evaluations = Whole("global.max_evaluations", 1, 100000000, global.max_evaluations);
+  c.global.max_time_s = Number("global.max_time_s");
+  c.global.xtol_rel = Number("global.xtol_rel");
+  c.global.population = Whole("global.population", 0, 100000, 0);
+  {
+    Violations v = FindViolations(c.global, "global");
+    Violations kept;  // the algorithm name was checked with the key table
+    for (const auto& m : v.messages()) {
+      if (m.rfind("global.algorithm", 0) != 0) kept.AddMessage(m);
+    }
+    AddSourced(kept);
+  }
+  c.local_enabled = Text("local.enabled") == "true";
+  c.local.max_iterations = static_cast<int>(Whole("local.max_iterations", 1, 10000, 15));
+  c.local.function_tolerance = Number("local.function_tolerance");
+  c.local.relative_step = Number("local.relative_step");
+  c.local_rel_tol = Number("local.rel_tol");
+  c.local_abs_tol = Number("local.abs_tol");
+  AddSourced(FindViolations(c.local, "local"));
+  {
+    Violations v;
+    v.RequireInRange("local.rel_tol", c.local_rel_tol, 0.0, 1.0, true, true);
+    v.RequirePositive("local.abs_tol", c.local_abs_tol);
+    AddSourced(v);
+  }
+  for (const auto& [name, law] : laws) {
+    for (const auto& g : law->gain_specs()) {
+      const std::string key = "bounds." + name + "." + g.name;
+      c.bounds[name][g.name] = Range(key, false);
+    }
+  }
+  c.simulation = ReadSimulation();
+  AddSourced(FindViolations(c.simulation, "simulation"));
+  violations_.ThrowIfAny();
+  c.effective = Effective();
+  try {
+    ValidateTuneConfig(c);
+  } catch (const ConfigError& e) {
+    throw ConfigError(source_ + ": " + e.what());
+  }
+  return c;
+}
+
 // ---- Subcommands ------------------------------------------------------------------------
 
 const char* const kUsage =
@@ -444,6 +671,8 @@ const char* const kUsage =
     "commands:\n"
     "  simulate CONFIG [--set KEY=VALUE]... [--out DIR]   one closed-loop run\n"
     "  validate [--plant NAME] [--out DIR]                published gains vs the paper\n"
+    "  tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
+    "                                                     robust NLopt -> Ceres gain tuning\n"
     "  list                                               plants, scenarios, controllers\n"
     "  help, --help; --version\n"
     "\n"
@@ -530,7 +759,61 @@ int Validate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   return RunValidateCommand(plants, cl.vm["out"].as<std::string>(), out, err);
 }
 
+std::atomic<bool> g_stop_requested{false};
+extern "C" void OnSigint(int) { g_stop_requested = true; }
+
+int Tune(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  po::options_description options(
+      "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n\n"
+      "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
+      "DIR/gains.json. Without CONFIG: configs/robot_2dof.tune.ini and\n"
+      "configs/hydraulic_axis.tune.ini into results/<plant>/ (run from the repository root).\n"
+      "Ctrl-C stops cleanly: the best gains so far are written, marked interrupted (exit 130).\n\noptions");
+  options.add_options()("help,h", "show this help")(
+      "config", po::value<std::vector<std::string>>(), "tune config files")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "override a key of every config, e.g. --set global.max_evaluations=50")(
+      "out", po::value<std::string>(),
+      "output folder (one config) or parent of <plant>/ folders (several); default results/")(
+      "quiet,q", "no progress and no table");
+  po::positional_options_description positional;
+  positional.add("config", -1);
+  const CommandLine cl = ParseCommand("tune", args, options, positional);
+  if (cl.help) {
+    out << options << "\n";
+    return kExitOk;
+  }
+  std::vector<std::string> configs = cl.vm.count("config")
+                                         ? cl.vm["config"].as<std::vector<std::string>>()
+                                         : std::vector<std::string>{"configs/robot_2dof.tune.ini",
+                                                                    "configs/hydraulic_axis.tune.ini"};
+  const auto sets = cl.vm.count("set") ? cl.vm["set"].as<std::vector<std::string>>()
+                                       : std::vector<std::string>{};
+  // Load and validate every config before the first simulation.
+  std::vector<TuneConfig> loaded;
+  for (const auto& path : configs) loaded.push_back(TuneLoader(path, sets).Load());
+  const bool quiet = cl.vm.count("quiet") > 0;
+  g_stop_requested = false;
+  auto previous = std::signal(SIGINT, OnSigint);
+  int code = kExitOk;
+  for (const auto& config : loaded) {
+    std::string dir = "results/" + config.plant->name;
+    if (cl.vm.count("out")) {
+      dir = cl.vm["out"].as<std::string>();
+      if (loaded.size() > 1) dir += "/" + config.plant->name;
+    }
+    code = RunTuneCommand(config, dir, quiet, &g_stop_requested, out, err);
+    if (code != kExitOk) break;
+  }
+  std::signal(SIGINT, previous);
+  return code;
+}
+
 }  // namespace
+
+TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
+  return TuneLoader(path, overrides).Load();
+}
 
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides) {
   Loader loader(path, overrides);
@@ -557,9 +840,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     const std::vector<std::string> rest(args.begin() + 1, args.end());
     if (args[0] == "simulate") return Simulate(rest, out, err);
     if (args[0] == "validate") return Validate(rest, out, err);
+    if (args[0] == "tune") return Tune(rest, out, err);
     if (args[0] == "list") return RunListCommand(out);
     err << "smctune: unknown command '" << args[0]
-        << "'; valid commands are: simulate, validate, list, help\n";
+        << "'; valid commands are: simulate, validate, tune, list, help\n";
     return kExitUsage;
   } catch (const ConfigError& e) {
     err << e.what() << "\n";

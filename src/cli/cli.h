@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "src/cli/run_config.h"
+#include "src/cli/tune.h"
 
 namespace smctune {
 
@@ -22,6 +23,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
 // validates every value and builds plants, controller and scenario. Throws ConfigError with one
 // line per violated rule, each naming the source, the key, the value and the rule.
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides);
+
+// Loads and validates a tune config (sections plant, scenario, uncertainty, tune, constraints,
+// controller, global, local, bounds, simulation). Throws ConfigError.
+TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides);
 
 // LoadRunConfig without a file: plant, controller and scenario by name (published presets and
 // defaults for everything else), plus overrides.

@@ -9,6 +9,7 @@
 #include <ostream>
 #include <random>
 #include <set>
+#include <stdexcept>
 
 #include "src/controllers/controller_table.h"
 #include "src/core/atomic_file.h"
@@ -110,6 +111,8 @@ std::vector<TuningScenario> BuildScenarioSet(const TuneConfig& c) {
   return members;
 }
 
+}  // namespace
+
 std::vector<SearchDimension> SearchSpace(const Controller& controller, const TuneConfig& c) {
   std::vector<SearchDimension> space;
   const auto bounds = c.bounds.find(std::string(controller.name()));
@@ -137,12 +140,15 @@ Gains PresetGains(const PlantEntry& plant, const Controller& controller) {
   return g;
 }
 
-std::unique_ptr<Controller> MakeController(const TuneConfig& c, const std::string& name,
-                                           const TuningScenario& member) {
-  const Plant& p = *member.plants.nominal;
+std::unique_ptr<Controller> MakeTuningController(const TuneConfig& c, const std::string& name) {
+  const PlantPair probe =
+      MakePlantPair(*c.plant, c.plant_params, NominalValues(c.plant->truth));
+  const Plant& p = *probe.nominal;
   return FindController(name, "tune.controllers")
       .make(p.chain_order(), c.controller_options, p.shape().outputs.front().unit);
 }
+
+namespace {
 
 EffortLimits NoLimits(int inputs) {
   const std::vector<double> none(static_cast<std::size_t>(inputs), std::nan(""));
@@ -271,7 +277,7 @@ void ValidateTuneConfig(const TuneConfig& c) {
                  "effort limits");
   }
   for (const auto& name : c.controllers) {
-    const auto controller = MakeController(c, name, members.front());
+    const auto controller = MakeTuningController(c, name);
     for (const auto& d : SearchSpace(*controller, c)) {
       const auto& spec = *std::find_if(controller->gain_specs().begin(),
                                        controller->gain_specs().end(),
@@ -293,35 +299,43 @@ void ValidateTuneConfig(const TuneConfig& c) {
   v.ThrowIfAny();
 }
 
+ScenarioSet BuildNormalisedScenarioSet(const TuneConfig& c) {
+  ScenarioSet set;
+  set.members = BuildScenarioSet(c);
+  const int inputs = set.members.front().plants.truth->num_inputs();
+  const auto intsmc = MakeTuningController(c, "intsmc");
+  const Gains published_intsmc = PresetGains(*c.plant, *intsmc);
+  set.published_intsmc =
+      RobustObjective(*intsmc, set.members, SearchSpace(*intsmc, c), NoLimits(inputs),
+                      c.simulation, c.objective)
+          .Evaluate(published_intsmc);
+  if (!set.published_intsmc.ok) {
+    throw std::runtime_error("the published intsmc gains fail on the scenario set: " +
+                             set.published_intsmc.failures.front());
+  }
+  if (c.normalise) {
+    for (std::size_t s = 0; s < set.members.size(); ++s) {
+      set.members[s].normalisation = set.published_intsmc.rmse[s];
+    }
+  }
+  set.limits = Limits(c, set.published_intsmc, inputs);
+  return set;
+}
+
 int RunTuneCommand(const TuneConfig& c, const std::string& dir, bool quiet,
                    const std::atomic<bool>* stop, std::ostream& out, std::ostream& err) {
   const auto start = Clock::now();
-  std::vector<TuningScenario> members = BuildScenarioSet(c);
-  const int inputs = members.front().plants.truth->num_inputs();
   SimulationOptions tight = c.simulation;
   tight.rel_tol = c.local_rel_tol;
   tight.abs_tol = c.local_abs_tol;
 
-  // Normalisation and effort limits from the published INTSMC gains.
-  const auto intsmc = MakeController(c, "intsmc", members.front());
-  const Gains published_intsmc = PresetGains(*c.plant, *intsmc);
-  const GainEvaluation published =
-      RobustObjective(*intsmc, members, SearchSpace(*intsmc, c), NoLimits(inputs), c.simulation,
-                      c.objective)
-          .Evaluate(published_intsmc);
-  if (!published.ok) {
-    err << "smctune tune: the published intsmc gains fail on the scenario set: "
-        << published.failures.front() << "\n";
-    return 1;
-  }
-  if (c.normalise) {
-    for (std::size_t s = 0; s < members.size(); ++s) members[s].normalisation = published.rmse[s];
-  }
+  ScenarioSet set = BuildNormalisedScenarioSet(c);
+  std::vector<TuningScenario>& members = set.members;
   TuneReport report;
   report.plant = c.plant->name;
   report.seed = c.global.seed;
   report.effective_config = c.effective;
-  report.limits = Limits(c, published, inputs);
+  report.limits = set.limits;
   for (const auto& m : members) {
     report.scenario_labels.push_back(m.label);
     report.scenario_names.push_back(m.scenario.name);
@@ -342,7 +356,7 @@ int RunTuneCommand(const TuneConfig& c, const std::string& dir, bool quiet,
   Progress progress(err, quiet);
   std::vector<GainSetReport> tuned;
   for (const auto& name : c.controllers) {
-    const auto controller = MakeController(c, name, members.front());
+    const auto controller = MakeTuningController(c, name);
     RobustObjective objective(*controller, members, SearchSpace(*controller, c), report.limits,
                               c.simulation, c.objective);
     objective.set_stop_flag(stop);

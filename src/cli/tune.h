@@ -4,6 +4,7 @@
 #include <atomic>
 #include <iosfwd>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,21 @@ struct TuneConfig {
   SimulationOptions simulation;
   std::vector<ConfigEntry> effective;
 };
+
+// The scenario set of a config, normalised by the published INTSMC gains (per member and
+// channel, when tune.normalisation = published), and the effort limits. Throws
+// std::runtime_error if the published INTSMC gains fail on it.
+struct ScenarioSet {
+  std::vector<TuningScenario> members;
+  EffortLimits limits;
+  GainEvaluation published_intsmc;
+};
+ScenarioSet BuildNormalisedScenarioSet(const TuneConfig& config);
+std::unique_ptr<Controller> MakeTuningController(const TuneConfig& config, const std::string& name);
+// The search box of a controller: its declared search ranges, narrowed by [bounds].
+std::vector<SearchDimension> SearchSpace(const Controller& controller, const TuneConfig& config);
+// The "paper" preset of a controller (the plant must have one).
+Gains PresetGains(const PlantEntry& plant, const Controller& controller);
 
 // Validates what needs the built objects (bounds inside admissible ranges, presets). Throws
 // ConfigError.

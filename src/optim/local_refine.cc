@@ -111,6 +111,11 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   solver.logging_type = ceres::SILENT;
   solver.minimizer_progress_to_stdout = false;
   solver.num_threads = 1;  // the objective parallelises its scenarios itself
+  // With bounds, Ceres projects the trust-region step and runs an Armijo line search along it;
+  // its default cubic interpolation asks for the gradient, i.e. a full finite-difference
+  // Jacobian, at every trial step. Bisection needs only residual values.
+  solver.line_search_interpolation_type = ceres::BISECTION;
+  solver.max_num_line_search_step_size_iterations = 8;
   StopCallback stop(objective);
   solver.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;

@@ -1,7 +1,10 @@
-// smctune_bench: wall time of one closed-loop simulation with the published gains.
+// smctune_bench: wall time of one closed-loop simulation with the published gains, and of one
+// robust-objective evaluation (the tuner's unit of work) on 1 and 2 threads.
 //
 //   build/smctune_bench                                  all cases
 //   build/smctune_bench --benchmark_filter=Robot         one plant
+//   build/smctune_bench --tuning-study [PLANT]           evaluations-to-target of NLopt -> Ceres
+//                                                        vs NLopt alone vs seeded random search
 //
 // Counters per simulation: CVODE steps, RHS evaluations (incl. difference-quotient Jacobians),
 // restarts, and the largest relative RMSE change against a 100x tighter reference run (the
@@ -11,10 +14,14 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
 
 #include "src/cli/cli.h"
 #include "src/cli/commands.h"
 #include "src/objective/metrics.h"
+#include "src/cli/tune.h"
 #include "src/sim/simulate.h"
 
 namespace smctune {
@@ -81,11 +88,116 @@ void RegisterAll() {
       ->Unit(benchmark::kMillisecond);
 }
 
+TuneConfig LoadTune(const std::string& plant, std::vector<std::string> sets = {}) {
+  return LoadTuneConfig(std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini", sets);
+}
+
+// One robust-objective evaluation (all members of the scenario set) at the published INTSMC
+// gains; the time per iteration is 1 / (evaluations per second).
+void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int threads) {
+  const TuneConfig config = LoadTune(plant, {"tune.threads=" + std::to_string(threads)});
+  const ScenarioSet set = BuildNormalisedScenarioSet(config);
+  const auto controller = MakeTuningController(config, "intsmc");
+  const RobustObjective objective(*controller, set.members, SearchSpace(*controller, config),
+                                  set.limits, config.simulation, config.objective);
+  const Gains gains = PresetGains(*config.plant, *controller);
+  for (auto _ : state) benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
+  state.counters["members"] = static_cast<double>(set.members.size());
+  state.counters["evals_per_s"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void RegisterObjective() {
+  for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
+    for (int threads : {1, 2}) {
+      benchmark::RegisterBenchmark(
+          (std::string("RobustObjective/") + plant + "/threads:" + std::to_string(threads)).c_str(),
+          ObjectiveEvaluation, std::string(plant), threads)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
+  }
+}
+
+// Evaluations until the best cost comes within 1 % of `target` (-1: never).
+long EvaluationsToTarget(const std::vector<double>& best, double target) {
+  for (std::size_t i = 0; i < best.size(); ++i) {
+    if (best[i] <= 1.01 * target) return static_cast<long>(i + 1);
+  }
+  return -1;
+}
+
+// The study of issue 3: the same objective, the same evaluation budget, three searches.
+void TuningStudy(const std::string& plant) {
+  const TuneConfig config = LoadTune(plant);
+  const ScenarioSet set = BuildNormalisedScenarioSet(config);
+  std::printf("| plant | controller | method | evaluations | best robust cost | evaluations to "
+              "within 1 %% of the pipeline's final cost |\n|---|---|---|---|---|---|\n");
+  for (const auto& name : config.controllers) {
+    const auto controller = MakeTuningController(config, name);
+    auto make = [&] {
+      return std::make_unique<RobustObjective>(*controller, set.members,
+                                               SearchSpace(*controller, config), set.limits,
+                                               config.simulation, config.objective);
+    };
+    const Gains start = PresetGains(*config.plant, *controller);
+    // 1. NLopt -> Ceres (the pipeline of `smctune tune`), tracing the best cost.
+    std::vector<double> pipeline;
+    auto objective = make();
+    objective->set_progress([&](long, double best) { pipeline.push_back(best); });
+    const auto global = RunGlobalSearch(*objective, objective->Encode(start), config.global);
+    SimulationOptions tight = config.simulation;
+    tight.rel_tol = config.local_rel_tol;
+    tight.abs_tol = config.local_abs_tol;
+    objective->set_simulation(tight);
+    const auto local = RunLocalRefine(*objective, global.x, config.local);
+    objective->set_simulation(config.simulation);
+    const Eigen::VectorXd x = local.accepted ? local.x : global.x;
+    const double final_cost = objective->Evaluate(objective->Decode(x)).cost;
+    const long budget = static_cast<long>(pipeline.size());
+    // 2. NLopt alone with the whole budget.
+    GlobalSearchOptions longer = config.global;
+    longer.max_evaluations = budget;
+    auto nlopt_objective = make();
+    const auto nlopt = RunGlobalSearch(*nlopt_objective, nlopt_objective->Encode(start), longer);
+    // 3. Seeded uniform random search in the same box, same budget.
+    auto random_objective = make();
+    std::mt19937_64 rng(config.seed);
+    const Eigen::VectorXd lo = random_objective->lower_bounds(), hi = random_objective->upper_bounds();
+    std::vector<double> random_trace;
+    double random_best = random_objective->Cost(random_objective->Encode(start));
+    random_trace.push_back(random_best);
+    while (static_cast<long>(random_trace.size()) < budget) {
+      Eigen::VectorXd p(lo.size());
+      for (Eigen::Index i = 0; i < p.size(); ++i) {
+        p[i] = lo[i] + (hi[i] - lo[i]) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+      }
+      random_best = std::min(random_best, random_objective->Cost(p));
+      random_trace.push_back(random_best);
+    }
+    auto row = [&](const char* method, long evaluations, double best, long to_target) {
+      std::printf("| %s | %s | %s | %ld | %.6g | %s |\n", plant.c_str(), name.c_str(), method,
+                  evaluations, best, to_target < 0 ? "not reached" : std::to_string(to_target).c_str());
+    };
+    row("NLopt -> Ceres", budget, final_cost, EvaluationsToTarget(pipeline, final_cost));
+    row("NLopt alone", nlopt.evaluations, nlopt.cost, EvaluationsToTarget(nlopt.trace.best_cost, final_cost));
+    row("random search", budget, random_best, EvaluationsToTarget(random_trace, final_cost));
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 }  // namespace smctune
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::strcmp(argv[1], "--tuning-study") == 0) {
+    const std::vector<std::string> plants =
+        argc >= 3 ? std::vector<std::string>{argv[2]}
+                  : std::vector<std::string>{"robot_2dof", "hydraulic_axis"};
+    for (const auto& p : plants) smctune::TuningStudy(p);
+    return 0;
+  }
   smctune::RegisterAll();
+  smctune::RegisterObjective();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

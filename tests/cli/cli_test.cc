@@ -68,6 +68,10 @@ TEST(Cli, SetOverridesTheConfigFile) {
 TEST(Cli, EveryShippedConfigLoadsAndEqualsTheDefaults) {
   for (const auto& entry : fs::directory_iterator(std::string(SMCTUNE_SOURCE_DIR) + "/configs")) {
     if (entry.path().extension() != ".ini") continue;
+    if (entry.path().string().find(".tune.ini") != std::string::npos) {
+      EXPECT_NO_THROW(LoadTuneConfig(entry.path().string(), {})) << entry.path();
+      continue;
+    }
     const RunConfig run = LoadRunConfig(entry.path().string(), {});
     // The shipped configs spell out the defaults: the same run from the names alone.
     const RunConfig bare = test::PaperRun(run.plant->name, run.controller_name, run.scenario_name);

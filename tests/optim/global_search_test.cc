@@ -1,0 +1,77 @@
+#include "src/optim/global_search.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/optim/test_objectives.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(GlobalSearch, CrsFindsTheRosenbrockValley) {
+  test::Rosenbrock f;
+  GlobalSearchOptions o;
+  o.max_evaluations = 4000;
+  o.xtol_rel = 1e-8;
+  const auto r = RunGlobalSearch(f, Eigen::Vector2d(-1.2, 1), o);
+  // CRS2-LM on a 2-D box with 4000 evaluations: the population collapses into the curved valley;
+  // 1e-6 in cost is x within ~1e-3 of (1, 1).
+  EXPECT_LT(r.cost, 1e-6);
+  EXPECT_NEAR(r.x[0], 1.0, 2e-3);
+  EXPECT_NEAR(r.x[1], 1.0, 4e-3);
+  EXPECT_EQ(r.trace.best_cost.size(), static_cast<std::size_t>(r.evaluations));
+  EXPECT_LE(r.evaluations, 4000);
+  // The trace is the running minimum.
+  for (std::size_t i = 1; i < r.trace.best_cost.size(); ++i) {
+    EXPECT_LE(r.trace.best_cost[i], r.trace.best_cost[i - 1]);
+  }
+}
+
+TEST(GlobalSearch, SeededRunsAreReproducible) {
+  GlobalSearchOptions o;
+  o.max_evaluations = 300;
+  test::Rosenbrock a, b, c;
+  const auto ra = RunGlobalSearch(a, Eigen::Vector2d(0, 0), o);
+  const auto rb = RunGlobalSearch(b, Eigen::Vector2d(0, 0), o);
+  EXPECT_EQ(ra.x, rb.x);
+  EXPECT_EQ(ra.trace.best_cost, rb.trace.best_cost);
+  o.seed = 2;
+  const auto rc = RunGlobalSearch(c, Eigen::Vector2d(0, 0), o);
+  EXPECT_NE(ra.trace.best_cost, rc.trace.best_cost);
+}
+
+TEST(GlobalSearch, AnExceptionKeepsItsMessage) {
+  test::Rosenbrock f;
+  f.throw_after = 10;
+  GlobalSearchOptions o;
+  EXPECT_THAT([&] { RunGlobalSearch(f, Eigen::Vector2d(0, 0), o); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("model exploded")));
+}
+
+TEST(GlobalSearch, StopRequestEndsCleanlyWithTheBestSoFar) {
+  test::Rosenbrock f;
+  f.stop_after = 25;
+  GlobalSearchOptions o;
+  const auto r = RunGlobalSearch(f, Eigen::Vector2d(0, 0), o);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.status, "interrupted");
+  EXPECT_EQ(r.evaluations, 25);
+  EXPECT_TRUE(std::isfinite(r.cost));
+}
+
+TEST(GlobalSearch, OptionsAreValidated) {
+  GlobalSearchOptions o;
+  o.algorithm = "GN_FOO";
+  o.max_evaluations = 0;
+  o.max_time_s = -1;
+  const auto v = FindViolations(o, "global");
+  ASSERT_EQ(v.messages().size(), 3u);
+  EXPECT_THAT(v.messages()[0], HasSubstr("global.algorithm = GN_FOO violates: valid choices are: "
+                                         "GN_CRS2_LM, GN_DIRECT"));
+  EXPECT_THAT(v.messages()[1], HasSubstr("global.max_evaluations = 0 violates"));
+}
+
+}  // namespace
+}  // namespace smctune

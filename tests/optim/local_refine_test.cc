@@ -1,0 +1,52 @@
+#include "src/optim/local_refine.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/optim/test_objectives.h"
+
+namespace smctune {
+namespace {
+
+TEST(LocalRefine, RosenbrockFromTheClassicStart) {
+  test::Rosenbrock f;
+  LocalRefineOptions o;
+  o.max_iterations = 100;
+  o.function_tolerance = 1e-15;
+  o.relative_step = 1e-7;  // smooth analytic residuals: central-difference error ~h^2
+  const auto r = RunLocalRefine(f, Eigen::Vector2d(-1.2, 1), o);
+  EXPECT_TRUE(r.accepted);
+  EXPECT_NEAR(r.x[0], 1.0, 1e-6);
+  EXPECT_NEAR(r.x[1], 1.0, 1e-6);
+  EXPECT_LT(r.final_cost, 1e-12);
+  EXPECT_NEAR(r.start_cost, 0.5 * (4.4 * 4.4 + 2.2 * 2.2), 1e-12);
+}
+
+TEST(LocalRefine, BoundsAreRespectedIncludingTheDifferenceSteps) {
+  test::BoundedQuadratic f;
+  LocalRefineOptions o;
+  o.max_iterations = 50;
+  o.function_tolerance = 1e-15;
+  const auto r = RunLocalRefine(f, Eigen::Vector3d(0.5, 0.5, 0.5), o);
+  EXPECT_TRUE(r.accepted);
+  // The two active bounds are met exactly. The free coordinate stops 2e-5 short: with bounds,
+  // Ceres runs a projected line search (its own comment calls it "not terribly effective",
+  // upstream issue #187) whose shrinking steps end on the parameter tolerance; 1e-4 bounds that,
+  // and the cost is then within 0.5 (1e-4)^2 of the optimum.
+  EXPECT_NEAR(r.x[0], 0.3, 1e-4);
+  EXPECT_EQ(r.x[1], 1.0);
+  EXPECT_EQ(r.x[2], 0.0);
+  EXPECT_NEAR(r.final_cost, 0.5 * (0.49 + 0.16), 0.5e-8);
+  EXPECT_FALSE(f.outside) << "a residual was evaluated outside the bounds";
+}
+
+TEST(LocalRefine, NeverWorsensTheStartPoint) {
+  test::BoundedQuadratic f;
+  const Eigen::Vector3d optimum(0.3, 1.0, 0.0);
+  const auto r = RunLocalRefine(f, optimum, LocalRefineOptions{});
+  EXPECT_FALSE(r.accepted);  // nothing better than the optimum
+  EXPECT_EQ(r.x, Eigen::VectorXd(optimum));
+  EXPECT_EQ(r.final_cost, r.start_cost);
+}
+
+}  // namespace
+}  // namespace smctune

@@ -1,0 +1,59 @@
+#pragma once
+// Known-optimum least-squares problems for the optimiser tests (no ODE).
+
+#include <stdexcept>
+
+#include "src/optim/least_squares_objective.h"
+
+namespace smctune::test {
+
+// Rosenbrock: r = [10 (x2 - x1^2), 1 - x1], minimum 0 at (1, 1); box [-2, 2]^2.
+class Rosenbrock : public LeastSquaresObjective {
+ public:
+  int num_parameters() const override { return 2; }
+  int num_residuals() const override { return 2; }
+  Eigen::VectorXd lower_bounds() const override { return Eigen::Vector2d(-2, -2); }
+  Eigen::VectorXd upper_bounds() const override { return Eigen::Vector2d(2, 2); }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    ++evaluations;
+    r->resize(2);
+    (*r)[0] = 10 * (x[1] - x[0] * x[0]);
+    (*r)[1] = 1 - x[0];
+    return true;
+  }
+  double Cost(const Eigen::VectorXd& x) override {
+    Eigen::VectorXd r;
+    Residuals(x, &r);
+    if (throw_after > 0 && evaluations > throw_after) throw std::runtime_error("model exploded");
+    return 0.5 * r.squaredNorm();
+  }
+  bool StopRequested() const override { return stop_after > 0 && evaluations >= stop_after; }
+  long evaluations = 0;
+  long throw_after = 0;
+  long stop_after = 0;
+};
+
+// r = x - c on the box [0, 1]^3 with c = (0.3, 1.7, -0.4): the minimum is on the bounds,
+// x* = (0.3, 1, 0), cost 0.5 (0.7^2 + 0.4^2).
+class BoundedQuadratic : public LeastSquaresObjective {
+ public:
+  int num_parameters() const override { return 3; }
+  int num_residuals() const override { return 3; }
+  Eigen::VectorXd lower_bounds() const override { return Eigen::Vector3d::Zero(); }
+  Eigen::VectorXd upper_bounds() const override { return Eigen::Vector3d::Ones(); }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    for (int i = 0; i < 3; ++i) {
+      if (x[i] < 0 || x[i] > 1) outside = true;  // must never be evaluated outside the box
+    }
+    *r = x - Eigen::Vector3d(0.3, 1.7, -0.4);
+    return true;
+  }
+  double Cost(const Eigen::VectorXd& x) override {
+    Eigen::VectorXd r;
+    Residuals(x, &r);
+    return 0.5 * r.squaredNorm();
+  }
+  bool outside = false;
+};
+
+}  // namespace smctune::test

@@ -1,0 +1,122 @@
+// Optimum-quality regression tests: they read the committed output of the main job,
+// results/<plant>/gains.json (never writing there), and check that
+//   1. the stored gains reproduce the stored robust objective,
+//   2. a reduced-budget tune (well under a minute) reaches within a stated margin of it,
+//   3. the tuned INTSMC is no worse than the published INTSMC,
+//   4. the local stage never worsened the result.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "src/cli/cli.h"
+#include "tests/sim/tolerances.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+nlohmann::json Stored(const std::string& plant) {
+  std::ifstream in(std::string(SMCTUNE_SOURCE_DIR) + "/results/" + plant + "/gains.json");
+  EXPECT_TRUE(in.good()) << "results/" << plant << "/gains.json is missing: run `smctune tune`";
+  return nlohmann::json::parse(in);
+}
+
+const nlohmann::json& GainSet(const nlohmann::json& doc, const std::string& name) {
+  for (const auto& g : doc["gain_sets"]) {
+    if (g["name"] == name) return g;
+  }
+  ADD_FAILURE() << "no gain set " << name;
+  static const nlohmann::json empty;
+  return empty;
+}
+
+std::string ConfigOf(const std::string& plant) {
+  return test::ConfigPath(plant + ".tune.ini");
+}
+
+class TuningRegression : public ::testing::TestWithParam<std::string> {};
+
+// 1. A run with zero global iterations beyond the start... is not possible with NLopt, so the
+// stored gains are re-evaluated through the same objective by a tune run whose search box is
+// the single stored point: every gain's bounds pinned to [g, g(1 + 1e-12)].
+TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
+  const auto doc = Stored(GetParam());
+  for (const char* name : {"tuned_intsmc", "tuned_ntsmc"}) {
+    const auto& set = GainSet(doc, name);
+    const std::string controller = set["controller"];
+    std::vector<std::string> pins = {"tune.controllers=" + controller, "local.enabled=false",
+                                     "global.max_evaluations=1"};
+    for (const auto& [gain, value] : set["gains"].items()) {
+      const double g = value.get<double>();
+      pins.push_back("bounds." + controller + "." + gain + "=" + FormatNumber(g) + " " +
+                     FormatNumber(g * (1 + 1e-12)));
+    }
+    const std::string out = test::FreshOutputDir("regression_reproduce_" + GetParam() + name);
+    std::vector<std::string> args = {"tune", ConfigOf(GetParam()), "--out", out, "--quiet"};
+    for (const auto& p : pins) {
+      args.push_back("--set");
+      args.push_back(p);
+    }
+    const auto r = test::RunCliCaptured(args);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(out + "/gains.json");
+    const auto again = nlohmann::json::parse(in);
+    const double stored = set["robust_objective"], reproduced =
+                                                    GainSet(again, name)["robust_objective"];
+    // The objective is deterministic; a 1e-12 relative move of the gains and a different libm
+    // are all that may differ: 1e-6 relative.
+    EXPECT_NEAR(reproduced, stored, 1e-6 * stored) << name;
+  }
+}
+
+// 2. The stored optimum came from the default budget; a tenth of it plus two local iterations
+// must come within a margin of it. Measured when the results were committed: robot 0.4508 vs
+// stored 0.4541 (ratio 0.99: the short run's local stage starts in a better spot), hydraulic
+// 0.2352 vs 0.1858 (ratio 1.27: the stored optimum lies in a basin that CRS2 reaches only after
+// ~100 evaluations). The margins leave a few per cent above those ratios.
+double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.05 : 1.30; }
+
+TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
+  const auto doc = Stored(GetParam());
+  const double stored = GainSet(doc, "tuned_intsmc")["robust_objective"];
+  const std::string out = test::FreshOutputDir("regression_reduced_" + GetParam());
+  const long budget = doc["effective_config"]["global.max_evaluations"].get<long>() / 10;
+  const auto r = test::RunCliCaptured(
+      {"tune", ConfigOf(GetParam()), "--out", out, "--quiet", "--set", "tune.controllers=intsmc",
+       "--set", "global.max_evaluations=" + std::to_string(budget), "--set",
+       "local.max_iterations=2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(out + "/gains.json");
+  const double reduced = GainSet(nlohmann::json::parse(in), "tuned_intsmc")["robust_objective"];
+  EXPECT_LE(reduced, Margin(GetParam()) * stored);
+}
+
+// 3. and 4., on the stored numbers.
+TEST_P(TuningRegression, TunedBeatsPublishedAndTheLocalStageNeverWorsens) {
+  const auto doc = Stored(GetParam());
+  EXPECT_EQ(doc["status"], "complete");
+  const double published = GainSet(doc, "published_intsmc")["robust_objective"];
+  const double tuned = GainSet(doc, "tuned_intsmc")["robust_objective"];
+  EXPECT_LE(tuned, published);
+  for (const char* name : {"tuned_intsmc", "tuned_ntsmc"}) {
+    const auto& set = GainSet(doc, name);
+    const auto& local = set["local"];
+    EXPECT_LE(local["final_cost"].get<double>(), local["start_cost"].get<double>()) << name;
+    // The local stage runs at tighter integrator tolerances; judged back at the defaults, its
+    // result may differ from the global stage's cost by the default tolerance bound at most.
+    const double bound = test::DefaultToleranceBound(GetParam(),
+                                                     doc["effective_config"]["simulation.method"]);
+    EXPECT_LE(set["robust_objective"].get<double>(),
+              set["global"]["cost"].get<double>() * (1 + 2 * bound))
+        << name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SeedPlants, TuningRegression,
+                         ::testing::Values("robot_2dof", "hydraulic_axis"),
+                         [](const auto& param_info) { return param_info.param; });
+
+}  // namespace
+}  // namespace smctune
