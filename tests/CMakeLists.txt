@@ -11,7 +11,8 @@ function(smctune_add_test name source)
   target_compile_definitions(${name} PRIVATE
     SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SMCTUNE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    SMCTUNE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
+    SMCTUNE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output"
+    SMCTUNE_BINARY="$<TARGET_FILE:smctune>")
   smctune_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
@@ -38,4 +39,5 @@ smctune_add_test(global_search_test optim/global_search_test.cc)
 smctune_add_test(local_refine_test optim/local_refine_test.cc)
 smctune_add_test(robust_objective_test objective/robust_objective_test.cc)
 smctune_add_test(tune_test cli/tune_test.cc)
+add_dependencies(tune_test smctune)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc)

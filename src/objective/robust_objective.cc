@@ -71,20 +71,12 @@ RobustObjective::RobustObjective(const Controller& controller,
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
 }
 
-Eigen::VectorXd RobustObjective::lower_bounds() const {
+Eigen::VectorXd RobustObjective::Bounds(bool upper) const {
   Eigen::VectorXd v(num_parameters());
   for (int i = 0; i < num_parameters(); ++i) {
     const auto& d = space_[static_cast<std::size_t>(i)];
-    v[i] = d.log_scale ? std::log(d.lower) : d.lower;
-  }
-  return v;
-}
-
-Eigen::VectorXd RobustObjective::upper_bounds() const {
-  Eigen::VectorXd v(num_parameters());
-  for (int i = 0; i < num_parameters(); ++i) {
-    const auto& d = space_[static_cast<std::size_t>(i)];
-    v[i] = d.log_scale ? std::log(d.upper) : d.upper;
+    const double g = upper ? d.upper : d.lower;
+    v[i] = d.log_scale ? std::log(g) : g;
   }
   return v;
 }

@@ -95,8 +95,8 @@ class RobustObjective final : public LeastSquaresObjective {
 
   int num_parameters() const override { return static_cast<int>(space_.size()); }
   int num_residuals() const override { return num_residuals_; }
-  Eigen::VectorXd lower_bounds() const override;
-  Eigen::VectorXd upper_bounds() const override;
+  Eigen::VectorXd lower_bounds() const override { return Bounds(false); }
+  Eigen::VectorXd upper_bounds() const override { return Bounds(true); }
   double Cost(const Eigen::VectorXd& x) override;
   bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override;
   void FreezeWeights(const Eigen::VectorXd& x) override;
@@ -118,6 +118,7 @@ class RobustObjective final : public LeastSquaresObjective {
   struct ScenarioRun;
   std::vector<ScenarioRun> RunAll(const Gains& gains) const;
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
+  Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
   std::vector<double> AggregateWeights(const std::vector<double>& scores) const;
   std::vector<double> PenaltyResiduals(const std::vector<InputEffort>& effort) const;
 

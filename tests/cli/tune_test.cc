@@ -3,8 +3,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "src/cli/cli.h"
@@ -123,6 +132,53 @@ TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
   EXPECT_DOUBLE_EQ(doc["gain_sets"][0]["robust_objective"].get<double>(), 0.5);
   for (const auto& v : doc["versions"]) EXPECT_FALSE(v.get<std::string>().empty());
   EXPECT_THAT(r.out, HasSubstr("wrote " + out + "/gains.json"));
+}
+
+}  // namespace
+}  // namespace smctune
+
+namespace smctune {
+namespace {
+
+// Ctrl-C: the search ends cleanly, the best gains so far are written marked "interrupted", and
+// the exit code is 130. Runs the real binary and sends it SIGINT after the first evaluations.
+TEST(Tune, InterruptWritesTheBestSoFarAndExits130) {
+  const std::string out = test::FreshOutputDir("tune_interrupt");
+  const std::vector<std::string> args = {SMCTUNE_BINARY, "tune", RobotConfig(), "--out", out,
+                                         "--quiet", "--set", "global.max_evaluations=100000",
+                                         "--set", "global.max_time_s=120"};
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, STDOUT_FILENO);
+    dup2(null, STDERR_FILENO);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  ASSERT_TRUE(fs::exists(out + "/gains.json"));
+  const auto doc = ReadJson(out + "/gains.json");
+  EXPECT_EQ(doc["status"], "interrupted");
+  bool found = false;
+  for (const auto& g : doc["gain_sets"]) {
+    if (g["name"] == "tuned_intsmc") {
+      found = true;
+      EXPECT_EQ(g["global"]["algorithm_status"], "interrupted");
+      // No worse than the start (the published gains, cost 0.5): the start point is re-decoded
+      // from log coordinates, which moves the gains by an ulp and the cost by ~1e-10.
+      EXPECT_LE(g["robust_objective"].get<double>(), 0.5 * (1 + 1e-6));
+    }
+  }
+  EXPECT_TRUE(found);
 }
 
 }  // namespace
