@@ -517,7 +517,7 @@ TuneConfig TuneLoader::Load() {
   table_.Add({"tune.normalisation", "published", false, {"published", "none"}});
   table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
   table_.Add({"tune.failure_penalty", "10000"});
-  table_.Add({"tune.constraint_weight", "10"});
+  table_.Add({"tune.constraint_weight", "100"});
   for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
     table_.Add({std::string("constraints.") + key, "published", false});
   }

@@ -219,9 +219,12 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
   return cost;
 }
 
-void RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
+double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
   const GainEvaluation e = Evaluate(Decode(x));
+  ++evaluations_;
+  best_cost_ = std::min(best_cost_, e.cost);
   if (e.ok) frozen_weights_ = e.weights;
+  return e.cost;
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {

@@ -68,7 +68,7 @@ struct EffortLimits {
 struct RobustObjectiveOptions {
   Aggregation aggregation = Aggregation::kWorst;
   double cvar_level = 0.8;         // (0, 1)
-  double constraint_weight = 10;   // penalty residual per unit of relative violation
+  double constraint_weight = 100;  // penalty residual per unit of relative violation
   double failure_penalty = 1e4;    // cost of a run that fails at t = 0 is 2x this
   int threads = 1;                 // scenarios simulated in parallel; results are independent of it
 };
@@ -99,7 +99,7 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd upper_bounds() const override { return Bounds(true); }
   double Cost(const Eigen::VectorXd& x) override;
   bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override;
-  void FreezeWeights(const Eigen::VectorXd& x) override;
+  double FreezeWeights(const Eigen::VectorXd& x) override;
   bool StopRequested() const override;
 
   Gains Decode(const Eigen::VectorXd& x) const;

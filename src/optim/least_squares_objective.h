@@ -28,9 +28,9 @@ class LeastSquaresObjective {
   // Residuals of the (frozen) weighted sum of squares; false if the evaluation failed.
   virtual bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) = 0;
 
-  // Fixes the aggregate's weights at x for a local refinement; the default is a plain sum of
-  // squares with nothing to freeze.
-  virtual void FreezeWeights(const Eigen::VectorXd& /*x*/) {}
+  // Fixes the aggregate's weights at x for a local refinement and returns Cost(x) (one
+  // evaluation for both); the default is a plain sum of squares with nothing to freeze.
+  virtual double FreezeWeights(const Eigen::VectorXd& x) { return Cost(x); }
 
   // Polled by the optimisers between evaluations: true ends the search cleanly (Ctrl-C).
   virtual bool StopRequested() const { return false; }

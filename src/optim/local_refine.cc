@@ -91,9 +91,8 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   LocalRefineResult result;
   result.x = start;
-  result.start_cost = objective.Cost(start);
+  result.start_cost = objective.FreezeWeights(start);
   result.final_cost = result.start_cost;
-  objective.FreezeWeights(start);
 
   std::vector<double> x(start.data(), start.data() + n);
   ceres::Problem problem;

@@ -102,6 +102,7 @@ TEST(RobustObjective, ResultsDoNotDependOnTheThreadCount) {
 
 TEST(RobustObjective, EffortPenaltyIsASmoothHinge) {
   Fixture f(Aggregation::kMean, 2);
+  f.options.constraint_weight = 10;
   const GainEvaluation free = f.Make().Evaluate(f.gains);
   const double peak = free.nominal_effort[0].max_abs;
   f.limits.max_abs = {0.5 * peak, std::nan("")};  // violated by 100 % of the limit
