@@ -1,18 +1,23 @@
 find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
-# One executable per unit test file; tests read fixtures from SMCTUNE_TEST_DATA_DIR and configs
-# from SMCTUNE_SOURCE_DIR, and write only below the build tree.
+# Tests read configs and committed results from SMCTUNE_SOURCE_DIR and write only below the
+# build tree (SMCTUNE_TEST_OUTPUT_DIR), never into results/.
+set(SMCTUNE_TEST_DEFINITIONS
+  SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SMCTUNE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output"
+  SMCTUNE_BINARY="$<TARGET_FILE:smctune>")
+
+add_library(smctune_test_util STATIC test_util.cc)
+target_link_libraries(smctune_test_util PUBLIC smctune_cli GTest::gtest GTest::gmock
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(smctune_test_util PUBLIC ${SMCTUNE_TEST_DEFINITIONS})
+smctune_set_warnings(smctune_test_util)
+
+# One executable per unit test file.
 function(smctune_add_test name source)
-  add_executable(${name} ${source} test_util.cc)
-  target_link_libraries(${name} PRIVATE smctune_cli GTest::gtest_main GTest::gmock
-                        nlohmann_json::nlohmann_json)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE
-    SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    SMCTUNE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    SMCTUNE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output"
-    SMCTUNE_BINARY="$<TARGET_FILE:smctune>")
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE smctune_test_util GTest::gtest_main)
   smctune_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()

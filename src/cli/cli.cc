@@ -168,6 +168,7 @@ class KeyReader {
       violations_.AddMessage(Where(key) + ": " + key + " = " + text +
                              " violates: must be a number (e.g. 0.5, 1e-6)");
       value = std::numeric_limits<double>::quiet_NaN();
+      malformed_.insert(key);  // its range rules would only repeat the complaint
     }
     return value;
   }
@@ -196,7 +197,7 @@ class KeyReader {
   void AddSourced(const Violations& v) {
     for (const auto& m : v.messages()) {
       const std::string key = m.substr(0, m.find(' '));
-      violations_.AddMessage(Where(key) + ": " + m);
+      if (malformed_.count(key) == 0) violations_.AddMessage(Where(key) + ": " + m);
     }
   }
   const PlantEntry& ReadPlant() {
@@ -269,6 +270,7 @@ class KeyReader {
   std::vector<std::string> sections_;
   TextMap given_;
   std::set<std::string> from_cli_;
+  std::set<std::string> malformed_;
   KeyTable table_;
   Violations violations_;
 };

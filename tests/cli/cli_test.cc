@@ -163,6 +163,14 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),
     [](const auto& param_info) { return param_info.param.name; });
 
+TEST(Cli, AMalformedNumberIsReportedOnce) {
+  const std::string path = WriteConfig("malformed_once", std::string(kRobot) + "[simulation]\nrel_tol = abc\n");
+  const auto r = test::RunCliCaptured({"simulate", path, "--out", test::FreshOutputDir("malformed_once_out")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("simulation.rel_tol = abc violates: must be a number"));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("rel_tol = nan")));
+}
+
 TEST(Cli, AFolderIsNotAConfigFile) {
   const std::string dir = test::FreshOutputDir("cli_folder_config");
   fs::create_directories(dir);
