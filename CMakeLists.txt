@@ -58,6 +58,7 @@ add_library(smctune_lib STATIC
   src/objective/robust_objective.cc
   src/optim/global_search.cc
   src/optim/local_refine.cc
+  src/optim/sensitivity.cc
   src/report/json_io.cc
   src/report/trajectory_csv.cc
   src/report/validate.cc

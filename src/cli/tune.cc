@@ -21,6 +21,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// A direction in ln g whose singular value is below this fraction of the largest one is
+// reported as poorly determined by the objective.
+constexpr double kPoorlyDeterminedRatio = 1e-2;
+
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
@@ -398,6 +402,18 @@ int RunTuneCommand(const TuneConfig& c, const std::string& dir, bool quiet,
     final_report.local = std::move(r.local);
     final_report.local_run = r.local_run;
     final_report.evaluations = objective.evaluations();
+    if (!interrupted) {
+      // Sensitivity at the tuned gains, with the weights of the aggregate at that point and the
+      // local stage's tolerances (the Jacobian is a difference quotient of the simulations).
+      objective.set_simulation(tight);
+      objective.FreezeWeights(best);
+      std::vector<bool> log_coordinates;
+      for (const auto& d : SearchSpace(*controller, c)) log_coordinates.push_back(d.log_scale);
+      final_report.sensitivity_run =
+          AnalyseSensitivity(objective, best, gains, log_coordinates, c.local.relative_step,
+                             kPoorlyDeterminedRatio, &final_report.sensitivity);
+      objective.set_simulation(c.simulation);
+    }
     final_report.wall_time_s = Seconds(t0);
     tuned.push_back(std::move(final_report));
     if (interrupted) {

@@ -6,6 +6,7 @@
 // bound the difference becomes one-sided.
 
 #include "src/optim/local_refine.h"
+#include "src/optim/sensitivity.h"
 
 #include <ceres/ceres.h>
 #include <ceres/version.h>
@@ -82,6 +83,20 @@ Violations FindViolations(const LocalRefineOptions& o, const std::string& sectio
   v.RequirePositive(section + ".function_tolerance", o.function_tolerance);
   v.RequireInRange(section + ".relative_step", o.relative_step, 0.0, 0.1, true, false);
   return v;
+}
+
+bool ResidualJacobian(LeastSquaresObjective& objective, const Eigen::VectorXd& x,
+                      double relative_step, Eigen::VectorXd* residuals, Eigen::MatrixXd* jacobian) {
+  long evaluations = 0;
+  const BoundedDifferenceCost cost(&objective, relative_step, &evaluations);
+  const int n = objective.num_parameters(), m = objective.num_residuals();
+  residuals->resize(m);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major(m, n);
+  const double* parameters[] = {x.data()};
+  double* jacobians[] = {row_major.data()};
+  if (!cost.Evaluate(parameters, residuals->data(), jacobians)) return false;
+  *jacobian = row_major;
+  return true;
 }
 
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,

@@ -168,6 +168,28 @@ std::string TuneReportJson(const TuneReport& r) {
                         {"evaluations", g.local.evaluations},
                         {"message", g.local.message}};
       }
+      if (g.sensitivity_run) {
+        const auto& s = g.sensitivity;
+        ordered_json log_sensitivity = ordered_json::object();
+        for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+          log_sensitivity[g.gain_names[i]] = Number(s.log_sensitivity[static_cast<Eigen::Index>(i)]);
+        }
+        ordered_json directions = ordered_json::array();
+        for (int d : s.poorly_determined) {
+          ordered_json direction = ordered_json::object();
+          for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+            direction[g.gain_names[i]] = s.directions(static_cast<Eigen::Index>(i), d);
+          }
+          directions.push_back({{"singular_value", s.singular_values[d]}, {"direction_in_ln_g", direction}});
+        }
+        set["sensitivity"] = {
+            {"d_ln_cost_d_ln_gain", log_sensitivity},
+            {"singular_values_of_dr_d_ln_g",
+             Vector(std::vector<double>(s.singular_values.data(),
+                                        s.singular_values.data() + s.singular_values.size()))},
+            {"condition_number", Number(s.condition_number)},
+            {"poorly_determined", directions}};
+      }
       timing[g.name + "_wall_time_s"] = g.wall_time_s;
     }
     sets.push_back(set);

@@ -11,6 +11,7 @@
 #include "src/objective/robust_objective.h"
 #include "src/optim/global_search.h"
 #include "src/optim/local_refine.h"
+#include "src/optim/sensitivity.h"
 #include "src/sim/simulate.h"
 
 namespace smctune {
@@ -45,6 +46,8 @@ struct GainSetReport {
   GlobalSearchResult global;
   LocalRefineResult local;
   bool local_run = false;
+  SensitivityResult sensitivity;  // at the tuned gains (local-stage tolerances)
+  bool sensitivity_run = false;
   long evaluations = 0;       // objective evaluations of both stages
   double wall_time_s = 0;
 };
