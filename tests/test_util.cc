@@ -39,16 +39,9 @@ SimulationResult SimulateRun(const RunConfig& run) { return smctune::SimulateRun
 
 double ErrorRmse(const RunConfig& run, const SimulationResult& result, const std::string& signal,
                  double start_s, double end_s) {
-  const Plant& plant = *run.plants.truth;
-  for (int i = 0; i < plant.num_channels(); ++i) {
-    for (int k = 0; k < plant.chain_order(); ++k) {
-      if (ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k).name == signal) {
-        return Rmse(result.trajectory.time, result.trajectory.errors.col(i * plant.chain_order() + k),
-                    {start_s, end_s});
-      }
-    }
-  }
-  throw ConfigError("no error signal " + signal);
+  const int column = ErrorColumn(*run.plants.truth, signal);
+  if (column < 0) throw ConfigError("no error signal " + signal);
+  return Rmse(result.trajectory.time, result.trajectory.errors.col(column), {start_s, end_s});
 }
 
 }  // namespace smctune::test

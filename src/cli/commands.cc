@@ -13,18 +13,6 @@ namespace {
 
 std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits); }
 
-// Index of an error signal ("e_x_p") in TrackingMetrics::error_rmse.
-int ErrorIndex(const Plant& plant, const std::string& signal) {
-  for (int i = 0; i < plant.num_channels(); ++i) {
-    for (int k = 0; k < plant.chain_order(); ++k) {
-      if (ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k).name == signal) {
-        return i * plant.chain_order() + k;
-      }
-    }
-  }
-  return -1;
-}
-
 }  // namespace
 
 SimulationResult SimulateRun(const RunConfig& run) {
@@ -46,13 +34,9 @@ int RunSimulateCommand(const RunConfig& run, const std::string& dir, bool quiet,
     out << plant.name() << " / " << run.controller->name() << " / " << run.scenario_name
         << ": " << result.message << "\n";
     out << "RMSE over " << run.window.start_s << "-" << run.window.end_s << " s:";
-    const int n = plant.chain_order();
-    for (int i = 0; i < plant.num_channels(); ++i) {
-      for (int k = 0; k < n; ++k) {
-        const auto s = ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(i)], k);
-        out << "  " << s.name << " = " << Sig(metrics.error_rmse[static_cast<std::size_t>(i * n + k)])
-            << " " << s.unit;
-      }
+    for (std::size_t c = 0; c < metrics.error_rmse.size(); ++c) {
+      const auto s = ErrorSignalOfColumn(plant, static_cast<int>(c));
+      out << "  " << s.name << " = " << Sig(metrics.error_rmse[c]) << " " << s.unit;
     }
     out << "\n";
     for (int j = 0; j < plant.num_inputs(); ++j) {
@@ -93,13 +77,10 @@ int RunValidateCommand(const std::vector<std::string>& plants, const std::string
       for (const auto& window : c.windows) {
         const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, window);
         for (const auto& [signal, paper] : c.paper) {
-          const int index = ErrorIndex(*run.plants.truth, signal);
-          ValidationRow row{c.plant, c.controller, c.scenario, window, signal, "", paper,
-                            m.error_rmse[static_cast<std::size_t>(index)], ""};
-          const int channel = index / run.plants.truth->chain_order();
-          row.unit = ErrorSignal(run.plants.truth->shape().outputs[static_cast<std::size_t>(channel)],
-                                 index % run.plants.truth->chain_order())
-                         .unit;
+          const int column = ErrorColumn(*run.plants.truth, signal);
+          ValidationRow row{c.plant, c.controller, c.scenario, window, signal,
+                            ErrorSignalOfColumn(*run.plants.truth, column).unit, paper,
+                            m.error_rmse[static_cast<std::size_t>(column)], ""};
           row.note = ExplainDifference(row);
           rows.push_back(row);
         }
@@ -109,7 +90,7 @@ int RunValidateCommand(const std::vector<std::string>& plants, const std::string
       const RunConfig run = LoadNamedRun(s.plant, s.controller, s.scenario, s.overrides);
       const SimulationResult result = SimulateRun(run);
       const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, s.window);
-      sweeps.push_back({s, m.error_rmse[static_cast<std::size_t>(ErrorIndex(*run.plants.truth, s.signal))],
+      sweeps.push_back({s, m.error_rmse[static_cast<std::size_t>(ErrorColumn(*run.plants.truth, s.signal))],
                         std::string(ToString(result.status))});
     }
   }

@@ -81,6 +81,19 @@ TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
   return m;
 }
 
+int ErrorColumn(const Plant& plant, std::string_view signal) {
+  const int n = plant.chain_order();
+  for (int column = 0; column < plant.num_channels() * n; ++column) {
+    if (ErrorSignalOfColumn(plant, column).name == signal) return column;
+  }
+  return -1;
+}
+
+SignalInfo ErrorSignalOfColumn(const Plant& plant, int column) {
+  const int n = plant.chain_order();
+  return ErrorSignal(plant.shape().outputs[static_cast<std::size_t>(column / n)], column % n);
+}
+
 SignalInfo ErrorSignal(const SignalInfo& output, int k) {
   static const char* const kPrefix[] = {"e_", "de_", "dde_", "d3e_", "d4e_", "d5e_", "d6e_", "d7e_"};
   std::string unit = output.unit;

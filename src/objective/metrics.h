@@ -52,4 +52,10 @@ TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
 // SI unit ("rad", "rad/s", ...).
 SignalInfo ErrorSignal(const SignalInfo& output, int k);
 
+// Column of an error signal ("e_x_p", "de_q1") in Trajectory::errors and
+// TrackingMetrics::error_rmse; -1 if the plant has no such signal.
+int ErrorColumn(const Plant& plant, std::string_view signal);
+// The error signal of a column (inverse of ErrorColumn).
+SignalInfo ErrorSignalOfColumn(const Plant& plant, int column);
+
 }  // namespace smctune

@@ -211,27 +211,29 @@ GainEvaluation RobustObjective::Evaluate(const Gains& gains) const {
   return Summarise(RunAll(gains));
 }
 
-double RobustObjective::Cost(const Eigen::VectorXd& x) {
-  const double cost = Evaluate(Decode(x)).cost;
+void RobustObjective::Count(double cost) {
   ++evaluations_;
   best_cost_ = std::min(best_cost_, cost);
   if (progress_) progress_(evaluations_, best_cost_);
+}
+
+double RobustObjective::Cost(const Eigen::VectorXd& x) {
+  const double cost = Evaluate(Decode(x)).cost;
+  Count(cost);
   return cost;
 }
 
 double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
   const GainEvaluation e = Evaluate(Decode(x));
-  ++evaluations_;
-  best_cost_ = std::min(best_cost_, e.cost);
+  Count(e.cost);
   if (e.ok) frozen_weights_ = e.weights;
   return e.cost;
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   const auto runs = RunAll(Decode(x));
-  ++evaluations_;
   const GainEvaluation e = Summarise(runs);
-  if (progress_) progress_(evaluations_, std::min(best_cost_, e.cost));
+  Count(e.cost);
   if (!e.ok) return false;
   r->resize(num_residuals_);
   Eigen::Index at = 0;

@@ -121,6 +121,8 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
   std::vector<double> AggregateWeights(const std::vector<double>& scores) const;
   std::vector<double> PenaltyResiduals(const std::vector<InputEffort>& effort) const;
+  // Counts one evaluation, keeps the best cost and reports progress.
+  void Count(double cost);
 
   const Controller& controller_;
   const std::vector<TuningScenario>& scenarios_;

@@ -40,6 +40,10 @@ class ClosedLoop {
   // Evaluates the law at (t, y): fills the diagnostics below and, in `u`, the saturated input.
   ControlStatus CalcControl(double t, const double* y, double* u);
 
+  // Evaluates reference, measured chain and the law of every channel (the diagnostics below and
+  // z'), without the nominal inverse: what a held input leaves to compute.
+  ControlStatus EvaluateLaw(double t, const double* y);
+
   // y' = [F(x, u, t); z'] with u computed from the law (u_held == nullptr: continuous control)
   // or held (zero-order hold). Returns the law's status (continuous control only: a held input
   // makes the RHS independent of nu).
@@ -52,9 +56,6 @@ class ClosedLoop {
   const Eigen::VectorXd& nu() const { return nu_; }                // channels
 
  private:
-  // Evaluates reference, measured chain and the law of every channel (fills the workspace).
-  ControlStatus EvaluateLaw(double t, const double* y);
-
   const Plant& truth_;
   const Plant& nominal_;
   const Controller& controller_;

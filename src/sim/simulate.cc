@@ -223,8 +223,10 @@ bool Run::Sample(double t, const double* y) {
 
 bool Run::Record(double t, const double* y) {
   if (!CheckState(t, y)) return false;
-  const ControlStatus status = loop_.CalcControl(t, y, u_row_.data());
   const bool continuous = options_.control_period_s == 0;
+  // Under a hold the applied input is u_held_; only the law's diagnostics are needed here.
+  const ControlStatus status =
+      continuous ? loop_.CalcControl(t, y, u_row_.data()) : loop_.EvaluateLaw(t, y);
   if (continuous && status != ControlStatus::kOk) {
     Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
     return false;
