@@ -59,6 +59,7 @@ add_library(smctune_lib STATIC
   src/optim/global_search.cc
   src/optim/local_refine.cc
   src/optim/sensitivity.cc
+  src/report/gnuplot.cc
   src/report/json_io.cc
   src/report/trajectory_csv.cc
   src/report/validate.cc
@@ -78,6 +79,7 @@ smctune_set_warnings(smctune_lib)
 add_library(smctune_cli STATIC
   src/cli/cli.cc
   src/cli/commands.cc
+  src/cli/report.cc
   src/cli/tune.cc
 )
 target_link_libraries(smctune_cli PUBLIC smctune_lib PRIVATE Boost::program_options)

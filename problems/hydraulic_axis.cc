@@ -165,7 +165,8 @@ std::vector<ParamSpec> HydraulicAxis::TruthSpecs() {
   delta.nominal_value = 0.0;
   delta.uncertainty_lower = 0.0;
   delta.uncertainty_upper = 60.0;
-  return {delta};
+  // Held-out evaluation [A] (issue 4): the whole range, not only its ends.
+  return {WithHeldOut(delta, 0.0, 60.0)};
 }
 
 HydraulicAxis::Params HydraulicAxis::FromValues(const ParamValues& values,

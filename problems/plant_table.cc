@@ -39,10 +39,11 @@ std::vector<ParamSpec> RobotScenarioSpecs() {
   return {
       {"horizon_s", 20, "s", "simulated time span", "[A] covers transient, disturbance, recovery",
        0, kInf, true},
-      {"q1_0", 1.0, "rad", "initial joint angle 1", "[P]"},
-      {"q2_0", 1.5, "rad", "initial joint angle 2", "[P]"},
-      {"dq1_0", 0.0, "rad/s", "initial joint rate 1", "[P]"},
-      {"dq2_0", 0.0, "rad/s", "initial joint rate 2", "[P]"},
+      // Held-out evaluation [A]: initial states perturbed around the paper's.
+      WithHeldOut({"q1_0", 1.0, "rad", "initial joint angle 1", "[P]"}, 0.8, 1.2),
+      WithHeldOut({"q2_0", 1.5, "rad", "initial joint angle 2", "[P]"}, 1.3, 1.7),
+      WithHeldOut({"dq1_0", 0.0, "rad/s", "initial joint rate 1", "[P]"}, -0.2, 0.2),
+      WithHeldOut({"dq2_0", 0.0, "rad/s", "initial joint rate 2", "[P]"}, -0.2, 0.2),
   };
 }
 
@@ -71,18 +72,27 @@ Scenario MakeHydraulicScenario(const std::string& name, const ParamValues& value
   return s;
 }
 
+// Held-out evaluation [A]: another initial position (0.3-0.5 m instead of 0.4 m) and, for a
+// moving reference, amplitude and frequency within a factor of about 1.3-2 of the paper's.
 std::vector<ParamSpec> HydraulicScenarioSpecs(double offset, double amplitude, double omega,
                                               const std::string& reference_source) {
+  ParamSpec amplitude_spec{"reference_amplitude", amplitude, "m", "reference amplitude",
+                           reference_source};
+  ParamSpec omega_spec{"reference_omega", omega, "rad/s", "reference angular frequency",
+                       reference_source, 0, kInf};
+  if (amplitude > 0) {
+    amplitude_spec = WithHeldOut(amplitude_spec, 0.1, 0.2);
+    omega_spec = WithHeldOut(omega_spec, 1.0, 3.0);
+  }
   return {
       {"horizon_s", 10, "s", "simulated time span", "[A] (the paper states none)", 0, kInf, true},
-      {"x0_position", 0.4, "m", "initial piston position x1(0)", "[P] X0"},
+      WithHeldOut({"x0_position", 0.4, "m", "initial piston position x1(0)", "[P] X0"}, 0.3, 0.5),
       {"x0_velocity", 0.005, "m/s", "initial velocity x2(0)", "[P] X0"},
       {"x0_acceleration", 0.0, "m/s^2", "initial acceleration x3(0); pressures follow (spec 4.6)",
        "[P] X0"},
       {"reference_offset", offset, "m", "x_d = offset + amplitude sin(omega t)", reference_source},
-      {"reference_amplitude", amplitude, "m", "reference amplitude", reference_source},
-      {"reference_omega", omega, "rad/s", "reference angular frequency", reference_source, 0,
-       kInf},
+      amplitude_spec,
+      omega_spec,
   };
 }
 
@@ -104,6 +114,10 @@ std::vector<PlantEntry> BuildTable() {
     };
     // Not stiff: Adams (spec §9), control evaluated continuously.
     e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0"}};
+    e.paper_figures = {{"tracking_outputs", "paper Fig. 2"},
+                       {"tracking_errors", "paper Fig. 3"},
+                       {"tracking_inputs", "paper Fig. 4"},
+                       {"tracking_sliding", "paper Fig. 5"}};
     e.make_plant = &MakeRobot;
     e.make_scenario = &MakeRobotScenario;
     table.push_back(std::move(e));
@@ -132,6 +146,13 @@ std::vector<PlantEntry> BuildTable() {
     // (measured: tests/sim/convergence_test.cc, tests/bench). BDF remains selectable and every
     // plant x controller is cross-checked BDF vs Adams vs fixed-step RK4 (spec §9).
     e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0.001"}};
+    e.paper_figures = {{"regulation_states", "paper Figs. 7 and 9"},
+                       {"regulation_inputs", "paper Fig. 8"},
+                       {"tracking_outputs", "paper Fig. 10"},
+                       {"tracking_errors", "paper Fig. 11"},
+                       {"tracking_inputs", "paper Fig. 12 (control)"},
+                       {"tracking_sliding", "paper Fig. 12 (sliding surface)"},
+                       {"tracking_states", "paper Fig. 13 (pressures)"}};
     e.make_plant = &MakeHydraulic;
     e.make_scenario = &MakeHydraulicScenario;
     table.push_back(std::move(e));

@@ -46,6 +46,9 @@ struct PlantEntry {
   std::vector<GainPreset> presets;
   // Recommended settings of other sections, as config key -> value (e.g. the integrator).
   std::map<std::string, std::string> recommended;
+  // Figures of `smctune report` that reproduce a figure of the source paper, by figure name
+  // ("tracking_outputs" -> "paper Fig. 2"), for the captions.
+  std::map<std::string, std::string> paper_figures;
   // Builds one plant instance. Throws ConfigError for rules linking several parameters.
   std::unique_ptr<Plant> (*make_plant)(const ParamValues& params, const ParamValues& truth);
   // Builds a scenario for the given truth instance. Throws ConfigError for invalid values.

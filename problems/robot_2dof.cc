@@ -155,9 +155,16 @@ std::vector<ParamSpec> Robot2Dof::TruthSpecs() {
   ParamSpec end{"disturbance_end_s", 15.0, "s", "end of the disturbance window", "[P]", 0, inf};
   // The paper's robot study has only the disturbance; a +-20 % link-2 mass error is the
   // tuner's assumption [A] (issue 3), link-1 mass and lengths are exact by default.
-  return {scale("m1_scale", "m1", 1.0, 1.0), scale("m2_scale", "m2", 0.8, 1.2),
-          scale("l1_scale", "l1", 1.0, 1.0), scale("l2_scale", "l2", 1.0, 1.0),
-          amplitude, omega, start, end};
+  // Held-out evaluation [A] (issue 4): link-2 mass anywhere in its range, a disturbance up to
+  // 1.5x the paper's amplitude at 1-5 rad/s instead of 3 rad/s.
+  return {scale("m1_scale", "m1", 1.0, 1.0),
+          WithHeldOut(scale("m2_scale", "m2", 0.8, 1.2), 0.8, 1.2),
+          scale("l1_scale", "l1", 1.0, 1.0),
+          scale("l2_scale", "l2", 1.0, 1.0),
+          WithHeldOut(amplitude, 0.0, 15.0),
+          WithHeldOut(omega, 1.0, 5.0),
+          start,
+          end};
 }
 
 Robot2Dof::Params Robot2Dof::FromValues(const ParamValues& params, const ParamValues& truth) {

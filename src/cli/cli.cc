@@ -23,6 +23,7 @@
 #include <sstream>
 
 #include "src/cli/commands.h"
+#include "src/cli/report.h"
 #include "src/cli/tune.h"
 #include "src/core/config_error.h"
 
@@ -448,7 +449,7 @@ class TuneLoader : public KeyReader {
   TuneLoader(const std::string& path, const std::vector<std::string>& overrides)
       : KeyReader(path, overrides,
                   {"plant", "scenario", "uncertainty", "tune", "constraints", "controller",
-                   "global", "local", "bounds", "simulation"}) {}
+                   "global", "local", "bounds", "simulation", "held_out"}) {}
   TuneConfig Load();
 
  private:
@@ -554,6 +555,22 @@ TuneConfig TuneLoader::Load() {
     }
   }
   DeclareSimulation(plant);
+  const HeldOutConfig held_out;
+  table_.Add({"held_out.members", std::to_string(held_out.members)});
+  table_.Add({"held_out.seed", std::to_string(held_out.seed)});
+  const auto held_out_text = [](const ParamSpec& spec) {
+    return std::isnan(spec.held_out_lower)
+               ? FormatNumber(spec.default_value)
+               : FormatNumber(spec.held_out_lower) + " " + FormatNumber(spec.held_out_upper);
+  };
+  for (const auto& spec : plant.truth) {
+    table_.Add({"held_out." + spec.name, held_out_text(spec), false});
+  }
+  for (const auto& scenario : plant.scenarios) {
+    for (const auto& spec : scenario.params) {
+      table_.Add({"held_out." + scenario.name + "." + spec.name, held_out_text(spec), false});
+    }
+  }
   CheckKnownKeys();
 
   c.plant_params = Params("plant", plant.params);
@@ -655,6 +672,27 @@ TuneConfig TuneLoader::Load() {
   }
   c.simulation = ReadSimulation();
   AddSourced(FindViolations(c.simulation, "simulation"));
+  c.held_out.members = static_cast<int>(Whole("held_out.members", 2, 10000, held_out.members));
+  c.held_out.seed = static_cast<unsigned>(Whole("held_out.seed", 0, 4294967295L, held_out.seed));
+  const auto held_out_range = [&](const std::string& key, const ParamSpec& spec) {
+    const auto range = Range(key, true);
+    for (double v : {range.first, range.second}) {
+      if (std::isnan(v)) break;
+      Violations one;
+      one.RequireInRange(key, v, spec.lower, spec.upper, spec.lower_open, spec.upper_open);
+      AddSourced(one);
+    }
+    return range;
+  };
+  for (const auto& spec : plant.truth) {
+    c.held_out.truth[spec.name] = held_out_range("held_out." + spec.name, spec);
+  }
+  for (const auto& scenario : plant.scenarios) {
+    for (const auto& spec : scenario.params) {
+      c.held_out.settings[scenario.name][spec.name] =
+          held_out_range("held_out." + scenario.name + "." + spec.name, spec);
+    }
+  }
   violations_.ThrowIfAny();
   c.effective = Effective();
   try {
@@ -675,6 +713,7 @@ const char* const kUsage =
     "  validate [--plant NAME] [--out DIR]                published gains vs the paper\n"
     "  tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
     "                                                     robust NLopt -> Ceres gain tuning\n"
+    "  report DIR [--quiet]                               report of a tune run (DIR/gains.json)\n"
     "  list                                               plants, scenarios, controllers\n"
     "  help, --help; --version\n"
     "\n"
@@ -761,6 +800,43 @@ int Validate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   return RunValidateCommand(plants, cl.vm["out"].as<std::string>(), out, err);
 }
 
+// The report of DIR/gains.json.
+int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err) {
+  const std::string path = dir + "/gains.json";
+  std::ifstream in(path);
+  if (!in) throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
+  std::stringstream text;
+  text << in.rdbuf();
+  const TuneReport report = ParseTuneReport(text.str(), path);
+  const TuneConfig config = LoadReportedTuneConfig(report, path);
+  return RunReportCommand(config, report, dir, quiet, out, err);
+}
+
+int Report(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  po::options_description options(
+      "smctune report DIR [--quiet]\n\n"
+      "Writes DIR/report.md, DIR/held_out.csv and DIR/figures/ from DIR/gains.json of\n"
+      "`smctune tune`: every gain set re-simulated on the nominal scenarios (figures, RMSE per\n"
+      "state, effort) and on a held-out scenario set, plus convergence and sensitivity.\n"
+      "Figures need gnuplot (without it the tables are still written).\n\noptions");
+  options.add_options()("help,h", "show this help")("dir", po::value<std::string>(),
+                                                     "folder with gains.json")(
+      "quiet,q", "print nothing on success");
+  po::positional_options_description positional;
+  positional.add("dir", 1);
+  const CommandLine cl = ParseCommand("report", args, options, positional);
+  if (cl.help) {
+    out << options << "\n";
+    return kExitOk;
+  }
+  if (!cl.vm.count("dir")) throw ConfigError("smctune report: DIR is missing\n\n" + [&] {
+    std::ostringstream s;
+    s << options;
+    return s.str();
+  }());
+  return ReportDirectory(cl.vm["dir"].as<std::string>(), cl.vm.count("quiet") > 0, out, err);
+}
+
 std::atomic<bool> g_stop_requested{false};
 extern "C" void OnSigint(int) { g_stop_requested = true; }
 
@@ -777,10 +853,12 @@ int Tune(const std::vector<std::string>& args, std::ostream& out, std::ostream& 
       "override a key of every config, e.g. --set global.max_evaluations=50")(
       "out", po::value<std::string>(),
       "output folder (one config) or parent of <plant>/ folders (several); default results/")(
-      "quiet,q", "no progress and no table");
+      "quiet,q", "no progress and no table")(
+      "no-report", "skip `smctune report DIR` after each plant");
   po::positional_options_description positional;
   positional.add("config", -1);
   const CommandLine cl = ParseCommand("tune", args, options, positional);
+  const bool no_report = cl.vm.count("no-report") > 0;
   if (cl.help) {
     out << options << "\n";
     return kExitOk;
@@ -805,6 +883,8 @@ int Tune(const std::vector<std::string>& args, std::ostream& out, std::ostream& 
       if (loaded.size() > 1) dir += "/" + config.plant->name;
     }
     code = RunTuneCommand(config, dir, quiet, &g_stop_requested, out, err);
+    if (code != kExitOk || no_report) break;
+    code = ReportDirectory(dir, quiet, out, err);
     if (code != kExitOk) break;
   }
   std::signal(SIGINT, previous);
@@ -815,6 +895,16 @@ int Tune(const std::vector<std::string>& args, std::ostream& out, std::ostream& 
 
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
   return TuneLoader(path, overrides).Load();
+}
+
+TuneConfig LoadReportedTuneConfig(const TuneReport& report, const std::string& source) {
+  std::vector<std::string> overrides;
+  for (const auto& e : report.effective_config) overrides.push_back(e.key + "=" + e.value);
+  try {
+    return TuneLoader("", overrides).Load();
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
+  }
 }
 
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides) {
@@ -843,9 +933,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "simulate") return Simulate(rest, out, err);
     if (args[0] == "validate") return Validate(rest, out, err);
     if (args[0] == "tune") return Tune(rest, out, err);
+    if (args[0] == "report") return Report(rest, out, err);
     if (args[0] == "list") return RunListCommand(out);
     err << "smctune: unknown command '" << args[0]
-        << "'; valid commands are: simulate, validate, tune, list, help\n";
+        << "'; valid commands are: simulate, validate, tune, report, list, help\n";
     return kExitUsage;
   } catch (const ConfigError& e) {
     err << e.what() << "\n";

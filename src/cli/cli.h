@@ -28,6 +28,10 @@ RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>&
 // controller, global, local, bounds, simulation). Throws ConfigError.
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides);
 
+// The tune config stored in a gains.json (its effective config), validated again. Throws
+// ConfigError naming `source`.
+TuneConfig LoadReportedTuneConfig(const TuneReport& report, const std::string& source);
+
 // LoadRunConfig without a file: plant, controller and scenario by name (published presets and
 // defaults for everything else), plus overrides.
 RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,

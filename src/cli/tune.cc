@@ -95,27 +95,105 @@ std::string Label(const std::string& scenario, const ParamValues& point, const T
   return label;
 }
 
-std::vector<TuningScenario> BuildScenarioSet(const TuneConfig& c) {
+TuningScenario MakeMember(const TuneConfig& c, const std::string& scenario, std::string label,
+                          const ParamValues& truth, const ParamValues& settings) {
+  TuningScenario m;
+  m.label = std::move(label);
+  m.truth = truth;
+  m.settings = settings;
+  m.plants = MakePlantPair(*c.plant, c.plant_params, truth);
+  m.scenario = c.plant->make_scenario(scenario, settings, *m.plants.truth);
+  m.window = {0, m.scenario.horizon_s};
+  m.normalisation.assign(static_cast<std::size_t>(m.plants.truth->num_channels()), 1.0);
+  return m;
+}
+
+// A random permutation of 0..n-1 (Fisher-Yates on Uniform: the same on every platform, unlike
+// std::shuffle).
+std::vector<int> Permutation(int n, std::mt19937_64& rng) {
+  std::vector<int> p(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) p[static_cast<std::size_t>(i)] = i;
+  for (int i = n - 1; i > 0; --i) {
+    const auto j = static_cast<int>(Uniform(rng) * (i + 1));
+    std::swap(p[static_cast<std::size_t>(i)], p[static_cast<std::size_t>(j)]);
+  }
+  return p;
+}
+
+}  // namespace
+
+std::vector<TuningScenario> BuildTuningSet(const TuneConfig& c) {
   std::vector<TuningScenario> members;
   const auto points = SamplePoints(c);
   for (const auto& name : c.scenario_names) {
     const ScenarioEntry& entry = c.plant->FindScenario(name, "scenario.names");
-    for (std::size_t k = 0; k < points.size(); ++k) {
-      TuningScenario m;
-      m.label = Label(name, points[k], c);
-      m.truth = points[k];
-      m.plants = MakePlantPair(*c.plant, c.plant_params, points[k]);
-      m.scenario = c.plant->make_scenario(name, DefaultValues(entry.params), *m.plants.truth);
-      m.window = {0, m.scenario.horizon_s};
-      m.nominal = members.empty();
-      m.normalisation.assign(static_cast<std::size_t>(m.plants.truth->num_channels()), 1.0);
-      members.push_back(std::move(m));
+    for (const auto& point : points) {
+      members.push_back(MakeMember(c, name, Label(name, point, c), point, DefaultValues(entry.params)));
+      members.back().nominal = members.size() == 1;
     }
   }
   return members;
 }
 
-}  // namespace
+bool SameCase(const TuningScenario& a, const TuningScenario& b) {
+  return a.scenario.name == b.scenario.name && a.truth == b.truth && a.settings == b.settings;
+}
+
+std::vector<TuningScenario> BuildHeldOutSet(
+    const TuneConfig& c, const std::map<std::string, std::vector<double>>& tuning_normalisation) {
+  const HeldOutConfig& h = c.held_out;
+  std::mt19937_64 rng(h.seed);
+  const auto tuning = BuildTuningSet(c);
+  std::vector<TuningScenario> members;
+  for (const auto& name : c.scenario_names) {
+    // Latin hypercube: each varying range is cut into `members` strata, each stratum is used once
+    // (in a random order per range), at a uniform point inside it.
+    std::vector<std::pair<std::string, std::pair<double, double>>> truth_ranges, setting_ranges;
+    for (const auto& r : h.truth) truth_ranges.push_back(r);
+    const auto settings = h.settings.find(name);
+    if (settings != h.settings.end()) {
+      for (const auto& r : settings->second) setting_ranges.push_back(r);
+    }
+    auto draw = [&](const std::vector<std::pair<std::string, std::pair<double, double>>>& ranges) {
+      std::vector<std::vector<double>> columns;
+      for (const auto& [key, range] : ranges) {
+        const auto strata = Permutation(h.members, rng);
+        std::vector<double> v;
+        for (int k = 0; k < h.members; ++k) {
+          const double u = (strata[static_cast<std::size_t>(k)] + Uniform(rng)) / h.members;
+          v.push_back(range.first == range.second ? range.first
+                                                  : range.first + (range.second - range.first) * u);
+        }
+        columns.push_back(std::move(v));
+      }
+      return columns;
+    };
+    const auto truth_draws = draw(truth_ranges);
+    const auto setting_draws = draw(setting_ranges);
+    const auto norm = tuning_normalisation.find(name);
+    for (int k = 0; k < h.members; ++k) {
+      ParamValues truth, values;
+      for (std::size_t d = 0; d < truth_ranges.size(); ++d) {
+        truth[truth_ranges[d].first] = truth_draws[d][static_cast<std::size_t>(k)];
+      }
+      for (std::size_t d = 0; d < setting_ranges.size(); ++d) {
+        values[setting_ranges[d].first] = setting_draws[d][static_cast<std::size_t>(k)];
+      }
+      TuningScenario m = MakeMember(c, name, name + " #" + std::to_string(k + 1), truth, values);
+      for (const auto& t : tuning) {
+        if (SameCase(m, t)) {
+          throw ConfigError(c.source + ": held_out member " + m.label + " is the tuning member " +
+                            t.label + "; the held-out set must be disjoint from the tuning set "
+                            "(give held_out ranges that vary)");
+        }
+      }
+      if (norm != tuning_normalisation.end()) m.normalisation = norm->second;
+      m.nominal = members.empty();
+      members.push_back(std::move(m));
+    }
+  }
+  return members;
+}
 
 std::vector<SearchDimension> SearchSpace(const Controller& controller, const TuneConfig& c) {
   std::vector<SearchDimension> space;
@@ -274,7 +352,7 @@ void PrintTable(const TuneReport& report, std::ostream& out) {
 
 void ValidateTuneConfig(const TuneConfig& c) {
   Violations v;
-  const auto members = BuildScenarioSet(c);  // throws ConfigError for invalid scenario values
+  BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
   if (c.plant->FindPreset("intsmc", "paper") == nullptr) {
     v.AddMessage(c.source + ": " + c.plant->name +
                  " has no published intsmc preset, which normalises the scores and sets the "
@@ -305,7 +383,7 @@ void ValidateTuneConfig(const TuneConfig& c) {
 
 ScenarioSet BuildNormalisedScenarioSet(const TuneConfig& c) {
   ScenarioSet set;
-  set.members = BuildScenarioSet(c);
+  set.members = BuildTuningSet(c);
   const int inputs = set.members.front().plants.truth->num_inputs();
   const auto intsmc = MakeTuningController(c, "intsmc");
   const Gains published_intsmc = PresetGains(*c.plant, *intsmc);
@@ -337,6 +415,7 @@ int RunTuneCommand(const TuneConfig& c, const std::string& dir, bool quiet,
   std::vector<TuningScenario>& members = set.members;
   TuneReport report;
   report.plant = c.plant->name;
+  report.config_source = c.source;
   report.seed = c.global.seed;
   report.effective_config = c.effective;
   report.limits = set.limits;

@@ -27,6 +27,15 @@ struct LimitSetting {
   double value = 0;
 };
 
+// The held-out evaluation of `smctune report`: per named scenario, `members` draws of a Latin
+// hypercube over every varying range (truth deviations and that scenario's settings), seeded.
+struct HeldOutConfig {
+  int members = 16;  // per named scenario
+  unsigned seed = 2;
+  std::map<std::string, std::pair<double, double>> truth;  // lower == upper: fixed
+  std::map<std::string, std::map<std::string, std::pair<double, double>>> settings;  // by scenario
+};
+
 struct TuneConfig {
   std::string source;
   const PlantEntry* plant = nullptr;
@@ -51,6 +60,7 @@ struct TuneConfig {
   // Search ranges per controller and gain (narrowing the declared defaults).
   std::map<std::string, std::map<std::string, std::pair<double, double>>> bounds;
   SimulationOptions simulation;
+  HeldOutConfig held_out;
   std::vector<ConfigEntry> effective;
 };
 
@@ -63,6 +73,19 @@ struct ScenarioSet {
   GainEvaluation published_intsmc;
 };
 ScenarioSet BuildNormalisedScenarioSet(const TuneConfig& config);
+// The held-out scenario set of a config (see HeldOutConfig), for the scenarios of
+// config.scenario_names. Each member is normalised like the tuning set's first member of the
+// same scenario (`tuning_normalisation[name]`, per channel; 1 when absent), so a score of 1 means
+// "as good as the published INTSMC gains on the nominal scenario". The first member is marked
+// nominal (it carries the effort figures). Throws ConfigError for settings the plant rejects and
+// if a member coincides with a member of the tuning set.
+std::vector<TuningScenario> BuildHeldOutSet(
+    const TuneConfig& config,
+    const std::map<std::string, std::vector<double>>& tuning_normalisation = {});
+// The tuning set's members (unnormalised), as tune builds them.
+std::vector<TuningScenario> BuildTuningSet(const TuneConfig& config);
+// True if two members are the same case: same scenario, truth deviations and settings.
+bool SameCase(const TuningScenario& a, const TuningScenario& b);
 std::unique_ptr<Controller> MakeTuningController(const TuneConfig& config, const std::string& name);
 // The search box of a controller: its declared search ranges, narrowed by [bounds].
 std::vector<SearchDimension> SearchSpace(const Controller& controller, const TuneConfig& config);

@@ -76,4 +76,10 @@ std::string JoinNames(const std::vector<std::string>& names) {
   return joined;
 }
 
+ParamSpec WithHeldOut(ParamSpec spec, double lower, double upper) {
+  spec.held_out_lower = lower;
+  spec.held_out_upper = upper;
+  return spec;
+}
+
 }  // namespace smctune

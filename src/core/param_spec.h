@@ -33,11 +33,18 @@ struct ParamSpec {
   double uncertainty_upper = std::numeric_limits<double>::quiet_NaN();
   // The value the controller's nominal model assumes (truth deviations only).
   double nominal_value = std::numeric_limits<double>::quiet_NaN();
+  // The range the held-out evaluation of `smctune report` samples (truth deviations and scenario
+  // settings), disjoint in distribution from the tuning set; NaN: fixed at default_value.
+  double held_out_lower = std::numeric_limits<double>::quiet_NaN();
+  double held_out_upper = std::numeric_limits<double>::quiet_NaN();
 
   bool is_choice() const { return !choices.empty(); }
 };
 
 using ParamValues = std::map<std::string, double>;
+
+// Sets a spec's held-out range (returns the spec, for tables built in place).
+ParamSpec WithHeldOut(ParamSpec spec, double lower, double upper);
 
 // Values of all specs at their defaults.
 ParamValues DefaultValues(const std::vector<ParamSpec>& specs);

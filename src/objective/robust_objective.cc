@@ -172,21 +172,21 @@ std::vector<double> RobustObjective::PenaltyResiduals(const std::vector<InputEff
 }
 
 GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) const {
+  // Per-member scores and RMSE are reported for every member (NaN where a run failed), so that
+  // a report can show where a gain set fails; the cost is the failure penalty then.
   GainEvaluation e;
   double worst_failure = -1;
+  std::vector<double> squared;
+  const double nan = std::nan("");
   for (std::size_t s = 0; s < runs.size(); ++s) {
     if (!runs[s].ok) {
       e.failures.push_back(scenarios_[s].label + ": " + runs[s].message);
       worst_failure = std::max(worst_failure, 1.0 - runs[s].fraction_reached);
+      squared.push_back(nan);
+      e.scenario_score.push_back(nan);
+      e.rmse.emplace_back(static_cast<std::size_t>(scenarios_[s].normalisation.size()), nan);
+      continue;
     }
-  }
-  if (!e.failures.empty()) {
-    e.ok = false;
-    e.cost = options_.failure_penalty * (1.0 + worst_failure);
-    return e;
-  }
-  std::vector<double> squared;
-  for (std::size_t s = 0; s < runs.size(); ++s) {
     double mean_sq = 0;
     const auto& norm = scenarios_[s].normalisation;
     for (std::size_t c = 0; c < runs[s].rmse.size(); ++c) {
@@ -197,6 +197,11 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
     e.scenario_score.push_back(std::sqrt(mean_sq));
     e.rmse.push_back(runs[s].rmse);
     if (scenarios_[s].nominal) e.nominal_effort = runs[s].effort;
+  }
+  if (!e.failures.empty()) {
+    e.ok = false;
+    e.cost = options_.failure_penalty * (1.0 + worst_failure);
+    return e;
   }
   e.weights = AggregateWeights(squared);
   for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];

@@ -46,6 +46,7 @@ std::vector<std::string> AggregationNames();
 struct TuningScenario {
   std::string label;          // e.g. "tracking, delta = 0 kg"
   ParamValues truth;          // the deviations of this member
+  ParamValues settings;       // the scenario's settings (initial state, reference, horizon)
   PlantPair plants;           // nominal (controller's model) and truth
   Scenario scenario;
   TimeWindow window;

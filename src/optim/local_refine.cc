@@ -62,15 +62,19 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
   long* evaluations_;
 };
 
-class StopCallback final : public ceres::IterationCallback {
+// Records the cost trace and stops the solver cleanly when the objective asks to (Ctrl-C).
+class IterationRecorder final : public ceres::IterationCallback {
  public:
-  explicit StopCallback(const LeastSquaresObjective& objective) : objective_(objective) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+  IterationRecorder(const LeastSquaresObjective& objective, LocalRefineResult* result)
+      : objective_(objective), result_(result) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    result_->trace.emplace_back(result_->evaluations, summary.cost);
     return objective_.StopRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 
  private:
   const LeastSquaresObjective& objective_;
+  LocalRefineResult* result_;
 };
 
 }  // namespace
@@ -130,8 +134,8 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   // Jacobian, at every trial step. Bisection needs only residual values.
   solver.line_search_interpolation_type = ceres::BISECTION;
   solver.max_num_line_search_step_size_iterations = 8;
-  StopCallback stop(objective);
-  solver.callbacks.push_back(&stop);
+  IterationRecorder recorder(objective, &result);
+  solver.callbacks.push_back(&recorder);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   result.iterations = static_cast<int>(summary.iterations.size());

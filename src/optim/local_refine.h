@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "src/core/violations.h"
@@ -29,6 +30,9 @@ struct LocalRefineResult {
   int iterations = 0;
   long evaluations = 0;    // residual evaluations, Jacobian columns included
   std::string message;     // Ceres' termination message
+  // Per Ceres iteration: (residual evaluations so far, Ceres' cost). The cost is the frozen-
+  // weight sum of squares the local stage minimises (equal to Cost() at the start point).
+  std::vector<std::pair<long, double>> trace;
 };
 
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,

@@ -4,6 +4,9 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
+#include "src/core/config_error.h"
+#include "src/core/violations.h"
+
 namespace smctune {
 namespace {
 
@@ -102,11 +105,18 @@ ordered_json Vector(const std::vector<double>& v) {
   return a;
 }
 
+ordered_json LocalTraceJson(const std::vector<std::pair<long, double>>& trace) {
+  ordered_json a = ordered_json::array();
+  for (const auto& [evaluations, cost] : trace) a.push_back({evaluations, Number(cost)});
+  return a;
+}
+
 }  // namespace
 
 std::string TuneReportJson(const TuneReport& r) {
   ordered_json doc;
   doc["plant"] = r.plant;
+  doc["config_source"] = r.config_source;
   doc["status"] = r.interrupted ? "interrupted" : "complete";
   doc["seed"] = r.seed;
   ordered_json scenarios = ordered_json::array();
@@ -166,7 +176,8 @@ std::string TuneReportJson(const TuneReport& r) {
                          Number((g.local.start_cost - g.local.final_cost) / g.local.start_cost)},
                         {"iterations", g.local.iterations},
                         {"evaluations", g.local.evaluations},
-                        {"message", g.local.message}};
+                        {"message", g.local.message},
+                        {"cost_trace", LocalTraceJson(g.local.trace)}};
       }
       if (g.sensitivity_run) {
         const auto& s = g.sensitivity;
@@ -183,6 +194,7 @@ std::string TuneReportJson(const TuneReport& r) {
           directions.push_back({{"singular_value", s.singular_values[d]}, {"direction_in_ln_g", direction}});
         }
         set["sensitivity"] = {
+            {"cost", Number(s.cost)},
             {"d_ln_cost_d_ln_gain", log_sensitivity},
             {"singular_values_of_dr_d_ln_g",
              Vector(std::vector<double>(s.singular_values.data(),
@@ -203,6 +215,142 @@ std::string TuneReportJson(const TuneReport& r) {
   timing["total_wall_time_s"] = r.wall_time_s;
   doc["timing"] = timing;
   return doc.dump(2) + "\n";
+}
+
+// ---- Reading gains.json back (smctune report) ------------------------------------------------
+
+namespace {
+
+double ReadNumber(const ordered_json& j) {
+  return j.is_null() ? std::nan("") : j.get<double>();
+}
+
+std::vector<double> ReadVector(const ordered_json& j) {
+  std::vector<double> v;
+  for (const auto& x : j) v.push_back(ReadNumber(x));
+  return v;
+}
+
+InputEffort ReadEffort(const ordered_json& j) {
+  return {ReadNumber(j.at("max_abs")), ReadNumber(j.at("rms")),
+          ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
+}
+
+GainSetReport ReadGainSet(const ordered_json& j) {
+  GainSetReport g;
+  g.name = j.at("name").get<std::string>();
+  g.controller = j.at("controller").get<std::string>();
+  const auto& gains = j.at("gains");
+  g.gains.resize(static_cast<Eigen::Index>(gains.size()));
+  Eigen::Index i = 0;
+  for (const auto& [name, value] : gains.items()) {
+    g.gain_names.push_back(name);
+    g.gains[i++] = value.get<double>();
+  }
+  g.gain_units = j.at("gain_units").get<std::vector<std::string>>();
+  auto& e = g.evaluation;
+  e.ok = j.at("ok").get<bool>();
+  e.cost = ReadNumber(j.at("robust_objective"));
+  e.aggregate = ReadNumber(j.at("aggregate"));
+  e.penalty = ReadNumber(j.at("penalty"));
+  e.scenario_score = ReadVector(j.at("scenario_score"));
+  for (const auto& per_channel : j.at("scenario_rmse")) e.rmse.push_back(ReadVector(per_channel));
+  for (const auto& u : j.at("nominal_effort")) e.nominal_effort.push_back(ReadEffort(u));
+  e.failures = j.at("failures").get<std::vector<std::string>>();
+  if (!j.contains("global")) return g;
+  g.tuned = true;
+  g.evaluations = j.at("evaluations").get<long>();
+  const auto& global = j.at("global");
+  g.global.status = global.at("algorithm_status").get<std::string>();
+  g.global.evaluations = global.at("evaluations").get<long>();
+  g.global.cost = ReadNumber(global.at("cost"));
+  g.global.trace.best_cost = ReadVector(global.at("best_cost_trace"));
+  if (j.contains("local")) {
+    const auto& local = j.at("local");
+    g.local_run = true;
+    g.local.start_cost = ReadNumber(local.at("start_cost"));
+    g.local.final_cost = ReadNumber(local.at("final_cost"));
+    g.local.accepted = local.at("accepted").get<bool>();
+    g.local.iterations = local.at("iterations").get<int>();
+    g.local.evaluations = local.at("evaluations").get<long>();
+    g.local.message = local.at("message").get<std::string>();
+    for (const auto& point : local.value("cost_trace", ordered_json::array())) {
+      g.local.trace.emplace_back(point.at(0).get<long>(), ReadNumber(point.at(1)));
+    }
+  }
+  if (j.contains("sensitivity")) {
+    const auto& s = j.at("sensitivity");
+    auto& r = g.sensitivity;
+    g.sensitivity_run = true;
+    r.cost = ReadNumber(s.value("cost", ordered_json(g.evaluation.cost)));
+    const auto n = static_cast<Eigen::Index>(g.gain_names.size());
+    r.log_sensitivity.resize(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      r.log_sensitivity[k] = ReadNumber(s.at("d_ln_cost_d_ln_gain").at(g.gain_names[static_cast<std::size_t>(k)]));
+    }
+    const auto sv = ReadVector(s.at("singular_values_of_dr_d_ln_g"));
+    r.singular_values = Eigen::Map<const Eigen::VectorXd>(sv.data(), static_cast<Eigen::Index>(sv.size()));
+    r.condition_number = s.at("condition_number").is_null() ? HUGE_VAL : s.at("condition_number").get<double>();
+    // Only the poorly determined directions are stored; the others stay zero columns.
+    r.directions = Eigen::MatrixXd::Zero(n, r.singular_values.size());
+    for (const auto& d : s.at("poorly_determined")) {
+      const double value = d.at("singular_value").get<double>();
+      int index = 0;
+      while (index < r.singular_values.size() && r.singular_values[index] != value) ++index;
+      SMCTUNE_CHECK(index < r.singular_values.size());
+      r.poorly_determined.push_back(index);
+      for (Eigen::Index k = 0; k < n; ++k) {
+        r.directions(k, index) =
+            d.at("direction_in_ln_g").at(g.gain_names[static_cast<std::size_t>(k)]).get<double>();
+      }
+    }
+  }
+  return g;
+}
+
+}  // namespace
+
+TuneReport ParseTuneReport(const std::string& text, const std::string& source) {
+  TuneReport r;
+  try {
+    const ordered_json doc = ordered_json::parse(text);
+    r.plant = doc.at("plant").get<std::string>();
+    r.config_source = doc.value("config_source", "");
+    r.interrupted = doc.at("status").get<std::string>() == "interrupted";
+    r.seed = doc.at("seed").get<unsigned>();
+    int index = 0;
+    for (const auto& s : doc.at("scenarios")) {
+      r.scenario_labels.push_back(s.at("label").get<std::string>());
+      r.scenario_names.push_back(s.at("scenario").get<std::string>());
+      r.scenario_truth.push_back(s.at("truth").get<std::map<std::string, double>>());
+      r.scenario_windows.push_back({s.at("window_s").at(0).get<double>(), s.at("window_s").at(1).get<double>()});
+      r.normalisation.push_back(ReadVector(s.at("normalisation")));
+      if (s.at("nominal").get<bool>()) r.nominal_member = index;
+      ++index;
+    }
+    r.output_names = doc.at("outputs").at("names").get<std::vector<std::string>>();
+    r.output_units = doc.at("outputs").at("units").get<std::vector<std::string>>();
+    r.input_names = doc.at("inputs").at("names").get<std::vector<std::string>>();
+    r.input_units = doc.at("inputs").at("units").get<std::vector<std::string>>();
+    const auto& limits = doc.at("effort_limits");
+    r.limits = {ReadVector(limits.at("max_abs")), ReadVector(limits.at("rms")),
+                ReadVector(limits.at("total_variation_per_s")),
+                ReadVector(limits.at("saturated_fraction"))};
+    for (const auto& g : doc.at("gain_sets")) r.gain_sets.push_back(ReadGainSet(g));
+    for (const auto& [key, value] : doc.at("effective_config").items()) {
+      if (value.is_number()) {
+        r.effective_config.push_back({key, FormatNumber(value.get<double>()), true});
+      } else {
+        r.effective_config.push_back({key, value.get<std::string>(), false});
+      }
+    }
+    const auto& timing = doc.at("timing");
+    r.wall_time_s = timing.value("total_wall_time_s", 0.0);
+    for (auto& g : r.gain_sets) g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(source + ": not a gains.json written by smctune tune: " + e.what());
+  }
+  return r;
 }
 
 }  // namespace smctune

@@ -54,6 +54,7 @@ struct GainSetReport {
 
 struct TuneReport {
   std::string plant;
+  std::string config_source;  // the tune config file (or "--set")
   bool interrupted = false;
   std::vector<std::string> scenario_labels;
   std::vector<std::string> scenario_names;
@@ -70,5 +71,9 @@ struct TuneReport {
 };
 
 std::string TuneReportJson(const TuneReport& report);
+// The inverse of TuneReportJson (what `smctune report` reads). Sensitivity directions are
+// restored for the poorly determined ones only (the others are not stored). Throws ConfigError
+// naming `source` if the text is not such a document.
+TuneReport ParseTuneReport(const std::string& text, const std::string& source);
 
 }  // namespace smctune

@@ -5,14 +5,10 @@
 #include "src/objective/metrics.h"
 
 namespace smctune {
-namespace {
-
 std::string PerSecondUnit(const std::string& unit, int exponent) {
   if (exponent == 0) return unit;
   return unit + "/s" + (exponent > 1 ? "^" + std::to_string(exponent) : "");
 }
-
-}  // namespace
 
 std::string UnitSuffix(const std::string& unit) {
   if (unit.empty() || unit == "1") return "";

@@ -1,0 +1,152 @@
+#include "src/report/gnuplot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include "src/core/atomic_file.h"
+#include "src/core/config_error.h"
+
+namespace smctune {
+namespace {
+
+// Quotes text for a single-quoted gnuplot string (a quote is doubled).
+std::string GnuplotQuoted(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) {
+    if (c == '\'') out += '\'';
+    out += c;
+  }
+  return out + "'";
+}
+
+// Quotes text for /bin/sh.
+std::string ShellQuoted(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+// Runs a shell command and returns its exit status and combined output.
+int Run(const std::string& command, std::string* output) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) *output += buffer;
+  const int status = pclose(pipe);
+  return status;
+}
+
+constexpr int kPanelHeightPx = 260;
+constexpr int kTitleHeightPx = 50;
+constexpr int kMinHeightPx = 420;
+
+}  // namespace
+
+std::string FigureCsv(const Figure& f) {
+  std::ostringstream out;
+  for (std::size_t c = 0; c < f.column_names.size(); ++c) {
+    out << (c ? "," : "") << f.column_names[c];
+  }
+  out << "\n";
+  const std::size_t rows = f.columns.empty() ? 0 : f.columns.front().size();
+  char cell[32];
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < f.columns.size(); ++c) {
+      const double v = f.columns[c][r];
+      if (std::isfinite(v)) {
+        std::snprintf(cell, sizeof(cell), "%.8g", v);
+      } else {
+        std::snprintf(cell, sizeof(cell), "nan");
+      }
+      out << (c ? "," : "") << cell;
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+std::string GnuplotScript(const Figure& f) {
+  const int panels = static_cast<int>(f.panels.size());
+  const int height = std::max(kMinHeightPx, kTitleHeightPx + kPanelHeightPx * panels);
+  // Screen fractions: room for the title at the top and for the legend on the right.
+  const double top = 1.0 - static_cast<double>(kTitleHeightPx) / height;
+  const double bottom = 45.0 / height;
+  const double spacing = 55.0 / height;
+  std::ostringstream s;
+  s << "# " << f.title << "\n"
+    << "# Written by smctune report; re-render with `gnuplot " << f.name << ".gp`.\n"
+    << "if (!exists(\"outfile\")) outfile = " << GnuplotQuoted(f.name + ".png") << "\n"
+    << "set terminal pngcairo noenhanced size 1100," << height << " font 'sans,10'\n"
+    << "set output outfile\n"
+    << "set datafile separator ','\n"
+    << "set grid\n"
+    << "set key outside right top vertical spacing 1.1 font ',9'\n"
+    << "set multiplot layout " << panels << ",1 title " << GnuplotQuoted(f.title)
+    << " font ',12' margins 0.10,0.76," << bottom << "," << top << " spacing 0.08," << spacing
+    << "\n";
+  for (const auto& p : f.panels) {
+    s << "set xlabel " << GnuplotQuoted(p.x_label) << "\n"
+      << "set ylabel " << GnuplotQuoted(p.y_label) << "\n"
+      << (p.log_y ? "set logscale y\n" : "unset logscale y\n");
+    s << "plot ";
+    for (std::size_t i = 0; i < p.series.size(); ++i) {
+      const auto& ser = p.series[i];
+      s << (i ? ", \\\n     " : "") << GnuplotQuoted(f.name + ".csv") << " using "
+        << ser.x_column + 1 << ":" << ser.y_column + 1 << " with " << ser.with << " lc rgb "
+        << GnuplotQuoted(ser.color) << " dt " << ser.dash << " lw " << ser.width
+        << (ser.with == "points" || ser.with == "linespoints" ? " pt 7 ps 0.6" : "")
+        << " title " << GnuplotQuoted(ser.label);
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  return s.str();
+}
+
+std::string FindGnuplot() {
+  const char* env = std::getenv("SMCTUNE_GNUPLOT");
+  const std::string exe = env != nullptr ? env : "gnuplot";
+  if (exe.empty()) return "";
+  std::string output;
+  return Run(ShellQuoted(exe) + " --version", &output) == 0 ? exe : "";
+}
+
+RenderResult RenderFigure(const std::string& dir, const Figure& f, const std::string& gnuplot) {
+  SMCTUNE_CHECK(!f.panels.empty() && f.column_names.size() == f.columns.size());
+  WriteFileAtomically(dir + "/" + f.name + ".csv", FigureCsv(f));
+  WriteFileAtomically(dir + "/" + f.name + ".gp", GnuplotScript(f));
+  RenderResult result;
+  if (gnuplot.empty()) {
+    result.message = "gnuplot is not available";
+    return result;
+  }
+  const std::string part = f.name + ".png.part";
+  std::string output;
+  const int status = Run("cd " + ShellQuoted(dir) + " && " + ShellQuoted(gnuplot) + " -e " +
+                             ShellQuoted("outfile='" + part + "'") + " " +
+                             ShellQuoted(f.name + ".gp"),
+                         &output);
+  std::error_code ec;
+  if (status != 0) {
+    std::filesystem::remove(dir + "/" + part, ec);
+    result.message = "gnuplot failed (status " + std::to_string(status) + "): " + output;
+    return result;
+  }
+  std::filesystem::rename(dir + "/" + part, dir + "/" + f.name + ".png", ec);
+  if (ec) throw std::runtime_error("cannot rename " + dir + "/" + part + ": " + ec.message());
+  result.rendered = true;
+  return result;
+}
+
+}  // namespace smctune
