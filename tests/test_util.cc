@@ -1,6 +1,7 @@
 #include "tests/test_util.h"
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "src/cli/cli.h"
@@ -19,6 +20,13 @@ std::string FreshOutputDir(const std::string& name) {
 
 std::string ConfigPath(const std::string& file) {
   return std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + file;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 CliResult RunCliCaptured(const std::vector<std::string>& args) {

@@ -68,7 +68,10 @@ class IterationRecorder final : public ceres::IterationCallback {
   IterationRecorder(const LeastSquaresObjective& objective, LocalRefineResult* result)
       : objective_(objective), result_(result) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
-    result_->trace.emplace_back(result_->evaluations, summary.cost);
+    // Unsuccessful iterations report the rejected trial's cost; the trace follows the iterate.
+    if (summary.iteration == 0 || summary.step_is_successful) {
+      result_->trace.emplace_back(result_->evaluations, summary.cost);
+    }
     return objective_.StopRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 

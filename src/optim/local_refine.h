@@ -30,7 +30,7 @@ struct LocalRefineResult {
   int iterations = 0;
   long evaluations = 0;    // residual evaluations, Jacobian columns included
   std::string message;     // Ceres' termination message
-  // Per Ceres iteration: (residual evaluations so far, Ceres' cost). The cost is the frozen-
+  // Per successful Ceres iteration (and the start): (residual evaluations so far, Ceres' cost). The cost is the frozen-
   // weight sum of squares the local stage minimises (equal to Cost() at the start point).
   std::vector<std::pair<long, double>> trace;
 };

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "src/cli/cli.h"
+#include "src/core/config_error.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -27,11 +28,14 @@ namespace fs = std::filesystem;
 
 std::string RobotConfig() { return test::ConfigPath("robot_2dof.tune.ini"); }
 
-// A small, fast budget for the robot: 20 global evaluations, 1 local iteration.
-std::vector<std::string> Small(const std::string& out, std::vector<std::string> extra = {}) {
+// A small, fast budget for the robot: 20 global evaluations, 1 local iteration; no report
+// unless asked for.
+std::vector<std::string> Small(const std::string& out, std::vector<std::string> extra = {},
+                               bool report = false) {
   std::vector<std::string> args = {"tune",  RobotConfig(), "--out", out, "--quiet",
                                    "--set", "global.max_evaluations=20",
                                    "--set", "local.max_iterations=1"};
+  if (!report) args.push_back("--no-report");
   for (const auto& e : extra) {
     args.push_back("--set");
     args.push_back(e);
@@ -86,8 +90,85 @@ INSTANTIATE_TEST_SUITE_P(
                 "uncertainty.m2_scale = -1 violates: 0 < uncertainty.m2_scale"},
         BadTune{"limit_text", "constraints.rms_u=lots",
                 "constraints.rms_u = lots violates: published, none, or a number >= 0"},
-        BadTune{"unknown_key", "tune.budget=3", "unknown key tune.budget; valid keys in [tune]"}),
+        BadTune{"unknown_key", "tune.budget=3", "unknown key tune.budget; valid keys in [tune]"},
+        BadTune{"held_out_members", "held_out.members=1",
+                "held_out.members = 1 violates: a whole number in [2, 10000]"},
+        BadTune{"held_out_inadmissible", "held_out.m2_scale=-1 1",
+                "held_out.m2_scale = -1 violates: 0 < held_out.m2_scale"},
+        BadTune{"held_out_text", "held_out.tracking.q1_0=abc",
+                "held_out.tracking.q1_0 = abc violates: one number, or two (lower upper)"},
+        BadTune{"held_out_unknown", "held_out.delta=0 60",
+                "unknown key held_out.delta; valid keys in [held_out]"}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// ---- Held-out set ----------------------------------------------------------------------------
+
+TEST(HeldOut, IsDisjointFromTheTuningSetAndALatinHypercubeOfTheDeclaredRanges) {
+  for (const char* file : {"robot_2dof.tune.ini", "hydraulic_axis.tune.ini"}) {
+    SCOPED_TRACE(file);
+    const TuneConfig c = LoadTuneConfig(test::ConfigPath(file), {});
+    const auto tuning = BuildTuningSet(c);
+    const auto held = BuildHeldOutSet(c);
+    const int m = c.held_out.members;
+    ASSERT_EQ(held.size(), c.scenario_names.size() * static_cast<std::size_t>(m));
+    for (const auto& h : held) {
+      for (const auto& t : tuning) EXPECT_FALSE(SameCase(h, t)) << h.label << " = " << t.label;
+    }
+    // Per scenario and varying range: every one of the m strata holds exactly one member.
+    for (std::size_t s = 0; s < c.scenario_names.size(); ++s) {
+      const std::string& name = c.scenario_names[s];
+      std::map<std::string, std::pair<double, double>> ranges = c.held_out.truth;
+      int varying = 0;
+      for (const auto& [k, r] : c.held_out.settings.at(name)) ranges["setting:" + k] = r;
+      for (const auto& [key, range] : ranges) {
+        std::vector<int> hits(static_cast<std::size_t>(m), 0);
+        for (int k = 0; k < m; ++k) {
+          const auto& member = held[s * static_cast<std::size_t>(m) + static_cast<std::size_t>(k)];
+          ASSERT_EQ(member.scenario.name, name);
+          const double v = key.rfind("setting:", 0) == 0 ? member.settings.at(key.substr(8))
+                                                         : member.truth.at(key);
+          if (range.first == range.second) {
+            EXPECT_EQ(v, range.first) << key;
+            continue;
+          }
+          ASSERT_GE(v, range.first) << key;
+          ASSERT_LT(v, range.second) << key;
+          ++hits[static_cast<std::size_t>((v - range.first) / (range.second - range.first) * m)];
+        }
+        if (range.first == range.second) continue;
+        ++varying;
+        for (int h : hits) EXPECT_EQ(h, 1) << key;
+      }
+      EXPECT_GE(varying, 2) << name;
+    }
+  }
+}
+
+TEST(HeldOut, IsReproducibleAndChangesWithItsSeed) {
+  const std::string path = test::ConfigPath("hydraulic_axis.tune.ini");
+  const auto a = BuildHeldOutSet(LoadTuneConfig(path, {}));
+  const auto b = BuildHeldOutSet(LoadTuneConfig(path, {}));
+  const auto other = BuildHeldOutSet(LoadTuneConfig(path, {"held_out.seed=3"}));
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_TRUE(SameCase(a[k], b[k]));
+    EXPECT_FALSE(SameCase(a[k], other[k]));
+  }
+}
+
+TEST(HeldOut, RangesThatRepeatTheTuningSetAreRejected) {
+  // Every range fixed at the paper's values: each held-out case would be the nominal member.
+  try {
+    LoadTuneConfig(RobotConfig(),
+                   {"held_out.m2_scale=1", "held_out.disturbance_amplitude=10",
+                    "held_out.disturbance_omega=3", "held_out.tracking.q1_0=1",
+                    "held_out.tracking.q2_0=1.5", "held_out.tracking.dq1_0=0",
+                    "held_out.tracking.dq2_0=0"});
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("must be disjoint from the tuning set"));
+  }
+}
 
 TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   std::vector<nlohmann::json> docs;
@@ -107,7 +188,7 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
 
 TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
   const std::string out = test::FreshOutputDir("tune_small");
-  const auto r = test::RunCliCaptured(Small(out));
+  const auto r = test::RunCliCaptured(Small(out, {}, /*report=*/true));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = ReadJson(out + "/gains.json");
   EXPECT_EQ(doc["status"], "complete");
@@ -132,6 +213,9 @@ TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
   EXPECT_DOUBLE_EQ(doc["gain_sets"][0]["robust_objective"].get<double>(), 0.5);
   for (const auto& v : doc["versions"]) EXPECT_FALSE(v.get<std::string>().empty());
   EXPECT_THAT(r.out, HasSubstr("wrote " + out + "/gains.json"));
+  // tune runs the report at the end (its content is tested in report_test).
+  EXPECT_TRUE(fs::exists(out + "/report.md"));
+  EXPECT_TRUE(fs::exists(out + "/held_out.csv"));
 }
 
 }  // namespace

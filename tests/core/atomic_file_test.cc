@@ -11,19 +11,12 @@
 namespace smctune {
 namespace {
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(WriteFileAtomically, CreatesFoldersReplacesAndLeavesNoTemporary) {
   const std::string dir = test::FreshOutputDir("atomic_file");
   const std::string path = dir + "/a/b/file.txt";
   WriteFileAtomically(path, "first");
   WriteFileAtomically(path, "second");
-  EXPECT_EQ(ReadAll(path), "second");
+  EXPECT_EQ(test::ReadFile(path), "second");
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir + "/a/b")) {
     (void)entry;

@@ -1,0 +1,292 @@
+// `smctune report`: every listed file from a small committed fixture (a 12-evaluation robot tune,
+// tests/data/report_fixture/gains.json), the figure data against the trajectories, the report
+// without gnuplot, bad inputs, and the helpers (quantile, sensitivity interpretation).
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "src/cli/cli.h"
+#include "src/cli/report.h"
+#include "src/sim/simulate.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+namespace fs = std::filesystem;
+
+const std::string kFixture = std::string(SMCTUNE_SOURCE_DIR) + "/tests/data/report_fixture/gains.json";
+
+// The figures of a robot report: five per scenario (one scenario) plus convergence and held-out.
+const std::vector<std::string> kRobotFigures = {
+    "tracking_outputs", "tracking_errors", "tracking_inputs", "tracking_sliding",
+    "tracking_states",  "convergence",     "held_out"};
+
+std::string ReportOfFixture(const std::string& name) {
+  const std::string dir = test::FreshOutputDir(name);
+  fs::create_directories(dir);
+  fs::copy_file(kFixture, dir + "/gains.json");
+  return dir;
+}
+
+// A CSV as columns by header name.
+std::map<std::string, std::vector<double>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string cell; std::getline(header, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<double>> columns;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::size_t c = 0;
+    for (std::string cell; std::getline(row, cell, ','); ++c) {
+      columns[names.at(c)].push_back(std::strtod(cell.c_str(), nullptr));
+    }
+  }
+  return columns;
+}
+
+unsigned BigEndian32(const std::string& bytes, std::size_t at) {
+  unsigned v = 0;
+  for (std::size_t k = 0; k < 4; ++k) v = (v << 8) | static_cast<unsigned char>(bytes[at + k]);
+  return v;
+}
+
+class ReportOnFixture : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(ReportOfFixture("report_fixture"));
+    result_ = new test::CliResult(test::RunCliCaptured({"report", *dir_}));
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete result_;
+  }
+  static std::string* dir_;
+  static test::CliResult* result_;
+};
+std::string* ReportOnFixture::dir_ = nullptr;
+test::CliResult* ReportOnFixture::result_ = nullptr;
+
+TEST_F(ReportOnFixture, WritesEveryListedFileWithValidPngs) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  EXPECT_EQ(result_->err, "");
+  const std::string md = test::ReadFile(*dir_ + "/report.md");
+  EXPECT_TRUE(fs::exists(*dir_ + "/held_out.csv"));
+  for (const auto& name : kRobotFigures) {
+    SCOPED_TRACE(name);
+    const std::string base = *dir_ + "/figures/" + name;
+    EXPECT_TRUE(fs::exists(base + ".csv"));
+    EXPECT_TRUE(fs::exists(base + ".gp"));
+    EXPECT_FALSE(fs::exists(base + ".png.part"));
+    EXPECT_THAT(md, HasSubstr("![" + name + "](figures/" + name + ".png)"));
+    // A PNG: signature, IHDR first with the scripted width, IEND last, and more than an empty
+    // canvas (a blank 1100 x 420 pngcairo image is ~4 kB; these hold curves, ticks and text).
+    const std::string png = test::ReadFile(base + ".png");
+    ASSERT_GT(png.size(), 20000u);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    EXPECT_EQ(png.substr(12, 4), "IHDR");
+    EXPECT_EQ(BigEndian32(png, 16), 1100u);
+    EXPECT_GE(BigEndian32(png, 20), 420u);
+    EXPECT_EQ(png.substr(png.size() - 8, 4), "IEND");
+  }
+  EXPECT_THAT(result_->out, HasSubstr("7 rendered"));
+}
+
+TEST_F(ReportOnFixture, ReportLeadsWithTheSummaryThenTablesThenFigures) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string md = test::ReadFile(*dir_ + "/report.md");
+  const std::vector<std::string> order = {
+      "## Summary",          "**Winner: ",           "**Held out**",
+      "## Gain sets",        "## Nominal tracking",  "RMSE of each error state",
+      "## Tuning scenario",  "## Held-out evaluation", "## Sensitivity at the optimum",
+      "### tuned_intsmc",    "### tuned_ntsmc",      "## Convergence",
+      "## Figures"};
+  std::size_t at = 0;
+  for (const auto& heading : order) {
+    const auto found = md.find(heading, at);
+    ASSERT_NE(found, std::string::npos) << heading;
+    at = found;
+  }
+  EXPECT_THAT(md, HasSubstr("| e_q1 (rad) | de_q1 (rad/s) | e_q2 (rad) | de_q2 (rad/s) |"));
+  EXPECT_THAT(md, HasSubstr("condition number"));
+  EXPECT_THAT(md, Not(HasSubstr("nan")));
+}
+
+// The data beside a figure is the trajectory it plots: the same samples to the CSV's 8
+// significant digits (relative rounding <= 5e-8).
+TEST_F(ReportOnFixture, FigureCsvMatchesTheTrajectories) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const TuneReport tuned = ParseTuneReport(test::ReadFile(kFixture), kFixture);
+  const TuneConfig config = LoadReportedTuneConfig(tuned, kFixture);
+  const auto members = BuildTuningSet(config);
+  const TuningScenario& nominal = members.front();
+  ASSERT_TRUE(nominal.nominal);
+  const auto inputs = ReadCsv(*dir_ + "/figures/tracking_inputs.csv");
+  const auto outputs = ReadCsv(*dir_ + "/figures/tracking_outputs.csv");
+  const auto& time = inputs.at("t_s");
+  ASSERT_GT(time.size(), 1000u);
+  const double dt = config.simulation.output_interval_s;
+  auto close = [](double csv, double exact) {
+    return std::abs(csv - exact) <= 5e-8 * std::abs(exact) + 1e-300;
+  };
+  for (const auto& g : tuned.gain_sets) {
+    SCOPED_TRACE(g.name);
+    const auto controller = MakeTuningController(config, g.controller);
+    const SimulationResult r = Simulate(*nominal.plants.truth, *nominal.plants.nominal,
+                                        *controller, g.gains, nominal.scenario, config.simulation);
+    ASSERT_TRUE(r.ok());
+    const auto& tau2 = inputs.at(g.name + "_tau2_N_m");
+    const auto& q1 = outputs.at(g.name + "_q1_rad");
+    const auto& q1_ref = outputs.at("reference_q1_rad");
+    int mismatches = 0;
+    for (std::size_t row = 0; row < time.size(); ++row) {
+      const auto k = static_cast<Eigen::Index>(std::llround(time[row] / dt));
+      ASSERT_LT(k, r.trajectory.num_samples());
+      mismatches += !close(time[row], r.trajectory.time[k]);
+      mismatches += !close(tau2[row], r.trajectory.inputs(k, 1));
+      mismatches += !close(q1_ref[row], r.trajectory.reference(k, 0));
+      mismatches += !close(q1[row], r.trajectory.reference(k, 0) + r.trajectory.errors(k, 0));
+    }
+    EXPECT_EQ(mismatches, 0);
+  }
+  // The last sample is the horizon (decimation keeps the grid's ends when the stride divides it).
+  EXPECT_DOUBLE_EQ(time.back(), nominal.scenario.horizon_s);
+}
+
+TEST_F(ReportOnFixture, HeldOutCsvHasEveryCaseAndGainSet) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const auto csv = ReadCsv(*dir_ + "/held_out.csv");
+  const TuneReport tuned = ParseTuneReport(test::ReadFile(kFixture), kFixture);
+  const TuneConfig config = LoadReportedTuneConfig(tuned, kFixture);
+  for (const auto& g : tuned.gain_sets) {
+    const auto& scores = csv.at(g.name + "_score");
+    ASSERT_EQ(scores.size(), static_cast<std::size_t>(config.held_out.members));
+    for (double s : scores) EXPECT_TRUE(std::isfinite(s) && s > 0) << g.name;
+  }
+}
+
+TEST(Report, WithoutGnuplotWritesTheTablesAndNamesTheSkippedFigures) {
+  const std::string dir = ReportOfFixture("report_no_gnuplot");
+  ::setenv("SMCTUNE_GNUPLOT", "/nonexistent/gnuplot", 1);
+  const auto r = test::RunCliCaptured({"report", dir});
+  ::unsetenv("SMCTUNE_GNUPLOT");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string md = test::ReadFile(dir + "/report.md");
+  EXPECT_THAT(md, HasSubstr("## Held-out evaluation"));
+  EXPECT_THAT(md, HasSubstr("**7 figures were skipped (tracking_outputs, "));
+  EXPECT_THAT(md, HasSubstr("apt-get install gnuplot-nox"));
+  EXPECT_THAT(r.err, HasSubstr("7 figures skipped: gnuplot not found"));
+  for (const auto& name : kRobotFigures) {
+    EXPECT_FALSE(fs::exists(dir + "/figures/" + name + ".png")) << name;
+    EXPECT_TRUE(fs::exists(dir + "/figures/" + name + ".csv")) << name;
+  }
+}
+
+TEST(Report, BadInputsExitTwoAndWriteNothing) {
+  {
+    const std::string dir = test::FreshOutputDir("report_missing");
+    const auto r = test::RunCliCaptured({"report", dir});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, HasSubstr("cannot read " + dir + "/gains.json"));
+    EXPECT_FALSE(fs::exists(dir));
+  }
+  {
+    const auto r = test::RunCliCaptured({"report"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, HasSubstr("DIR is missing"));
+  }
+  {
+    const std::string dir = test::FreshOutputDir("report_malformed");
+    fs::create_directories(dir);
+    std::ofstream(dir + "/gains.json") << "{\"plant\": \"robot_2dof\"";
+    const auto r = test::RunCliCaptured({"report", dir});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, HasSubstr(dir + "/gains.json: not a gains.json written by smctune tune"));
+    EXPECT_FALSE(fs::exists(dir + "/report.md"));
+  }
+  {
+    // A stored effective config that no longer validates names the file, key, value and rule.
+    const std::string dir = test::FreshOutputDir("report_bad_config");
+    fs::create_directories(dir);
+    std::string text = test::ReadFile(kFixture);
+    const std::string key = "\"tune.threads\": 2.0";
+    ASSERT_NE(text.find(key), std::string::npos);
+    text.replace(text.find(key), key.size(), "\"tune.threads\": 0");
+    std::ofstream(dir + "/gains.json") << text;
+    const auto r = test::RunCliCaptured({"report", dir});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, HasSubstr(dir + "/gains.json: the effective config it stores is not valid"));
+    EXPECT_THAT(r.err, HasSubstr("tune.threads = 0 violates: a whole number in [1,"));
+    EXPECT_FALSE(fs::exists(dir + "/report.md"));
+    EXPECT_FALSE(fs::exists(dir + "/figures"));
+  }
+}
+
+// ---- Helpers ---------------------------------------------------------------------------------
+
+TEST(Quantile, IsTypeSevenLinearInterpolation) {
+  // numpy.quantile([4, 1, 3, 2], q) = 1 + 3 q.
+  for (double q : {0.0, 0.25, 0.5, 0.95, 1.0}) {
+    EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, q), 1 + 3 * q);
+  }
+  EXPECT_DOUBLE_EQ(Quantile({2, std::nan(""), 1}, 0.5), 1.5);  // non-finite values are dropped
+  EXPECT_TRUE(std::isnan(Quantile({}, 0.5)));
+}
+
+GainSetReport Synthetic() {
+  GainSetReport g;
+  g.name = "tuned_intsmc";
+  g.gain_names = {"c1", "lambda", "K"};
+  g.gains = Eigen::Vector3d(0.5, 10, 1000);
+  g.evaluation.scenario_score = {1.0};
+  auto& s = g.sensitivity;
+  s.cost = 0.2;
+  s.log_sensitivity = Eigen::Vector3d(0.001, 0.3, -0.01);
+  s.singular_values = Eigen::Vector3d(10, 1, 0.002);
+  s.condition_number = 5000;
+  s.directions = Eigen::Matrix3d::Identity();
+  // The weakest direction mixes ln lambda and ln K with opposite signs.
+  s.directions.col(2) = Eigen::Vector3d(0.05, 0.72, -0.6922);
+  s.poorly_determined = {2};
+  return g;
+}
+
+TEST(SensitivityInterpretation, NamesTheTopGainCollinearGainsAndBounds) {
+  const std::vector<SearchDimension> space = {
+      {"c1", 0.01, 100, true}, {"lambda", 0.1, 100, true}, {"K", 0.1, 1000, true}};
+  const std::string text = SensitivityInterpretation(Synthetic(), space, true);
+  EXPECT_THAT(text, HasSubstr("most sensitive to lambda (d ln J / d ln g = 0.3"));
+  EXPECT_THAT(text, HasSubstr("At a search bound: K (upper bound 1000)"));
+  EXPECT_THAT(text, HasSubstr("lambda and K are nearly collinear: along 0.72 ln lambda - 0.69 ln K"));
+  // Step for a 1 % cost rise: sqrt(2 * 0.01 * 0.2) / 0.002 = 31.6 in ln g -> factor e^31.6.
+  EXPECT_THAT(text, HasSubstr("factor of 5.41e+13"));
+  EXPECT_THAT(text, HasSubstr("condition number 5e+03"));
+}
+
+TEST(SensitivityInterpretation, StationaryAndWellDetermined) {
+  GainSetReport g = Synthetic();
+  g.gains = Eigen::Vector3d(0.5, 10, 100);
+  g.sensitivity.log_sensitivity = Eigen::Vector3d(0.001, 0.02, -0.01);
+  g.sensitivity.poorly_determined.clear();
+  const std::vector<SearchDimension> space = {
+      {"c1", 0.01, 100, true}, {"lambda", 0.1, 100, true}, {"K", 0.1, 1000, true}};
+  const std::string text = SensitivityInterpretation(g, space, false);
+  EXPECT_THAT(text, HasSubstr("stationary in every gain"));
+  EXPECT_THAT(text, HasSubstr("Every direction in gain space is well determined"));
+  EXPECT_THAT(text, Not(HasSubstr("search bound")));
+}
+
+}  // namespace
+}  // namespace smctune
