@@ -25,6 +25,7 @@ endif()
 find_package(Ceres CONFIG REQUIRED)
 find_package(Boost 1.71 CONFIG REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.2 CONFIG REQUIRED)
+find_package(muparser CONFIG REQUIRED)  # plant-file expressions (src/core/expression.cc only)
 find_package(Threads REQUIRED)
 if(TARGET NLopt::nlopt_cxx)
   set(SMCTUNE_NLOPT_TARGET NLopt::nlopt_cxx)
@@ -43,6 +44,7 @@ endfunction()
 # --- The library: everything but main --------------------------------------------------------
 add_library(smctune_lib STATIC
   src/core/atomic_file.cc
+  src/core/expression.cc
   src/core/param_spec.cc
   src/core/violations.cc
   src/model/controller.cc
@@ -63,6 +65,7 @@ add_library(smctune_lib STATIC
   src/report/json_io.cc
   src/report/trajectory_csv.cc
   src/report/validate.cc
+  problems/declarative_plant.cc
   problems/hydraulic_axis.cc
   problems/plant_table.cc
   problems/robot_2dof.cc
@@ -72,13 +75,15 @@ target_compile_features(smctune_lib PUBLIC cxx_std_17)
 target_link_libraries(smctune_lib
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          ${SMCTUNE_NLOPT_TARGET} Ceres::ceres nlohmann_json::nlohmann_json Threads::Threads)
+          ${SMCTUNE_NLOPT_TARGET} Ceres::ceres nlohmann_json::nlohmann_json muparser::muparser
+          Threads::Threads)
 smctune_set_warnings(smctune_lib)
 
 # --- The command-line application (Boost.Program_options lives only in src/cli) --------------
 add_library(smctune_cli STATIC
   src/cli/cli.cc
   src/cli/commands.cc
+  src/cli/plant_file.cc
   src/cli/report.cc
   src/cli/tune.cc
 )

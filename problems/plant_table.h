@@ -11,6 +11,7 @@
 //             tuner may sample;
 //   scenarios config section [scenario]: named scenarios with initial state, horizon, reference.
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -50,10 +51,14 @@ struct PlantEntry {
   // ("tracking_outputs" -> "paper Fig. 2"), for the captions.
   std::map<std::string, std::string> paper_figures;
   // Builds one plant instance. Throws ConfigError for rules linking several parameters.
-  std::unique_ptr<Plant> (*make_plant)(const ParamValues& params, const ParamValues& truth);
+  std::function<std::unique_ptr<Plant>(const ParamValues& params, const ParamValues& truth)>
+      make_plant;
   // Builds a scenario for the given truth instance. Throws ConfigError for invalid values.
-  Scenario (*make_scenario)(const std::string& scenario, const ParamValues& values,
-                            const Plant& truth);
+  std::function<Scenario(const std::string& scenario, const ParamValues& values,
+                         const Plant& truth)>
+      make_scenario;
+  // The plant file it was loaded from (empty for a compiled plant).
+  std::string file;
 
   const ScenarioEntry& FindScenario(std::string_view scenario, const std::string& key) const;
   const GainPreset* FindPreset(std::string_view controller, std::string_view preset) const;

@@ -23,6 +23,7 @@
 #include <sstream>
 
 #include "src/cli/commands.h"
+#include "src/cli/plant_file.h"
 #include "src/cli/report.h"
 #include "src/cli/tune.h"
 #include "src/core/config_error.h"
@@ -116,6 +117,29 @@ TextMap ReadIniFile(const std::string& path) {
   return values;
 }
 
+}  // namespace
+
+IniText ReadIniText(const std::string& path) {
+  IniText ini;
+  ini.path = path;
+  ini.values = ReadIniFile(path);
+  // Lines of the keys, for messages only (the values come from Boost.Program_options above).
+  std::ifstream in(path);
+  std::string line, section;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string text = Trim(line.substr(0, line.find('#')));
+    if (text.size() > 2 && text.front() == '[' && text.back() == ']') {
+      section = Trim(text.substr(1, text.size() - 2));
+    } else if (const auto eq = text.find('='); eq != std::string::npos) {
+      const std::string key = (section.empty() ? "" : section + ".") + Trim(text.substr(0, eq));
+      ini.lines.emplace(key, number);
+    }
+  }
+  return ini;
+}
+
+namespace {
+
 TextMap ParseOverrides(const std::vector<std::string>& overrides) {
   TextMap values;
   Violations v;
@@ -201,17 +225,46 @@ class KeyReader {
       if (malformed_.count(key) == 0) violations_.AddMessage(Where(key) + ": " + m);
     }
   }
+  // The plant: a built-in one by plant.name, or a plant file by plant.file (a path relative to
+  // the config file's folder, or to the working directory for --set).
   const PlantEntry& ReadPlant() {
+    const std::string file = Lookup(given_, "plant.file", "");
     const std::string plant_name = Lookup(given_, "plant.name", "");
+    if (!file.empty()) {
+      std::filesystem::path p(file);
+      if (p.is_relative() && !from_cli_.count("plant.file") && source_ != "--set") {
+        p = std::filesystem::path(source_).parent_path() / p;
+      }
+      const PlantEntry* entry = nullptr;
+      try {
+        entry = &LoadPlantFile(p.lexically_normal().string());
+      } catch (const ConfigError& e) {
+        throw ConfigError(Where("plant.file") + ": plant.file = " + file + ": " + e.what());
+      }
+      if (!plant_name.empty() && plant_name != entry->name) {
+        throw ConfigError(Where("plant.name") + ": plant.name = " + plant_name +
+                          " violates: the plant file " + file + " declares plant.name = " +
+                          entry->name + " (give one of plant.name and plant.file, or both equal)");
+      }
+      return *entry;
+    }
     if (plant_name.empty()) {
       throw ConfigError(source_ + ": plant.name is missing; valid choices are: " +
-                        JoinNames(PlantNames()));
+                        JoinNames(PlantNames()) + " (or plant.file = PATH for a plant file)");
     }
     try {
       return FindPlant(plant_name, "plant.name");
     } catch (const ConfigError& e) {
-      throw ConfigError(Where("plant.name") + ": " + e.what());
+      throw ConfigError(Where("plant.name") + ": " + e.what() + " (or plant.file = PATH)");
     }
+  }
+  void DeclarePlant(const PlantEntry& plant) {
+    table_.Add({"plant.name", plant.name, false,
+                plant.file.empty() ? PlantNames() : std::vector<std::string>{plant.name}});
+    // The effective config records a plant file by its absolute path.
+    table_.Add({"plant.file",
+                plant.file.empty() ? "" : std::filesystem::absolute(plant.file).string(), false});
+    if (!plant.file.empty()) given_.erase("plant.file");
   }
   void DeclareSimulation(const PlantEntry& plant) {
     const SimulationOptions defaults;
@@ -339,7 +392,7 @@ RunConfig Loader::Load() {
   // The key table of this plant, scenario and controller.
   std::vector<std::string> scenario_names;
   for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
-  table_.Add({"plant.name", plant.name, false, PlantNames()});
+  DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
   table_.Add({"scenario.name", plant.scenarios.front().name, false, scenario_names});
   table_.AddParams("scenario", plant.truth);
@@ -498,7 +551,7 @@ TuneConfig TuneLoader::Load() {
   std::vector<std::string> scenario_names;
   for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
 
-  table_.Add({"plant.name", plant.name, false, PlantNames()});
+  DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
   table_.Add({"scenario.names", JoinNames(scenario_names), false});
   for (const auto& spec : plant.truth) {
@@ -714,6 +767,7 @@ const char* const kUsage =
     "  tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
     "                                                     robust NLopt -> Ceres gain tuning\n"
     "  report DIR [--quiet]                               report of a tune run (DIR/gains.json)\n"
+    "  check-plant FILE                                   verify a plant file numerically\n"
     "  list                                               plants, scenarios, controllers\n"
     "  help, --help; --version\n"
     "\n"
@@ -837,6 +891,39 @@ int Report(const std::vector<std::string>& args, std::ostream& out, std::ostream
   return ReportDirectory(cl.vm["dir"].as<std::string>(), cl.vm.count("quiet") > 0, out, err);
 }
 
+int CheckPlant(const std::vector<std::string>& args, std::ostream& out, std::ostream&) {
+  po::options_description options(
+      "smctune check-plant FILE [--samples N] [--seed S] [--tolerance T]\n\n"
+      "Verifies a plant file numerically: at random states and inputs inside the declared\n"
+      "ranges, the chain form ([chain], f + B u of [control]) against central differences of\n"
+      "the truth dynamics ([dynamics], nominal truth values), f and B finite with B\n"
+      "non-singular, and each scenario's reference derivatives against central differences.\n"
+      "Exit 0 if every check passes, 1 if one fails, 2 if the file is invalid.\n\noptions");
+  const PlantCheckOptions defaults;
+  options.add_options()("help,h", "show this help")("file", po::value<std::string>(), "plant file")(
+      "samples", po::value<int>()->default_value(defaults.samples), "random states")(
+      "seed", po::value<unsigned>()->default_value(defaults.seed), "random seed")(
+      "tolerance", po::value<double>()->default_value(defaults.tolerance),
+      "largest relative mismatch accepted");
+  po::positional_options_description positional;
+  positional.add("file", 1);
+  const CommandLine cl = ParseCommand("check-plant", args, options, positional);
+  if (cl.help) {
+    out << options << "\n";
+    return kExitOk;
+  }
+  if (!cl.vm.count("file")) throw ConfigError("smctune check-plant: FILE is missing");
+  PlantCheckOptions o;
+  o.samples = cl.vm["samples"].as<int>();
+  o.seed = cl.vm["seed"].as<unsigned>();
+  o.tolerance = cl.vm["tolerance"].as<double>();
+  Violations v;
+  if (o.samples < 1) v.Add("--samples", o.samples, "--samples >= 1");
+  v.RequirePositive("--tolerance", o.tolerance);
+  v.ThrowIfAny();
+  return RunCheckPlant(cl.vm["file"].as<std::string>(), o, out) == 0 ? kExitOk : kExitFailure;
+}
+
 std::atomic<bool> g_stop_requested{false};
 extern "C" void OnSigint(int) { g_stop_requested = true; }
 
@@ -934,9 +1021,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "validate") return Validate(rest, out, err);
     if (args[0] == "tune") return Tune(rest, out, err);
     if (args[0] == "report") return Report(rest, out, err);
+    if (args[0] == "check-plant") return CheckPlant(rest, out, err);
     if (args[0] == "list") return RunListCommand(out);
     err << "smctune: unknown command '" << args[0]
-        << "'; valid commands are: simulate, validate, tune, report, list, help\n";
+        << "'; valid commands are: simulate, validate, tune, report, check-plant, list, help\n";
     return kExitUsage;
   } catch (const ConfigError& e) {
     err << e.what() << "\n";

@@ -1,0 +1,767 @@
+#include "src/cli/plant_file.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <ostream>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "src/core/config_error.h"
+
+namespace smctune {
+namespace {
+
+std::vector<std::string> Words(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<std::string> words;
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+std::string Trim(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t");
+  if (begin == std::string::npos) return "";
+  return s.substr(begin, s.find_last_not_of(" \t") - begin + 1);
+}
+
+bool IsIdentifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
+}
+
+bool ParseDouble(const std::string& text, double* v) {
+  if (text == "inf" || text == "+inf") {
+    *v = HUGE_VAL;
+    return true;
+  }
+  if (text == "-inf") {
+    *v = -HUGE_VAL;
+    return true;
+  }
+  char* end = nullptr;
+  *v = std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size();
+}
+
+// Reads one plant file, collecting every violation before throwing.
+class PlantFileParser {
+ public:
+  explicit PlantFileParser(const IniText& ini) : ini_(ini) {}
+  std::shared_ptr<const DeclarativeModel> Parse();
+
+ private:
+  // "file:line: key" of a key (the file alone when the key is absent).
+  std::string Where(const std::string& key) const {
+    auto it = ini_.lines.find(key);
+    return ini_.path + (it != ini_.lines.end() ? ":" + std::to_string(it->second) : "") + ": " +
+           key;
+  }
+  bool Has(const std::string& key) const { return ini_.values.count(key) > 0; }
+  std::string Text(const std::string& key) const {
+    auto it = ini_.values.find(key);
+    return it != ini_.values.end() ? it->second : "";
+  }
+  void Fail(const std::string& key, const std::string& message) {
+    errors_.push_back(Where(key) + " " + message);
+  }
+  std::string Required(const std::string& key) {
+    used_.insert(key);
+    if (!Has(key) || Text(key).empty()) {
+      errors_.push_back(ini_.path + ": " + key + " is missing");
+      return "";
+    }
+    return Text(key);
+  }
+  std::vector<std::string> List(const std::string& key, bool required = true) {
+    used_.insert(key);
+    if (!Has(key)) {
+      if (required) errors_.push_back(ini_.path + ": " + key + " is missing");
+      return {};
+    }
+    return Words(Text(key));
+  }
+  std::vector<double> Numbers(const std::string& key, std::size_t count, double fallback,
+                              bool required) {
+    const auto words = List(key, required);
+    if (words.empty()) return std::vector<double>(count, fallback);
+    std::vector<double> v;
+    for (const auto& w : words) {
+      double x = 0;
+      if (!ParseDouble(w, &x)) {
+        Fail(key, "= " + Text(key) + " violates: numbers (inf allowed), one per name");
+        return std::vector<double>(count, fallback);
+      }
+      v.push_back(x);
+    }
+    if (v.size() != count) {
+      Fail(key, "= " + Text(key) + " violates: " + std::to_string(count) +
+                    " numbers (one per declared name), got " + std::to_string(v.size()));
+      return std::vector<double>(count, fallback);
+    }
+    return v;
+  }
+  std::vector<SignalInfo> Signals(const std::string& section) {
+    const auto names = List(section + ".names");
+    const auto units = List(section + ".units");
+    if (names.size() != units.size()) {
+      Fail(section + ".units", "= " + Text(section + ".units") + " violates: one unit per name (" +
+                                   std::to_string(names.size()) + " names in " + section +
+                                   ".names)");
+    }
+    std::vector<SignalInfo> s;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      s.push_back({names[i], i < units.size() ? units[i] : ""});
+    }
+    return s;
+  }
+  // "value [unit] [positive|nonnegative] [nominal v] [uncertainty lo hi] [held_out lo hi]".
+  ParamSpec Spec(const std::string& key, const std::string& name, bool truth);
+  std::vector<ParamSpec> Specs(const std::string& section, bool truth) {
+    std::vector<ParamSpec> specs;
+    for (const auto& [key, value] : ini_.values) {
+      if (key.compare(0, section.size() + 1, section + ".") != 0) continue;
+      used_.insert(key);
+      specs.push_back(Spec(key, key.substr(section.size() + 1), truth));
+    }
+    return specs;
+  }
+  // Adds an expression of a context; reports syntax errors and symbols with the position.
+  int Expression(ExpressionProgram* program, const std::string& key,
+                 const std::vector<std::string>& allowed);
+  void CheckSymbols(const std::vector<std::string>& names, const std::string& group);
+  void CheckUnknownKeys();
+  void CheckInitialChainForm(const DeclarativeModel& m);
+  void ThrowIfAny() const {
+    if (errors_.empty()) return;
+    std::string text;
+    for (const auto& e : errors_) text += (text.empty() ? "" : "\n") + e;
+    throw ConfigError(text);
+  }
+
+  const IniText& ini_;
+  std::vector<std::string> errors_;
+  std::set<std::string> used_;
+  std::set<std::string> symbols_;
+};
+
+ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name, bool truth) {
+  ParamSpec s;
+  s.name = name;
+  s.provenance = "[file] " + ini_.path;
+  s.description = "declared in " + ini_.path;
+  const auto words = Words(Text(key));
+  auto bad = [&](const std::string& why) {
+    Fail(key, "= " + Text(key) + " violates: " + why +
+                  " (form: value [unit] [positive|nonnegative] [nominal v] [uncertainty lo hi] "
+                  "[held_out lo hi])");
+  };
+  if (!IsIdentifier(name)) bad("the name must be an identifier [A-Za-z_][A-Za-z0-9_]*");
+  if (words.empty() || !ParseDouble(words[0], &s.default_value) ||
+      !std::isfinite(s.default_value)) {
+    bad("a finite value first");
+    return s;
+  }
+  std::size_t i = 1;
+  s.unit = "1";
+  static const std::set<std::string> kKeywords = {"positive", "nonnegative", "nominal",
+                                                  "uncertainty", "held_out"};
+  if (i < words.size() && kKeywords.count(words[i]) == 0) s.unit = words[i++];
+  auto number = [&](double* v) {
+    if (i >= words.size() || !ParseDouble(words[i], v)) return false;
+    ++i;
+    return true;
+  };
+  while (i < words.size()) {
+    const std::string& w = words[i++];
+    if (w == "positive") {
+      s.lower = 0;
+      s.lower_open = true;
+    } else if (w == "nonnegative") {
+      s.lower = 0;
+    } else if (w == "nominal" && truth) {
+      if (!number(&s.nominal_value)) return bad("nominal needs a number"), s;
+    } else if (w == "uncertainty" && truth) {
+      if (!number(&s.uncertainty_lower) || !number(&s.uncertainty_upper)) {
+        return bad("uncertainty needs two numbers"), s;
+      }
+    } else if (w == "held_out") {
+      if (!number(&s.held_out_lower) || !number(&s.held_out_upper)) {
+        return bad("held_out needs two numbers"), s;
+      }
+    } else {
+      return bad("unexpected '" + w + "'" +
+                 (truth ? "" : " (nominal and uncertainty are for [truth] only)")),
+             s;
+    }
+  }
+  if (truth && std::isnan(s.nominal_value)) s.nominal_value = s.default_value;
+  Violations v;
+  v.RequireInRange(key, s.default_value, s.lower, s.upper, s.lower_open, s.upper_open);
+  for (const auto& m : v.messages()) errors_.push_back(Where(key) + ": " + m);
+  return s;
+}
+
+int PlantFileParser::Expression(ExpressionProgram* program, const std::string& key,
+                                const std::vector<std::string>& allowed) {
+  used_.insert(key);
+  if (!Has(key) || Text(key).empty()) {
+    errors_.push_back(ini_.path + ": " + key + " is missing (an expression is required)");
+    return -1;
+  }
+  const std::string text = Text(key);
+  try {
+    return program->Add(text, allowed);
+  } catch (const ExpressionError& e) {
+    std::ostringstream m;
+    m << Where(key) << " = " << text << ": ";
+    switch (e.kind) {
+      case ExpressionError::Kind::kUnknownSymbol:
+        m << "unknown symbol '" << e.token << "'";
+        break;
+      case ExpressionError::Kind::kSymbolNotAllowed:
+        m << "symbol '" << e.token << "' is not available in this section";
+        break;
+      case ExpressionError::Kind::kSyntax:
+        m << "syntax error: " << e.detail;
+        break;
+    }
+    if (e.position >= 0) {
+      m << " at position " << e.position + 1 << "\n    " << text << "\n    "
+        << std::string(static_cast<std::size_t>(std::min<int>(e.position, static_cast<int>(text.size()))), ' ')
+        << "^";
+    }
+    if (e.kind != ExpressionError::Kind::kSyntax) {
+      std::vector<std::string> names = allowed.empty() ? program->variables() : allowed;
+      m << "\n    declared symbols here: " << JoinNames(names);
+    }
+    errors_.push_back(m.str());
+    return -1;
+  }
+}
+
+void PlantFileParser::CheckSymbols(const std::vector<std::string>& names, const std::string& group) {
+  const auto& reserved = ExpressionProgram::ReservedNames();
+  for (const auto& n : names) {
+    if (!IsIdentifier(n)) {
+      errors_.push_back(ini_.path + ": " + group + ": '" + n +
+                        "' is not an identifier [A-Za-z_][A-Za-z0-9_]*");
+    } else if (n == "t" || std::find(reserved.begin(), reserved.end(), n) != reserved.end()) {
+      errors_.push_back(ini_.path + ": " + group + ": '" + n +
+                        "' is reserved (t, pi and the function names)");
+    } else if (!symbols_.insert(n).second) {
+      errors_.push_back(ini_.path + ": " + group + ": '" + n + "' is declared twice");
+    }
+  }
+}
+
+void PlantFileParser::CheckUnknownKeys() {
+  for (const auto& [key, value] : ini_.values) {
+    if (used_.count(key) != 0) continue;
+    const std::string section = key.substr(0, key.find('.'));
+    static const std::set<std::string> kSections = {
+        "plant",      "states",  "inputs",    "outputs", "parameters", "truth",
+        "definitions", "dynamics", "chain",   "control", "reference",  "initial",
+        "events",     "scenario", "preset",   "simulation"};
+    errors_.push_back(Where(key) + (kSections.count(section) ? " is not a key this plant declares"
+                                                               : " is in an unknown section [" +
+                                                                     section + "]") +
+                      " (see problems/README.md for the format)");
+  }
+}
+
+std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
+  auto m = std::make_shared<DeclarativeModel>();
+  m->source = ini_.path;
+  m->name = Required("plant.name");
+  if (!m->name.empty() && !IsIdentifier(m->name)) {
+    Fail("plant.name", "= " + m->name + " violates: an identifier [A-Za-z_][A-Za-z0-9_]*");
+  }
+  used_.insert("plant.summary");
+  m->summary = Has("plant.summary") ? Text("plant.summary") : m->name + " (plant file)";
+  {
+    double n = 0;
+    const std::string text = Required("plant.order");
+    if (!text.empty() && (!ParseDouble(text, &n) || n != std::floor(n) || n < 2 || n > 6)) {
+      Fail("plant.order", "= " + text + " violates: a whole number in [2, 6] (the chain order n)");
+    } else {
+      m->order = static_cast<int>(n);
+    }
+  }
+  m->states = Signals("states");
+  m->inputs = Signals("inputs");
+  m->outputs = Signals("outputs");
+  const std::size_t nx = m->states.size(), nu = m->inputs.size(), ny = m->outputs.size();
+  if (nx == 0) errors_.push_back(ini_.path + ": states.names declares no state");
+  if (nu == 0) errors_.push_back(ini_.path + ": inputs.names declares no input");
+  if (ny != nu) {
+    Fail("outputs.names", "= " + Text("outputs.names") + " violates: one tracked output per input (" +
+                              std::to_string(nu) + " inputs)");
+  }
+  if (nu > static_cast<std::size_t>(kMaxDeclarativeChannels)) {
+    Fail("inputs.names", "violates: at most " + std::to_string(kMaxDeclarativeChannels) + " inputs");
+  }
+  const auto scales = Numbers("states.scales", nx, 1.0, false);
+  for (std::size_t i = 0; i < nx; ++i) {
+    if (!(scales[i] > 0 && std::isfinite(scales[i]))) {
+      Fail("states.scales", "= " + Text("states.scales") + " violates: every scale > 0 and finite");
+      break;
+    }
+  }
+  // The ranges check-plant samples (default +-scale).
+  std::vector<double> lower = Numbers("states.lower", nx, 0.0, false);
+  std::vector<double> upper = Numbers("states.upper", nx, 0.0, false);
+  for (std::size_t i = 0; i < nx; ++i) {
+    if (!Has("states.lower")) lower[i] = -scales[i];
+    if (!Has("states.upper")) upper[i] = scales[i];
+  }
+  for (std::size_t i = 0; i < nx; ++i) {
+    if (!(lower[i] < upper[i]) || !std::isfinite(lower[i]) || !std::isfinite(upper[i])) {
+      Fail("states.lower", "violates: finite states.lower < states.upper for every state");
+      break;
+    }
+  }
+  const auto input_lower = Numbers("inputs.lower", nu, -HUGE_VAL, false);
+  const auto input_upper = Numbers("inputs.upper", nu, HUGE_VAL, false);
+  for (std::size_t j = 0; j < nu; ++j) {
+    if (!(input_lower[j] < input_upper[j])) {
+      Fail("inputs.lower", "violates: inputs.lower < inputs.upper for every input");
+      break;
+    }
+  }
+  auto to_vector = [](const std::vector<double>& v) {
+    return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  };
+  m->state_scales = to_vector(scales);
+  m->state_lower = to_vector(lower);
+  m->state_upper = to_vector(upper);
+  m->input_lower = to_vector(input_lower);
+  m->input_upper = to_vector(input_upper);
+
+  m->params = Specs("parameters", false);
+  m->truth = Specs("truth", true);
+  m->definition_names = List("definitions.names", false);
+
+  // Scenarios: [scenario.NAME] sections, each with the same settings and horizon_s.
+  std::map<std::string, std::vector<std::string>> scenario_keys;
+  for (const auto& [key, value] : ini_.values) {
+    if (key.rfind("scenario.", 0) != 0) continue;
+    const auto dot = key.find('.', 9);
+    if (dot == std::string::npos) continue;
+    scenario_keys[key.substr(9, dot - 9)].push_back(key.substr(dot + 1));
+  }
+  for (const auto& [name, keys] : scenario_keys) {
+    ScenarioEntry e;
+    e.name = name;
+    e.summary = "scenario of " + ini_.path;
+    e.params = Specs("scenario." + name, false);
+    m->scenarios.push_back(std::move(e));
+  }
+  if (m->scenarios.empty()) {
+    errors_.push_back(ini_.path + ": no scenario: declare at least one [scenario.NAME] section "
+                      "with horizon_s and the settings the reference and initial state use");
+  } else {
+    for (const auto& s : m->scenarios[0].params) {
+      if (s.name != "horizon_s") m->setting_names.push_back(s.name);
+    }
+    for (const auto& e : m->scenarios) {
+      std::vector<std::string> names;
+      for (const auto& s : e.params) {
+        if (s.name != "horizon_s") names.push_back(s.name);
+      }
+      if (names != m->setting_names) {
+        errors_.push_back(ini_.path + ": [scenario." + e.name + "] declares " + JoinNames(names) +
+                          " but [scenario." + m->scenarios[0].name + "] declares " +
+                          JoinNames(m->setting_names) + ": every scenario declares the same settings");
+      }
+      const auto h = std::find_if(e.params.begin(), e.params.end(),
+                                  [](const ParamSpec& s) { return s.name == "horizon_s"; });
+      if (h == e.params.end()) {
+        errors_.push_back(ini_.path + ": [scenario." + e.name + "] has no horizon_s (s)");
+      } else if (!(h->default_value > 0)) {
+        Fail("scenario." + e.name + ".horizon_s", "violates: horizon_s > 0");
+      }
+    }
+  }
+  // Presets: [preset.CONTROLLER] gain = value (the "paper" preset of the plant table).
+  std::map<std::string, GainPreset> presets;
+  for (const auto& [key, value] : ini_.values) {
+    if (key.rfind("preset.", 0) != 0) continue;
+    const auto dot = key.find('.', 7);
+    if (dot == std::string::npos) continue;
+    used_.insert(key);
+    GainPreset& p = presets[key.substr(7, dot - 7)];
+    p.controller = key.substr(7, dot - 7);
+    p.name = "paper";
+    p.source = "[preset." + p.controller + "] of " + ini_.path;
+    double g = 0;
+    if (!ParseDouble(value, &g)) Fail(key, "= " + value + " violates: a number");
+    p.gains[key.substr(dot + 1)] = g;
+  }
+  for (auto& [name, p] : presets) m->presets.push_back(std::move(p));
+  for (const auto& [key, value] : ini_.values) {
+    if (key.rfind("simulation.", 0) == 0) {
+      used_.insert(key);
+      m->recommended[key] = value;
+    }
+  }
+
+  // Symbols: unique, not reserved.
+  std::vector<std::string> state_names, input_names, output_names, param_names, truth_names;
+  for (const auto& s : m->states) state_names.push_back(s.name);
+  for (const auto& s : m->inputs) input_names.push_back(s.name);
+  for (const auto& s : m->outputs) output_names.push_back(s.name);
+  for (const auto& s : m->params) param_names.push_back(s.name);
+  for (const auto& s : m->truth) truth_names.push_back(s.name);
+  CheckSymbols(state_names, "states.names");
+  CheckSymbols(input_names, "inputs.names");
+  CheckSymbols(param_names, "[parameters]");
+  CheckSymbols(truth_names, "[truth]");
+  CheckSymbols(m->definition_names, "definitions.names");
+  CheckSymbols(m->setting_names, "[scenario.*] settings");
+  std::vector<std::string> sign_names, chain_names;
+  for (const auto& u : input_names) sign_names.push_back(u + "_sign");
+  for (const auto& y : output_names) {
+    for (int k = 0; k < m->order; ++k) chain_names.push_back("d" + std::to_string(k) + "_" + y);
+  }
+  CheckSymbols(sign_names, "input signs (<input>_sign)");
+  CheckSymbols(chain_names, "measured chain (d<k>_<output>)");
+  ThrowIfAny();  // the expressions below need consistent declarations
+
+  // Plant program.
+  std::vector<std::string> vars = {"t"};
+  auto append = [&](const std::vector<std::string>& names, int* slot) {
+    *slot = static_cast<int>(vars.size());
+    vars.insert(vars.end(), names.begin(), names.end());
+  };
+  append(state_names, &m->state_slot);
+  append(input_names, &m->input_slot);
+  append(sign_names, &m->sign_slot);
+  append(chain_names, &m->chain_slot);
+  append(param_names, &m->param_slot);
+  append(truth_names, &m->truth_slot);
+  append(m->definition_names, &m->definition_slot);
+  m->plant = std::make_unique<ExpressionProgram>(vars);
+  auto join = [](std::initializer_list<const std::vector<std::string>*> groups) {
+    std::vector<std::string> all = {"t"};
+    for (const auto* g : groups) all.insert(all.end(), g->begin(), g->end());
+    return all;
+  };
+  const std::vector<std::string> none;
+  for (std::size_t d = 0; d < m->definition_names.size(); ++d) {
+    // A definition may use the earlier ones and every plant symbol.
+    std::vector<std::string> earlier(m->definition_names.begin(),
+                                     m->definition_names.begin() + static_cast<long>(d));
+    auto allowed = join({&state_names, &input_names, &sign_names, &chain_names, &param_names,
+                         &truth_names, &earlier});
+    m->definitions.push_back(
+        Expression(m->plant.get(), "definitions." + m->definition_names[d], allowed));
+  }
+  const auto dynamics_symbols =
+      join({&state_names, &input_names, &sign_names, &param_names, &truth_names,
+            &m->definition_names});
+  for (const auto& x : state_names) {
+    m->dynamics.push_back(Expression(m->plant.get(), "dynamics." + x, dynamics_symbols));
+  }
+  const auto chain_symbols = join({&state_names, &param_names, &truth_names, &m->definition_names});
+  for (const auto& y : output_names) {
+    for (int k = 0; k < m->order; ++k) {
+      m->chain.push_back(
+          Expression(m->plant.get(), "chain." + y + "." + std::to_string(k), chain_symbols));
+    }
+  }
+  const auto control_symbols = join({&state_names, &chain_names, &sign_names, &param_names,
+                                     &truth_names, &m->definition_names});
+  for (const auto& y : output_names) {
+    m->f.push_back(Expression(m->plant.get(), "control.f." + y, control_symbols));
+    for (const auto& u : input_names) {
+      m->b.push_back(Expression(m->plant.get(), "control.b." + y + "." + u, control_symbols));
+    }
+  }
+  const auto event_symbols = join({&param_names, &truth_names});
+  if (Has("events.times")) {
+    used_.insert("events.times");
+    std::stringstream times(Text("events.times"));
+    int k = 0;
+    for (std::string item; std::getline(times, item, ';'); ++k) {
+      const std::string key = "events.times";
+      try {
+        m->events.push_back(m->plant->Add(Trim(item), event_symbols));
+      } catch (const ExpressionError& e) {
+        Fail(key, "= " + Text(key) + ": time " + std::to_string(k + 1) + " (" + Trim(item) +
+                      "): " + (e.kind == ExpressionError::Kind::kSyntax
+                                   ? "syntax error: " + e.detail
+                                   : "symbol '" + e.token + "' is not a parameter or truth value"));
+      }
+    }
+  }
+  if (Has("events.active")) {
+    m->events_active = Expression(m->plant.get(), "events.active", event_symbols);
+  }
+
+  // Scenario program: t, parameters, truth, settings.
+  std::vector<std::string> svars = {"t"};
+  m->s_t_slot = 0;
+  m->s_param_slot = 1;
+  svars.insert(svars.end(), param_names.begin(), param_names.end());
+  m->s_truth_slot = static_cast<int>(svars.size());
+  svars.insert(svars.end(), truth_names.begin(), truth_names.end());
+  m->s_setting_slot = static_cast<int>(svars.size());
+  svars.insert(svars.end(), m->setting_names.begin(), m->setting_names.end());
+  m->scenario = std::make_unique<ExpressionProgram>(svars);
+  for (const auto& y : output_names) {
+    for (int k = 0; k <= m->order; ++k) {
+      m->reference.push_back(
+          Expression(m->scenario.get(), "reference." + y + "." + std::to_string(k), svars));
+    }
+  }
+  std::vector<std::string> initial_symbols(svars.begin() + 1, svars.end());
+  for (const auto& x : state_names) {
+    m->initial.push_back(Expression(m->scenario.get(), "initial." + x, initial_symbols));
+  }
+  // Keys of a chain or reference beyond the order: a mismatch between n and the declared chain.
+  for (const auto& [key, value] : ini_.values) {
+    for (const char* section : {"chain.", "reference."}) {
+      if (key.rfind(section, 0) != 0 || used_.count(key)) continue;
+      const auto dot = key.rfind('.');
+      const std::string output = key.substr(std::string(section).size(),
+                                            dot - std::string(section).size());
+      const std::string k = key.substr(dot + 1);
+      if (std::find(output_names.begin(), output_names.end(), output) != output_names.end() &&
+          std::all_of(k.begin(), k.end(), ::isdigit) && !k.empty()) {
+        Fail(key, "does not match plant.order = " + std::to_string(m->order) + ": [" +
+                      std::string(section).substr(0, std::string(section).size() - 1) +
+                      "] holds k = 0.." +
+                      std::to_string(std::string(section) == "chain." ? m->order - 1 : m->order) +
+                      " for each output");
+        used_.insert(key);
+      }
+    }
+  }
+  CheckUnknownKeys();
+  ThrowIfAny();
+  CheckInitialChainForm(*m);
+  ThrowIfAny();
+  return m;
+}
+
+// f and B at each scenario's initial state (nominal plant): finite, and B non-singular.
+void PlantFileParser::CheckInitialChainForm(const DeclarativeModel& model) {
+  auto shared = std::shared_ptr<const DeclarativeModel>(&model, [](const DeclarativeModel*) {});
+  const PlantEntry entry = MakeDeclarativeEntry(shared);
+  const ParamValues params = DefaultValues(model.params);
+  const ParamValues nominal_truth = NominalValues(model.truth);
+  for (const auto& scenario : model.scenarios) {
+    const std::string where = ini_.path + ": scenario " + scenario.name + ": at the initial state";
+    try {
+      const auto nominal = entry.make_plant(params, nominal_truth);
+      const auto truth = entry.make_plant(params, DefaultValues(model.truth));
+      const Scenario s = entry.make_scenario(scenario.name, DefaultValues(scenario.params), *truth);
+      const auto& plant = dynamic_cast<const DeclarativePlant&>(*nominal);
+      Eigen::VectorXd chain(static_cast<Eigen::Index>(model.outputs.size()) * model.order);
+      plant.CalcChainState(0.0, s.x0, chain);
+      if (!chain.allFinite()) {
+        errors_.push_back(where + " the measured chain [chain] is not finite");
+        continue;
+      }
+      for (double sign : {1.0, -1.0}) {
+        const std::vector<double> signs(model.inputs.size(), sign);
+        Eigen::VectorXd f;
+        Eigen::MatrixXd b;
+        const bool finite = plant.CalcChainForm(0.0, s.x0, chain, signs.data(), &f, &b);
+        std::ostringstream values;
+        values << "f = [" << f.transpose() << "], B = [" << b << "]";
+        if (!finite) {
+          errors_.push_back(where + " (input signs " + FormatNumber(sign) +
+                            ") [control] f or B is not finite: " + values.str());
+        } else if (!(std::abs(b.determinant()) > 0.0)) {
+          errors_.push_back(where + " (input signs " + FormatNumber(sign) +
+                            ") [control] B is singular (b = 0): " + values.str() +
+                            "; the input cannot act on y^(n) there");
+        }
+      }
+    } catch (const ConfigError& e) {
+      errors_.push_back(e.what());
+    }
+  }
+}
+
+}  // namespace
+
+std::shared_ptr<const DeclarativeModel> ParsePlantFile(const IniText& ini) {
+  return PlantFileParser(ini).Parse();
+}
+
+const PlantEntry& LoadPlantFile(const std::string& path) {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<PlantEntry>> loaded;
+  std::error_code ec;
+  const std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = loaded.find(key);
+  if (it != loaded.end()) return *it->second;
+  auto entry = std::make_unique<PlantEntry>(MakeDeclarativeEntry(ParsePlantFile(ReadIniText(path))));
+  return *loaded.emplace(key, std::move(entry)).first->second;
+}
+
+namespace {
+
+// A uniform double in [0, 1) from the top 53 bits (the same on every platform).
+double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Worst relative mismatch of a check: |a - b| / (|b| + RMS of b over the samples), so that
+// quantities passing through zero are not judged by their smallest values.
+struct Check {
+  std::string name;
+  std::vector<double> computed, expected;
+  std::vector<std::string> where;
+  int failures = 0;  // non-finite or singular cases
+  double Worst(std::string* at) const {
+    double rms = 0;
+    for (double e : expected) rms += e * e;
+    rms = std::sqrt(rms / std::max<std::size_t>(1, expected.size()));
+    double worst = 0;
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+      const double r = std::abs(computed[k] - expected[k]) / (std::abs(expected[k]) + rms + 1e-300);
+      if (!(r <= worst)) {
+        worst = r;
+        *at = where[k];
+      }
+    }
+    return worst;
+  }
+};
+
+std::string StateText(const Eigen::VectorXd& x, double t) {
+  std::ostringstream s;
+  s << "t = " << FormatSignificant(t, 4) << ", x = [";
+  for (Eigen::Index i = 0; i < x.size(); ++i) s << (i ? ", " : "") << FormatSignificant(x[i], 4);
+  return s.str() + "]";
+}
+
+}  // namespace
+
+int RunCheckPlant(const std::string& path, const PlantCheckOptions& o, std::ostream& out) {
+  const PlantEntry& entry = LoadPlantFile(path);
+  const auto plant_ptr = entry.make_plant(DefaultValues(entry.params), NominalValues(entry.truth));
+  const auto& plant = dynamic_cast<const DeclarativePlant&>(*plant_ptr);
+  const DeclarativeModel& m = plant.model();
+  const int n = m.order;
+  const auto nx = static_cast<Eigen::Index>(m.states.size());
+  const auto channels = static_cast<Eigen::Index>(m.outputs.size());
+  std::mt19937_64 rng(o.seed);
+  const double horizon = Get(DefaultValues(m.scenarios.front().params), "horizon_s");
+
+  std::vector<Check> chain_checks(static_cast<std::size_t>(channels * n));
+  for (Eigen::Index i = 0; i < channels; ++i) {
+    for (int k = 0; k < n; ++k) {
+      chain_checks[static_cast<std::size_t>(i * n + k)].name =
+          "d/dt " + m.outputs[static_cast<std::size_t>(i)].name + "^(" + std::to_string(k) + ") = " +
+          (k + 1 < n ? m.outputs[static_cast<std::size_t>(i)].name + "^(" + std::to_string(k + 1) + ") [chain]"
+                     : std::string("f + B u [control]"));
+    }
+  }
+  Check form;
+  form.name = "f, B finite and B non-singular";
+  Eigen::VectorXd x(nx), xdot(nx), u(channels), chain(channels * n), plus(channels * n),
+      minus(channels * n), f;
+  Eigen::MatrixXd b;
+  for (int s = 0; s < o.samples; ++s) {
+    for (Eigen::Index i = 0; i < nx; ++i) {
+      x[i] = m.state_lower[i] + (m.state_upper[i] - m.state_lower[i]) * Uniform(rng);
+    }
+    for (Eigen::Index j = 0; j < channels; ++j) {
+      const double lo = std::isfinite(m.input_lower[j]) ? m.input_lower[j] : -1.0;
+      const double hi = std::isfinite(m.input_upper[j]) ? m.input_upper[j] : 1.0;
+      u[j] = lo + (hi - lo) * Uniform(rng);
+    }
+    const double t = horizon * Uniform(rng);
+    const std::string where = StateText(x, t);
+    plant.CalcDerivatives(t, x, u, xdot);
+    plant.CalcChainState(t, x, chain);
+    std::vector<double> signs;
+    for (Eigen::Index j = 0; j < channels; ++j) signs.push_back(u[j] >= 0 ? 1.0 : -1.0);
+    const bool finite = plant.CalcChainForm(t, x, chain, signs.data(), &f, &b);
+    if (!finite || !xdot.allFinite() || !chain.allFinite() || !(std::abs(b.determinant()) > 0)) {
+      ++form.failures;
+      form.where.push_back(where);
+      continue;
+    }
+    // Central difference along the flow: a step moving each state by ~1e-6 of its scale.
+    double rate = 0;
+    for (Eigen::Index i = 0; i < nx; ++i) rate = std::max(rate, std::abs(xdot[i]) / m.state_scales[i]);
+    const double h = std::min(1e-3, 1e-6 / std::max(rate, 1e-12));
+    plant.CalcChainState(t + h, x + h * xdot, plus);
+    plant.CalcChainState(t - h, x - h * xdot, minus);
+    const Eigen::VectorXd yn = f + b * u;
+    for (Eigen::Index i = 0; i < channels; ++i) {
+      for (int k = 0; k < n; ++k) {
+        auto& c = chain_checks[static_cast<std::size_t>(i * n + k)];
+        c.computed.push_back((plus[i * n + k] - minus[i * n + k]) / (2 * h));
+        c.expected.push_back(k + 1 < n ? chain[i * n + k + 1] : yn[i]);
+        c.where.push_back(where);
+      }
+    }
+  }
+  // Reference derivatives of every scenario against central differences of the one below.
+  std::vector<Check> reference_checks;
+  for (const auto& scenario : m.scenarios) {
+    const Scenario sc = entry.make_scenario(scenario.name, DefaultValues(scenario.params), plant);
+    std::vector<Check> per(static_cast<std::size_t>(channels * n));
+    std::vector<double> at(static_cast<std::size_t>(channels * (n + 1))),
+        up(at.size()), down(at.size());
+    for (int s = 0; s < o.samples; ++s) {
+      const double t = sc.horizon_s * (0.01 + 0.98 * Uniform(rng));
+      const double h = 1e-5 * std::max(1.0, sc.horizon_s);
+      sc.reference->Evaluate(t, n, at.data());
+      sc.reference->Evaluate(t + h, n, up.data());
+      sc.reference->Evaluate(t - h, n, down.data());
+      for (Eigen::Index i = 0; i < channels; ++i) {
+        for (int k = 0; k < n; ++k) {
+          auto& c = per[static_cast<std::size_t>(i * n + k)];
+          const auto base = static_cast<std::size_t>(i * (n + 1) + k);
+          c.computed.push_back((up[base] - down[base]) / (2 * h));
+          c.expected.push_back(at[base + 1]);
+          c.where.push_back("t = " + FormatSignificant(t, 4));
+        }
+      }
+    }
+    for (Eigen::Index i = 0; i < channels; ++i) {
+      for (int k = 0; k < n; ++k) {
+        auto& c = per[static_cast<std::size_t>(i * n + k)];
+        c.name = scenario.name + ": d/dt " + m.outputs[static_cast<std::size_t>(i)].name + "_d^(" +
+                 std::to_string(k) + ") = [reference] " + m.outputs[static_cast<std::size_t>(i)].name +
+                 "." + std::to_string(k + 1);
+        reference_checks.push_back(std::move(c));
+      }
+    }
+  }
+
+  bool pass = form.failures == 0;
+  out << "check-plant " << path << " (" << m.name << ", n = " << n << "): " << o.samples
+      << " random states and inputs inside the declared ranges, seed " << o.seed
+      << ", tolerance " << FormatSignificant(o.tolerance, 3) << " (relative, central differences)\n\n"
+      << "| check | worst mismatch | at | result |\n|---|---|---|---|\n";
+  out << "| " << form.name << " | " << form.failures << " of " << o.samples << " samples fail | "
+      << (form.where.empty() ? "" : form.where.front()) << " | " << (form.failures ? "FAIL" : "ok")
+      << " |\n";
+  auto row = [&](const Check& c) {
+    std::string where;
+    const double worst = c.Worst(&where);
+    const bool ok = worst <= o.tolerance;
+    pass &= ok;
+    out << "| " << c.name << " | " << FormatSignificant(worst, 3) << " | " << where << " | "
+        << (ok ? "ok" : "FAIL") << " |\n";
+  };
+  for (const auto& c : chain_checks) row(c);
+  for (const auto& c : reference_checks) row(c);
+  out << "\n" << (pass ? "plant file OK" : "plant file FAILS the checks above") << "\n";
+  return pass ? 0 : 1;
+}
+
+}  // namespace smctune

@@ -1,0 +1,74 @@
+#pragma once
+// Arithmetic expressions over named variables, parsed and compiled by muparser (the only unit
+// that includes it).
+//
+// An ExpressionProgram is built once (variables, then expressions) and is immutable afterwards.
+// Evaluation state lives in a per-thread Evaluator, compiled from the program on first use in a
+// thread, so that one program can serve many immutable plant instances on many threads. After
+// that first use, setting variables and evaluating allocate nothing.
+//
+// Syntax (muparser): + - * / ^, unary minus, comparisons (< <= > >= == !=), && ||, the ternary
+// c ? a : b, functions sin cos tan asin acos atan sinh cosh tanh exp ln log10 sqrt abs sign
+// min max rint, atan2(y, x), and the constant pi.
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace smctune {
+
+struct ExpressionError : std::runtime_error {
+  enum class Kind { kSyntax, kUnknownSymbol, kSymbolNotAllowed };
+  ExpressionError(Kind kind, std::string detail, int position, std::string token);
+  Kind kind;
+  std::string detail;  // muparser's message, or what is wrong with the symbol
+  int position;        // 0-based character position in the expression (-1 if unknown)
+  std::string token;   // the offending token or symbol
+};
+
+class ExpressionProgram {
+ public:
+  explicit ExpressionProgram(std::vector<std::string> variables);
+  ~ExpressionProgram();
+  ExpressionProgram(const ExpressionProgram&) = delete;
+  ExpressionProgram& operator=(const ExpressionProgram&) = delete;
+
+  // Names a variable may not take (functions and constants of the syntax).
+  static const std::vector<std::string>& ReservedNames();
+
+  const std::vector<std::string>& variables() const { return variables_; }
+  int num_variables() const { return static_cast<int>(variables_.size()); }
+  // Index of a variable; -1 if absent.
+  int VariableIndex(const std::string& name) const;
+
+  // Checks and adds an expression; `allowed` lists the variables it may use (empty: all).
+  // Returns its index. Throws ExpressionError.
+  int Add(const std::string& text, const std::vector<std::string>& allowed = {});
+  int num_expressions() const { return static_cast<int>(texts_.size()); }
+  const std::string& text(int expression) const { return texts_[static_cast<std::size_t>(expression)]; }
+
+  class Evaluator;
+  // The calling thread's evaluator of this program.
+  Evaluator& ThreadEvaluator() const;
+
+ private:
+  std::vector<std::string> variables_;
+  std::vector<std::string> texts_;
+  std::shared_ptr<const int> token_;  // identifies this program in the per-thread caches
+};
+
+class ExpressionProgram::Evaluator {
+ public:
+  explicit Evaluator(const ExpressionProgram& program);
+  ~Evaluator();
+  double* variables() { return values_.data(); }
+  double Evaluate(int expression) const;
+
+ private:
+  std::vector<double> values_;
+  struct Parsers;
+  std::unique_ptr<Parsers> parsers_;
+};
+
+}  // namespace smctune
