@@ -611,10 +611,16 @@ TuneConfig TuneLoader::Load() {
   const HeldOutConfig held_out;
   table_.Add({"held_out.members", std::to_string(held_out.members)});
   table_.Add({"held_out.seed", std::to_string(held_out.seed)});
+  // A declared held-out range; else, for a truth deviation, its uncertainty range (Latin
+  // hypercube points inside it, disjoint from the tuning set's corners and grid); else fixed.
   const auto held_out_text = [](const ParamSpec& spec) {
-    return std::isnan(spec.held_out_lower)
-               ? FormatNumber(spec.default_value)
-               : FormatNumber(spec.held_out_lower) + " " + FormatNumber(spec.held_out_upper);
+    if (!std::isnan(spec.held_out_lower)) {
+      return FormatNumber(spec.held_out_lower) + " " + FormatNumber(spec.held_out_upper);
+    }
+    if (!std::isnan(spec.uncertainty_lower) && spec.uncertainty_lower < spec.uncertainty_upper) {
+      return FormatNumber(spec.uncertainty_lower) + " " + FormatNumber(spec.uncertainty_upper);
+    }
+    return FormatNumber(spec.default_value);
   };
   for (const auto& spec : plant.truth) {
     table_.Add({"held_out." + spec.name, held_out_text(spec), false});

@@ -122,10 +122,20 @@ class PlantFileParser {
   }
   // "value [unit] [positive|nonnegative] [nominal v] [uncertainty lo hi] [held_out lo hi]".
   ParamSpec Spec(const std::string& key, const std::string& name, bool truth);
+  int Line(const std::string& key) const {
+    auto it = ini_.lines.find(key);
+    return it != ini_.lines.end() ? it->second : 0;
+  }
+  // The specs of a section in the order of the file.
   std::vector<ParamSpec> Specs(const std::string& section, bool truth) {
-    std::vector<ParamSpec> specs;
+    std::vector<std::string> keys;
     for (const auto& [key, value] : ini_.values) {
-      if (key.compare(0, section.size() + 1, section + ".") != 0) continue;
+      if (key.compare(0, section.size() + 1, section + ".") == 0) keys.push_back(key);
+    }
+    std::stable_sort(keys.begin(), keys.end(),
+                     [&](const std::string& a, const std::string& b) { return Line(a) < Line(b); });
+    std::vector<ParamSpec> specs;
+    for (const auto& key : keys) {
       used_.insert(key);
       specs.push_back(Spec(key, key.substr(section.size() + 1), truth));
     }
@@ -355,7 +365,14 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
     if (dot == std::string::npos) continue;
     scenario_keys[key.substr(9, dot - 9)].push_back(key.substr(dot + 1));
   }
-  for (const auto& [name, keys] : scenario_keys) {
+  std::vector<std::string> scenario_order;
+  for (const auto& [name, keys] : scenario_keys) scenario_order.push_back(name);
+  std::stable_sort(scenario_order.begin(), scenario_order.end(),
+                   [&](const std::string& a, const std::string& b) {
+                     return Line("scenario." + a + "." + scenario_keys[a].front()) <
+                            Line("scenario." + b + "." + scenario_keys[b].front());
+                   });
+  for (const auto& name : scenario_order) {
     ScenarioEntry e;
     e.name = name;
     e.summary = "scenario of " + ini_.path;

@@ -28,9 +28,13 @@ void Compile(mu::Parser* p, const std::string& text) {
     p->Eval();
   } catch (const mu::Parser::exception_type& e) {
     const bool unknown = e.GetCode() == mu::ecUNASSIGNABLE_TOKEN;
+    // muparser ends some messages with " at position N"; the caller reports the position.
+    std::string message = e.GetMsg();
+    const auto at = message.rfind(" at position ");
+    if (at != std::string::npos) message.erase(at);
     throw ExpressionError(unknown ? ExpressionError::Kind::kUnknownSymbol
                                   : ExpressionError::Kind::kSyntax,
-                          e.GetMsg(), e.GetPos(), e.GetToken());
+                          message, e.GetPos(), e.GetToken());
   }
 }
 

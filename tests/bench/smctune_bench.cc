@@ -88,6 +88,65 @@ void RegisterAll() {
       ->Unit(benchmark::kMillisecond);
 }
 
+// Declarative (plant file) vs compiled (C++) plants: the same model, the same simulation.
+std::vector<std::string> PlantKeys(const std::string& plant, bool file) {
+  return {file ? "plant.file=" + std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + plant + ".plant.ini"
+               : "plant.name=" + plant};
+}
+
+void PlantSimulation(benchmark::State& state, const std::string& plant,
+                     const std::string& controller, bool file) {
+  auto keys = PlantKeys(plant, file);
+  keys.push_back("controller.name=" + controller);
+  keys.push_back("scenario.name=tracking");
+  const RunConfig run = LoadRunConfig("", keys);
+  SimulationResult last;
+  for (auto _ : state) {
+    last = SimulateRun(run);
+    benchmark::DoNotOptimize(last.trajectory.errors.data());
+  }
+  state.counters["rhs"] = static_cast<double>(last.stats.total_rhs_evals());
+  if (!last.ok()) state.SkipWithError(last.message.c_str());
+}
+
+// One truth right-hand side x' = F(x, u, t) and one nominal inverse u = B^-1 (nu - f) at the
+// scenario's initial state: the per-call cost the simulator pays.
+void PlantCalls(benchmark::State& state, const std::string& plant, bool file) {
+  auto keys = PlantKeys(plant, file);
+  keys.push_back("controller.name=intsmc");
+  keys.push_back("scenario.name=tracking");
+  const RunConfig run = LoadRunConfig("", keys);
+  const Plant& truth = *run.plants.truth;
+  const Plant& nominal = *run.plants.nominal;
+  const Eigen::VectorXd x = run.scenario.x0;
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(truth.num_inputs(), 0.5), xdot(truth.num_states());
+  Eigen::VectorXd chain(truth.num_channels() * truth.chain_order());
+  const Eigen::VectorXd nu = Eigen::VectorXd::Constant(truth.num_channels(), 0.1);
+  truth.CalcChainState(0.0, x, chain);
+  for (auto _ : state) {
+    truth.CalcDerivatives(0.5, x, u, xdot);
+    nominal.CalcInput(0.5, x, chain, nu, u);
+    benchmark::DoNotOptimize(xdot.data());
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+
+void RegisterDeclarative() {
+  for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
+    for (bool file : {false, true}) {
+      const std::string kind = file ? "file" : "compiled";
+      benchmark::RegisterBenchmark(
+          (std::string("PlantCalls/") + plant + "/" + kind).c_str(), PlantCalls, std::string(plant), file);
+      for (const char* controller : {"intsmc", "ntsmc"}) {
+        benchmark::RegisterBenchmark(
+            (std::string("PlantSimulation/") + plant + "/" + controller + "/" + kind).c_str(),
+            PlantSimulation, std::string(plant), std::string(controller), file)
+            ->Unit(benchmark::kMillisecond);
+      }
+    }
+  }
+}
+
 TuneConfig LoadTune(const std::string& plant, std::vector<std::string> sets = {}) {
   return LoadTuneConfig(std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini", sets);
 }
@@ -198,6 +257,7 @@ int main(int argc, char** argv) {
   }
   smctune::RegisterAll();
   smctune::RegisterObjective();
+  smctune::RegisterDeclarative();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

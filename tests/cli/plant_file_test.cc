@@ -1,0 +1,298 @@
+// Plant files: the seed plants as files reproduce the compiled plants, check-plant, every
+// bad-file case (message, exit code, nothing written), and tune + report on a plant file.
+
+#include "src/cli/plant_file.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "src/cli/cli.h"
+#include "src/core/config_error.h"
+#include "src/sim/simulate.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::string Problem(const std::string& file) {
+  return std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + file;
+}
+
+// ---- Equivalence with the compiled plants -------------------------------------------------------
+
+struct Equivalence {
+  std::string plant, file, controller, scenario;
+};
+void PrintTo(const Equivalence& e, std::ostream* os) {
+  *os << e.plant << "_" << e.controller << "_" << e.scenario;
+}
+
+class SeedPlantFiles : public ::testing::TestWithParam<Equivalence> {};
+
+// The plant file and the C++ plant are the same equations written twice, evaluated in a
+// different order (rounding differs in the last bits). Both runs use tight CVODE tolerances
+// (rel 1e-10, abs 1e-12): each is then within a few 1e-9 of the exact trajectory (the
+// convergence study of tests/sim/convergence_test.cc measures global errors of about 10x the
+// tolerance for these cases), so every signal must agree to 1e-7 of its RMS, which leaves a
+// factor 10 for the error amplification of the switching laws. At the default 1e-6 the two
+// differ by up to ~2e-5 of the RMS (the adaptive steps are chosen differently), as the
+// convergence study predicts for independent implementations.
+TEST_P(SeedPlantFiles, ReproduceTheCompiledPlantsTrajectories) {
+  const auto& c = GetParam();
+  const std::vector<std::string> common = {"controller.name=" + c.controller,
+                                           "scenario.name=" + c.scenario,
+                                           "simulation.rel_tol=1e-10", "simulation.abs_tol=1e-12"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.end(), common.begin(), common.end());
+    return extra;
+  };
+  const RunConfig compiled = LoadRunConfig("", with({"plant.name=" + c.plant}));
+  const RunConfig file = LoadRunConfig("", with({"plant.file=" + Problem(c.file)}));
+  const SimulationResult a = test::SimulateRun(compiled);
+  const SimulationResult b = test::SimulateRun(file);
+  ASSERT_TRUE(a.ok()) << a.message;
+  ASSERT_TRUE(b.ok()) << b.message;
+  ASSERT_EQ(a.trajectory.num_samples(), b.trajectory.num_samples());
+  auto compare = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, const char* what) {
+    ASSERT_EQ(x.cols(), y.cols());
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      const double rms = std::sqrt(x.col(j).squaredNorm() / static_cast<double>(x.rows()));
+      const double diff = (x.col(j) - y.col(j)).cwiseAbs().maxCoeff();
+      EXPECT_LE(diff, 1e-7 * rms + 1e-300) << what << " column " << j;
+    }
+  };
+  compare(a.trajectory.states, b.trajectory.states, "states");
+  compare(a.trajectory.reference, b.trajectory.reference, "reference");
+  compare(a.trajectory.errors, b.trajectory.errors, "errors");
+  compare(a.trajectory.inputs, b.trajectory.inputs, "inputs");
+  compare(a.trajectory.sliding, b.trajectory.sliding, "sliding");
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PlantFiles, SeedPlantFiles,
+    ::testing::Values(
+        Equivalence{"robot_2dof", "robot_2dof.plant.ini", "intsmc", "tracking"},
+        Equivalence{"robot_2dof", "robot_2dof.plant.ini", "ntsmc", "tracking"},
+        Equivalence{"hydraulic_axis", "hydraulic_axis.plant.ini", "intsmc", "tracking"},
+        Equivalence{"hydraulic_axis", "hydraulic_axis.plant.ini", "ntsmc", "tracking"},
+        Equivalence{"hydraulic_axis", "hydraulic_axis.plant.ini", "intsmc", "regulation"},
+        Equivalence{"hydraulic_axis", "hydraulic_axis.plant.ini", "ntsmc", "regulation"}),
+    [](const auto& param_info) {
+      const auto& p = param_info.param;
+      return p.plant + "_" + p.controller + "_" + p.scenario;
+    });
+
+// The same model on many threads at once (the tuner's use): instances are re-entrant.
+TEST(DeclarativePlant, IsReentrantAcrossThreads) {
+  const RunConfig run = LoadRunConfig("", {"plant.file=" + Problem("robot_2dof.plant.ini"),
+                                           "controller.name=intsmc"});
+  const SimulationResult reference = test::SimulateRun(run);
+  std::vector<SimulationResult> results(4);
+  std::vector<std::thread> threads;
+  for (auto& r : results) threads.emplace_back([&] { r = test::SimulateRun(run); });
+  for (auto& t : threads) t.join();
+  for (const auto& r : results) {
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r.trajectory.states, reference.trajectory.states);
+  }
+}
+
+// ---- check-plant ---------------------------------------------------------------------------------
+
+TEST(CheckPlant, PassesOnEveryShippedPlantFile) {
+  for (const char* file : {"robot_2dof.plant.ini", "hydraulic_axis.plant.ini", "duffing.plant.ini",
+                           "dc_motor.plant.ini"}) {
+    const auto r = test::RunCliCaptured({"check-plant", Problem(file)});
+    EXPECT_EQ(r.code, 0) << file << "\n" << r.out << r.err;
+    EXPECT_THAT(r.out, HasSubstr("plant file OK")) << file;
+    EXPECT_THAT(r.out, HasSubstr("| d/dt ")) << file;
+  }
+}
+
+// A small valid plant (a damped mass on a spring) that the cases below break one way each.
+const char* const kSpring = R"([plant]
+name = spring
+order = 2
+[states]
+names = x v
+units = m m/s
+[inputs]
+names = F
+units = N
+lower = -10
+upper = 10
+[outputs]
+names = x
+units = m
+[parameters]
+m = 1 kg positive
+c = 0.5 N*s/m
+k = 2 N/m
+[truth]
+m_scale = 1 1 positive nominal 1 uncertainty 0.9 1.1
+[dynamics]
+x = v
+v = (F - c*v - k*x)/(m*m_scale)
+[chain]
+x.0 = x
+x.1 = v
+[control]
+f.x = -(c*v + k*x)/m
+b.x.F = 1/m
+[scenario.step]
+horizon_s = 5 s
+x_0 = 0.1 m
+[reference]
+x.0 = 0
+x.1 = 0
+x.2 = 0
+[initial]
+x = x_0
+v = 0
+[preset.intsmc]
+c1 = 1
+c2 = 1
+alpha1 = 1.01
+lambda = 5
+K = 2
+)";
+
+std::string WritePlant(const std::string& name, const std::string& text) {
+  const std::string dir = test::FreshOutputDir("plant_files/" + name);
+  fs::create_directories(dir);
+  const std::string path = dir + "/" + name + ".plant.ini";
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// The line of the first occurrence of `text` in kSpring (1-based).
+int LineOf(const std::string& text) {
+  const std::string s = kSpring;
+  return 1 + static_cast<int>(std::count(s.begin(), s.begin() + static_cast<long>(s.find(text)), '\n'));
+}
+
+TEST(CheckPlant, TheValidExampleIsValidAndTunable) {
+  const auto r = test::RunCliCaptured({"check-plant", WritePlant("spring_ok", kSpring)});
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+}
+
+struct BadPlant {
+  std::string name, from, to;
+  std::vector<std::string> expected;  // substrings of the message
+};
+void PrintTo(const BadPlant& b, std::ostream* os) { *os << b.name; }
+
+class BadPlantFiles : public ::testing::TestWithParam<BadPlant> {};
+
+TEST_P(BadPlantFiles, ExitTwoWithFileLineKeyAndRuleAndNothingWritten) {
+  const auto& c = GetParam();
+  const std::string path = WritePlant(c.name, Replace(kSpring, c.from, c.to));
+  const auto check = test::RunCliCaptured({"check-plant", path});
+  EXPECT_EQ(check.code, 2) << check.out << check.err;
+  for (const auto& e : c.expected) EXPECT_THAT(check.err, HasSubstr(e)) << check.err;
+  // The same file in a simulate config: exit 2, nothing written.
+  const std::string out = test::FreshOutputDir("plant_files_out/" + c.name);
+  const std::string config = path + ".simulate.ini";
+  std::ofstream(config) << "[plant]\nfile = " << c.name << ".plant.ini\n[controller]\nname = intsmc\n";
+  const auto sim = test::RunCliCaptured({"simulate", config, "--out", out});
+  EXPECT_EQ(sim.code, 2) << sim.err;
+  EXPECT_THAT(sim.err, HasSubstr(config + ": plant.file = " + c.name + ".plant.ini: "));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PlantFiles, BadPlantFiles,
+    ::testing::Values(
+        BadPlant{"syntax", "v = (F - c*v - k*x)/(m*m_scale)", "v = (F - c*v - k*x))/(m*m_scale)",
+                 {".plant.ini:" + std::to_string(LineOf("v = (F - c*v")) + ": dynamics.v = (F - c*v - k*x))/(m*m_scale): syntax error",
+                  "at position 16\n    (F - c*v - k*x))/(m*m_scale)\n                   ^"}},
+        BadPlant{"unknown_symbol", "v = (F - c*v - k*x)/(m*m_scale)", "v = (F - c*v - kk*x)/(m*m_scale)",
+                 {"dynamics.v = (F - c*v - kk*x)/(m*m_scale): unknown symbol 'kk' at position 12",
+                  "declared symbols here: t, x, v, F, F_sign, m, c, k, m_scale"}},
+        BadPlant{"input_in_chain", "x.1 = v", "x.1 = v + F",
+                 {"chain.x.1 = v + F: symbol 'F' is not available in this section",
+                  "declared symbols here: t, x, v, m, c, k, m_scale"}},
+        BadPlant{"units_count", "units = m m/s", "units = m",
+                 {"states.units = m violates: one unit per name (2 names in states.names)"}},
+        BadPlant{"outputs_count", "names = x\nunits = m\n[parameters]", "names = x v\nunits = m m/s\n[parameters]",
+                 {"outputs.names = x v violates: one tracked output per input (1 inputs)"}},
+        BadPlant{"order_too_high", "order = 2", "order = 3",
+                 {"chain.x.2 is missing", "reference.x.3 is missing"}},
+        BadPlant{"chain_beyond_order", "x.1 = v\n[control]", "x.1 = v\nx.2 = 0\n[control]",
+                 {"chain.x.2 does not match plant.order = 2: [chain] holds k = 0..1 for each output"}},
+        BadPlant{"b_zero", "b.x.F = 1/m", "b.x.F = 0*m",
+                 {"scenario step: at the initial state (input signs 1) [control] B is singular (b = 0)"}},
+        BadPlant{"f_not_finite", "f.x = -(c*v + k*x)/m", "f.x = -(c*v + k*x)/(x - 0.1 + v)",
+                 {"scenario step: at the initial state (input signs 1) [control] f or B is not finite"}},
+        BadPlant{"missing_dynamics", "v = (F - c*v - k*x)/(m*m_scale)\n", "",
+                 {"dynamics.v is missing (an expression is required)"}},
+        BadPlant{"unknown_section", "[chain]", "[chains]",
+                 {"chains.x.0 is in an unknown section [chains]", "chain.x.0 is missing"}},
+        BadPlant{"reserved_name", "k = 2 N/m", "sin = 2 N/m",
+                 {"[parameters]: 'sin' is reserved"}},
+        BadPlant{"bad_parameter", "c = 0.5 N*s/m", "c = fast N*s/m",
+                 {"parameters.c = fast N*s/m violates: a finite value first"}},
+        BadPlant{"no_scenario", "[scenario.step]\nhorizon_s = 5 s\nx_0 = 0.1 m", "",
+                 {"no scenario: declare at least one [scenario.NAME] section"}}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+// A chain form that does not match the truth model is found (exit 1) and located.
+TEST(CheckPlant, FindsAChainFormThatDisagreesWithTheDynamics) {
+  const std::string wrong_f = Replace(kSpring, "f.x = -(c*v + k*x)/m", "f.x = -(k*x)/m");
+  const auto r = test::RunCliCaptured({"check-plant", WritePlant("spring_wrong_f", wrong_f)});
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| d/dt x^(1) = f + B u [control] | "));
+  EXPECT_THAT(r.out, HasSubstr("FAIL"));
+  EXPECT_THAT(r.out, HasSubstr("plant file FAILS the checks above"));
+  const std::string wrong_reference =
+      Replace(kSpring, "x.0 = 0\nx.1 = 0", "x.0 = 0.1*sin(t)\nx.1 = 0.1*cos(2*t)");
+  const auto s = test::RunCliCaptured({"check-plant", WritePlant("spring_wrong_ref", wrong_reference)});
+  EXPECT_EQ(s.code, 1) << s.out;
+  EXPECT_THAT(s.out, HasSubstr("| step: d/dt x_d^(0) = [reference] x.1 | "));
+}
+
+// ---- tune and report on a plant file -------------------------------------------------------------
+
+TEST(PlantFiles, TuneAndReportAcceptAPlantFile) {
+  const std::string path = WritePlant("spring_tune", kSpring);
+  const std::string out = test::FreshOutputDir("plant_files_tune");
+  const auto r = test::RunCliCaptured(
+      {"tune", test::ConfigPath("duffing.tune.ini"), "--set", "plant.file=" + path, "--out", out,
+       "--quiet", "--set", "global.max_evaluations=10", "--set", "local.max_iterations=1",
+       "--set", "held_out.members=3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string json = test::ReadFile(out + "/gains.json");
+  EXPECT_THAT(json, HasSubstr("\"plant\": \"spring\""));
+  EXPECT_THAT(json, HasSubstr("\"plant.file\": \"" + fs::absolute(path).string() + "\""));
+  EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("# smctune report — spring"));
+}
+
+TEST(PlantFiles, NameAndFileMustAgree) {
+  const std::string config = test::ConfigPath("robot_2dof_intsmc_tracking.ini");
+  const auto r = test::RunCliCaptured(
+      {"simulate", config, "--set", "plant.file=" + Problem("duffing.plant.ini")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("plant.name = robot_2dof violates: the plant file"));
+  const auto missing =
+      test::RunCliCaptured({"simulate", config, "--set", "plant.file=/nonexistent.plant.ini"});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("plant.file = /nonexistent.plant.ini: cannot read"));
+}
+
+}  // namespace
+}  // namespace smctune
