@@ -184,6 +184,7 @@ PlantEntry MakeDeclarativeEntry(std::shared_ptr<const DeclarativeModel> model) {
   e.scenarios = model->scenarios;
   e.presets = model->presets;
   e.recommended = model->recommended;
+  e.published = model->published;
   e.file = model->source;
   e.make_plant = [model](const ParamValues& params, const ParamValues& truth) {
     return std::make_unique<DeclarativePlant>(model, params, truth);

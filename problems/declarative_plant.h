@@ -40,6 +40,7 @@ struct DeclarativeModel {
   std::vector<ScenarioEntry> scenarios;  // settings per scenario (each has horizon_s)
   std::vector<GainPreset> presets;
   std::map<std::string, std::string> recommended;
+  std::vector<PublishedRmse> published;
   std::vector<std::string> definition_names;
 
   // Plant program: variables t, states, inputs, input signs, chain symbols, parameters, truth,

@@ -38,6 +38,13 @@ struct GainPreset {
   std::map<std::string, double> gains;
 };
 
+// A published RMSE of an error signal over a scenario's whole horizon, with the preset gains
+// (what `smctune validate --plant-file` compares against).
+struct PublishedRmse {
+  std::string controller, scenario, signal;  // signal: "e_q1", "de_x_p", ...
+  double value = 0;                          // in the signal's SI unit
+};
+
 struct PlantEntry {
   std::string name;
   std::string summary;
@@ -57,6 +64,7 @@ struct PlantEntry {
   std::function<Scenario(const std::string& scenario, const ParamValues& values,
                          const Plant& truth)>
       make_scenario;
+  std::vector<PublishedRmse> published;  // plant files only ([published])
   // The plant file it was loaded from (empty for a compiled plant).
   std::string file;
 

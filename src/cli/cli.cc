@@ -840,16 +840,28 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
 
 int Validate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
-      "smctune validate [--plant NAME] [--out DIR]\n\n"
+      "smctune validate [--plant NAME | --plant-file PATH] [--out DIR]\n\n"
       "Runs the published gains of both controllers on the paper's scenarios and prints\n"
-      "paper vs reproduced RMSE; writes DIR/validate.csv and DIR/validate.md.\n\noptions");
+      "paper vs reproduced RMSE; writes DIR/validate.csv and DIR/validate.md. With a plant\n"
+      "file: its presets on its scenarios, against its [published] RMSEs.\n\noptions");
   options.add_options()("help,h", "show this help")(
       "plant", po::value<std::string>(), ("one plant: " + JoinNames(PlantNames())).c_str())(
+      "plant-file", po::value<std::string>(), "a plant file (see problems/README.md)")(
       "out", po::value<std::string>()->default_value("results/validate"), "output folder");
   const CommandLine cl = ParseCommand("validate", args, options, {});
   if (cl.help) {
     out << options << "\n";
     return kExitOk;
+  }
+  if (cl.vm.count("plant-file")) {
+    if (cl.vm.count("plant")) throw ConfigError("smctune validate: give --plant or --plant-file, not both");
+    const std::string path = cl.vm["plant-file"].as<std::string>();
+    try {
+      LoadPlantFile(path);
+    } catch (const ConfigError& e) {
+      throw ConfigError("--plant-file = " + path + ": " + e.what());
+    }
+    return RunValidatePlantFileCommand(path, cl.vm["out"].as<std::string>(), out, err);
   }
   std::vector<std::string> plants = PlantNames();
   if (cl.vm.count("plant")) {

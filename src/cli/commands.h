@@ -23,6 +23,9 @@ int RunValidateCommand(const std::vector<std::string>& plants, const std::string
                        std::ostream& out, std::ostream& err);
 
 // Lists plants (with scenarios, parameters and presets) and controllers (with their gains).
+// validate for a plant file: every preset on every scenario, against its [published] RMSEs.
+int RunValidatePlantFileCommand(const std::string& path, const std::string& dir,
+                                std::ostream& out, std::ostream& err);
 int RunListCommand(std::ostream& out);
 
 }  // namespace smctune

@@ -277,7 +277,7 @@ void PlantFileParser::CheckUnknownKeys() {
     static const std::set<std::string> kSections = {
         "plant",      "states",  "inputs",    "outputs", "parameters", "truth",
         "definitions", "dynamics", "chain",   "control", "reference",  "initial",
-        "events",     "scenario", "preset",   "simulation"};
+        "events",     "scenario", "preset",   "simulation", "published"};
     errors_.push_back(Where(key) + (kSections.count(section) ? " is not a key this plant declares"
                                                                : " is in an unknown section [" +
                                                                      section + "]") +
@@ -421,6 +421,22 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
     p.gains[key.substr(dot + 1)] = g;
   }
   for (auto& [name, p] : presets) m->presets.push_back(std::move(p));
+  // [published] CONTROLLER.SCENARIO.SIGNAL = RMSE over the horizon with the preset gains.
+  for (const auto& [key, value] : ini_.values) {
+    if (key.rfind("published.", 0) != 0) continue;
+    used_.insert(key);
+    std::vector<std::string> parts;
+    std::stringstream in(key.substr(10));
+    for (std::string part; std::getline(in, part, '.');) parts.push_back(part);
+    double v = 0;
+    if (parts.size() != 3 || presets.count(parts[0]) == 0 ||
+        scenario_keys.count(parts[1]) == 0 || !ParseDouble(value, &v) || !(v >= 0)) {
+      Fail(key, "= " + value + " violates: published.CONTROLLER.SCENARIO.SIGNAL = RMSE >= 0, "
+                "with a [preset.CONTROLLER] and a [scenario.SCENARIO]");
+      continue;
+    }
+    m->published.push_back({parts[0], parts[1], parts[2], v});
+  }
   for (const auto& [key, value] : ini_.values) {
     if (key.rfind("simulation.", 0) == 0) {
       used_.insert(key);

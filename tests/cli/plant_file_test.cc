@@ -296,3 +296,26 @@ TEST(PlantFiles, NameAndFileMustAgree) {
 
 }  // namespace
 }  // namespace smctune
+
+namespace smctune {
+namespace {
+
+// validate on a plant file: its presets on its scenarios against its [published] RMSEs; the
+// seed plant's file reproduces the compiled validate table (same runs, 1e-6 tolerances: the
+// RMSEs agree to ~1e-5 relative, the level the convergence study gives for rel_tol 1e-6).
+TEST(PlantFiles, ValidateComparesPresetsWithThePublishedRmse) {
+  const std::string out = test::FreshOutputDir("plant_files_validate");
+  const auto r = test::RunCliCaptured(
+      {"validate", "--plant-file", Problem("hydraulic_axis.plant.ini"), "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| intsmc | tracking | e_x_p (m) | 0.0236 | 0.01895 | 0.80 |"));
+  EXPECT_THAT(r.out, HasSubstr("| ntsmc | regulation | e_x_p (m) | 0.11 | 0.1666 | 1.51 |"));
+  EXPECT_THAT(r.out, HasSubstr("| intsmc | regulation | de_x_p (m/s) | — |"));
+  EXPECT_TRUE(fs::exists(out + "/validate.csv"));
+  const auto bad = test::RunCliCaptured({"validate", "--plant-file", "/nonexistent.plant.ini"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--plant-file = /nonexistent.plant.ini: cannot read"));
+}
+
+}  // namespace
+}  // namespace smctune

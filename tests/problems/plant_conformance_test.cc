@@ -1,11 +1,14 @@
-// Conformance suite run for every plant of the table (Crocoddyl's factory habit, in gtest).
+// Conformance suite run for every plant of the table and every shipped plant file (Crocoddyl's
+// factory habit, in gtest).
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "problems/plant_table.h"
+#include "src/cli/plant_file.h"
 
 namespace smctune {
 namespace {
@@ -13,7 +16,10 @@ namespace {
 class PlantConformance : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
-    entry_ = &FindPlant(GetParam(), "plant.name");
+    const std::string& p = GetParam();
+    entry_ = p.size() > 10 && p.substr(p.size() - 10) == ".plant.ini"
+                 ? &LoadPlantFile(std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + p)
+                 : &FindPlant(p, "plant.name");
     pair_ = MakePlantPair(*entry_, DefaultValues(entry_->params), DefaultValues(entry_->truth));
     const auto& scenario = entry_->scenarios.front();
     scenario_ = entry_->make_scenario(scenario.name, DefaultValues(scenario.params), *pair_.truth);
@@ -93,8 +99,21 @@ TEST_P(PlantConformance, WrongSizesAreInternalErrors) {
   EXPECT_DEATH(p.CalcDerivatives(0, x, u, xdot), "internal check failed");
 }
 
-INSTANTIATE_TEST_SUITE_P(All, PlantConformance, ::testing::ValuesIn(PlantNames()),
-                         [](const auto& param_info) { return param_info.param; });
+std::vector<std::string> AllPlants() {
+  std::vector<std::string> plants = PlantNames();
+  for (const char* file : {"robot_2dof.plant.ini", "hydraulic_axis.plant.ini", "duffing.plant.ini",
+                           "dc_motor.plant.ini"}) {
+    plants.push_back(file);
+  }
+  return plants;
+}
+
+INSTANTIATE_TEST_SUITE_P(All, PlantConformance, ::testing::ValuesIn(AllPlants()),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param;
+                           std::replace(name.begin(), name.end(), '.', '_');
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace smctune

@@ -1,0 +1,73 @@
+// DeclarativePlant: after a thread's first call, the right-hand side, the measured chain and the
+// nominal inverse allocate nothing (counted by a replaced operator new).
+
+#include "problems/declarative_plant.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "src/cli/plant_file.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// GCC cannot see that the replaced operator new below uses malloc.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace smctune {
+namespace {
+
+class DeclarativePlantCalls : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DeclarativePlantCalls, AllocateNothingAfterTheFirstCall) {
+  const PlantEntry& entry =
+      LoadPlantFile(std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + GetParam());
+  const auto plant = entry.make_plant(DefaultValues(entry.params), DefaultValues(entry.truth));
+  const Scenario s = entry.make_scenario(entry.scenarios.front().name,
+                                         DefaultValues(entry.scenarios.front().params), *plant);
+  const int n = plant->chain_order(), m = plant->num_channels();
+  Eigen::VectorXd xdot(plant->num_states()), chain(m * n), u(m), reference(m * (n + 1));
+  const Eigen::VectorXd nu = Eigen::VectorXd::Constant(m, 0.2);
+  u.setConstant(0.1);
+  auto calls = [&](double t) {
+    plant->CalcDerivatives(t, s.x0, u, xdot);
+    plant->CalcChainState(t, s.x0, chain);
+    plant->CalcInput(t, s.x0, chain, nu, u);
+    s.reference->Evaluate(t, n, reference.data());
+  };
+  calls(0.0);  // compiles this thread's evaluators
+  {
+    const long probe = g_allocations.load();
+    double* volatile q = new double(1.0);  // the counter sees allocations
+    delete q;
+    ASSERT_EQ(g_allocations.load(), probe + 1);
+  }
+  const long before = g_allocations.load();
+  for (int k = 0; k < 100; ++k) calls(0.01 * k);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(xdot.allFinite() && chain.allFinite() && u.allFinite());
+}
+
+INSTANTIATE_TEST_SUITE_P(ShippedFiles, DeclarativePlantCalls,
+                         ::testing::Values("robot_2dof.plant.ini", "hydraulic_axis.plant.ini",
+                                           "duffing.plant.ini", "dc_motor.plant.ini"),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param;
+                           return name.substr(0, name.find('.'));
+                         });
+
+}  // namespace
+}  // namespace smctune
