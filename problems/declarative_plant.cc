@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "src/core/config_error.h"
@@ -33,6 +34,11 @@ std::vector<double> InOrder(const std::vector<ParamSpec>& specs, const ParamValu
 
 double Sign(double v) { return v >= 0.0 ? 1.0 : -1.0; }
 
+std::uint64_t NextInstanceId() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
 }  // namespace
 
 DeclarativePlant::DeclarativePlant(std::shared_ptr<const DeclarativeModel> model,
@@ -40,22 +46,23 @@ DeclarativePlant::DeclarativePlant(std::shared_ptr<const DeclarativeModel> model
     : Plant(DeclarativeShape(*model)),
       model_(std::move(model)),
       params_(InOrder(model_->params, params)),
-      truth_(InOrder(model_->truth, truth)) {
+      truth_(InOrder(model_->truth, truth)),
+      id_(NextInstanceId()) {
   const DeclarativeModel& m = *model_;
   auto& ev = m.plant->ThreadEvaluator();
   double* v = ev.variables();
   std::copy(params_.begin(), params_.end(), v + m.param_slot);
   std::copy(truth_.begin(), truth_.end(), v + m.truth_slot);
+  ev.tag = id_;
   if (m.events_active < 0 || ev.Evaluate(m.events_active) != 0.0) {
     for (int e : m.events) events_.push_back(ev.Evaluate(e));
   }
 }
 
-void DeclarativePlant::EvaluateDefinitions(ExpressionProgram::Evaluator& ev) const {
+void DeclarativePlant::EvaluateDefinitions(ExpressionProgram::Evaluator& ev,
+                                           const std::vector<int>& which) const {
   double* v = ev.variables() + model_->definition_slot;
-  for (std::size_t d = 0; d < model_->definitions.size(); ++d) {
-    v[d] = ev.Evaluate(model_->definitions[d]);
-  }
+  for (int d : which) v[d] = ev.Evaluate(model_->definitions[static_cast<std::size_t>(d)]);
 }
 
 ExpressionProgram::Evaluator& DeclarativePlant::Load(double t,
@@ -68,8 +75,11 @@ ExpressionProgram::Evaluator& DeclarativePlant::Load(double t,
   for (Eigen::Index i = 0; i < x.size(); ++i) v[m.state_slot + i] = x[i];
   const auto inputs = static_cast<int>(m.inputs.size());
   for (int j = 0; j < inputs; ++j) v[m.input_slot + j] = u != nullptr ? u[j] : std::nan("");
-  std::copy(params_.begin(), params_.end(), v + m.param_slot);
-  std::copy(truth_.begin(), truth_.end(), v + m.truth_slot);
+  if (ev.tag != id_) {
+    std::copy(params_.begin(), params_.end(), v + m.param_slot);
+    std::copy(truth_.begin(), truth_.end(), v + m.truth_slot);
+    ev.tag = id_;
+  }
   return ev;
 }
 
@@ -79,7 +89,7 @@ void DeclarativePlant::DoCalcDerivatives(double t, const Eigen::Ref<const Eigen:
   auto& ev = Load(t, x, u.data());
   // In the dynamics an input's sign is the sign of the input itself.
   for (Eigen::Index j = 0; j < u.size(); ++j) ev.variables()[model_->sign_slot + j] = Sign(u[j]);
-  EvaluateDefinitions(ev);
+  EvaluateDefinitions(ev, model_->dynamics_definitions);
   for (std::size_t i = 0; i < model_->dynamics.size(); ++i) {
     xdot[static_cast<Eigen::Index>(i)] = ev.Evaluate(model_->dynamics[i]);
   }
@@ -88,7 +98,7 @@ void DeclarativePlant::DoCalcDerivatives(double t, const Eigen::Ref<const Eigen:
 void DeclarativePlant::DoCalcChainState(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                                         Eigen::Ref<Eigen::VectorXd> chain) const {
   auto& ev = Load(t, x, nullptr);
-  EvaluateDefinitions(ev);
+  EvaluateDefinitions(ev, model_->chain_definitions);
   for (std::size_t k = 0; k < model_->chain.size(); ++k) {
     chain[static_cast<Eigen::Index>(k)] = ev.Evaluate(model_->chain[k]);
   }
@@ -104,7 +114,8 @@ bool DeclarativePlant::CalcChainForm(double t, const Eigen::Ref<const Eigen::Vec
   for (Eigen::Index k = 0; k < chain.size(); ++k) v[m.chain_slot + k] = chain[k];
   const auto channels = static_cast<Eigen::Index>(m.outputs.size());
   for (Eigen::Index j = 0; j < channels; ++j) v[m.sign_slot + j] = input_signs[j];
-  EvaluateDefinitions(ev);
+  EvaluateDefinitions(ev, m.f_definitions);
+  EvaluateDefinitions(ev, m.b_definitions);
   f->resize(channels);
   b->resize(channels, channels);
   for (Eigen::Index i = 0; i < channels; ++i) {
@@ -127,17 +138,13 @@ bool DeclarativePlant::DoCalcInput(double t, const Eigen::Ref<const Eigen::Vecto
   const auto channels = static_cast<Eigen::Index>(m.outputs.size());
   // f first (it may not depend on the signs), then the signs of nu - f, then B.
   for (Eigen::Index j = 0; j < channels; ++j) v[m.sign_slot + j] = 1.0;
-  EvaluateDefinitions(ev);
+  EvaluateDefinitions(ev, m.f_definitions);
   SmallVector w(channels);
   for (Eigen::Index i = 0; i < channels; ++i) {
     w[i] = nu[i] - ev.Evaluate(m.f[static_cast<std::size_t>(i)]);
   }
-  bool signs_changed = false;
-  for (Eigen::Index j = 0; j < channels; ++j) {
-    signs_changed |= Sign(w[j]) != 1.0;
-    v[m.sign_slot + j] = Sign(w[j]);
-  }
-  if (signs_changed) EvaluateDefinitions(ev);
+  for (Eigen::Index j = 0; j < channels; ++j) v[m.sign_slot + j] = Sign(w[j]);
+  EvaluateDefinitions(ev, m.b_definitions);
   SmallMatrix b(channels, channels);
   for (Eigen::Index i = 0; i < channels; ++i) {
     for (Eigen::Index j = 0; j < channels; ++j) {

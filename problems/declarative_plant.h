@@ -18,6 +18,7 @@
 //   events     switching times          parameters, truth
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -49,6 +50,9 @@ struct DeclarativeModel {
   int t_slot = 0, state_slot = 0, input_slot = 0, sign_slot = 0, chain_slot = 0, param_slot = 0,
       truth_slot = 0, definition_slot = 0;
   std::vector<int> definitions;  // expression indices, evaluated in order
+  // The definitions each context needs (indices into `definitions`, ascending): only those are
+  // evaluated. b_definitions excludes those of f_definitions that do not depend on a sign.
+  std::vector<int> dynamics_definitions, chain_definitions, f_definitions, b_definitions;
   std::vector<int> dynamics;     // per state
   std::vector<int> chain;        // [output * order + k]
   std::vector<int> f;            // per output
@@ -94,11 +98,12 @@ class DeclarativePlant final : public Plant {
   // Loads t, x and the parameters into the thread's evaluator and evaluates the definitions.
   ExpressionProgram::Evaluator& Load(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                                      const double* u) const;
-  void EvaluateDefinitions(ExpressionProgram::Evaluator& ev) const;
+  void EvaluateDefinitions(ExpressionProgram::Evaluator& ev, const std::vector<int>& which) const;
 
   std::shared_ptr<const DeclarativeModel> model_;
   std::vector<double> params_, truth_;
   std::vector<double> events_;
+  std::uint64_t id_;  // unique per instance (never reused), see Evaluator::tag
 };
 
 // y_d(t) and its derivatives from the model's reference expressions.

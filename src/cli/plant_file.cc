@@ -516,6 +516,47 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
       m->b.push_back(Expression(m->plant.get(), "control.b." + y + "." + u, control_symbols));
     }
   }
+  // The definitions each context needs: the closure of the definitions its expressions use.
+  {
+    const int d0 = m->definition_slot;
+    const auto nd = static_cast<int>(m->definitions.size());
+    const bool complete = std::find(m->definitions.begin(), m->definitions.end(), -1) ==
+                          m->definitions.end();
+    auto closure = [&](const std::vector<int>& expressions) {
+      std::vector<bool> needed(static_cast<std::size_t>(nd), false);
+      auto mark = [&](int expression) {
+        if (expression < 0) return;
+        for (int v : m->plant->UsedVariables(expression)) {
+          if (v >= d0 && v < d0 + nd) needed[static_cast<std::size_t>(v - d0)] = true;
+        }
+      };
+      for (int e : expressions) mark(e);
+      for (int d = nd - 1; d >= 0; --d) {  // a definition uses only earlier ones
+        if (needed[static_cast<std::size_t>(d)] && complete) mark(m->definitions[static_cast<std::size_t>(d)]);
+      }
+      std::vector<int> list;
+      for (int d = 0; d < nd; ++d) {
+        if (needed[static_cast<std::size_t>(d)]) list.push_back(d);
+      }
+      return list;
+    };
+    std::vector<bool> uses_sign(static_cast<std::size_t>(nd), false);
+    for (int d = 0; complete && d < nd; ++d) {
+      for (int v : m->plant->UsedVariables(m->definitions[static_cast<std::size_t>(d)])) {
+        const bool sign = v >= m->sign_slot && v < m->sign_slot + static_cast<int>(nu);
+        const bool via = v >= d0 && v < d0 + nd && uses_sign[static_cast<std::size_t>(v - d0)];
+        if (sign || via) uses_sign[static_cast<std::size_t>(d)] = true;
+      }
+    }
+    m->dynamics_definitions = closure(m->dynamics);
+    m->chain_definitions = closure(m->chain);
+    m->f_definitions = closure(m->f);
+    for (int d : closure(m->b)) {
+      const bool in_f = std::find(m->f_definitions.begin(), m->f_definitions.end(), d) !=
+                        m->f_definitions.end();
+      if (!in_f || uses_sign[static_cast<std::size_t>(d)]) m->b_definitions.push_back(d);
+    }
+  }
   const auto event_symbols = join({&param_names, &truth_names});
   if (Has("events.times")) {
     used_.insert("events.times");

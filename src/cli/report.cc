@@ -491,14 +491,21 @@ std::string SensitivityInterpretation(const GainSetReport& g,
   const SensitivityResult& s = g.sensitivity;
   const auto n = static_cast<Eigen::Index>(g.gain_names.size());
   std::ostringstream text;
-  // Gains held at a search bound (to a relative 1e-6).
-  std::vector<std::string> at_bound;
+  // Gains held at a search bound (to a relative 1e-6), and whether the cost still falls
+  // beyond it (the bound is active) or not.
+  std::vector<std::string> active_bounds, inactive_bounds;
   for (Eigen::Index i = 0; i < n && static_cast<std::size_t>(i) < space.size(); ++i) {
     const auto& d = space[static_cast<std::size_t>(i)];
     const double v = g.gains[i];
+    const double slope = s.log_sensitivity[i];
     const double tol = 1e-6 * std::max(std::abs(d.lower), std::abs(d.upper));
-    if (std::abs(v - d.lower) <= tol) at_bound.push_back(d.name + " (lower bound " + Sig(d.lower) + ")");
-    if (std::abs(v - d.upper) <= tol) at_bound.push_back(d.name + " (upper bound " + Sig(d.upper) + ")");
+    const bool at_lower = std::abs(v - d.lower) <= tol, at_upper = std::abs(v - d.upper) <= tol;
+    if (!at_lower && !at_upper) continue;
+    const std::string item = d.name + " (" + (at_lower ? "lower" : "upper") + " bound " +
+                             FormatNumber(at_lower ? d.lower : d.upper) + ", slope " +
+                             Sig(slope, 2) + ")";
+    const bool active = at_lower ? slope > kStationarySensitivity : slope < -kStationarySensitivity;
+    (active ? active_bounds : inactive_bounds).push_back(item);
   }
   Eigen::Index top = 0;
   s.log_sensitivity.cwiseAbs().maxCoeff(&top);
@@ -523,10 +530,13 @@ std::string SensitivityInterpretation(const GainSetReport& g,
               "at a kink of the aggregate, where the slope with frozen weights need not vanish.";
     }
   }
-  if (!at_bound.empty()) {
-    text << " At a search bound: " << JoinNames(at_bound)
-         << "; a non-zero sensitivity there means the bound, not the objective, stops the search "
+  if (!active_bounds.empty()) {
+    text << " Held by a search bound: " << JoinNames(active_bounds)
+         << ": the cost still falls beyond it, so the bound, not the objective, stops the search "
             "(widen [bounds] if the admissible range allows).";
+  }
+  if (!inactive_bounds.empty()) {
+    text << " At a search bound with no pull beyond it: " << JoinNames(inactive_bounds) << ".";
   }
   text << " The Jacobian of the residuals in ln g has condition number "
        << (std::isfinite(s.condition_number) ? Sig(s.condition_number, 3) : std::string("infinite"))
@@ -694,7 +704,7 @@ int RunReportCommand(const TuneConfig& config, const TuneReport& tuned, const st
   }
   const auto flags = WorseThanPublished(tuned, held_out, sets);
   if (flags.empty()) {
-    md << "- No tuned set is worse than the published gains of its controller on any tuning or "
+    md << "- No tuned set is worse than any published gain set on any tuning or "
           "held-out case.\n";
   }
   for (const auto& f : flags) md << "- " << f << "\n";
@@ -777,7 +787,7 @@ int RunReportCommand(const TuneConfig& config, const TuneReport& tuned, const st
       }
     }
   }
-  md << " everything else at the paper's values. Score = RMS over channels of RMSE / published "
+  md << " everything else at the scenario's values. Score = RMS over channels of RMSE / published "
         "INTSMC RMSE on the nominal member of the same scenario (so published INTSMC scores 1 on "
         "that member). Every case and gain set: `held_out.csv`.\n";
   for (const auto& scenario : config.scenario_names) {
@@ -825,7 +835,7 @@ int RunReportCommand(const TuneConfig& config, const TuneReport& tuned, const st
     md << "| gain | value | unit | search range | d ln J / d ln g |\n|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < r.gain_names.size(); ++i) {
       md << "| " << r.gain_names[i] << " | " << Sig(r.gains[static_cast<Eigen::Index>(i)], 5) << " | "
-         << r.gain_units[i] << " | [" << Sig(space[i].lower) << ", " << Sig(space[i].upper)
+         << r.gain_units[i] << " | [" << FormatNumber(space[i].lower) << ", " << FormatNumber(space[i].upper)
          << "] | " << Sig(r.sensitivity.log_sensitivity[static_cast<Eigen::Index>(i)], 3) << " |\n";
     }
     md << "\nSingular values:";

@@ -78,6 +78,12 @@ int ExpressionProgram::Add(const std::string& text, const std::vector<std::strin
   mu::Parser p;
   Configure(&p, variables_, values.data());
   Compile(&p, text);
+  std::vector<int> used;
+  for (const auto& [name, address] : p.GetUsedVar()) {
+    (void)address;
+    used.push_back(VariableIndex(name));
+  }
+  std::sort(used.begin(), used.end());
   if (!allowed.empty()) {
     for (const auto& [name, address] : p.GetUsedVar()) {
       (void)address;
@@ -90,6 +96,7 @@ int ExpressionProgram::Add(const std::string& text, const std::vector<std::strin
     }
   }
   texts_.push_back(text);
+  used_.push_back(std::move(used));
   return static_cast<int>(texts_.size()) - 1;
 }
 

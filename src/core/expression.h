@@ -11,6 +11,7 @@
 // c ? a : b, functions sin cos tan asin acos atan sinh cosh tanh exp ln log10 sqrt abs sign
 // min max rint, atan2(y, x), and the constant pi.
 
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -46,6 +47,10 @@ class ExpressionProgram {
   // Returns its index. Throws ExpressionError.
   int Add(const std::string& text, const std::vector<std::string>& allowed = {});
   int num_expressions() const { return static_cast<int>(texts_.size()); }
+  // The variables an expression uses (indices into variables(), ascending).
+  const std::vector<int>& UsedVariables(int expression) const {
+    return used_[static_cast<std::size_t>(expression)];
+  }
   const std::string& text(int expression) const { return texts_[static_cast<std::size_t>(expression)]; }
 
   class Evaluator;
@@ -55,6 +60,7 @@ class ExpressionProgram {
  private:
   std::vector<std::string> variables_;
   std::vector<std::string> texts_;
+  std::vector<std::vector<int>> used_;
   std::shared_ptr<const int> token_;  // identifies this program in the per-thread caches
 };
 
@@ -64,6 +70,9 @@ class ExpressionProgram::Evaluator {
   ~Evaluator();
   double* variables() { return values_.data(); }
   double Evaluate(int expression) const;
+  // Free for the owner's use: e.g. the id of the instance whose constants the variables hold,
+  // so that they are copied in only when another instance used this evaluator last.
+  std::uint64_t tag = 0;
 
  private:
   std::vector<double> values_;

@@ -117,7 +117,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadInput{"missing_file", "", {}, {"cannot read config file", "missing.ini"}},
         BadInput{"unknown_key", std::string(kRobot) + "[plant]\nmass = 3\n", {},
-                 {"unknown key plant.mass", "valid keys in [plant] are: plant.name, plant.m1"}},
+                 {"unknown key plant.mass", "valid keys in [plant] are: plant.name, plant.file, plant.m1"}},
         BadInput{"unknown_section", std::string(kRobot) + "[solver]\ntol = 3\n", {},
                  {"unknown key solver.tol", "valid sections are"}},
         BadInput{"malformed_number", std::string(kRobot) + "[simulation]\nrel_tol = 1e-6x\n", {},

@@ -253,7 +253,7 @@ GainSetReport Synthetic() {
   g.evaluation.scenario_score = {1.0};
   auto& s = g.sensitivity;
   s.cost = 0.2;
-  s.log_sensitivity = Eigen::Vector3d(0.001, 0.3, -0.01);
+  s.log_sensitivity = Eigen::Vector3d(0.001, 0.3, -0.2);
   s.singular_values = Eigen::Vector3d(10, 1, 0.002);
   s.condition_number = 5000;
   s.directions = Eigen::Matrix3d::Identity();
@@ -268,7 +268,8 @@ TEST(SensitivityInterpretation, NamesTheTopGainCollinearGainsAndBounds) {
       {"c1", 0.01, 100, true}, {"lambda", 0.1, 100, true}, {"K", 0.1, 1000, true}};
   const std::string text = SensitivityInterpretation(Synthetic(), space, true);
   EXPECT_THAT(text, HasSubstr("most sensitive to lambda (d ln J / d ln g = 0.3"));
-  EXPECT_THAT(text, HasSubstr("At a search bound: K (upper bound 1000)"));
+  // K at its upper bound with a negative slope: the cost would fall further, the bound holds it.
+  EXPECT_THAT(text, HasSubstr("Held by a search bound: K (upper bound 1000, slope -0.2)"));
   EXPECT_THAT(text, HasSubstr("lambda and K are nearly collinear: along 0.72 ln lambda - 0.69 ln K"));
   // Step for a 1 % cost rise: sqrt(2 * 0.01 * 0.2) / 0.002 = 31.6 in ln g -> factor e^31.6.
   EXPECT_THAT(text, HasSubstr("factor of 5.41e+13"));
