@@ -161,6 +161,16 @@ std::string Lookup(const TextMap& values, const std::string& key, const std::str
   return it != values.end() ? it->second : fallback;
 }
 
+// `path` relative to the working directory if it lies below it, else absolute.
+std::string PortablePath(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(path, ec).lexically_normal();
+  const fs::path relative = absolute.lexically_relative(fs::current_path(ec));
+  const bool below = !relative.empty() && *relative.begin() != "..";
+  return below ? relative.string() : absolute.string();
+}
+
 // Reads typed values of declared keys from the given texts (file, then --set), collecting every
 // violation with the source of the offending value.
 class KeyReader {
@@ -261,9 +271,9 @@ class KeyReader {
   void DeclarePlant(const PlantEntry& plant) {
     table_.Add({"plant.name", plant.name, false,
                 plant.file.empty() ? PlantNames() : std::vector<std::string>{plant.name}});
-    // The effective config records a plant file by its absolute path.
-    table_.Add({"plant.file",
-                plant.file.empty() ? "" : std::filesystem::absolute(plant.file).string(), false});
+    // The effective config records a plant file relative to the working directory when it lies
+    // below it (results stay valid in another clone, run from its root), else absolutely.
+    table_.Add({"plant.file", plant.file.empty() ? "" : PortablePath(plant.file), false});
     if (!plant.file.empty()) given_.erase("plant.file");
   }
   void DeclareSimulation(const PlantEntry& plant) {

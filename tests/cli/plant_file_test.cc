@@ -278,7 +278,10 @@ TEST(PlantFiles, TuneAndReportAcceptAPlantFile) {
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string json = test::ReadFile(out + "/gains.json");
   EXPECT_THAT(json, HasSubstr("\"plant\": \"spring\""));
-  EXPECT_THAT(json, HasSubstr("\"plant.file\": \"" + fs::absolute(path).string() + "\""));
+  // Recorded relative to the working directory (it lies below it): valid in another clone.
+  EXPECT_THAT(json, HasSubstr("\"plant.file\": \"" +
+                                  fs::absolute(path).lexically_relative(fs::current_path()).string() +
+                                  "\""));
   EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("# smctune report — spring"));
 }
 
