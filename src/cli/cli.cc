@@ -810,6 +810,17 @@ CommandLine ParseCommand(const std::string& command, const std::vector<std::stri
   return cl;
 }
 
+// The required positional argument `key` of a command (shown as NAME in the usage error).
+std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
+                       const std::string& name, const po::options_description& options) {
+  if (!cl.vm.count(key)) {
+    std::ostringstream text;
+    text << "smctune " << command << ": " << name << " is missing\n\n" << options;
+    throw ConfigError(text.str());
+  }
+  return cl.vm[key].as<std::string>();
+}
+
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
       "smctune simulate CONFIG [--set KEY=VALUE]... [--out DIR]\n\n"
@@ -828,12 +839,7 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
     out << options << "\n";
     return kExitOk;
   }
-  if (!cl.vm.count("config")) {
-    std::ostringstream text;
-    text << "smctune simulate: CONFIG is missing\n\n" << options;
-    throw ConfigError(text.str());
-  }
-  const std::string config = cl.vm["config"].as<std::string>();
+  const std::string config = Positional(cl, "config", "simulate", "CONFIG", options);
   const auto sets = cl.vm.count("set") ? cl.vm["set"].as<std::vector<std::string>>()
                                        : std::vector<std::string>{};
   std::string dir;
@@ -911,12 +917,8 @@ int Report(const std::vector<std::string>& args, std::ostream& out, std::ostream
     out << options << "\n";
     return kExitOk;
   }
-  if (!cl.vm.count("dir")) throw ConfigError("smctune report: DIR is missing\n\n" + [&] {
-    std::ostringstream s;
-    s << options;
-    return s.str();
-  }());
-  return ReportDirectory(cl.vm["dir"].as<std::string>(), cl.vm.count("quiet") > 0, out, err);
+  return ReportDirectory(Positional(cl, "dir", "report", "DIR", options), cl.vm.count("quiet") > 0,
+                         out, err);
 }
 
 int CheckPlant(const std::vector<std::string>& args, std::ostream& out, std::ostream&) {
@@ -940,7 +942,7 @@ int CheckPlant(const std::vector<std::string>& args, std::ostream& out, std::ost
     out << options << "\n";
     return kExitOk;
   }
-  if (!cl.vm.count("file")) throw ConfigError("smctune check-plant: FILE is missing");
+  const std::string file = Positional(cl, "file", "check-plant", "FILE", options);
   PlantCheckOptions o;
   o.samples = cl.vm["samples"].as<int>();
   o.seed = cl.vm["seed"].as<unsigned>();
@@ -949,7 +951,7 @@ int CheckPlant(const std::vector<std::string>& args, std::ostream& out, std::ost
   if (o.samples < 1) v.Add("--samples", o.samples, "--samples >= 1");
   v.RequirePositive("--tolerance", o.tolerance);
   v.ThrowIfAny();
-  return RunCheckPlant(cl.vm["file"].as<std::string>(), o, out) == 0 ? kExitOk : kExitFailure;
+  return RunCheckPlant(file, o, out) == 0 ? kExitOk : kExitFailure;
 }
 
 std::atomic<bool> g_stop_requested{false};
