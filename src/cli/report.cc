@@ -369,8 +369,8 @@ Figure HeldOutFigure(const TuneConfig& config, const HeldOutResult& h,
   return f;
 }
 
-std::string HeldOutCsv(const TuneConfig& config, const HeldOutResult& h,
-                       const std::vector<GainSetRun>& sets, const TuneReport& tuned) {
+std::string HeldOutCsv(const HeldOutResult& h, const std::vector<GainSetRun>& sets,
+                       const TuneReport& tuned) {
   std::ostringstream out;
   std::vector<std::string> truth_keys, setting_keys;
   for (const auto& [k, v] : h.members.front().truth) truth_keys.push_back(k);
@@ -390,7 +390,6 @@ std::string HeldOutCsv(const TuneConfig& config, const HeldOutResult& h,
     }
   }
   out << "\n";
-  (void)config;
   for (std::size_t m = 0; m < h.members.size(); ++m) {
     const auto& member = h.members[m];
     out << member.label << "," << member.scenario.name;
@@ -409,7 +408,7 @@ std::string HeldOutCsv(const TuneConfig& config, const HeldOutResult& h,
 }
 
 // "tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases (worst: ...)".
-std::vector<std::string> WorseThanPublished(const TuneReport& tuned, const HeldOutResult& h,
+std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
                                             const std::vector<GainSetRun>& sets) {
   std::vector<std::string> flags;
   for (std::size_t t = 0; t < sets.size(); ++t) {
@@ -457,7 +456,6 @@ std::vector<std::string> WorseThanPublished(const TuneReport& tuned, const HeldO
       }
     }
   }
-  (void)tuned;
   return flags;
 }
 
@@ -702,7 +700,7 @@ int RunReportCommand(const TuneConfig& config, const TuneReport& tuned, const st
     md << ". The limits are the published INTSMC gains' own effort unless the config says "
           "otherwise; the objective's penalty term is " << Sig(best.evaluation.penalty, 3) << ".\n";
   }
-  const auto flags = WorseThanPublished(tuned, held_out, sets);
+  const auto flags = WorseThanPublished(held_out, sets);
   if (flags.empty()) {
     md << "- No tuned set is worse than any published gain set on any tuning or "
           "held-out case.\n";
@@ -895,7 +893,7 @@ int RunReportCommand(const TuneConfig& config, const TuneReport& tuned, const st
        << "\n";
   }
 
-  WriteFileAtomically(dir + "/held_out.csv", HeldOutCsv(config, held_out, sets, tuned));
+  WriteFileAtomically(dir + "/held_out.csv", HeldOutCsv(held_out, sets, tuned));
   WriteFileAtomically(dir + "/report.md", md.str());
   if (!skipped.empty()) {
     err << "smctune report: " << skipped.size() << " figures skipped: "

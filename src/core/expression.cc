@@ -79,22 +79,17 @@ int ExpressionProgram::Add(const std::string& text, const std::vector<std::strin
   Configure(&p, variables_, values.data());
   Compile(&p, text);
   std::vector<int> used;
-  for (const auto& [name, address] : p.GetUsedVar()) {
-    (void)address;
+  for (const auto& entry : p.GetUsedVar()) {
+    const std::string& name = entry.first;
     used.push_back(VariableIndex(name));
-  }
-  std::sort(used.begin(), used.end());
-  if (!allowed.empty()) {
-    for (const auto& [name, address] : p.GetUsedVar()) {
-      (void)address;
-      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-        const auto at = text.find(name);
-        throw ExpressionError(ExpressionError::Kind::kSymbolNotAllowed,
-                              "symbol '" + name + "' is not available here",
-                              at == std::string::npos ? -1 : static_cast<int>(at), name);
-      }
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+      const auto at = text.find(name);
+      throw ExpressionError(ExpressionError::Kind::kSymbolNotAllowed,
+                            "symbol '" + name + "' is not available here",
+                            at == std::string::npos ? -1 : static_cast<int>(at), name);
     }
   }
+  std::sort(used.begin(), used.end());
   texts_.push_back(text);
   used_.push_back(std::move(used));
   return static_cast<int>(texts_.size()) - 1;
