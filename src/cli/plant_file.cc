@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "src/core/config_error.h"
+#include "src/core/uniform.h"
 
 namespace smctune {
 namespace {
@@ -684,9 +685,6 @@ const PlantEntry& LoadPlantFile(const std::string& path) {
 }
 
 namespace {
-
-// A uniform double in [0, 1) from the top 53 bits (the same on every platform).
-double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // Worst relative mismatch of a check: |a - b| / (|b| + RMS of b over the samples), so that
 // quantities passing through zero are not judged by their smallest values.

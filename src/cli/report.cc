@@ -157,6 +157,18 @@ std::vector<Figure> ScenarioFigures(const std::string& scenario, const std::stri
       panel.series.push_back(Series(sets[g], c, legend_suffix));
     }
   };
+  // One panel per signal, signal k being column k of a trajectory matrix.
+  auto one_panel_each = [&](const std::string& name, const std::string& title,
+                            const std::vector<SignalInfo>& signals,
+                            const Eigen::MatrixXd Trajectory::*matrix) {
+    TimeFigure f(scenario + "_" + name, title + " — " + where, results);
+    for (std::size_t k = 0; k < signals.size(); ++k) {
+      PlotPanel panel{kTime, Labelled(signals[k])};
+      per_set(f, panel, ColumnName(signals[k]), matrix, static_cast<Eigen::Index>(k));
+      f.AddPanel(std::move(panel));
+    }
+    figures.push_back(std::move(f.figure()));
+  };
   {
     TimeFigure f(scenario + "_outputs", "Tracked outputs vs reference — " + where, results);
     for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
@@ -190,15 +202,7 @@ std::vector<Figure> ScenarioFigures(const std::string& scenario, const std::stri
     }
     figures.push_back(std::move(f.figure()));
   }
-  {
-    TimeFigure f(scenario + "_inputs", "Applied (saturated) inputs — " + where, results);
-    for (std::size_t j = 0; j < shape.inputs.size(); ++j) {
-      PlotPanel panel{kTime, Labelled(shape.inputs[j])};
-      per_set(f, panel, ColumnName(shape.inputs[j]), &Trajectory::inputs, static_cast<Eigen::Index>(j));
-      f.AddPanel(std::move(panel));
-    }
-    figures.push_back(std::move(f.figure()));
-  }
+  one_panel_each("inputs", "Applied (saturated) inputs", shape.inputs, &Trajectory::inputs);
   {
     TimeFigure f(scenario + "_sliding",
                  "Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — " + where,
@@ -217,15 +221,7 @@ std::vector<Figure> ScenarioFigures(const std::string& scenario, const std::stri
     }
     figures.push_back(std::move(f.figure()));
   }
-  {
-    TimeFigure f(scenario + "_states", "Physical states of the true plant — " + where, results);
-    for (std::size_t x = 0; x < shape.states.size(); ++x) {
-      PlotPanel panel{kTime, Labelled(shape.states[x])};
-      per_set(f, panel, ColumnName(shape.states[x]), &Trajectory::states, static_cast<Eigen::Index>(x));
-      f.AddPanel(std::move(panel));
-    }
-    figures.push_back(std::move(f.figure()));
-  }
+  one_panel_each("states", "Physical states of the true plant", shape.states, &Trajectory::states);
   return figures;
 }
 

@@ -14,6 +14,7 @@
 #include "src/controllers/controller_table.h"
 #include "src/core/atomic_file.h"
 #include "src/core/config_error.h"
+#include "src/core/uniform.h"
 #include "src/sim/simulate.h"
 
 namespace smctune {
@@ -28,10 +29,6 @@ constexpr double kPoorlyDeterminedRatio = 1e-2;
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
-
-// A uniform double in [0, 1) from the top 53 bits of mt19937_64: the same on every platform
-// (std::uniform_real_distribution is not specified bit for bit).
-double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // The realisations of the truth deviations the scenario set is built from. The first is the
 // nominal one (the paper's scenario values, clamped into the ranges).
