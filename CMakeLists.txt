@@ -4,6 +4,7 @@ project(smctune VERSION 0.1.0 LANGUAGES CXX)
 option(SMCTUNE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(SMCTUNE_BUILD_BENCHMARKS "Build the smctune_bench target (needs libbenchmark-dev)" ON)
 include(CTest)
+include(GNUInstallDirs)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -41,57 +42,90 @@ function(smctune_set_warnings target)
   endif()
 endfunction()
 
-# --- The library: everything but main --------------------------------------------------------
-add_library(smctune_lib STATIC
-  src/core/atomic_file.cc
-  src/core/expression.cc
-  src/core/param_spec.cc
-  src/core/violations.cc
-  src/model/controller.cc
-  src/model/plant.cc
-  src/model/reference.cc
-  src/controllers/controller_table.cc
-  src/controllers/intsmc.cc
-  src/controllers/ntsmc.cc
-  src/sim/closed_loop.cc
-  src/sim/simulation_options.cc
-  src/sim/simulate.cc
-  src/objective/metrics.cc
-  src/objective/robust_objective.cc
-  src/optim/global_search.cc
-  src/optim/local_refine.cc
-  src/optim/sensitivity.cc
-  src/report/gnuplot.cc
-  src/report/json_io.cc
-  src/report/trajectory_csv.cc
-  src/report/validate.cc
-  problems/declarative_plant.cc
-  problems/hydraulic_axis.cc
-  problems/plant_table.cc
-  problems/robot_2dof.cc
-)
-target_include_directories(smctune_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_features(smctune_lib PUBLIC cxx_std_17)
-target_link_libraries(smctune_lib
-  PUBLIC Eigen3::Eigen
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          ${SMCTUNE_NLOPT_TARGET} Ceres::ceres nlohmann_json::nlohmann_json muparser::muparser
-          Threads::Threads)
-smctune_set_warnings(smctune_lib)
+# --- The library: one static target per layer ---------------------------------------------------
+# Layers, each allowed to see only those below it (an arrow: "may include"):
+#   core <- model <- controllers, problems, sim;  core <- optim;  sim, optim <- objective
+#   objective, problems, controllers <- tuning <- report <- config <- cli
+# Enforced by the include paths: headers are included as "smctune/<layer>/x.h", and each layer's
+# include root (build/layers/<layer>/smctune/) holds links to its own folder and the folders of
+# the layers it may see, nothing else. A lower layer including a higher one fails to compile.
+# Each third-party library is PRIVATE to the one layer that uses it.
+set(SMCTUNE_LAYER_ROOT "${CMAKE_CURRENT_BINARY_DIR}/layers")
+set(SMCTUNE_LAYERS "")
+function(smctune_layer layer folder)
+  cmake_parse_arguments(arg "" "" "SOURCES;SEES;DEPENDS;PRIVATE" ${ARGN})
+  set(target smctune_${layer})
+  add_library(${target} STATIC ${arg_SOURCES})
+  add_library(smctune::${layer} ALIAS ${target})
+  set(root "${SMCTUNE_LAYER_ROOT}/${layer}")
+  file(MAKE_DIRECTORY "${root}/smctune")
+  file(CREATE_LINK "${PROJECT_SOURCE_DIR}/${folder}" "${root}/smctune/${layer}" SYMBOLIC)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${root}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(${target} PUBLIC cxx_std_17)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${layer} POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(${target} PUBLIC ${arg_DEPENDS} PRIVATE ${arg_PRIVATE})
+  smctune_set_warnings(${target})
+  set_property(GLOBAL APPEND PROPERTY SMCTUNE_LAYER_TARGETS ${target})
+  set_property(GLOBAL APPEND PROPERTY SMCTUNE_LAYER_FOLDERS "${layer}=${folder}")
+endfunction()
 
-# --- The command-line application (Boost.Program_options lives only in src/cli) --------------
-add_library(smctune_cli STATIC
-  src/cli/cli.cc
-  src/cli/commands.cc
-  src/cli/plant_file.cc
-  src/cli/report.cc
-  src/cli/tune.cc
-)
-target_link_libraries(smctune_cli PUBLIC smctune_lib PRIVATE Boost::program_options)
-smctune_set_warnings(smctune_cli)
+smctune_layer(core src/core
+  SOURCES src/core/atomic_file.cc src/core/expression.cc src/core/ini_file.cc
+          src/core/param_spec.cc src/core/violations.cc
+  DEPENDS Eigen3::Eigen
+  PRIVATE muparser::muparser Boost::program_options)
+smctune_layer(model src/model
+  SOURCES src/model/controller.cc src/model/plant.cc src/model/plant_entry.cc src/model/reference.cc
+  DEPENDS smctune_core)
+smctune_layer(controllers src/controllers
+  SOURCES src/controllers/controller_table.cc src/controllers/intsmc.cc src/controllers/ntsmc.cc
+  DEPENDS smctune_model)
+smctune_layer(problems problems
+  SOURCES problems/declarative_plant.cc problems/hydraulic_axis.cc problems/plant_check.cc
+          problems/plant_file.cc problems/plant_table.cc problems/robot_2dof.cc
+  DEPENDS smctune_model)
+smctune_layer(sim src/sim
+  SOURCES src/sim/closed_loop.cc src/sim/simulation_options.cc src/sim/simulate.cc
+  DEPENDS smctune_model
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+smctune_layer(optim src/optim
+  SOURCES src/optim/global_search.cc src/optim/local_refine.cc src/optim/sensitivity.cc
+  DEPENDS smctune_core
+  PRIVATE ${SMCTUNE_NLOPT_TARGET} Ceres::ceres)
+smctune_layer(objective src/objective
+  SOURCES src/objective/metrics.cc src/objective/robust_objective.cc
+  DEPENDS smctune_sim smctune_optim Threads::Threads)
+smctune_layer(tuning src/tuning
+  SOURCES src/tuning/scenario_set.cc src/tuning/search_space.cc src/tuning/tune.cc
+  DEPENDS smctune_objective smctune_problems smctune_controllers)
+smctune_layer(report src/report
+  SOURCES src/report/figures.cc src/report/gnuplot.cc src/report/json_io.cc src/report/markdown.cc
+          src/report/report_data.cc src/report/trajectory_csv.cc src/report/validate.cc
+  DEPENDS smctune_tuning
+  PRIVATE nlohmann_json::nlohmann_json)
+smctune_layer(config src/config
+  SOURCES src/config/key_reader.cc src/config/run_config.cc src/config/tune_config.cc
+          src/config/validation_runs.cc
+  DEPENDS smctune_report)
+
+# The whole library as one target (what find_package(smctune) consumers link).
+add_library(smctune_lib INTERFACE)
+add_library(smctune::smctune ALIAS smctune_lib)
+set_target_properties(smctune_lib PROPERTIES EXPORT_NAME smctune)
+target_link_libraries(smctune_lib INTERFACE smctune_config)
+
+# --- The command-line application (Boost.Program_options parses argv only here) -------------
+smctune_layer(cli src/cli
+  SOURCES src/cli/cli.cc src/cli/check_plant_command.cc src/cli/list_command.cc
+          src/cli/progress.cc src/cli/report_command.cc src/cli/simulate_command.cc
+          src/cli/tune_command.cc src/cli/validate_command.cc
+  DEPENDS smctune_config
+  PRIVATE Boost::program_options)
 
 add_executable(smctune src/cli/main.cc)
 target_link_libraries(smctune PRIVATE smctune_cli)
+set_target_properties(smctune PROPERTIES INSTALL_RPATH_USE_LINK_PATH OFF)
 smctune_set_warnings(smctune)
 
 if(BUILD_TESTING)

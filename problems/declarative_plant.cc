@@ -1,11 +1,11 @@
-#include "problems/declarative_plant.h"
+#include "smctune/problems/declarative_plant.h"
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {
@@ -193,6 +193,8 @@ PlantEntry MakeDeclarativeEntry(std::shared_ptr<const DeclarativeModel> model) {
   e.recommended = model->recommended;
   e.published = model->published;
   e.file = model->source;
+  e.chain_order = model->order;
+  e.output_unit = model->outputs.empty() ? "" : model->outputs.front().unit;
   e.make_plant = [model](const ParamValues& params, const ParamValues& truth) {
     return std::make_unique<DeclarativePlant>(model, params, truth);
   };

@@ -24,8 +24,8 @@
 #include <string>
 #include <vector>
 
-#include "problems/plant_table.h"
-#include "src/core/expression.h"
+#include "smctune/model/plant_entry.h"
+#include "smctune/core/expression.h"
 
 namespace smctune {
 

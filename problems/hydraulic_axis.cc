@@ -3,11 +3,11 @@
 // Stiffness (spec §4.7): the hydraulic spring gives omega_h = 59-94 rad/s, lightly damped, and
 // the Jacobian eigenvalues reach -830 1/s near the pressure limits: integrate with BDF.
 
-#include "problems/hydraulic_axis.h"
+#include "smctune/problems/hydraulic_axis.h"
 
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {

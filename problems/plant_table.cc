@@ -1,11 +1,11 @@
-#include "problems/plant_table.h"
+#include "smctune/problems/plant_table.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "problems/hydraulic_axis.h"
-#include "problems/robot_2dof.h"
-#include "src/core/config_error.h"
+#include "smctune/problems/hydraulic_axis.h"
+#include "smctune/problems/robot_2dof.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {
@@ -101,6 +101,8 @@ std::vector<PlantEntry> BuildTable() {
   {
     PlantEntry e;
     e.name = "robot_2dof";
+    e.chain_order = 2;      // joint angles, 2nd order (spec §2)
+    e.output_unit = "rad";
     e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (spec 3, paper Eqs. 16-18)";
     e.params = Robot2Dof::ParamSpecs();
     e.truth = Robot2Dof::TruthSpecs();
@@ -125,6 +127,8 @@ std::vector<PlantEntry> BuildTable() {
   {
     PlantEntry e;
     e.name = "hydraulic_axis";
+    e.chain_order = 3;      // position, controlled in 3rd-order form (spec §4.4)
+    e.output_unit = "m";
     e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (spec 4, paper Eqs. 19-30)";
     e.params = HydraulicAxis::ParamSpecs();
     e.truth = HydraulicAxis::TruthSpecs();
@@ -165,25 +169,6 @@ std::vector<PlantEntry> BuildTable() {
 
 }  // namespace
 
-const ScenarioEntry& PlantEntry::FindScenario(std::string_view scenario,
-                                              const std::string& key) const {
-  std::vector<std::string> names;
-  for (const auto& s : scenarios) {
-    if (s.name == scenario) return s;
-    names.push_back(s.name);
-  }
-  throw ConfigError(key + " = " + std::string(scenario) + " violates: valid choices for " + name +
-                    " are: " + JoinNames(names));
-}
-
-const GainPreset* PlantEntry::FindPreset(std::string_view controller,
-                                         std::string_view preset) const {
-  for (const auto& p : presets) {
-    if (p.controller == controller && p.name == preset) return &p;
-  }
-  return nullptr;
-}
-
 const std::vector<PlantEntry>& PlantTable() {
   static const std::vector<PlantEntry> table = BuildTable();
   return table;
@@ -201,14 +186,6 @@ const PlantEntry& FindPlant(std::string_view name, const std::string& key) {
   }
   throw ConfigError(key + " = " + std::string(name) +
                     " violates: valid choices are: " + JoinNames(PlantNames()));
-}
-
-PlantPair MakePlantPair(const PlantEntry& entry, const ParamValues& params,
-                        const ParamValues& truth) {
-  PlantPair pair;
-  pair.nominal = entry.make_plant(params, NominalValues(entry.truth));
-  pair.truth = entry.make_plant(params, truth);
-  return pair;
 }
 
 }  // namespace smctune

@@ -4,11 +4,11 @@
 // and controller sharing one model and d acting at acceleration level, the joint errors do not
 // depend on m, L, g or the E3/E4 typos; those change the torque levels only.
 
-#include "problems/robot_2dof.h"
+#include "smctune/problems/robot_2dof.h"
 
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {

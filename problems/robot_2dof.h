@@ -14,8 +14,8 @@
 
 #include <string_view>
 
-#include "src/core/param_spec.h"
-#include "src/model/plant.h"
+#include "smctune/core/param_spec.h"
+#include "smctune/model/plant.h"
 
 namespace smctune {
 

@@ -4,10 +4,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "src/cli/cli.h"
-#include "src/cli/commands.h"
-#include "src/core/config_error.h"
-#include "src/objective/metrics.h"
+#include "smctune/core/config_error.h"
+#include "smctune/objective/metrics.h"
 
 namespace smctune::test {
 
@@ -27,15 +25,6 @@ std::string ReadFile(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-CliResult RunCliCaptured(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  CliResult r;
-  r.code = RunCli(args, out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
 }
 
 RunConfig PaperRun(const std::string& plant, const std::string& controller,

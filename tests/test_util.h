@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "src/cli/run_config.h"
-#include "src/sim/simulate.h"
+#include "smctune/config/run_config.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune::test {
 
@@ -14,12 +14,6 @@ std::string FreshOutputDir(const std::string& name);
 std::string ConfigPath(const std::string& file);  // <source>/configs/<file>
 // The whole content of a file ("" if it cannot be read).
 std::string ReadFile(const std::string& path);
-
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-CliResult RunCliCaptured(const std::vector<std::string>& args);
 
 // A validated run of the paper's presets: "plant.name=...", "controller.name=..." plus extras.
 RunConfig PaperRun(const std::string& plant, const std::string& controller,

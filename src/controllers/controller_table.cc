@@ -1,9 +1,9 @@
-#include "src/controllers/controller_table.h"
+#include "smctune/controllers/controller_table.h"
 
-#include "src/controllers/intsmc.h"
-#include "src/controllers/ntsmc.h"
-#include "src/core/config_error.h"
-#include "src/core/param_spec.h"
+#include "smctune/controllers/intsmc.h"
+#include "smctune/controllers/ntsmc.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 
 namespace smctune {
 namespace {

@@ -1,9 +1,9 @@
-#include "src/controllers/intsmc.h"
+#include "smctune/controllers/intsmc.h"
 
 #include <cmath>
 
-#include "src/core/config_error.h"
-#include "src/core/signed_power.h"  // AbsPower
+#include "smctune/core/config_error.h"
+#include "smctune/core/signed_power.h"  // AbsPower
 
 namespace smctune {
 namespace {

@@ -1,9 +1,9 @@
-#include "src/controllers/ntsmc.h"
+#include "smctune/controllers/ntsmc.h"
 
 #include <cmath>
 
-#include "src/core/config_error.h"
-#include "src/core/signed_power.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/signed_power.h"
 
 namespace smctune {
 

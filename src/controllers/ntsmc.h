@@ -13,8 +13,8 @@
 
 #include <vector>
 
-#include "src/controllers/controller_options.h"
-#include "src/model/controller.h"
+#include "smctune/controllers/controller_options.h"
+#include "smctune/model/controller.h"
 
 namespace smctune {
 

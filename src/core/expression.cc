@@ -1,4 +1,4 @@
-#include "src/core/expression.h"
+#include "smctune/core/expression.h"
 
 #include <muParser.h>
 

@@ -1,8 +1,8 @@
-#include "src/core/param_spec.h"
+#include "smctune/core/param_spec.h"
 
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 

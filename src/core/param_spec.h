@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "src/core/violations.h"
+#include "smctune/core/violations.h"
 
 namespace smctune {
 

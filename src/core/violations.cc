@@ -1,10 +1,10 @@
-#include "src/core/violations.h"
+#include "smctune/core/violations.h"
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 

@@ -1,4 +1,4 @@
-#include "src/model/controller.h"
+#include "smctune/model/controller.h"
 
 #include <cmath>
 

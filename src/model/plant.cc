@@ -1,6 +1,6 @@
-#include "src/model/plant.h"
+#include "smctune/model/plant.h"
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 

@@ -1,4 +1,4 @@
-#include "src/model/reference.h"
+#include "smctune/model/reference.h"
 
 #include <cmath>
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "src/model/reference.h"
+#include "smctune/model/reference.h"
 
 namespace smctune {
 

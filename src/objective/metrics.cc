@@ -1,4 +1,4 @@
-#include "src/objective/metrics.h"
+#include "smctune/objective/metrics.h"
 
 #include <cmath>
 #include <limits>

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "src/core/violations.h"
-#include "src/model/plant.h"
-#include "src/sim/simulate.h"
+#include "smctune/core/violations.h"
+#include "smctune/model/plant.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune {
 

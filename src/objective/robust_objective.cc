@@ -1,12 +1,12 @@
-#include "src/objective/robust_objective.h"
+#include "smctune/objective/robust_objective.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <thread>
 
-#include "src/core/config_error.h"
-#include "src/sim/simulate.h"
+#include "smctune/core/config_error.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune {
 
@@ -20,6 +20,14 @@ std::string_view ToString(Aggregation a) {
 }
 
 std::vector<std::string> AggregationNames() { return {"worst", "mean", "cvar"}; }
+
+Aggregation ParseAggregation(std::string_view text, const std::string& key) {
+  for (Aggregation a : {Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar}) {
+    if (ToString(a) == text) return a;
+  }
+  throw ConfigError(key + " = " + std::string(text) +
+                    " violates: valid choices are: " + JoinNames(AggregationNames()));
+}
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   const int workers = std::max(1, std::min(threads, n));

@@ -29,17 +29,19 @@
 #include <string>
 #include <vector>
 
-#include "problems/plant_table.h"
-#include "src/model/controller.h"
-#include "src/objective/metrics.h"
-#include "src/optim/least_squares_objective.h"
-#include "src/sim/simulation_options.h"
+#include "smctune/model/plant_entry.h"
+#include "smctune/model/controller.h"
+#include "smctune/objective/metrics.h"
+#include "smctune/optim/least_squares_objective.h"
+#include "smctune/sim/simulation_options.h"
 
 namespace smctune {
 
 enum class Aggregation { kWorst, kMean, kCvar };
 std::string_view ToString(Aggregation a);
 std::vector<std::string> AggregationNames();
+// Throws ConfigError naming `key` and listing the valid choices.
+Aggregation ParseAggregation(std::string_view text, const std::string& key);
 
 // One member of the scenario set: a named scenario of the plant with one realisation of the
 // true plant's deviations.

@@ -1,6 +1,6 @@
 // NLopt driver (the only unit that includes NLopt).
 
-#include "src/optim/global_search.h"
+#include "smctune/optim/global_search.h"
 
 #include <nlopt.hpp>
 
@@ -11,8 +11,8 @@
 #include <map>
 #include <stdexcept>
 
-#include "src/core/config_error.h"
-#include "src/core/param_spec.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 
 namespace smctune {
 namespace {

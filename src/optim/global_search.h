@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "src/core/violations.h"
-#include "src/optim/least_squares_objective.h"
+#include "smctune/core/violations.h"
+#include "smctune/optim/least_squares_objective.h"
 
 namespace smctune {
 

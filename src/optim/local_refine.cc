@@ -5,8 +5,8 @@
 // issues #657, #203) and a simulation outside its admissible gain range is meaningless: at a
 // bound the difference becomes one-sided.
 
-#include "src/optim/local_refine.h"
-#include "src/optim/sensitivity.h"
+#include "smctune/optim/local_refine.h"
+#include "smctune/optim/sensitivity.h"
 
 #include <ceres/ceres.h>
 #include <ceres/version.h>
@@ -14,7 +14,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {

@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "src/core/violations.h"
-#include "src/optim/least_squares_objective.h"
+#include "smctune/core/violations.h"
+#include "smctune/optim/least_squares_objective.h"
 
 namespace smctune {
 

@@ -1,10 +1,10 @@
-#include "src/optim/sensitivity.h"
+#include "smctune/optim/sensitivity.h"
 
 #include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 

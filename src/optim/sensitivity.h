@@ -12,7 +12,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "src/optim/least_squares_objective.h"
+#include "smctune/optim/least_squares_objective.h"
 
 namespace smctune {
 

@@ -1,4 +1,4 @@
-#include "src/report/gnuplot.h"
+#include "smctune/report/gnuplot.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "src/core/atomic_file.h"
-#include "src/core/config_error.h"
+#include "smctune/core/atomic_file.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 namespace {

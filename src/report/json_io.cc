@@ -1,11 +1,11 @@
-#include "src/report/json_io.h"
+#include "smctune/report/json_io.h"
 
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
-#include "src/core/config_error.h"
-#include "src/core/violations.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/violations.h"
 
 namespace smctune {
 namespace {
@@ -113,7 +113,7 @@ ordered_json LocalTraceJson(const std::vector<std::pair<long, double>>& trace) {
 
 }  // namespace
 
-std::string TuneReportJson(const TuneReport& r) {
+std::string TuningResultJson(const TuningResult& r) {
   ordered_json doc;
   doc["plant"] = r.plant;
   doc["config_source"] = r.config_source;
@@ -236,8 +236,8 @@ InputEffort ReadEffort(const ordered_json& j) {
           ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
 }
 
-GainSetReport ReadGainSet(const ordered_json& j) {
-  GainSetReport g;
+GainSetResult ReadGainSet(const ordered_json& j) {
+  GainSetResult g;
   g.name = j.at("name").get<std::string>();
   g.controller = j.at("controller").get<std::string>();
   const auto& gains = j.at("gains");
@@ -310,8 +310,8 @@ GainSetReport ReadGainSet(const ordered_json& j) {
 
 }  // namespace
 
-TuneReport ParseTuneReport(const std::string& text, const std::string& source) {
-  TuneReport r;
+TuningResult ParseTuningResult(const std::string& text, const std::string& source) {
+  TuningResult r;
   try {
     const ordered_json doc = ordered_json::parse(text);
     r.plant = doc.at("plant").get<std::string>();

@@ -1,8 +1,8 @@
-#include "src/report/trajectory_csv.h"
+#include "smctune/report/trajectory_csv.h"
 
 #include <charconv>
 
-#include "src/objective/metrics.h"
+#include "smctune/objective/metrics.h"
 
 namespace smctune {
 std::string PerSecondUnit(const std::string& unit, int exponent) {

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "src/model/controller.h"
-#include "src/model/plant.h"
-#include "src/sim/simulate.h"
+#include "smctune/model/controller.h"
+#include "smctune/model/plant.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune {
 

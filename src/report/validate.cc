@@ -1,6 +1,6 @@
-#include "src/report/validate.h"
+#include "smctune/report/validate.h"
 
-#include "src/core/violations.h"
+#include "smctune/core/violations.h"
 
 namespace smctune {
 namespace {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "src/objective/metrics.h"
+#include "smctune/objective/metrics.h"
 
 namespace smctune {
 

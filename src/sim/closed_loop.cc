@@ -1,9 +1,9 @@
-#include "src/sim/closed_loop.h"
+#include "smctune/sim/closed_loop.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 

@@ -10,9 +10,9 @@
 
 #include <Eigen/Core>
 
-#include "src/model/controller.h"
-#include "src/model/plant.h"
-#include "src/model/reference.h"
+#include "smctune/model/controller.h"
+#include "smctune/model/plant.h"
+#include "smctune/model/reference.h"
 
 namespace smctune {
 

@@ -6,7 +6,7 @@
 // CVODE's interpolation in between, and restarts with CVodeReInit at each discontinuity
 // (SUNDIALS 6.4.1 resets the counters there, so the statistics are summed here).
 
-#include "src/sim/simulate.h"
+#include "smctune/sim/simulate.h"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -24,9 +24,9 @@
 #include <memory>
 #include <vector>
 
-#include "src/core/config_error.h"
-#include "src/core/violations.h"
-#include "src/sim/closed_loop.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/violations.h"
+#include "smctune/sim/closed_loop.h"
 
 namespace smctune {
 namespace {

@@ -9,10 +9,10 @@
 #include <string>
 #include <string_view>
 
-#include "src/model/controller.h"
-#include "src/model/plant.h"
-#include "src/model/scenario.h"
-#include "src/sim/simulation_options.h"
+#include "smctune/model/controller.h"
+#include "smctune/model/plant.h"
+#include "smctune/model/scenario.h"
+#include "smctune/sim/simulation_options.h"
 
 namespace smctune {
 

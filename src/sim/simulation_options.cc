@@ -1,7 +1,7 @@
-#include "src/sim/simulation_options.h"
+#include "smctune/sim/simulation_options.h"
 
-#include "src/core/config_error.h"
-#include "src/core/param_spec.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 
 namespace smctune {
 

@@ -5,7 +5,7 @@
 #include <string_view>
 #include <vector>
 
-#include "src/core/violations.h"
+#include "smctune/core/violations.h"
 
 namespace smctune {
 

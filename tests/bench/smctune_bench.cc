@@ -18,11 +18,15 @@
 #include <cstring>
 #include <random>
 
-#include "src/cli/cli.h"
-#include "src/cli/commands.h"
-#include "src/objective/metrics.h"
-#include "src/cli/tune.h"
-#include "src/sim/simulate.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/config/run_config.h"
+#include "smctune/objective/metrics.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune {
 namespace {
@@ -147,6 +151,13 @@ void RegisterDeclarative() {
   }
 }
 
+// The objective's options with the config's thread count (as Tune uses them).
+RobustObjectiveOptions ObjectiveOptions(const TuneConfig& config) {
+  RobustObjectiveOptions o = config.problem.objective;
+  o.threads = config.options.threads;
+  return o;
+}
+
 TuneConfig LoadTune(const std::string& plant, std::vector<std::string> sets = {}) {
   return LoadTuneConfig(std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini", sets);
 }
@@ -155,11 +166,11 @@ TuneConfig LoadTune(const std::string& plant, std::vector<std::string> sets = {}
 // gains; the time per iteration is 1 / (evaluations per second).
 void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int threads) {
   const TuneConfig config = LoadTune(plant, {"tune.threads=" + std::to_string(threads)});
-  const ScenarioSet set = BuildNormalisedScenarioSet(config);
-  const auto controller = MakeTuningController(config, "intsmc");
-  const RobustObjective objective(*controller, set.members, SearchSpace(*controller, config),
-                                  set.limits, config.simulation, config.objective);
-  const Gains gains = PresetGains(*config.plant, *controller);
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, config.options.threads);
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  const RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
+                                  set.limits, config.problem.simulation, ObjectiveOptions(config));
+  const Gains gains = PresetGains(*config.problem.plant, *controller);
   for (auto _ : state) benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
   state.counters["members"] = static_cast<double>(set.members.size());
   state.counters["evals_per_s"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
@@ -188,39 +199,39 @@ long EvaluationsToTarget(const std::vector<double>& best, double target) {
 // The study of issue 3: the same objective, the same evaluation budget, three searches.
 void TuningStudy(const std::string& plant) {
   const TuneConfig config = LoadTune(plant);
-  const ScenarioSet set = BuildNormalisedScenarioSet(config);
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, config.options.threads);
   std::printf("| plant | controller | method | evaluations | best robust cost | evaluations to "
               "within 1 %% of the pipeline's final cost |\n|---|---|---|---|---|---|\n");
-  for (const auto& name : config.controllers) {
-    const auto controller = MakeTuningController(config, name);
+  for (const auto& name : config.problem.controllers) {
+    const auto controller = MakeTuningController(config.problem, name);
     auto make = [&] {
       return std::make_unique<RobustObjective>(*controller, set.members,
-                                               SearchSpace(*controller, config), set.limits,
-                                               config.simulation, config.objective);
+                                               SearchSpace(*controller, config.problem), set.limits,
+                                               config.problem.simulation, ObjectiveOptions(config));
     };
-    const Gains start = PresetGains(*config.plant, *controller);
+    const Gains start = PresetGains(*config.problem.plant, *controller);
     // 1. NLopt -> Ceres (the pipeline of `smctune tune`), tracing the best cost.
     std::vector<double> pipeline;
     auto objective = make();
     objective->set_progress([&](long, double best) { pipeline.push_back(best); });
-    const auto global = RunGlobalSearch(*objective, objective->Encode(start), config.global);
-    SimulationOptions tight = config.simulation;
-    tight.rel_tol = config.local_rel_tol;
-    tight.abs_tol = config.local_abs_tol;
+    const auto global = RunGlobalSearch(*objective, objective->Encode(start), config.options.global);
+    SimulationOptions tight = config.problem.simulation;
+    tight.rel_tol = config.options.local_rel_tol;
+    tight.abs_tol = config.options.local_abs_tol;
     objective->set_simulation(tight);
-    const auto local = RunLocalRefine(*objective, global.x, config.local);
-    objective->set_simulation(config.simulation);
+    const auto local = RunLocalRefine(*objective, global.x, config.options.local);
+    objective->set_simulation(config.problem.simulation);
     const Eigen::VectorXd x = local.accepted ? local.x : global.x;
     const double final_cost = objective->Evaluate(objective->Decode(x)).cost;
     const long budget = static_cast<long>(pipeline.size());
     // 2. NLopt alone with the whole budget.
-    GlobalSearchOptions longer = config.global;
+    GlobalSearchOptions longer = config.options.global;
     longer.max_evaluations = budget;
     auto nlopt_objective = make();
     const auto nlopt = RunGlobalSearch(*nlopt_objective, nlopt_objective->Encode(start), longer);
     // 3. Seeded uniform random search in the same box, same budget.
     auto random_objective = make();
-    std::mt19937_64 rng(config.seed);
+    std::mt19937_64 rng(config.problem.sampling_seed);
     const Eigen::VectorXd lo = random_objective->lower_bounds(), hi = random_objective->upper_bounds();
     std::vector<double> random_trace;
     double random_best = random_objective->Cost(random_objective->Encode(start));

@@ -1,7 +1,9 @@
 // The command line: successful runs, and every class of bad input (exit code 2, a message naming
 // the key, the value and the rule, nothing written).
 
-#include "src/cli/cli.h"
+#include "smctune/cli/cli.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,7 +12,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "src/core/config_error.h"
+#include "smctune/core/config_error.h"
+#include "tests/cli_util.h"
 #include "tests/test_util.h"
 
 namespace smctune {

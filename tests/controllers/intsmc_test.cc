@@ -1,12 +1,12 @@
-#include "src/controllers/intsmc.h"
+#include "smctune/controllers/intsmc.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "src/core/config_error.h"
-#include "src/core/signed_power.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/signed_power.h"
 #include "tests/test_util.h"
 
 namespace smctune {

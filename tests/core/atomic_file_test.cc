@@ -1,4 +1,4 @@
-#include "src/core/atomic_file.h"
+#include "smctune/core/atomic_file.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // ExpressionProgram: values, errors with positions, symbol restrictions, per-thread evaluators.
 
-#include "src/core/expression.h"
+#include "smctune/core/expression.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "src/core/signed_power.h"
+#include "smctune/core/signed_power.h"
 
 #include <gtest/gtest.h>
 

@@ -1,12 +1,12 @@
-#include "src/core/violations.h"
+#include "smctune/core/violations.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "src/core/config_error.h"
-#include "src/core/param_spec.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 
 namespace smctune {
 namespace {

@@ -1,11 +1,14 @@
-#include "src/objective/robust_objective.h"
+#include "smctune/objective/robust_objective.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "src/cli/cli.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
 #include "tests/test_util.h"
 
 namespace smctune {

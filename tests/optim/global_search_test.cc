@@ -1,4 +1,4 @@
-#include "src/optim/global_search.h"
+#include "smctune/optim/global_search.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "src/optim/local_refine.h"
+#include "smctune/optim/local_refine.h"
 
 #include <gtest/gtest.h>
 

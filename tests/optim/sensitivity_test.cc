@@ -1,4 +1,4 @@
-#include "src/optim/sensitivity.h"
+#include "smctune/optim/sensitivity.h"
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 
 #include <stdexcept>
 
-#include "src/optim/least_squares_objective.h"
+#include "smctune/optim/least_squares_objective.h"
 
 namespace smctune::test {
 

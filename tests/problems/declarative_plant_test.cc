@@ -1,7 +1,7 @@
 // DeclarativePlant: after a thread's first call, the right-hand side, the measured chain and the
 // nominal inverse allocate nothing (counted by a replaced operator new).
 
-#include "problems/declarative_plant.h"
+#include "smctune/problems/declarative_plant.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,8 @@
 #include <cstdlib>
 #include <new>
 
-#include "src/cli/plant_file.h"
+#include "smctune/problems/plant_check.h"
+#include "smctune/problems/plant_file.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -1,4 +1,4 @@
-#include "problems/hydraulic_axis.h"
+#include "smctune/problems/hydraulic_axis.h"
 
 #include <gtest/gtest.h>
 

@@ -7,8 +7,9 @@
 #include <cmath>
 #include <random>
 
-#include "problems/plant_table.h"
-#include "src/cli/plant_file.h"
+#include "smctune/problems/plant_table.h"
+#include "smctune/problems/plant_check.h"
+#include "smctune/problems/plant_file.h"
 
 namespace smctune {
 namespace {

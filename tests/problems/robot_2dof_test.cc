@@ -1,4 +1,4 @@
-#include "problems/robot_2dof.h"
+#include "smctune/problems/robot_2dof.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-#include "problems/plant_table.h"
+#include "smctune/problems/plant_table.h"
 #include "tests/test_util.h"
 
 namespace smctune {

@@ -10,8 +10,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "src/cli/cli.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
 #include "tests/sim/tolerances.h"
+#include "tests/cli_util.h"
 #include "tests/test_util.h"
 
 namespace smctune {

@@ -1,6 +1,6 @@
 // The gnuplot figure writer: CSV format, script content, rendering and its failure modes.
 
-#include "src/report/gnuplot.h"
+#include "smctune/report/gnuplot.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "src/report/trajectory_csv.h"
+#include "smctune/report/trajectory_csv.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "src/report/validate.h"
+#include "smctune/report/validate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "src/sim/closed_loop.h"
+#include "smctune/sim/closed_loop.h"
 
 #include <gtest/gtest.h>
 

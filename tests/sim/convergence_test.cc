@@ -8,7 +8,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "src/objective/metrics.h"
+#include "smctune/objective/metrics.h"
 #include "tests/sim/tolerances.h"
 #include "tests/test_util.h"
 

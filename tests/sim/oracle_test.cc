@@ -7,8 +7,8 @@
 #include <cmath>
 #include <iostream>
 
-#include "src/objective/metrics.h"
-#include "src/sim/closed_loop.h"
+#include "smctune/objective/metrics.h"
+#include "smctune/sim/closed_loop.h"
 #include "tests/sim/tolerances.h"
 #include "tests/test_util.h"
 

@@ -1,6 +1,6 @@
 // The CVODE driver against a closed-form solution, and its failure statuses.
 
-#include "src/sim/simulate.h"
+#include "smctune/sim/simulate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

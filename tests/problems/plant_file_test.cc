@@ -1,7 +1,8 @@
 // Plant files: the seed plants as files reproduce the compiled plants, check-plant, every
 // bad-file case (message, exit code, nothing written), and tune + report on a plant file.
 
-#include "src/cli/plant_file.h"
+#include "smctune/problems/plant_check.h"
+#include "smctune/problems/plant_file.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,9 +12,13 @@
 #include <fstream>
 #include <thread>
 
-#include "src/cli/cli.h"
-#include "src/core/config_error.h"
-#include "src/sim/simulate.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/core/config_error.h"
+#include "smctune/sim/simulate.h"
+#include "tests/cli_util.h"
 #include "tests/test_util.h"
 
 namespace smctune {

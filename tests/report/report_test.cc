@@ -12,9 +12,15 @@
 #include <map>
 #include <sstream>
 
-#include "src/cli/cli.h"
-#include "src/cli/report.h"
-#include "src/sim/simulate.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/report/json_io.h"
+#include "smctune/report/markdown.h"
+#include "smctune/report/report_data.h"
+#include "smctune/sim/simulate.h"
+#include "tests/cli_util.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -128,24 +134,24 @@ TEST_F(ReportOnFixture, ReportLeadsWithTheSummaryThenTablesThenFigures) {
 // significant digits (relative rounding <= 5e-8).
 TEST_F(ReportOnFixture, FigureCsvMatchesTheTrajectories) {
   ASSERT_EQ(result_->code, 0) << result_->err;
-  const TuneReport tuned = ParseTuneReport(test::ReadFile(kFixture), kFixture);
-  const TuneConfig config = LoadReportedTuneConfig(tuned, kFixture);
-  const auto members = BuildTuningSet(config);
+  const TuningResult tuned = ParseTuningResult(test::ReadFile(kFixture), kFixture);
+  const TuneConfig config = LoadStoredTuneConfig(tuned, kFixture);
+  const auto members = BuildTuningSet(config.problem);
   const TuningScenario& nominal = members.front();
   ASSERT_TRUE(nominal.nominal);
   const auto inputs = ReadCsv(*dir_ + "/figures/tracking_inputs.csv");
   const auto outputs = ReadCsv(*dir_ + "/figures/tracking_outputs.csv");
   const auto& time = inputs.at("t_s");
   ASSERT_GT(time.size(), 1000u);
-  const double dt = config.simulation.output_interval_s;
+  const double dt = config.problem.simulation.output_interval_s;
   auto close = [](double csv, double exact) {
     return std::abs(csv - exact) <= 5e-8 * std::abs(exact) + 1e-300;
   };
   for (const auto& g : tuned.gain_sets) {
     SCOPED_TRACE(g.name);
-    const auto controller = MakeTuningController(config, g.controller);
+    const auto controller = MakeTuningController(config.problem, g.controller);
     const SimulationResult r = Simulate(*nominal.plants.truth, *nominal.plants.nominal,
-                                        *controller, g.gains, nominal.scenario, config.simulation);
+                                        *controller, g.gains, nominal.scenario, config.problem.simulation);
     ASSERT_TRUE(r.ok());
     const auto& tau2 = inputs.at(g.name + "_tau2_N_m");
     const auto& q1 = outputs.at(g.name + "_q1_rad");
@@ -168,11 +174,11 @@ TEST_F(ReportOnFixture, FigureCsvMatchesTheTrajectories) {
 TEST_F(ReportOnFixture, HeldOutCsvHasEveryCaseAndGainSet) {
   ASSERT_EQ(result_->code, 0) << result_->err;
   const auto csv = ReadCsv(*dir_ + "/held_out.csv");
-  const TuneReport tuned = ParseTuneReport(test::ReadFile(kFixture), kFixture);
-  const TuneConfig config = LoadReportedTuneConfig(tuned, kFixture);
+  const TuningResult tuned = ParseTuningResult(test::ReadFile(kFixture), kFixture);
+  const TuneConfig config = LoadStoredTuneConfig(tuned, kFixture);
   for (const auto& g : tuned.gain_sets) {
     const auto& scores = csv.at(g.name + "_score");
-    ASSERT_EQ(scores.size(), static_cast<std::size_t>(config.held_out.members));
+    ASSERT_EQ(scores.size(), static_cast<std::size_t>(config.problem.held_out.members));
     for (double s : scores) EXPECT_TRUE(std::isfinite(s) && s > 0) << g.name;
   }
 }
@@ -245,8 +251,8 @@ TEST(Quantile, IsTypeSevenLinearInterpolation) {
   EXPECT_TRUE(std::isnan(Quantile({}, 0.5)));
 }
 
-GainSetReport Synthetic() {
-  GainSetReport g;
+GainSetResult Synthetic() {
+  GainSetResult g;
   g.name = "tuned_intsmc";
   g.gain_names = {"c1", "lambda", "K"};
   g.gains = Eigen::Vector3d(0.5, 10, 1000);
@@ -277,7 +283,7 @@ TEST(SensitivityInterpretation, NamesTheTopGainCollinearGainsAndBounds) {
 }
 
 TEST(SensitivityInterpretation, StationaryAndWellDetermined) {
-  GainSetReport g = Synthetic();
+  GainSetResult g = Synthetic();
   g.gains = Eigen::Vector3d(0.5, 10, 100);
   g.sensitivity.log_sensitivity = Eigen::Vector3d(0.001, 0.02, -0.01);
   g.sensitivity.poorly_determined.clear();

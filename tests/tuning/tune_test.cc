@@ -16,8 +16,12 @@
 #include <thread>
 #include <nlohmann/json.hpp>
 
-#include "src/cli/cli.h"
-#include "src/core/config_error.h"
+#include "smctune/config/run_config.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/core/config_error.h"
+#include "tests/cli_util.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -107,19 +111,19 @@ TEST(HeldOut, IsDisjointFromTheTuningSetAndALatinHypercubeOfTheDeclaredRanges) {
   for (const char* file : {"robot_2dof.tune.ini", "hydraulic_axis.tune.ini"}) {
     SCOPED_TRACE(file);
     const TuneConfig c = LoadTuneConfig(test::ConfigPath(file), {});
-    const auto tuning = BuildTuningSet(c);
-    const auto held = BuildHeldOutSet(c);
-    const int m = c.held_out.members;
-    ASSERT_EQ(held.size(), c.scenario_names.size() * static_cast<std::size_t>(m));
+    const auto tuning = BuildTuningSet(c.problem);
+    const auto held = BuildHeldOutSet(c.problem);
+    const int m = c.problem.held_out.members;
+    ASSERT_EQ(held.size(), c.problem.scenario_names.size() * static_cast<std::size_t>(m));
     for (const auto& h : held) {
       for (const auto& t : tuning) EXPECT_FALSE(SameCase(h, t)) << h.label << " = " << t.label;
     }
     // Per scenario and varying range: every one of the m strata holds exactly one member.
-    for (std::size_t s = 0; s < c.scenario_names.size(); ++s) {
-      const std::string& name = c.scenario_names[s];
-      std::map<std::string, std::pair<double, double>> ranges = c.held_out.truth;
+    for (std::size_t s = 0; s < c.problem.scenario_names.size(); ++s) {
+      const std::string& name = c.problem.scenario_names[s];
+      std::map<std::string, std::pair<double, double>> ranges = c.problem.held_out.truth;
       int varying = 0;
-      for (const auto& [k, r] : c.held_out.settings.at(name)) ranges["setting:" + k] = r;
+      for (const auto& [k, r] : c.problem.held_out.settings.at(name)) ranges["setting:" + k] = r;
       for (const auto& [key, range] : ranges) {
         std::vector<int> hits(static_cast<std::size_t>(m), 0);
         for (int k = 0; k < m; ++k) {
@@ -146,9 +150,9 @@ TEST(HeldOut, IsDisjointFromTheTuningSetAndALatinHypercubeOfTheDeclaredRanges) {
 
 TEST(HeldOut, IsReproducibleAndChangesWithItsSeed) {
   const std::string path = test::ConfigPath("hydraulic_axis.tune.ini");
-  const auto a = BuildHeldOutSet(LoadTuneConfig(path, {}));
-  const auto b = BuildHeldOutSet(LoadTuneConfig(path, {}));
-  const auto other = BuildHeldOutSet(LoadTuneConfig(path, {"held_out.seed=3"}));
+  const auto a = BuildHeldOutSet(LoadTuneConfig(path, {}).problem);
+  const auto b = BuildHeldOutSet(LoadTuneConfig(path, {}).problem);
+  const auto other = BuildHeldOutSet(LoadTuneConfig(path, {"held_out.seed=3"}).problem);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     EXPECT_TRUE(SameCase(a[k], b[k]));

@@ -1,0 +1,45 @@
+#pragma once
+// Argument parsing shared by the subcommands (Boost.Program_options) and the subcommand entry
+// points, one per file: simulate_command.cc, validate_command.cc, tune_command.cc,
+// report_command.cc, check_plant_command.cc, list_command.cc.
+
+#include <boost/program_options.hpp>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "smctune/cli/cli.h"
+
+namespace smctune {
+
+namespace po = boost::program_options;
+
+struct CommandLine {
+  po::variables_map vm;
+  bool help = false;
+  bool Has(const std::string& key) const { return vm.count(key) > 0; }
+  // The repeatable --set KEY=VALUE texts (none when absent).
+  std::vector<std::string> Sets() const;
+};
+
+// Parses `args` strictly (unknown options are errors). Throws ConfigError with the usage.
+CommandLine ParseCommand(const std::string& command, const std::vector<std::string>& args,
+                         const po::options_description& options,
+                         const po::positional_options_description& positional);
+
+// The required positional argument `key` of a command (shown as NAME in the usage error).
+std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
+                       const std::string& name, const po::options_description& options);
+
+// The subcommands: args exclude the command name; they throw ConfigError for bad input.
+int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int CheckPlantCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+// `smctune report DIR` on DIR/gains.json (tune runs it after each plant).
+int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err);
+
+}  // namespace smctune

@@ -1,0 +1,43 @@
+#include "smctune/cli/progress.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <ostream>
+
+namespace smctune {
+
+Progress::Progress(std::ostream& err, std::string plant, bool quiet)
+    : err_(err), plant_(std::move(plant)), quiet_(quiet), tty_(isatty(STDERR_FILENO)) {}
+
+void Progress::OnStageStart(const std::string& controller, TuningStage stage,
+                            const std::string& method, long budget) {
+  stage_ = plant_ + " " + controller + (stage == TuningStage::kGlobal ? " global (" : " local (") +
+           method + ")";
+  budget_ = budget;
+  start_ = Clock::now();
+  last_ = start_ - std::chrono::hours(1);
+}
+
+void Progress::OnEvaluation(long done, double best) {
+  if (quiet_) return;
+  const auto now = Clock::now();
+  if (now - last_ < (tty_ ? std::chrono::milliseconds(200) : std::chrono::seconds(10))) return;
+  last_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double eta = done > 0 && budget_ > done ? elapsed / done * (budget_ - done) : 0;
+  char line[256];
+  std::snprintf(line, sizeof(line), "%s: %ld/%ld evaluations, best cost %.6g, %.0f s, ETA %.0f s",
+                stage_.c_str(), done, budget_, best, elapsed, eta);
+  if (tty_) {
+    err_ << "\r" << line << "\033[K" << std::flush;
+  } else {
+    err_ << line << "\n";
+  }
+}
+
+void Progress::OnStageEnd() {
+  if (!quiet_ && tty_) err_ << "\n";
+}
+
+}  // namespace smctune

@@ -1,0 +1,66 @@
+// `smctune report DIR`: the comparison report of a tune run (DIR/gains.json).
+//
+// Writes DIR/report.md (summary, tables, figures inline), DIR/held_out.csv (every held-out case
+// and gain set) and DIR/figures/NAME.{png,csv,gp}. The gain sets are re-simulated from the
+// effective config stored in gains.json, so the report needs nothing else. Without gnuplot the
+// report is still written, with its tables, and says which figures were skipped.
+
+#include <fstream>
+#include <ostream>
+#include <sstream>
+
+#include "smctune/cli/command_line.h"
+#include "smctune/config/tune_config.h"
+#include "smctune/core/config_error.h"
+#include "smctune/report/json_io.h"
+#include "smctune/report/markdown.h"
+
+namespace smctune {
+
+int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err) {
+  const std::string path = dir + "/gains.json";
+  std::ifstream in(path);
+  if (!in) throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
+  std::stringstream text;
+  text << in.rdbuf();
+  const TuningResult result = ParseTuningResult(text.str(), path);
+  const TuneConfig config = LoadStoredTuneConfig(result, path);
+  const ReportData data = BuildReport(config.problem, result, config.options.threads);
+  const RenderedFigures rendered = WriteReport(data, dir);
+  const auto& skipped = rendered.skipped;
+  if (!skipped.empty()) {
+    err << "smctune report: " << skipped.size() << " figures skipped: "
+        << (rendered.gnuplot.empty() ? "gnuplot not found (apt-get install gnuplot-nox)"
+                                     : "gnuplot failed")
+        << "\n";
+  }
+  if (!quiet) {
+    out << "wrote " << dir << "/report.md, " << dir << "/held_out.csv and " << data.figures.size()
+        << " figures in " << dir << "/figures (" << data.figures.size() - skipped.size()
+        << " rendered)\n";
+  }
+  return data.all_nominal_ok() ? kExitOk : kExitFailure;
+}
+
+int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  po::options_description options(
+      "smctune report DIR [--quiet]\n\n"
+      "Writes DIR/report.md, DIR/held_out.csv and DIR/figures/ from DIR/gains.json of\n"
+      "`smctune tune`: every gain set re-simulated on the nominal scenarios (figures, RMSE per\n"
+      "state, effort) and on a held-out scenario set, plus convergence and sensitivity.\n"
+      "Figures need gnuplot (without it the tables are still written).\n\noptions");
+  options.add_options()("help,h", "show this help")("dir", po::value<std::string>(),
+                                                     "folder with gains.json")(
+      "quiet,q", "print nothing on success");
+  po::positional_options_description positional;
+  positional.add("dir", 1);
+  const CommandLine cl = ParseCommand("report", args, options, positional);
+  if (cl.help) {
+    out << options << "\n";
+    return kExitOk;
+  }
+  return ReportDirectory(Positional(cl, "dir", "report", "DIR", options), cl.vm.count("quiet") > 0,
+                         out, err);
+}
+
+}  // namespace smctune

@@ -1,0 +1,89 @@
+// `smctune simulate CONFIG`: one closed-loop run.
+
+#include <ostream>
+
+#include "smctune/cli/command_line.h"
+#include "smctune/config/run_config.h"
+#include "smctune/core/atomic_file.h"
+#include "smctune/report/json_io.h"
+#include "smctune/report/trajectory_csv.h"
+
+namespace smctune {
+namespace {
+
+std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits); }
+
+// Simulates the run, writes DIR/trajectory.csv and DIR/summary.json, prints a summary.
+int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostream& out,
+             std::ostream& err) {
+  const SimulationResult result = SimulateRun(run);
+  const Plant& plant = *run.plants.truth;
+  const TrackingMetrics metrics = ComputeMetrics(result.trajectory, plant, run.window);
+  WriteFileAtomically(dir + "/trajectory.csv",
+                      TrajectoryCsv(result.trajectory, plant, *run.controller));
+  WriteFileAtomically(dir + "/summary.json",
+                      SimulationSummaryJson(run.effective, plant, *run.controller, run.gains,
+                                            result, metrics));
+  if (!quiet) {
+    out << plant.name() << " / " << run.controller->name() << " / " << run.scenario_name
+        << ": " << result.message << "\n";
+    out << "RMSE over " << run.window.start_s << "-" << run.window.end_s << " s:";
+    for (std::size_t c = 0; c < metrics.error_rmse.size(); ++c) {
+      const auto s = ErrorSignalOfColumn(plant, static_cast<int>(c));
+      out << "  " << s.name << " = " << Sig(metrics.error_rmse[c]) << " " << s.unit;
+    }
+    out << "\n";
+    for (int j = 0; j < plant.num_inputs(); ++j) {
+      const auto& in = plant.shape().inputs[static_cast<std::size_t>(j)];
+      const auto& e = metrics.effort[static_cast<std::size_t>(j)];
+      out << in.name << ": max |u| = " << Sig(e.max_abs) << " " << in.unit
+          << ", RMS = " << Sig(e.rms) << " " << in.unit << ", TV = " << Sig(e.total_variation_per_s)
+          << " " << in.unit << "/s, saturated " << Sig(100 * e.saturated_fraction, 3) << " %\n";
+    }
+    const auto& st = result.stats;
+    out << "CVODE: " << st.steps << " steps, " << st.total_rhs_evals() << " RHS evaluations, "
+        << st.restarts << " restarts, " << Sig(1e3 * st.wall_time_s, 3) << " ms\n";
+    out << "wrote " << dir << "/trajectory.csv, " << dir << "/summary.json\n";
+  }
+  if (!result.ok()) {
+    err << "smctune simulate: the simulation did not finish: " << result.message << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  po::options_description options(
+      "smctune simulate CONFIG [--set KEY=VALUE]... [--out DIR]\n\n"
+      "Runs one closed loop and writes DIR/trajectory.csv and DIR/summary.json.\n"
+      "CONFIG is an INI file (see configs/); --set overrides any of its keys.\n\noptions");
+  options.add_options()("help,h", "show this help")(
+      "config", po::value<std::string>(), "INI config file")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "override a key, e.g. --set simulation.rel_tol=1e-8 (repeatable)")(
+      "out", po::value<std::string>(), "output folder (default out/simulate/<config name>)")(
+      "quiet,q", "print nothing but errors");
+  po::positional_options_description positional;
+  positional.add("config", 1);
+  const CommandLine cl = ParseCommand("simulate", args, options, positional);
+  if (cl.help) {
+    out << options << "\n";
+    return kExitOk;
+  }
+  const std::string config = Positional(cl, "config", "simulate", "CONFIG", options);
+  const auto sets = cl.Sets();
+  std::string dir;
+  if (cl.vm.count("out")) {
+    dir = cl.vm["out"].as<std::string>();
+  } else {
+    std::string stem = config.substr(config.find_last_of('/') + 1);
+    stem = stem.substr(0, stem.rfind(".ini"));
+    dir = "out/simulate/" + stem;
+  }
+  RunConfig run = LoadRunConfig(config, sets);
+  return WriteRun(run, dir, cl.Has("quiet"), out, err);
+}
+
+}  // namespace smctune

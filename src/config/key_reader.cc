@@ -1,0 +1,108 @@
+#include "smctune/config/key_reader.h"
+
+#include <filesystem>
+
+#include "smctune/problems/plant_file.h"
+#include "smctune/problems/plant_table.h"
+
+namespace smctune {
+
+TextMap ParseOverrides(const std::vector<std::string>& overrides) {
+  TextMap values;
+  Violations v;
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    const std::string key = eq == std::string::npos ? "" : Trim(o.substr(0, eq));
+    if (key.empty()) {
+      v.AddMessage("--set " + o + ": expected KEY=VALUE, e.g. --set simulation.rel_tol=1e-8");
+      continue;
+    }
+    values[key] = Trim(o.substr(eq + 1));
+  }
+  v.ThrowIfAny();
+  return values;
+}
+
+std::string Lookup(const TextMap& values, const std::string& key, const std::string& fallback) {
+  auto it = values.find(key);
+  return it != values.end() ? it->second : fallback;
+}
+
+// `path` relative to the working directory if it lies below it, else absolute.
+std::string PortablePath(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(path, ec).lexically_normal();
+  const fs::path relative = absolute.lexically_relative(fs::current_path(ec));
+  const bool below = !relative.empty() && *relative.begin() != "..";
+  return below ? relative.string() : absolute.string();
+}
+
+void KeyReader::CheckKnownKeys() {
+  for (const auto& [key, value] : given_) {
+    if (table_.Find(key) != nullptr) continue;
+    const std::string section = key.substr(0, key.find('.'));
+    bool known_section = false;
+    for (const auto& s : sections_) known_section = known_section || section == s;
+    if (key.find('.') == std::string::npos || !known_section) {
+      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid sections are: " +
+                             JoinNames(sections_));
+    } else {
+      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid keys in [" + section +
+                             "] are: " + JoinNames(table_.KeysOfSection(section)));
+    }
+  }
+  for (const auto& decl : table_.keys()) {
+    if (decl.choices.empty()) continue;
+    const std::string text = Text(decl.key);
+    bool valid = false;
+    for (const auto& c : decl.choices) valid = valid || c == text;
+    if (!valid) {
+      violations_.AddMessage(Where(decl.key) + ": " + decl.key + " = " + text +
+                             " violates: valid choices are: " + JoinNames(decl.choices));
+    }
+  }
+}
+
+const PlantEntry& KeyReader::ReadPlant() {
+  const std::string file = Lookup(given_, "plant.file", "");
+  const std::string plant_name = Lookup(given_, "plant.name", "");
+  if (!file.empty()) {
+    std::filesystem::path p(file);
+    if (p.is_relative() && !from_cli_.count("plant.file") && source_ != "--set") {
+      p = std::filesystem::path(source_).parent_path() / p;
+    }
+    const PlantEntry* entry = nullptr;
+    try {
+      entry = &LoadPlantFile(p.lexically_normal().string());
+    } catch (const ConfigError& e) {
+      throw ConfigError(Where("plant.file") + ": plant.file = " + file + ": " + e.what());
+    }
+    if (!plant_name.empty() && plant_name != entry->name) {
+      throw ConfigError(Where("plant.name") + ": plant.name = " + plant_name +
+                        " violates: the plant file " + file + " declares plant.name = " +
+                        entry->name + " (give one of plant.name and plant.file, or both equal)");
+    }
+    return *entry;
+  }
+  if (plant_name.empty()) {
+    throw ConfigError(source_ + ": plant.name is missing; valid choices are: " +
+                      JoinNames(PlantNames()) + " (or plant.file = PATH for a plant file)");
+  }
+  try {
+    return FindPlant(plant_name, "plant.name");
+  } catch (const ConfigError& e) {
+    throw ConfigError(Where("plant.name") + ": " + e.what() + " (or plant.file = PATH)");
+  }
+}
+
+void KeyReader::DeclarePlant(const PlantEntry& plant) {
+  table_.Add({"plant.name", plant.name, false,
+              plant.file.empty() ? PlantNames() : std::vector<std::string>{plant.name}});
+  // The effective config records a plant file relative to the working directory when it lies
+  // below it (results stay valid in another clone, run from its root), else absolutely.
+  table_.Add({"plant.file", plant.file.empty() ? "" : PortablePath(plant.file), false});
+  if (!plant.file.empty()) given_.erase("plant.file");
+}
+
+}  // namespace smctune

@@ -1,0 +1,231 @@
+#pragma once
+// The typed config reader shared by the loaders (internal to src/config/): a table of declared
+// keys with their defaults, read from an INI file plus --set overrides (or a stored effective
+// config), collecting every violation with the source of the offending value.
+//
+// The key table is the config's schema: a loader declares the keys of its sections (defaults
+// taken from the option structs' own initialisers, choices from the enum tables), checks the
+// given keys against it (an unknown key is an error whose message lists the valid keys of its
+// section) and reads typed values, reporting all violations at once.
+
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "smctune/controllers/controller_options.h"
+#include "smctune/core/config_entry.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/ini_file.h"
+#include "smctune/core/param_spec.h"
+#include "smctune/model/plant_entry.h"
+#include "smctune/sim/simulation_options.h"
+
+namespace smctune {
+
+// One config key: its default text and how to read it.
+struct KeyDecl {
+  std::string key;
+  std::string default_text;  // "" = no default (the key is required)
+  bool numeric = true;
+  std::vector<std::string> choices;  // non-numeric keys with a fixed set of values
+};
+
+class KeyTable {
+ public:
+  void Add(KeyDecl decl) { keys_.push_back(std::move(decl)); }
+  void AddParams(const std::string& section, const std::vector<ParamSpec>& specs) {
+    for (const auto& s : specs) {
+      if (s.is_choice()) {
+        Add({section + "." + s.name, ChoiceName(s, s.default_value), false, s.choices});
+      } else {
+        Add({section + "." + s.name, FormatNumber(s.default_value), true, {}});
+      }
+    }
+  }
+  const KeyDecl* Find(const std::string& key) const {
+    for (const auto& k : keys_) {
+      if (k.key == key) return &k;
+    }
+    return nullptr;
+  }
+  std::vector<std::string> KeysOfSection(const std::string& section) const {
+    std::vector<std::string> names;
+    for (const auto& k : keys_) {
+      if (k.key.compare(0, section.size() + 1, section + ".") == 0) names.push_back(k.key);
+    }
+    return names;
+  }
+  const std::vector<KeyDecl>& keys() const { return keys_; }
+
+ private:
+  std::vector<KeyDecl> keys_;
+};
+
+using TextMap = std::map<std::string, std::string>;
+
+// "KEY=VALUE" texts of --set. Throws ConfigError for a text without a key.
+TextMap ParseOverrides(const std::vector<std::string>& overrides);
+// The value of `key`, or `fallback` when absent.
+std::string Lookup(const TextMap& values, const std::string& key, const std::string& fallback);
+// `path` relative to the working directory if it lies below it, else absolute.
+std::string PortablePath(const std::string& path);
+
+// Reads typed values of declared keys from the given texts (file, then --set), collecting every
+// violation with the source of the offending value.
+class KeyReader {
+ public:
+  virtual ~KeyReader() = default;
+
+ public:
+  KeyReader(const std::string& path, const std::vector<std::string>& overrides,
+            std::vector<std::string> sections)
+      : source_(path.empty() ? "--set" : path), sections_(std::move(sections)) {
+    if (!path.empty()) given_ = ReadIniText(path).values;
+    for (const auto& [key, value] : ParseOverrides(overrides)) {
+      given_[key] = value;
+      from_cli_.insert(key);
+    }
+  }
+  // A stored effective config (gains.json): every key as if given by --set, so that a relative
+  // plant.file is read relative to the working directory, as it was recorded.
+  KeyReader(const std::vector<ConfigEntry>& stored, std::vector<std::string> sections)
+      : source_("--set"), sections_(std::move(sections)) {
+    for (const auto& e : stored) {
+      given_[e.key] = e.value;
+      from_cli_.insert(e.key);
+    }
+  }
+
+ protected:
+  std::string Where(const std::string& key) const {
+    return from_cli_.count(key) ? "--set" : source_;
+  }
+  std::string Text(const std::string& key) const {
+    const KeyDecl* decl = table_.Find(key);
+    SMCTUNE_CHECK(decl != nullptr);
+    return Lookup(given_, key, decl->default_text);
+  }
+  double Number(const std::string& key) {
+    const std::string text = Text(key);
+    double value = 0;
+    if (text.empty()) {
+      violations_.AddMessage(Where(key) + ": " + key + " is missing (a number is required)");
+    } else if (!ParseNumber(text, &value)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+                             " violates: must be a number (e.g. 0.5, 1e-6)");
+      value = std::numeric_limits<double>::quiet_NaN();
+      malformed_.insert(key);  // its range rules would only repeat the complaint
+    }
+    return value;
+  }
+  // A whole number in [lower, upper].
+  long Whole(const std::string& key, long lower, long upper, long fallback) {
+    const double v = Number(key);
+    if (std::isnan(v)) return fallback;
+    if (!(v == std::floor(v) && v >= static_cast<double>(lower) && v <= static_cast<double>(upper))) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+                             " violates: a whole number in [" + std::to_string(lower) + ", " +
+                             std::to_string(upper) + "]");
+      return fallback;
+    }
+    return static_cast<long>(v);
+  }
+  // An enumerated key: its parser's value, or `fallback` for a text that is not one of the
+  // declared choices (CheckKnownKeys reports it, listing the valid ones).
+  template <typename Enum>
+  Enum Choice(const std::string& key, Enum fallback,
+              Enum (*parse)(std::string_view, const std::string&)) const {
+    const KeyDecl* decl = table_.Find(key);
+    SMCTUNE_CHECK(decl != nullptr);
+    const std::string text = Text(key);
+    for (const auto& c : decl->choices) {
+      if (c == text) return parse(text, key);
+    }
+    return fallback;
+  }
+  ParamValues Params(const std::string& section, const std::vector<ParamSpec>& specs) {
+    ParamValues values;
+    for (const auto& s : specs) {
+      const std::string key = section + "." + s.name;
+      // An invalid choice is reported by CheckKnownKeys; keep the default index here.
+      values[s.name] = s.is_choice() ? std::max(0, FindChoice(s, Text(key))) : Number(key);
+    }
+    return values;
+  }
+  // Unknown keys (with the valid keys of their section) and invalid choices.
+  void CheckKnownKeys();
+  void AddSourced(const Violations& v) {
+    for (const auto& m : v.messages()) {
+      const std::string key = m.substr(0, m.find(' '));
+      if (malformed_.count(key) == 0) violations_.AddMessage(Where(key) + ": " + m);
+    }
+  }
+  // The plant: a built-in one by plant.name, or a plant file by plant.file (a path relative to
+  // the config file's folder, or to the working directory for --set).
+  const PlantEntry& ReadPlant();
+  void DeclarePlant(const PlantEntry& plant);
+  void DeclareSimulation(const PlantEntry& plant) {
+    const SimulationOptions defaults;
+    const auto recommended = [&](const std::string& key, const std::string& fallback) {
+      auto it = plant.recommended.find(key);
+      return it != plant.recommended.end() ? it->second : fallback;
+    };
+    table_.Add({"simulation.method",
+                recommended("simulation.method", std::string(ToString(defaults.method))), false,
+                IntegrationMethodNames()});
+    for (const auto& [key, value] :
+         std::vector<std::pair<std::string, double>>{
+             {"rel_tol", defaults.rel_tol},
+             {"abs_tol", defaults.abs_tol},
+             {"max_step_s", defaults.max_step_s},
+             {"max_num_steps", static_cast<double>(defaults.max_num_steps)},
+             {"control_period_s", defaults.control_period_s},
+             {"output_interval_s", defaults.output_interval_s},
+             {"divergence_bound", defaults.divergence_bound}}) {
+      table_.Add({"simulation." + key, recommended("simulation." + key, FormatNumber(value))});
+    }
+  }
+  SimulationOptions ReadSimulation() {
+    SimulationOptions o;
+    o.method = Choice("simulation.method", o.method, &ParseIntegrationMethod);
+    o.rel_tol = Number("simulation.rel_tol");
+    o.abs_tol = Number("simulation.abs_tol");
+    o.max_step_s = Number("simulation.max_step_s");
+    o.max_num_steps = Whole("simulation.max_num_steps", 1, 1L << 50, o.max_num_steps);
+    o.control_period_s = Number("simulation.control_period_s");
+    o.output_interval_s = Number("simulation.output_interval_s");
+    o.divergence_bound = Number("simulation.divergence_bound");
+    return o;
+  }
+  void DeclareControllerOptions() {
+    const ControllerOptions defaults;
+    table_.Add({"controller.smoothing_width", FormatNumber(defaults.smoothing_width)});
+    table_.Add({"controller.singularity_guard", FormatNumber(defaults.singularity_guard)});
+    table_.Add({"controller.surface", std::string(ToString(defaults.surface)), false,
+                IntsmcSurfaceNames()});
+  }
+  ControllerOptions ReadControllerOptions() {
+    ControllerOptions o;
+    o.smoothing_width = Number("controller.smoothing_width");
+    o.singularity_guard = Number("controller.singularity_guard");
+    o.surface = Choice("controller.surface", o.surface, &ParseIntsmcSurface);
+    AddSourced(FindViolations(o, "controller"));
+    return o;
+  }
+  std::vector<ConfigEntry> Effective() const {
+    std::vector<ConfigEntry> entries;
+    for (const auto& decl : table_.keys()) entries.push_back({decl.key, Text(decl.key), decl.numeric});
+    return entries;
+  }
+
+  std::string source_;
+  std::vector<std::string> sections_;
+  TextMap given_;
+  std::set<std::string> from_cli_;
+  std::set<std::string> malformed_;
+  KeyTable table_;
+  Violations violations_;
+};
+
+}  // namespace smctune

@@ -1,0 +1,303 @@
+#include "smctune/config/tune_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include "smctune/config/key_reader.h"
+#include "smctune/controllers/controller_table.h"
+
+namespace smctune {
+namespace {
+
+std::string JoinWords(const std::vector<std::string>& words) {
+  std::string s;
+  for (const auto& w : words) s += (s.empty() ? "" : " ") + w;
+  return s;
+}
+
+// The config of `smctune tune`.
+class TuneLoader : public KeyReader {
+ public:
+  TuneLoader(const std::string& path, const std::vector<std::string>& overrides)
+      : KeyReader(path, overrides, Sections()) {}
+  explicit TuneLoader(const std::vector<ConfigEntry>& stored) : KeyReader(stored, Sections()) {}
+  TuneConfig Load();
+
+ private:
+  static std::vector<std::string> Sections() {
+    return {"plant",      "scenario", "uncertainty", "tune",       "constraints", "controller",
+            "global",     "local",    "bounds",      "simulation", "held_out"};
+  }
+  std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
+  // "lo hi" (or one number for a fixed value).
+  std::pair<double, double> Range(const std::string& key, bool allow_single) {
+    const auto words = Words(key);
+    double lo = 0, hi = 0;
+    const bool ok = (words.size() == 2 && ParseNumber(words[0], &lo) && ParseNumber(words[1], &hi)) ||
+                    (allow_single && words.size() == 1 && ParseNumber(words[0], &lo) && (hi = lo, true));
+    if (!ok) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " +
+                             (allow_single ? "one number, or two (lower upper)"
+                                           : "two numbers (lower upper)"));
+      return {std::nan(""), std::nan("")};
+    }
+    if (!(lo <= hi)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+                             " violates: lower <= upper");
+    }
+    return {lo, hi};
+  }
+  LimitSetting Limit(const std::string& key) {
+    const std::string text = Text(key);
+    if (text == "published") return {LimitSetting::Kind::kPublished, 0};
+    if (text == "none") return {LimitSetting::Kind::kNone, 0};
+    double v = 0;
+    if (!ParseNumber(text, &v) || !(v >= 0)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+                             " violates: published, none, or a number >= 0 (the input's unit)");
+    }
+    return {LimitSetting::Kind::kValue, v};
+  }
+};
+
+TuneConfig TuneLoader::Load() {
+  TuneConfig config;
+  config.source = source_;
+  config.problem.plant = &ReadPlant();
+  const PlantEntry& plant = *config.problem.plant;
+  std::vector<std::string> scenario_names;
+  for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
+
+  DeclarePlant(plant);
+  table_.AddParams("plant", plant.params);
+  table_.Add({"scenario.names", JoinNames(scenario_names), false});
+  for (const auto& spec : plant.truth) {
+    const bool uncertain = !std::isnan(spec.uncertainty_lower) &&
+                           spec.uncertainty_lower < spec.uncertainty_upper;
+    table_.Add({"uncertainty." + spec.name,
+                uncertain ? FormatNumber(spec.uncertainty_lower) + " " +
+                                FormatNumber(spec.uncertainty_upper)
+                          : FormatNumber(spec.default_value),
+                false});
+  }
+  const TuningProblem problem;
+  const TuningOptions options;
+  table_.Add({"tune.controllers", JoinWords(problem.controllers), false});
+  table_.Add({"tune.sampling", std::string(ToString(problem.sampling)), false, SamplingNames()});
+  table_.Add({"tune.grid_points", FormatNumber(problem.grid_points)});
+  table_.Add({"tune.random_samples", FormatNumber(problem.random_samples)});
+  table_.Add({"tune.seed", FormatNumber(options.global.seed)});
+  table_.Add({"tune.aggregation", std::string(ToString(problem.objective.aggregation)), false,
+              AggregationNames()});
+  table_.Add({"tune.cvar_level", FormatNumber(problem.objective.cvar_level)});
+  table_.Add({"tune.normalisation", problem.normalise ? "published" : "none", false,
+              {"published", "none"}});
+  // The machine's cores (recorded in the effective config; results do not depend on it).
+  table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
+  table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)});
+  table_.Add({"tune.constraint_weight", FormatNumber(problem.objective.constraint_weight)});
+  for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
+    table_.Add({std::string("constraints.") + key, "published", false});
+  }
+  DeclareControllerOptions();
+  const GlobalSearchOptions global;
+  table_.Add({"global.algorithm", global.algorithm, false, GlobalAlgorithmNames()});
+  table_.Add({"global.max_evaluations", std::to_string(global.max_evaluations)});
+  table_.Add({"global.max_time_s", FormatNumber(global.max_time_s)});
+  table_.Add({"global.xtol_rel", FormatNumber(global.xtol_rel)});
+  table_.Add({"global.population", std::to_string(global.population)});
+  const LocalRefineOptions local;
+  table_.Add({"local.enabled", options.local_enabled ? "true" : "false", false, {"true", "false"}});
+  table_.Add({"local.max_iterations", std::to_string(local.max_iterations)});
+  table_.Add({"local.function_tolerance", FormatNumber(local.function_tolerance)});
+  table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
+  table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)});
+  table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)});
+  // Search ranges of every controller that can drive this plant's chain order.
+  const int order = plant.chain_order;
+  const std::string& y_unit = plant.output_unit;
+  std::map<std::string, std::unique_ptr<Controller>> laws;
+  for (const auto& entry : ControllerTable()) {
+    try {
+      laws[std::string(entry.name)] = entry.make(order, ControllerOptions{}, y_unit);
+    } catch (const ConfigError&) {
+      continue;  // this law does not support the plant's order
+    }
+    for (const auto& g : laws[std::string(entry.name)]->gain_specs()) {
+      table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
+                  FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
+    }
+  }
+  DeclareSimulation(plant);
+  const HeldOutOptions held_out;
+  table_.Add({"held_out.members", std::to_string(held_out.members)});
+  table_.Add({"held_out.seed", std::to_string(held_out.seed)});
+  // A declared held-out range; else, for a truth deviation, its uncertainty range (Latin
+  // hypercube points inside it, disjoint from the tuning set's corners and grid); else fixed.
+  const auto held_out_text = [](const ParamSpec& spec) {
+    if (!std::isnan(spec.held_out_lower)) {
+      return FormatNumber(spec.held_out_lower) + " " + FormatNumber(spec.held_out_upper);
+    }
+    if (!std::isnan(spec.uncertainty_lower) && spec.uncertainty_lower < spec.uncertainty_upper) {
+      return FormatNumber(spec.uncertainty_lower) + " " + FormatNumber(spec.uncertainty_upper);
+    }
+    return FormatNumber(spec.default_value);
+  };
+  for (const auto& spec : plant.truth) {
+    table_.Add({"held_out." + spec.name, held_out_text(spec), false});
+  }
+  for (const auto& scenario : plant.scenarios) {
+    for (const auto& spec : scenario.params) {
+      table_.Add({"held_out." + scenario.name + "." + spec.name, held_out_text(spec), false});
+    }
+  }
+  CheckKnownKeys();
+
+  config.problem.plant_params = Params("plant", plant.params);
+  AddSourced(ValidateValues(plant.params, config.problem.plant_params, "plant"));
+  config.problem.scenario_names = Words("scenario.names");
+  if (config.problem.scenario_names.empty()) {
+    violations_.AddMessage(Where("scenario.names") + ": scenario.names is empty; valid choices are: " +
+                           JoinNames(scenario_names));
+  }
+  for (const auto& n : config.problem.scenario_names) {
+    if (std::find(scenario_names.begin(), scenario_names.end(), n) == scenario_names.end()) {
+      violations_.AddMessage(Where("scenario.names") + ": scenario.names = " + Text("scenario.names") +
+                             " violates: " + n + " is not a scenario of " + plant.name +
+                             "; valid choices are: " + JoinNames(scenario_names));
+    }
+  }
+  for (const auto& spec : plant.truth) {
+    const std::string key = "uncertainty." + spec.name;
+    const auto range = Range(key, true);
+    config.problem.uncertainty[spec.name] = range;
+    if (std::isnan(range.first)) continue;
+    for (double v : {range.first, range.second}) {
+      Violations one;
+      one.RequireInRange(key, v, spec.lower, spec.upper, spec.lower_open, spec.upper_open);
+      AddSourced(one);
+    }
+  }
+  config.problem.controllers = Words("tune.controllers");
+  if (config.problem.controllers.empty()) {
+    violations_.AddMessage(Where("tune.controllers") + ": tune.controllers is empty; valid choices are: " +
+                           JoinNames(ControllerNames()));
+  }
+  for (const auto& n : config.problem.controllers) {
+    if (laws.count(n) == 0) {
+      std::vector<std::string> valid;
+      for (const auto& [name, law] : laws) valid.push_back(name);
+      violations_.AddMessage(Where("tune.controllers") + ": tune.controllers = " +
+                             Text("tune.controllers") + " violates: valid choices are: " +
+                             JoinNames(valid));
+    }
+  }
+  config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseSampling);
+  config.problem.grid_points = static_cast<int>(Whole("tune.grid_points", 2, 100, problem.grid_points));
+  config.problem.random_samples =
+      static_cast<int>(Whole("tune.random_samples", 1, 100000, problem.random_samples));
+  config.problem.sampling_seed = static_cast<unsigned>(Whole("tune.seed", 0, 4294967295L, options.global.seed));
+  config.options.global.seed = config.problem.sampling_seed;
+  config.problem.objective.aggregation =
+      Choice("tune.aggregation", problem.objective.aggregation, &ParseAggregation);
+  config.problem.objective.cvar_level = Number("tune.cvar_level");
+  {
+    Violations v;
+    v.RequireInRange("tune.cvar_level", config.problem.objective.cvar_level, 0.0, 1.0, true, true);
+    v.RequirePositive("tune.failure_penalty", config.problem.objective.failure_penalty = Number("tune.failure_penalty"));
+    v.RequirePositive("tune.constraint_weight",
+                      config.problem.objective.constraint_weight = Number("tune.constraint_weight"));
+    AddSourced(v);
+  }
+  config.problem.normalise = Text("tune.normalisation") == "published";
+  config.options.threads = static_cast<int>(Whole("tune.threads", 1, 1024, options.threads));
+  config.problem.max_abs_u = Limit("constraints.max_abs_u");
+  config.problem.rms_u = Limit("constraints.rms_u");
+  config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s");
+  config.problem.saturated_fraction = Limit("constraints.saturated_fraction");
+  config.problem.controller_options = ReadControllerOptions();
+  config.options.global.algorithm = Text("global.algorithm");
+  config.options.global.max_evaluations = Whole("global.max_evaluations", 1, 100000000, global.max_evaluations);
+  config.options.global.max_time_s = Number("global.max_time_s");
+  config.options.global.xtol_rel = Number("global.xtol_rel");
+  config.options.global.population = Whole("global.population", 0, 100000, global.population);
+  {
+    Violations v = FindViolations(config.options.global, "global");
+    Violations kept;  // the algorithm name was checked with the key table
+    for (const auto& m : v.messages()) {
+      if (m.rfind("global.algorithm", 0) != 0) kept.AddMessage(m);
+    }
+    AddSourced(kept);
+  }
+  config.options.local_enabled = Text("local.enabled") == "true";
+  config.options.local.max_iterations =
+      static_cast<int>(Whole("local.max_iterations", 1, 10000, options.local.max_iterations));
+  config.options.local.function_tolerance = Number("local.function_tolerance");
+  config.options.local.relative_step = Number("local.relative_step");
+  config.options.local_rel_tol = Number("local.rel_tol");
+  config.options.local_abs_tol = Number("local.abs_tol");
+  AddSourced(FindViolations(config.options.local, "local"));
+  {
+    Violations v;
+    v.RequireInRange("local.rel_tol", config.options.local_rel_tol, 0.0, 1.0, true, true);
+    v.RequirePositive("local.abs_tol", config.options.local_abs_tol);
+    AddSourced(v);
+  }
+  for (const auto& [name, law] : laws) {
+    for (const auto& g : law->gain_specs()) {
+      const std::string key = "bounds." + name + "." + g.name;
+      config.problem.bounds[name][g.name] = Range(key, false);
+    }
+  }
+  config.problem.simulation = ReadSimulation();
+  AddSourced(FindViolations(config.problem.simulation, "simulation"));
+  config.problem.held_out.members = static_cast<int>(Whole("held_out.members", 2, 10000, held_out.members));
+  config.problem.held_out.seed = static_cast<unsigned>(Whole("held_out.seed", 0, 4294967295L, held_out.seed));
+  const auto held_out_range = [&](const std::string& key, const ParamSpec& spec) {
+    const auto range = Range(key, true);
+    for (double v : {range.first, range.second}) {
+      if (std::isnan(v)) break;
+      Violations one;
+      one.RequireInRange(key, v, spec.lower, spec.upper, spec.lower_open, spec.upper_open);
+      AddSourced(one);
+    }
+    return range;
+  };
+  for (const auto& spec : plant.truth) {
+    config.problem.held_out.truth[spec.name] = held_out_range("held_out." + spec.name, spec);
+  }
+  for (const auto& scenario : plant.scenarios) {
+    for (const auto& spec : scenario.params) {
+      config.problem.held_out.settings[scenario.name][spec.name] =
+          held_out_range("held_out." + scenario.name + "." + spec.name, spec);
+    }
+  }
+  violations_.ThrowIfAny();
+  config.effective = Effective();
+  try {
+    ValidateTuningProblem(config.problem);
+  } catch (const ConfigError& e) {
+    throw ConfigError(source_ + ": " + e.what());
+  }
+  return config;
+}
+
+}  // namespace
+
+TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
+  return TuneLoader(path, overrides).Load();
+}
+
+TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source) {
+  try {
+    TuneConfig config = TuneLoader(result.effective_config).Load();
+    return config;
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
+  }
+}
+
+}  // namespace smctune

@@ -1,0 +1,28 @@
+#pragma once
+// `smctune validate` as values: the published gains simulated on the paper's cases (and under
+// changed assumptions), or a plant file's presets on its scenarios against its [published]
+// RMSEs. Every run is loaded (validated) before the first simulation.
+
+#include <string>
+#include <vector>
+
+#include "smctune/report/validate.h"
+
+namespace smctune {
+
+struct ValidationReport {
+  std::vector<ValidationRow> rows;
+  std::vector<SweepRow> sweeps;
+  std::string markdown;               // validate.md
+  std::vector<std::string> failures;  // "plant/controller/scenario: status message"
+  bool ok() const { return failures.empty(); }
+};
+
+// The paper's cases of the given compiled plants (PaperValidationCases, AssumptionSweeps).
+ValidationReport ValidatePaperCases(const std::vector<std::string>& plants);
+
+// Every preset of a plant file on every scenario, over the whole horizon. Throws ConfigError if
+// the file is invalid.
+ValidationReport ValidatePlantFile(const std::string& path);
+
+}  // namespace smctune

@@ -1,0 +1,269 @@
+#include "smctune/report/figures.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "smctune/report/trajectory_csv.h"
+
+namespace smctune {
+namespace {
+
+// Builds a figure over a time grid shared by several gain sets' trajectories (which may end early
+// when a run failed: the missing samples are NaN).
+class TimeFigure {
+ public:
+  TimeFigure(std::string name, std::string title, const std::vector<SimulationResult>& results)
+      : results_(results) {
+    figure_.name = std::move(name);
+    figure_.title = std::move(title);
+    Eigen::Index longest = 0;
+    for (const auto& r : results) longest = std::max(longest, r.trajectory.num_samples());
+    const auto* grid = &results.front().trajectory.time;
+    for (const auto& r : results) {
+      if (r.trajectory.num_samples() == longest) grid = &r.trajectory.time;
+    }
+    stride_ = std::max<Eigen::Index>(1, (longest - 1 + kMaxFigurePoints - 2) / (kMaxFigurePoints - 1));
+    for (Eigen::Index k = 0; k < longest; k += stride_) rows_.push_back(k);
+    std::vector<double> time;
+    for (auto k : rows_) time.push_back((*grid)[k]);
+    Add("t_s", std::move(time));
+  }
+  // A column from one trajectory's matrix column (NaN past its end).
+  int AddColumn(const std::string& name, std::size_t run, const Eigen::MatrixXd Trajectory::*matrix,
+                Eigen::Index column) {
+    return AddSignal(name, run, [&](const Trajectory& t, Eigen::Index k) { return (t.*matrix)(k, column); });
+  }
+  // A column computed from one trajectory's sample k.
+  template <typename Fn>
+  int AddSignal(const std::string& name, std::size_t run, Fn&& value) {
+    const Trajectory& t = results_[run].trajectory;
+    std::vector<double> v;
+    for (auto k : rows_) v.push_back(k < t.num_samples() ? value(t, k) : std::nan(""));
+    return Add(name, std::move(v));
+  }
+  void AddPanel(PlotPanel panel) { figure_.panels.push_back(std::move(panel)); }
+  Figure& figure() { return figure_; }
+
+ private:
+  int Add(const std::string& name, std::vector<double> v) {
+    figure_.column_names.push_back(name);
+    figure_.columns.push_back(std::move(v));
+    return static_cast<int>(figure_.columns.size()) - 1;
+  }
+  const std::vector<SimulationResult>& results_;
+  Figure figure_;
+  Eigen::Index stride_ = 1;
+  std::vector<Eigen::Index> rows_;
+};
+
+PlotSeries Series(const ReportGainSet& g, int column, const std::string& suffix = "") {
+  PlotSeries s;
+  s.label = g.result->name + suffix;
+  s.y_column = column;
+  s.color = g.color;
+  s.dash = g.dash;
+  s.width = g.result->tuned ? 1.6 : 1.3;
+  return s;
+}
+
+PlotSeries ReferenceSeries(int column) {
+  PlotSeries s;
+  s.label = "reference";
+  s.y_column = column;
+  s.color = "#000000";
+  s.dash = 3;
+  s.width = 2.0;
+  return s;
+}
+
+
+const char* const kTime = "time (s)";
+
+}  // namespace
+
+std::string Labelled(const SignalInfo& s) {
+  return s.unit.empty() || s.unit == "1" ? s.name : s.name + " (" + s.unit + ")";
+}
+
+std::vector<Figure> ScenarioFigures(const std::string& plant_name, const NominalRuns& runs,
+                                    const std::vector<ReportGainSet>& sets) {
+  const std::string& scenario = runs.member->scenario.name;
+  const Plant& plant = *runs.member->plants.truth;
+  const std::vector<SimulationResult>& results = runs.results;
+  const auto& shape = plant.shape();
+  const int n = plant.chain_order();
+  const std::string where = plant_name + ", " + scenario + " (nominal member)";
+  std::vector<Figure> figures;
+  auto per_set = [&](TimeFigure& f, PlotPanel& panel, const std::string& column_stem,
+                     const Eigen::MatrixXd Trajectory::*matrix, Eigen::Index column,
+                     const std::string& legend_suffix = "") {
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      const int c = f.AddColumn(sets[g].result->name + "_" + column_stem, g, matrix, column);
+      panel.series.push_back(Series(sets[g], c, legend_suffix));
+    }
+  };
+  // One panel per signal, signal k being column k of a trajectory matrix.
+  auto one_panel_each = [&](const std::string& name, const std::string& title,
+                            const std::vector<SignalInfo>& signals,
+                            const Eigen::MatrixXd Trajectory::*matrix) {
+    TimeFigure f(scenario + "_" + name, title + " — " + where, results);
+    for (std::size_t k = 0; k < signals.size(); ++k) {
+      PlotPanel panel{kTime, Labelled(signals[k])};
+      per_set(f, panel, ColumnName(signals[k]), matrix, static_cast<Eigen::Index>(k));
+      f.AddPanel(std::move(panel));
+    }
+    figures.push_back(std::move(f.figure()));
+  };
+  {
+    TimeFigure f(scenario + "_outputs", "Tracked outputs vs reference — " + where, results);
+    for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
+      const auto& y = shape.outputs[i];
+      PlotPanel panel{kTime, Labelled(y)};
+      const auto column = static_cast<Eigen::Index>(i);
+      panel.series.push_back(
+          ReferenceSeries(f.AddColumn("reference_" + ColumnName(y), 0, &Trajectory::reference, column)));
+      for (std::size_t g = 0; g < sets.size(); ++g) {
+        // y = y_d + e (the measured output, whatever state it is computed from).
+        const int c = f.AddSignal(sets[g].result->name + "_" + ColumnName(y), g,
+                                  [&](const Trajectory& t, Eigen::Index k) {
+                                    return t.reference(k, column) + t.errors(k, column * n);
+                                  });
+        panel.series.push_back(Series(sets[g], c));
+      }
+      f.AddPanel(std::move(panel));
+    }
+    figures.push_back(std::move(f.figure()));
+  }
+  {
+    TimeFigure f(scenario + "_errors", "Tracking errors e = y - y_d and derivatives — " + where,
+                 results);
+    for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
+      for (int k = 0; k < n; ++k) {
+        const SignalInfo e = ErrorSignal(shape.outputs[i], k);
+        PlotPanel panel{kTime, Labelled(e)};
+        per_set(f, panel, ColumnName(e), &Trajectory::errors, static_cast<Eigen::Index>(i) * n + k);
+        f.AddPanel(std::move(panel));
+      }
+    }
+    figures.push_back(std::move(f.figure()));
+  }
+  one_panel_each("inputs", "Applied (saturated) inputs", shape.inputs, &Trajectory::inputs);
+  {
+    TimeFigure f(scenario + "_sliding",
+                 "Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — " + where,
+                 results);
+    for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
+      PlotPanel panel{kTime, "sliding variable of " + shape.outputs[i].name};
+      for (std::size_t g = 0; g < sets.size(); ++g) {
+        const std::string unit =
+            PerSecondUnit(shape.outputs[i].unit, sets[g].controller->sliding_time_exponent());
+        const int c = f.AddColumn(
+            sets[g].result->name + "_" + ColumnName({"sliding_" + shape.outputs[i].name, unit}), g,
+            &Trajectory::sliding, static_cast<Eigen::Index>(i));
+        panel.series.push_back(Series(sets[g], c, " (" + unit + ")"));
+      }
+      f.AddPanel(std::move(panel));
+    }
+    figures.push_back(std::move(f.figure()));
+  }
+  one_panel_each("states", "Physical states of the true plant", shape.states, &Trajectory::states);
+  return figures;
+}
+
+Figure ConvergenceFigure(const TuningResult& tuned, const std::vector<ReportGainSet>& sets) {
+  Figure f;
+  f.name = "convergence";
+  f.title = "Tuning convergence — " + tuned.plant + " (global: NLopt running best; local: Ceres)";
+  PlotPanel panel{"objective evaluations", "robust cost (0.5 = published INTSMC)"};
+  long last = 1;
+  for (const auto& g : tuned.gain_sets) {
+    if (g.tuned) last = std::max(last, g.evaluations);
+  }
+  auto add = [&](const std::string& name, std::vector<double> x, std::vector<double> y) {
+    const std::size_t rows = std::max(x.size(), f.columns.empty() ? 0 : f.columns.front().size());
+    for (auto& c : f.columns) c.resize(rows, std::nan(""));
+    x.resize(rows, std::nan(""));
+    y.resize(rows, std::nan(""));
+    f.column_names.push_back(name + "_evaluation");
+    f.columns.push_back(std::move(x));
+    f.column_names.push_back(name + "_cost");
+    f.columns.push_back(std::move(y));
+    return static_cast<int>(f.columns.size()) - 1;
+  };
+  for (const auto& s : sets) {
+    const GainSetResult& g = *s.result;
+    if (g.tuned) {
+      std::vector<double> x, y;
+      for (std::size_t k = 0; k < g.global.trace.best_cost.size(); ++k) {
+        x.push_back(static_cast<double>(k + 1));
+        y.push_back(g.global.trace.best_cost[k]);
+      }
+      PlotSeries global = Series(s, add(g.name + "_global", x, y), " global");
+      global.x_column = global.y_column - 1;
+      global.with = "steps";
+      panel.series.push_back(global);
+      if (g.local_run && !g.local.trace.empty()) {
+        x.clear();
+        y.clear();
+        for (const auto& [evaluations, cost] : g.local.trace) {
+          x.push_back(static_cast<double>(g.global.evaluations + evaluations));
+          y.push_back(cost);
+        }
+        PlotSeries local = Series(s, add(g.name + "_local", x, y), " local");
+        local.x_column = local.y_column - 1;
+        local.with = "linespoints";
+        local.dash = 1;
+        panel.series.push_back(local);
+      }
+    } else {
+      PlotSeries ref = Series(s, add(g.name, {1.0, static_cast<double>(last)},
+                                     {g.evaluation.cost, g.evaluation.cost}));
+      ref.x_column = ref.y_column - 1;
+      panel.series.push_back(ref);
+    }
+  }
+  f.panels.push_back(std::move(panel));
+  return f;
+}
+
+Figure HeldOutFigure(const std::vector<std::string>& scenario_names, const HeldOutResult& h,
+                     const std::vector<ReportGainSet>& sets) {
+  Figure f;
+  f.name = "held_out";
+  f.title = "Held-out cases: distribution of the score (RMSE / published INTSMC RMSE on the "
+            "nominal member; failed runs omitted)";
+  for (const auto& scenario : scenario_names) {
+    const auto index = MembersOf(h.members, scenario);
+    PlotPanel panel{"score J (1 = published INTSMC on the nominal " + scenario + " case)",
+                    "fraction of " + scenario + " cases <= J"};
+    std::vector<double> fraction;
+    for (std::size_t k = 0; k < index.size(); ++k) {
+      fraction.push_back(static_cast<double>(k + 1) / static_cast<double>(index.size()));
+    }
+    f.column_names.push_back(scenario + "_fraction");
+    f.columns.push_back(fraction);
+    const int fraction_column = static_cast<int>(f.columns.size()) - 1;
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      std::vector<double> sorted;
+      for (auto m : index) sorted.push_back(h.evaluations[g].scenario_score[m]);
+      std::sort(sorted.begin(), sorted.end(), [](double a, double b) {
+        return std::isfinite(a) && (!std::isfinite(b) || a < b);  // failures (NaN) last
+      });
+      f.column_names.push_back(scenario + "_" + sets[g].result->name + "_score_sorted");
+      f.columns.push_back(sorted);
+      PlotSeries s = Series(sets[g], static_cast<int>(f.columns.size()) - 1);
+      std::swap(s.x_column, s.y_column);
+      s.y_column = fraction_column;
+      s.with = "steps";
+      panel.series.push_back(s);
+    }
+    f.panels.push_back(std::move(panel));
+  }
+  // Columns of different scenarios may differ in length.
+  std::size_t rows = 0;
+  for (const auto& c : f.columns) rows = std::max(rows, c.size());
+  for (auto& c : f.columns) c.resize(rows, std::nan(""));
+  return f;
+}
+
+}  // namespace smctune

@@ -1,0 +1,480 @@
+#include "smctune/report/markdown.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "smctune/core/atomic_file.h"
+#include "smctune/report/figures.h"
+#include "smctune/report/trajectory_csv.h"
+
+namespace smctune {
+namespace {
+
+constexpr double kStationarySensitivity = 0.05;  // |d ln J / d ln g| below this: stationary
+constexpr double kCollinearComponent = 0.3;   // |component| of a direction that "involves" a gain
+constexpr double kCostRise = 0.01;            // the cost rise the direction factors refer to
+
+std::string Sig(double v, int digits = 4) {
+  return std::isfinite(v) ? FormatSignificant(v, digits) : std::string("—");
+}
+
+std::string Percent(double fraction) { return FormatFixed(100 * fraction, 1) + " %"; }
+
+std::string GainValues(const GainSetResult& g) {
+  std::string s;
+  for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+    s += (i ? ", " : "") + g.gain_names[i] + " = " +
+         Sig(g.gains[static_cast<Eigen::Index>(i)], 5);
+  }
+  return s;
+}
+
+// ---- report.md sections, in order ------------------------------------------------------------
+
+void Summary(const ReportData& data, std::ostringstream& md) {
+  const TuningResult& tuned = *data.tuning;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Summary.
+  md << "## Summary\n\n";
+  std::vector<const ReportGainSet*> tuned_sets;
+  for (const auto& g : sets) {
+    if (g.result->tuned) tuned_sets.push_back(&g);
+  }
+  std::sort(tuned_sets.begin(), tuned_sets.end(), [](const ReportGainSet* a, const ReportGainSet* b) {
+    return a->result->evaluation.cost < b->result->evaluation.cost;
+  });
+  const auto held_out_scores = [&](std::size_t g) { return Summarise(data.held_out.evaluations[g].scenario_score); };
+  if (!tuned_sets.empty()) {
+    const GainSetResult& best = *tuned_sets.front()->result;
+    md << "- **Winner: " << best.name << "** with robust objective " << Sig(best.evaluation.cost)
+       << " (0.5 = the published INTSMC gains on this scenario set; lower is better)";
+    if (tuned_sets.size() > 1) {
+      const GainSetResult& second = *tuned_sets[1]->result;
+      md << ", " << Percent(1 - best.evaluation.cost / second.evaluation.cost) << " below "
+         << second.name << " (" << Sig(second.evaluation.cost) << ")";
+    }
+    md << ".";
+    for (const auto& g : sets) {
+      if (!g.result->tuned) md << " " << g.result->name << ": " << Sig(g.result->evaluation.cost) << ".";
+    }
+    md << "\n";
+    md << "- **Held out** (" << data.held_out.members.size() << " cases never seen by the tuner; score "
+       << "= RMSE relative to the published INTSMC on the nominal case, mean / 95th percentile / "
+          "worst):";
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      const Statistics h = held_out_scores(g);
+      md << (g ? ";" : "") << " " << sets[g].result->name << " " << Sig(h.mean, 3) << " / "
+         << Sig(h.p95, 3) << " / " << Sig(h.worst, 3)
+         << (h.failures ? " (" + std::to_string(h.failures) + " failed)" : "");
+    }
+    md << ".\n";
+    md << "- **Effort** of " << best.name << " on the nominal member:";
+    for (std::size_t j = 0; j < tuned.input_names.size() && j < best.evaluation.nominal_effort.size(); ++j) {
+      const auto& e = best.evaluation.nominal_effort[j];
+      md << (j ? ";" : "") << " max |" << tuned.input_names[j] << "| = " << Sig(e.max_abs) << " "
+         << tuned.input_units[j] << " (limit " << Sig(tuned.limits.max_abs[j]) << "), RMS "
+         << Sig(e.rms) << " (limit " << Sig(tuned.limits.rms[j]) << "), TV "
+         << Sig(e.total_variation_per_s) << " " << tuned.input_units[j] << "/s (limit "
+         << Sig(tuned.limits.total_variation_per_s[j]) << ")";
+    }
+    md << ". The limits are the published INTSMC gains' own effort unless the config says "
+          "otherwise; the objective's penalty term is " << Sig(best.evaluation.penalty, 3) << ".\n";
+  }
+  const auto& flags = data.flags;
+  if (flags.empty()) {
+    md << "- No tuned set is worse than any published gain set on any tuning or "
+          "held-out case.\n";
+  }
+  for (const auto& f : flags) md << "- " << f << "\n";
+  for (const auto& r : data.nominal) {
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      if (!r.results[g].ok()) {
+        md << "- **" << sets[g].result->name << " fails on the nominal " << r.member->scenario.name
+           << " case: " << r.results[g].message << "**\n";
+      }
+    }
+  }
+}
+
+void GainTable(const ReportData& data, std::ostringstream& md) {
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Gains.
+  md << "\n## Gain sets\n\n| gain set | controller | gains | robust objective |\n|---|---|---|---|\n";
+  for (const auto& g : sets) {
+    md << "| " << g.result->name << " | " << g.result->controller << " | " << GainValues(*g.result)
+       << " | " << Sig(g.result->evaluation.cost) << " |\n";
+  }
+}
+
+void NominalSections(const ReportData& data, std::ostringstream& md) {
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Nominal scenarios: RMSE per state and effort.
+  for (const auto& r : data.nominal) {
+    const Plant& p = *r.member->plants.truth;
+    md << "\n## Nominal " << r.member->scenario.name << " case (" << r.member->label << ", "
+       << Sig(r.member->window.start_s) << "–" << Sig(r.member->window.end_s) << " s)\n\n";
+    md << "RMSE of each error state:\n\n| gain set |";
+    const int columns = p.num_channels() * p.chain_order();
+    for (int c = 0; c < columns; ++c) md << " " << Labelled(ErrorSignalOfColumn(p, c)) << " |";
+    md << "\n|---|";
+    for (int c = 0; c < columns; ++c) md << "---|";
+    md << "\n";
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      md << "| " << sets[g].result->name << " |";
+      for (int c = 0; c < columns; ++c) {
+        md << " " << (r.results[g].ok() ? Sig(r.metrics[g].error_rmse[static_cast<std::size_t>(c)]) : "failed") << " |";
+      }
+      md << "\n";
+    }
+    md << "\nEffort (chattering = total variation of the input per second):\n\n"
+       << "| gain set | input | max \\|u\\| | RMS u | TV/s | saturated |\n|---|---|---|---|---|---|\n";
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      for (int j = 0; j < p.num_inputs(); ++j) {
+        const auto& in = p.shape().inputs[static_cast<std::size_t>(j)];
+        const auto& e = r.metrics[g].effort[static_cast<std::size_t>(j)];
+        md << "| " << sets[g].result->name << " | " << in.name << " (" << in.unit << ") | "
+           << Sig(e.max_abs) << " | " << Sig(e.rms) << " | " << Sig(e.total_variation_per_s)
+           << " | " << Percent(e.saturated_fraction) << " |\n";
+      }
+    }
+  }
+}
+
+void TuningSetTable(const ReportData& data, std::ostringstream& md) {
+  const TuningProblem& problem = *data.problem;
+  const TuningResult& tuned = *data.tuning;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Tuning set scores.
+  md << "\n## Tuning scenario set\n\nScore J_s = RMSE / published INTSMC RMSE on the same member "
+        "(RMS over channels); the robust objective aggregates them ("
+     << ToString(problem.objective.aggregation) << ").\n\n| member |";
+  for (const auto& g : sets) md << " " << g.result->name << " |";
+  md << "\n|---|";
+  for (std::size_t g = 0; g < sets.size(); ++g) md << "---|";
+  md << "\n";
+  for (std::size_t s = 0; s < tuned.scenario_labels.size(); ++s) {
+    md << "| " << tuned.scenario_labels[s] << " |";
+    for (const auto& g : sets) {
+      const auto& scores = g.result->evaluation.scenario_score;
+      md << " " << (s < scores.size() ? Sig(scores[s], 4) : "failed") << " |";
+    }
+    md << "\n";
+  }
+}
+
+void HeldOutSection(const ReportData& data, std::ostringstream& md) {
+  const TuningProblem& problem = *data.problem;
+  const TuningResult& tuned = *data.tuning;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Held-out.
+  md << "\n## Held-out evaluation\n\n";
+  md << data.held_out.members.size() << " cases (" << problem.held_out.members << " per scenario, Latin "
+     << "hypercube, seed " << problem.held_out.seed << "), disjoint from the tuning set (checked "
+     << "case by case). Ranges sampled:";
+  for (const auto& [name, range] : problem.held_out.truth) {
+    if (range.first < range.second) md << " " << name << " ∈ [" << Sig(range.first) << ", " << Sig(range.second) << "];";
+  }
+  for (const auto& scenario : problem.scenario_names) {
+    for (const auto& [name, range] : problem.held_out.settings.at(scenario)) {
+      if (range.first < range.second) {
+        md << " " << scenario << "." << name << " ∈ [" << Sig(range.first) << ", " << Sig(range.second) << "];";
+      }
+    }
+  }
+  md << " everything else at the scenario's values. Score = RMS over channels of RMSE / published "
+        "INTSMC RMSE on the nominal member of the same scenario (so published INTSMC scores 1 on "
+        "that member). Every case and gain set: `held_out.csv`.\n";
+  for (const auto& scenario : problem.scenario_names) {
+    const auto index = MembersOf(data.held_out.members, scenario);
+    md << "\n### " << scenario << " (" << index.size() << " cases)\n\n| gain set | failed | score mean | p95 | worst |";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      md << " RMSE e_" << tuned.output_names[c] << " (" << tuned.output_units[c] << ") mean | p95 | worst |";
+    }
+    md << "\n|---|---|---|---|---|";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) md << "---|---|---|";
+    md << "\n";
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      std::vector<double> scores;
+      std::vector<std::vector<double>> rmse(tuned.output_names.size());
+      for (auto m : index) {
+        scores.push_back(data.held_out.evaluations[g].scenario_score[m]);
+        for (std::size_t c = 0; c < rmse.size(); ++c) rmse[c].push_back(data.held_out.evaluations[g].rmse[m][c]);
+      }
+      const Statistics h = Summarise(scores);
+      md << "| " << sets[g].result->name << " | " << h.failures << " | " << Sig(h.mean) << " | "
+         << Sig(h.p95) << " | " << Sig(h.worst) << " |";
+      for (const auto& values : rmse) {
+        const Statistics r = Summarise(values);
+        md << " " << Sig(r.mean) << " | " << Sig(r.p95) << " | " << Sig(r.worst) << " |";
+      }
+      md << "\n";
+    }
+  }
+}
+
+void SensitivitySection(const ReportData& data, std::ostringstream& md) {
+  const TuningProblem& problem = *data.problem;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Sensitivity.
+  md << "\n## Sensitivity at the optimum\n\nFrom the Jacobian of the residuals that the Ceres "
+        "stage uses (central differences, local-stage tolerances), with the aggregate's weights "
+        "frozen at the optimum. d ln J / d ln g: relative change of the robust cost per relative "
+        "change of a gain (≈ 0 at an interior optimum). Singular values of dr/d ln g: how well "
+        "each combination of ln g is determined.\n";
+  for (const auto& g : sets) {
+    const GainSetResult& r = *g.result;
+    if (!r.tuned) continue;
+    md << "\n### " << r.name << "\n\n";
+    if (!r.sensitivity_run) {
+      md << "Not computed (the run was interrupted or the residuals could not be evaluated).\n";
+      continue;
+    }
+    const auto space = g.space;
+    md << "| gain | value | unit | search range | d ln J / d ln g |\n|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < r.gain_names.size(); ++i) {
+      md << "| " << r.gain_names[i] << " | " << Sig(r.gains[static_cast<Eigen::Index>(i)], 5) << " | "
+         << r.gain_units[i] << " | [" << FormatNumber(space[i].lower) << ", " << FormatNumber(space[i].upper)
+         << "] | " << Sig(r.sensitivity.log_sensitivity[static_cast<Eigen::Index>(i)], 3) << " |\n";
+    }
+    md << "\nSingular values:";
+    for (Eigen::Index k = 0; k < r.sensitivity.singular_values.size(); ++k) {
+      md << (k ? "," : "") << " " << Sig(r.sensitivity.singular_values[k], 3);
+    }
+    md << "; condition number "
+       << (std::isfinite(r.sensitivity.condition_number) ? Sig(r.sensitivity.condition_number, 3)
+                                                        : std::string("infinite"))
+       << ".\n\n"
+       << SensitivityInterpretation(r, space, problem.objective.aggregation != Aggregation::kMean)
+       << "\n";
+  }
+}
+
+void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
+  const std::vector<ReportGainSet>& sets = data.sets;
+  // Convergence.
+  md << "\n## Convergence\n\n| gain set | global evaluations | global best | NLopt status | "
+        "local iterations | local evaluations | local start → final | accepted | wall time (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& g : sets) {
+    const GainSetResult& r = *g.result;
+    if (!r.tuned) continue;
+    md << "| " << r.name << " | " << r.global.evaluations << " | " << Sig(r.global.cost, 5) << " | "
+       << r.global.status << " | ";
+    if (r.local_run) {
+      md << r.local.iterations << " | " << r.local.evaluations << " | " << Sig(r.local.start_cost, 5)
+         << " → " << Sig(r.local.final_cost, 5) << " | " << (r.local.accepted ? "yes" : "no") << " | ";
+    } else {
+      md << "— | — | — | — | ";
+    }
+    md << Sig(r.wall_time_s, 3) << " |\n";
+  }
+}
+
+void FigureSection(const ReportData& data, const RenderedFigures& rendered, const std::string& dir,
+                   std::ostringstream& md) {
+  const TuningProblem& problem = *data.problem;
+  // Figures.
+  md << "\n## Figures\n\nEach figure has its data beside it (`figures/NAME.csv`, decimated to at "
+        "most " << kMaxFigurePoints << " points per series) and its gnuplot script "
+        "(`figures/NAME.gp`). Published gains dashed, tuned gains solid; INTSMC blue, NTSMC red.\n";
+  for (std::size_t k = 0; k < data.figures.size(); ++k) {
+    const Figure& f = data.figures[k];
+    auto paper = problem.plant->paper_figures.find(f.name);
+    md << "\n### " << f.title << (paper != problem.plant->paper_figures.end() ? " (" + paper->second + ")" : "")
+       << "\n\n";
+    if (rendered.results[k].rendered) {
+      md << "![" << f.name << "](figures/" << f.name << ".png)\n\n";
+    } else {
+      md << "*Figure skipped: " << rendered.results[k].message << ".*\n\n";
+    }
+    md << "Data: [figures/" << f.name << ".csv](figures/" << f.name << ".csv)\n";
+  }
+  if (!rendered.skipped.empty()) {
+    md << "\n**" << rendered.skipped.size() << " figures were skipped (" << JoinNames(rendered.skipped) << ")**: "
+       << (rendered.gnuplot.empty() ? "gnuplot was not found. Install it with `sudo apt-get install "
+                             "gnuplot-nox` (or run the README's set-up command), then re-run "
+                             "`smctune report " + dir + "`."
+                           : "gnuplot failed; see the messages above.")
+       << "\n";
+  }
+}
+
+}  // namespace
+
+std::string SensitivityInterpretation(const GainSetResult& g,
+                                      const std::vector<SearchDimension>& space,
+                                      bool max_type_aggregate) {
+  const SensitivityResult& s = g.sensitivity;
+  const auto n = static_cast<Eigen::Index>(g.gain_names.size());
+  std::ostringstream text;
+  // Gains held at a search bound (to a relative 1e-6), and whether the cost still falls
+  // beyond it (the bound is active) or not.
+  std::vector<std::string> active_bounds, inactive_bounds;
+  for (Eigen::Index i = 0; i < n && static_cast<std::size_t>(i) < space.size(); ++i) {
+    const auto& d = space[static_cast<std::size_t>(i)];
+    const double v = g.gains[i];
+    const double slope = s.log_sensitivity[i];
+    const double tol = 1e-6 * std::max(std::abs(d.lower), std::abs(d.upper));
+    const bool at_lower = std::abs(v - d.lower) <= tol, at_upper = std::abs(v - d.upper) <= tol;
+    if (!at_lower && !at_upper) continue;
+    const std::string item = d.name + " (" + (at_lower ? "lower" : "upper") + " bound " +
+                             FormatNumber(at_lower ? d.lower : d.upper) + ", slope " +
+                             Sig(slope, 2) + ")";
+    const bool active = at_lower ? slope > kStationarySensitivity : slope < -kStationarySensitivity;
+    (active ? active_bounds : inactive_bounds).push_back(item);
+  }
+  Eigen::Index top = 0;
+  s.log_sensitivity.cwiseAbs().maxCoeff(&top);
+  const double top_value = s.log_sensitivity[top];
+  if (std::abs(top_value) < kStationarySensitivity) {
+    text << "The cost is stationary in every gain (|d ln J / d ln g| < " << kStationarySensitivity
+         << "), as at an interior optimum.";
+  } else {
+    text << "The cost is most sensitive to " << g.gain_names[static_cast<std::size_t>(top)]
+         << " (d ln J / d ln g = " << Sig(top_value, 3) << ": 1 % more "
+         << g.gain_names[static_cast<std::size_t>(top)] << " changes the cost by "
+         << Sig(top_value, 2) << " %).";
+  }
+  const auto& scores = g.evaluation.scenario_score;
+  if (max_type_aggregate && scores.size() > 1 && std::abs(top_value) >= kStationarySensitivity) {
+    const double worst = *std::max_element(scores.begin(), scores.end());
+    const auto close = std::count_if(scores.begin(), scores.end(),
+                                     [&](double v) { return v >= (1 - kCostRise) * worst; });
+    if (close > 1) {
+      text << " " << close << " of " << scores.size()
+           << " tuning members score within 1 % of the worst: the robust optimum balances them "
+              "at a kink of the aggregate, where the slope with frozen weights need not vanish.";
+    }
+  }
+  if (!active_bounds.empty()) {
+    text << " Held by a search bound: " << JoinNames(active_bounds)
+         << ": the cost still falls beyond it, so the bound, not the objective, stops the search "
+            "(widen [bounds] if the admissible range allows).";
+  }
+  if (!inactive_bounds.empty()) {
+    text << " At a search bound with no pull beyond it: " << JoinNames(inactive_bounds) << ".";
+  }
+  text << " The Jacobian of the residuals in ln g has condition number "
+       << (std::isfinite(s.condition_number) ? Sig(s.condition_number, 3) : std::string("infinite"))
+       << ".";
+  if (s.poorly_determined.empty()) {
+    text << " Every direction in gain space is well determined by the objective.";
+  }
+  for (int d : s.poorly_determined) {
+    const Eigen::VectorXd v = s.directions.col(d);
+    std::vector<std::pair<double, Eigen::Index>> parts;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (std::abs(v[i]) >= kCollinearComponent) parts.push_back({std::abs(v[i]), i});
+    }
+    std::sort(parts.rbegin(), parts.rend());
+    const double sigma = s.singular_values[d];
+    // Along a unit direction, J rises by about 0.5 sigma^2 t^2 (Gauss-Newton): the step t that
+    // raises J by kCostRise relative is sqrt(2 kCostRise J) / sigma.
+    const double step = sigma > 0 ? std::sqrt(2 * kCostRise * s.cost) / sigma : HUGE_VAL;
+    std::string combo;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const Eigen::Index i = parts[k].second;
+      combo += (k ? (v[i] >= 0 ? " + " : " - ") : (v[i] >= 0 ? "" : "-")) +
+               FormatFixed(std::abs(v[i]), 2) + " ln " + g.gain_names[static_cast<std::size_t>(i)];
+    }
+    text << " Poorly determined (singular value " << Sig(sigma, 2) << ", "
+         << Sig(sigma / s.singular_values[0], 2) << " of the largest): ";
+    if (parts.size() >= 2) {
+      std::vector<std::string> names;
+      for (const auto& p : parts) names.push_back(g.gain_names[static_cast<std::size_t>(p.second)]);
+      std::string joined;
+      for (std::size_t k = 0; k < names.size(); ++k) {
+        joined += (k == 0 ? "" : k + 1 == names.size() ? " and " : ", ") + names[k];
+      }
+      text << joined << " are nearly collinear: along " << combo;
+    } else if (parts.size() == 1) {
+      text << g.gain_names[static_cast<std::size_t>(parts.front().second)]
+           << " is barely determined: along " << combo;
+    } else {
+      text << "a direction spread over all gains";
+    }
+    text << " the gains can change by a factor of "
+         << (std::isfinite(step) && step < 50 ? Sig(std::exp(step), 3) : std::string("> 1e20"))
+         << " while the cost rises by only 1 %.";
+  }
+  return text.str();
+}
+
+std::string HeldOutCsv(const ReportData& data) {
+  const HeldOutResult& h = data.held_out;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  const TuningResult& tuned = *data.tuning;
+  std::ostringstream out;
+  std::vector<std::string> truth_keys, setting_keys;
+  for (const auto& [k, v] : h.members.front().truth) truth_keys.push_back(k);
+  std::set<std::string> settings;
+  for (const auto& m : h.members) {
+    for (const auto& [k, v] : m.settings) settings.insert(k);
+  }
+  setting_keys.assign(settings.begin(), settings.end());
+  out << "case,scenario";
+  for (const auto& k : truth_keys) out << "," << k;
+  for (const auto& k : setting_keys) out << "," << k;
+  for (const auto& g : sets) {
+    out << "," << g.result->name << "_score";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      out << "," << g.result->name << "_rmse_" << ColumnName({"e_" + tuned.output_names[c],
+                                                               tuned.output_units[c]});
+    }
+  }
+  out << "\n";
+  for (std::size_t m = 0; m < h.members.size(); ++m) {
+    const auto& member = h.members[m];
+    out << member.label << "," << member.scenario.name;
+    for (const auto& k : truth_keys) out << "," << FormatNumber(member.truth.at(k));
+    for (const auto& k : setting_keys) {
+      auto it = member.settings.find(k);
+      out << "," << (it != member.settings.end() ? FormatNumber(it->second) : "");
+    }
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      out << "," << FormatNumber(h.evaluations[g].scenario_score[m]);
+      for (double r : h.evaluations[g].rmse[m]) out << "," << FormatNumber(r);
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+std::string ReportMarkdown(const ReportData& data, const RenderedFigures& rendered,
+                           const std::string& dir) {
+  const TuningProblem& problem = *data.problem;
+  const TuningResult& tuned = *data.tuning;
+  std::ostringstream md;
+  const PlantEntry& plant = *problem.plant;
+  md << "# smctune report — " << tuned.plant << "\n\n";
+  md << plant.summary << ". Tuned by `smctune tune` ("
+     << tuned.config_source << ", seed " << tuned.seed
+     << (tuned.interrupted ? ", **interrupted: best gains so far**" : "") << "); this report by "
+     << "`smctune report " << dir << "`. All quantities SI.\n\n";
+
+  Summary(data, md);
+  GainTable(data, md);
+  NominalSections(data, md);
+  TuningSetTable(data, md);
+  HeldOutSection(data, md);
+  SensitivitySection(data, md);
+  ConvergenceTable(data, md);
+  FigureSection(data, rendered, dir, md);
+  return md.str();
+}
+
+RenderedFigures WriteReport(const ReportData& data, const std::string& dir) {
+  RenderedFigures rendered;
+  rendered.gnuplot = FindGnuplot();
+  for (const auto& f : data.figures) {
+    rendered.results.push_back(RenderFigure(dir + "/figures", f, rendered.gnuplot));
+    if (!rendered.results.back().rendered) rendered.skipped.push_back(f.name);
+  }
+  WriteFileAtomically(dir + "/held_out.csv", HeldOutCsv(data));
+  WriteFileAtomically(dir + "/report.md", ReportMarkdown(data, rendered, dir));
+  return rendered;
+}
+
+}  // namespace smctune

@@ -1,0 +1,218 @@
+#include "smctune/report/report_data.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "smctune/core/config_error.h"
+#include "smctune/report/figures.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+
+namespace smctune {
+namespace {
+
+std::string Sig(double v, int digits = 4) {
+  return std::isfinite(v) ? FormatSignificant(v, digits) : std::string("—");
+}
+
+// Line styles: a controller has one colour, published sets are dashed, tuned ones solid.
+void AssignStyle(ReportGainSet* run, int index) {
+  static const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"};
+  const std::string& c = run->result->controller;
+  run->color = c == "intsmc" ? kPalette[0] : c == "ntsmc" ? kPalette[1] : kPalette[2 + index % 3];
+  run->dash = run->result->tuned ? 1 : 2;
+}
+
+std::vector<ReportGainSet> RebuildGainSets(const TuningProblem& problem,
+                                           const TuningResult& tuned) {
+  std::vector<ReportGainSet> runs;
+  for (const auto& g : tuned.gain_sets) {
+    ReportGainSet r;
+    r.result = &g;
+    r.controller = MakeTuningController(problem, g.controller);
+    r.space = SearchSpace(*r.controller, problem);
+    const auto& specs = r.controller->gain_specs();
+    bool same = specs.size() == g.gain_names.size();
+    for (std::size_t i = 0; same && i < specs.size(); ++i) same = specs[i].name == g.gain_names[i];
+    if (!same) {
+      throw ConfigError("gains.json: gain set " + g.name + " does not list the gains of " +
+                        g.controller + " in their order (" + JoinNames(g.gain_names) + ")");
+    }
+    AssignStyle(&r, static_cast<int>(runs.size()));
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+// Every gain set on the nominal (first) member of each problem scenario, in parallel.
+std::vector<NominalRuns> RunNominal(const TuningProblem& problem,
+                                    const std::vector<TuningScenario>& tuning,
+                                    const std::vector<ReportGainSet>& sets, int threads) {
+  std::vector<NominalRuns> nominal;
+  for (const auto& name : problem.scenario_names) {
+    NominalRuns r;
+    for (const auto& m : tuning) {
+      if (m.scenario.name == name) {
+        r.member = &m;
+        break;
+      }
+    }
+    r.results.resize(sets.size());
+    r.metrics.resize(sets.size());
+    nominal.push_back(std::move(r));
+  }
+  ParallelFor(static_cast<int>(nominal.size() * sets.size()), threads, [&](int job) {
+    auto& r = nominal[static_cast<std::size_t>(job) / sets.size()];
+    const auto g = static_cast<std::size_t>(job) % sets.size();
+    const auto& m = *r.member;
+    r.results[g] = Simulate(*m.plants.truth, *m.plants.nominal, *sets[g].controller,
+                            sets[g].result->gains, m.scenario, problem.simulation);
+    r.metrics[g] = ComputeMetrics(r.results[g].trajectory, *m.plants.truth, m.window);
+  });
+  return nominal;
+}
+
+// The held-out set, normalised by the published INTSMC RMSE of each scenario's nominal member,
+// and every gain set's evaluation on it (no effort limits: scores only).
+HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningResult& tuned,
+                              const std::vector<ReportGainSet>& sets, int threads) {
+  std::map<std::string, std::vector<double>> normalisation;
+  for (std::size_t s = 0; s < tuned.scenario_names.size(); ++s) {
+    normalisation.emplace(tuned.scenario_names[s], tuned.normalisation[s]);  // first one wins
+  }
+  HeldOutResult held_out;
+  held_out.members = BuildHeldOutSet(problem, normalisation);
+  const int inputs = held_out.members.front().plants.truth->num_inputs();
+  RobustObjectiveOptions options = problem.objective;
+  options.threads = threads;
+  for (const auto& g : sets) {
+    RobustObjective objective(*g.controller, held_out.members, g.space, NoLimits(inputs),
+                              problem.simulation, options);
+    held_out.evaluations.push_back(objective.Evaluate(g.result->gains));
+  }
+  return held_out;
+}
+
+// "tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases (worst: ...)".
+std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
+                                            const std::vector<ReportGainSet>& sets) {
+  std::vector<std::string> flags;
+  for (std::size_t t = 0; t < sets.size(); ++t) {
+    const GainSetResult& tuned_set = *sets[t].result;
+    if (!tuned_set.tuned) continue;
+    for (std::size_t p = 0; p < sets.size(); ++p) {
+      const GainSetResult& published = *sets[p].result;
+      if (published.tuned) continue;
+      // Tuning set (scores of gains.json).
+      int worse = 0;
+      for (std::size_t s = 0; s < tuned_set.evaluation.scenario_score.size(); ++s) {
+        const double a = tuned_set.evaluation.scenario_score[s];
+        const double b = published.evaluation.scenario_score[s];
+        if (!(a <= b) && !std::isnan(b)) ++worse;
+      }
+      if (worse > 0) {
+        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + " on " +
+                        std::to_string(worse) + " of " +
+                        std::to_string(tuned_set.evaluation.scenario_score.size()) +
+                        " tuning-set members.**");
+      }
+      // Held-out set.
+      worse = 0;
+      double worst_ratio = 0;
+      std::string worst_case;
+      for (std::size_t m = 0; m < h.members.size(); ++m) {
+        const double a = h.evaluations[t].scenario_score[m];
+        const double b = h.evaluations[p].scenario_score[m];
+        if (std::isnan(b)) continue;  // the published set failed here
+        if (!(a <= b)) {
+          ++worse;
+          const double ratio = std::isnan(a) ? HUGE_VAL : a / b;
+          if (ratio > worst_ratio) {
+            worst_ratio = ratio;
+            worst_case = h.members[m].label;
+          }
+        }
+      }
+      if (worse > 0) {
+        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + " on " +
+                        std::to_string(worse) + " of " + std::to_string(h.members.size()) +
+                        " held-out cases** (largest ratio " +
+                        (std::isfinite(worst_ratio) ? Sig(worst_ratio, 3) : std::string("failed")) +
+                        " on " + worst_case + ", see held_out.csv).");
+      }
+    }
+  }
+  return flags;
+}
+
+}  // namespace
+
+Statistics Summarise(const std::vector<double>& values) {
+  Statistics s;
+  std::vector<double> finite;
+  for (double v : values) {
+    ++s.cases;
+    if (std::isfinite(v)) {
+      finite.push_back(v);
+    } else {
+      ++s.failures;
+    }
+  }
+  if (finite.empty()) return s;
+  double sum = 0;
+  for (double v : finite) sum += v;
+  s.mean = sum / static_cast<double>(finite.size());
+  s.p95 = Quantile(finite, 0.95);
+  s.worst = *std::max_element(finite.begin(), finite.end());
+  return s;
+}
+
+std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
+                                   const std::string& scenario) {
+  std::vector<std::size_t> index;
+  for (std::size_t m = 0; m < members.size(); ++m) {
+    if (members[m].scenario.name == scenario) index.push_back(m);
+  }
+  return index;
+}
+
+double Quantile(std::vector<double> values, double q) {
+  values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }),
+               values.end());
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const double h = (static_cast<double>(values.size()) - 1) * q;
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, values.size() - 1);
+  return values[lo] + (h - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+bool ReportData::all_nominal_ok() const {
+  for (const auto& r : nominal) {
+    for (const auto& result : r.results) {
+      if (!result.ok()) return false;
+    }
+  }
+  return true;
+}
+
+ReportData BuildReport(const TuningProblem& problem, const TuningResult& result, int threads) {
+  ReportData data;
+  data.problem = &problem;
+  data.tuning = &result;
+  data.sets = RebuildGainSets(problem, result);
+  threads = std::max(1, threads);
+  data.tuning_set = BuildTuningSet(problem);
+  data.nominal = RunNominal(problem, data.tuning_set, data.sets, threads);
+  data.held_out = EvaluateHeldOut(problem, result, data.sets, threads);
+  data.flags = WorseThanPublished(data.held_out, data.sets);
+  for (const auto& r : data.nominal) {
+    for (auto& f : ScenarioFigures(result.plant, r, data.sets)) data.figures.push_back(std::move(f));
+  }
+  data.figures.push_back(ConvergenceFigure(result, data.sets));
+  data.figures.push_back(HeldOutFigure(problem.scenario_names, data.held_out, data.sets));
+  return data;
+}
+
+}  // namespace smctune

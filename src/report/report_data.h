@@ -1,0 +1,73 @@
+#pragma once
+// The comparison report of a tuning, as a value: every gain set re-simulated on the nominal
+// member of each tuned scenario (trajectories, RMSE per error state, effort), evaluated on the
+// held-out set, with the statistics and the figure data. Writers (report_markdown.h) turn it
+// into report.md, held_out.csv and the figures.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "smctune/objective/metrics.h"
+#include "smctune/report/gnuplot.h"
+#include "smctune/sim/simulate.h"
+#include "smctune/tuning/tune.h"
+
+namespace smctune {
+
+// One gain set of the result, rebuilt for simulation, with its line style.
+struct ReportGainSet {
+  const GainSetResult* result = nullptr;  // into ReportData::tuning
+  std::unique_ptr<Controller> controller;
+  std::vector<SearchDimension> space;
+  std::string color;
+  int dash = 1;  // published sets dashed, tuned ones solid
+};
+
+// Every gain set on the nominal member of one tuned scenario.
+struct NominalRuns {
+  const TuningScenario* member = nullptr;  // into ReportData::tuning_set
+  std::vector<SimulationResult> results;   // per gain set
+  std::vector<TrackingMetrics> metrics;
+};
+
+struct HeldOutResult {
+  std::vector<TuningScenario> members;
+  std::vector<GainEvaluation> evaluations;  // per gain set
+};
+
+// Mean, 95th percentile (type 7) and worst of the finite values, and how many were not.
+struct Statistics {
+  int cases = 0, failures = 0;
+  double mean = NAN, p95 = NAN, worst = NAN;
+};
+Statistics Summarise(const std::vector<double>& values);
+
+// The q-quantile of finite values by linear interpolation between order statistics
+// (Hyndman-Fan type 7, the default of R and NumPy); NaN if there are none.
+double Quantile(std::vector<double> values, double q);
+
+struct ReportData {
+  const TuningProblem* problem = nullptr;
+  const TuningResult* tuning = nullptr;
+  std::vector<ReportGainSet> sets;
+  std::vector<TuningScenario> tuning_set;
+  std::vector<NominalRuns> nominal;  // per problem scenario
+  HeldOutResult held_out;
+  // "**tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases** (...)".
+  std::vector<std::string> flags;
+  std::vector<Figure> figures;
+  // True if every gain set finished every nominal run.
+  bool all_nominal_ok() const;
+};
+
+// Re-simulates and evaluates everything (members in parallel on `threads` threads). The problem
+// and the result must outlive the data. Throws ConfigError if a gain set of the result does not
+// list its controller's gains in their order.
+ReportData BuildReport(const TuningProblem& problem, const TuningResult& result, int threads);
+
+// Indices of the members of one named scenario.
+std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
+                                   const std::string& scenario);
+
+}  // namespace smctune

@@ -1,0 +1,26 @@
+#pragma once
+// The controllers of a tuning problem and their search boxes.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "smctune/tuning/tuning_problem.h"
+
+namespace smctune {
+
+// The controller `name` built for the problem's plant (its chain order and output unit) with the
+// problem's controller options. Throws ConfigError if the law cannot drive the plant.
+std::unique_ptr<Controller> MakeTuningController(const TuningProblem& problem,
+                                                 const std::string& name);
+
+// The search box of a controller: its declared search ranges, narrowed by problem.bounds.
+std::vector<SearchDimension> SearchSpace(const Controller& controller,
+                                         const TuningProblem& problem);
+
+// True if the plant has a "paper" preset for the controller.
+bool HasPresetGains(const PlantEntry& plant, const Controller& controller);
+// The "paper" preset of a controller (internal invariant: HasPresetGains).
+Gains PresetGains(const PlantEntry& plant, const Controller& controller);
+
+}  // namespace smctune

@@ -1,0 +1,85 @@
+#pragma once
+// Robust tuning, the library entry point:
+//
+//   TuningResult result = Tune(problem, options, &observer, &stop_flag);
+//
+// For every controller of the problem, in order: the published gains (if the plant has a
+// "paper" preset) are evaluated, NLopt searches the box globally from them (or from the box's
+// centre), Ceres refines the best point with the integrator tightened and the aggregate's
+// weights frozen (kept only if the true robust objective improves), and the sensitivity at the
+// optimum is analysed. Everything comes back as a value; progress goes to the observer, and a
+// stop request ends the run early with the best gains so far (result.interrupted). Writing files
+// and printing are the caller's.
+
+#include <atomic>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "smctune/core/config_entry.h"
+#include "smctune/optim/sensitivity.h"
+#include "smctune/tuning/tuning_problem.h"
+
+namespace smctune {
+
+// One gain set and its evaluation on the tuning set (published or tuned).
+struct GainSetResult {
+  std::string name;        // published_intsmc, tuned_ntsmc, ...
+  std::string controller;
+  std::vector<std::string> gain_names;
+  std::vector<std::string> gain_units;
+  Gains gains;
+  GainEvaluation evaluation;  // at the problem's simulation settings
+  bool tuned = false;
+  GlobalSearchResult global;
+  LocalRefineResult local;
+  bool local_run = false;
+  SensitivityResult sensitivity;  // at the tuned gains (local-stage tolerances)
+  bool sensitivity_run = false;
+  long evaluations = 0;       // objective evaluations of both stages
+  double wall_time_s = 0;
+};
+
+// The result of Tune (what gains.json holds).
+struct TuningResult {
+  std::string plant;
+  std::string config_source;  // the tune config file (or "--set"); set by the caller
+  bool interrupted = false;
+  std::vector<std::string> scenario_labels;
+  std::vector<std::string> scenario_names;
+  std::vector<std::map<std::string, double>> scenario_truth;
+  std::vector<std::pair<double, double>> scenario_windows;
+  std::vector<std::vector<double>> normalisation;
+  int nominal_member = 0;
+  std::vector<std::string> input_names, input_units, output_names, output_units;
+  EffortLimits limits;
+  // Published sets first (in controller order), then the tuned ones.
+  std::vector<GainSetResult> gain_sets;
+  std::vector<ConfigEntry> effective_config;  // set by the caller (the config layer's)
+  unsigned seed = 0;
+  double wall_time_s = 0;
+};
+
+enum class TuningStage { kGlobal, kLocal };
+
+// Progress of a tuning. Called on the tuning thread; the default does nothing.
+class TuningObserver {
+ public:
+  virtual ~TuningObserver() = default;
+  // A stage begins: `budget` is the evaluation count the stage may reach (for the local stage:
+  // the evaluations before it plus its worst case).
+  virtual void OnStageStart(const std::string& /*controller*/, TuningStage /*stage*/,
+                            const std::string& /*method*/, long /*budget*/) {}
+  // After every objective evaluation: evaluations so far and the best cost seen.
+  virtual void OnEvaluation(long /*evaluations*/, double /*best_cost*/) {}
+  virtual void OnStageEnd() {}
+};
+
+// Validates the problem (ValidateTuningProblem) and tunes it. `stop` (may be null) is polled
+// between simulations. Throws ConfigError for an invalid problem and std::runtime_error if the
+// published INTSMC gains fail on the tuning set.
+TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
+                  TuningObserver* observer = nullptr, const std::atomic<bool>* stop = nullptr);
+
+}  // namespace smctune

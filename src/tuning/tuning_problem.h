@@ -1,0 +1,104 @@
+#pragma once
+// What is tuned, and how: the model half (TuningProblem) and the solver half (TuningOptions) of
+// a robust tuning, kept apart in the Ceres manner (Problem / Solver::Options / Summary). The
+// config layer builds both from a tune config; C++ users build them directly.
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "smctune/controllers/controller_options.h"
+#include "smctune/model/plant_entry.h"
+#include "smctune/objective/robust_objective.h"
+#include "smctune/optim/global_search.h"
+#include "smctune/optim/local_refine.h"
+#include "smctune/sim/simulation_options.h"
+
+namespace smctune {
+
+// How the uncertainty box becomes scenario-set members (besides the nominal point).
+enum class Sampling {
+  kCorners,  // every corner of the box of varying deviations (2^d members)
+  kGrid,     // a full grid with `grid_points` per varying deviation
+  kRandom,   // `random_samples` seeded uniform draws
+};
+
+std::string_view ToString(Sampling sampling);
+std::vector<std::string> SamplingNames();
+// Throws ConfigError naming `key` and listing the valid choices.
+Sampling ParseSampling(std::string_view text, const std::string& key);
+
+// One effort limit: the published INTSMC value on the nominal member, none, or a number in the
+// input's unit (applied to every input).
+struct LimitSetting {
+  enum class Kind { kPublished, kNone, kValue } kind = Kind::kPublished;
+  double value = 0;
+};
+
+// The held-out evaluation of a tuning (the report's): per named scenario, `members` draws of a
+// Latin hypercube over every varying range (truth deviations and that scenario's settings),
+// seeded, disjoint from the tuning set.
+struct HeldOutOptions {
+  int members = 16;  // per named scenario, >= 2
+  unsigned seed = 2;
+  // Ranges per truth deviation and per scenario setting (lower == upper: fixed at that value).
+  std::map<std::string, std::pair<double, double>> truth;
+  std::map<std::string, std::map<std::string, std::pair<double, double>>> settings;
+};
+
+struct TuningProblem {
+  // The plant (compiled: PlantTable(); plant file: LoadPlantFile). Not owned; must outlive the
+  // problem.
+  const PlantEntry* plant = nullptr;
+  // Nominal physical parameters (the controller's model), SI units as in plant->params.
+  ParamValues plant_params;
+  // Named scenarios of the plant tuned together (each gets the whole uncertainty sample).
+  std::vector<std::string> scenario_names;
+  // Truth deviations: [lower, upper] sampled (lower == upper: fixed at that value). A deviation
+  // absent here stays at its nominal value.
+  std::map<std::string, std::pair<double, double>> uncertainty;
+  Sampling sampling = Sampling::kCorners;
+  int grid_points = 3;       // per uncertain dimension (kGrid), >= 2
+  int random_samples = 8;    // members drawn uniformly (kRandom), plus the nominal one, >= 1
+  unsigned sampling_seed = 1;  // of kRandom (the CLI sets it to tune.seed)
+  // Controllers tuned, in this order. The plant must have a published "paper" intsmc preset: it
+  // normalises the scores and sets the "published" effort limits.
+  std::vector<std::string> controllers = {"intsmc", "ntsmc"};
+  ControllerOptions controller_options;
+  // Search ranges per controller and gain, narrowing the controller's declared search ranges;
+  // each must lie inside the gain's admissible range.
+  std::map<std::string, std::map<std::string, std::pair<double, double>>> bounds;
+  // Aggregation, CVaR level, constraint weight and failure penalty (its `threads` is ignored:
+  // TuningOptions::threads is used).
+  RobustObjectiveOptions objective;
+  // Scores relative to the published INTSMC RMSE per member and channel (else absolute RMSE).
+  bool normalise = true;
+  LimitSetting max_abs_u, rms_u, total_variation_per_s, saturated_fraction;
+  // The integrator of the global stage, the final evaluations and the report.
+  SimulationOptions simulation;
+  HeldOutOptions held_out;
+};
+
+struct TuningOptions {
+  // NLopt stage: algorithm, evaluation and time budgets, seed (nlopt::srand).
+  GlobalSearchOptions global;
+  // Ceres stage. Its result is kept only if the true robust objective improves.
+  LocalRefineOptions local;
+  bool local_enabled = true;
+  // The local stage's tightened integrator tolerances: central differences of an adaptive
+  // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
+  // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).
+  double local_rel_tol = 1e-8;
+  double local_abs_tol = 1e-10;
+  // Scenario-set members simulated in parallel, >= 1; results are independent of it.
+  int threads = 1;
+};
+
+// Validates what needs the built objects: the plant's intsmc preset, every controller buildable
+// for the plant's chain order, bounds inside the admissible ranges, scenario values the plant
+// accepts (tuning and held-out sets), a held-out set disjoint from the tuning set. Throws
+// ConfigError with one line per violated rule.
+void ValidateTuningProblem(const TuningProblem& problem);
+
+}  // namespace smctune
