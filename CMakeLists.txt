@@ -128,6 +128,35 @@ target_link_libraries(smctune PRIVATE smctune_cli)
 set_target_properties(smctune PROPERTIES INSTALL_RPATH_USE_LINK_PATH OFF)
 smctune_set_warnings(smctune)
 
+# --- Installation: the executable, the library layers, their headers under smctune/<layer>/,
+# and the CMake package exporting smctune::smctune --------------------------------------------
+include(CMakePackageConfigHelpers)
+get_property(smctune_layer_targets GLOBAL PROPERTY SMCTUNE_LAYER_TARGETS)
+list(REMOVE_ITEM smctune_layer_targets smctune_cli)
+install(TARGETS ${smctune_layer_targets} smctune_lib EXPORT smctuneTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS smctune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+get_property(smctune_layer_folders GLOBAL PROPERTY SMCTUNE_LAYER_FOLDERS)
+foreach(pair IN LISTS smctune_layer_folders)
+  string(REPLACE "=" ";" pair "${pair}")
+  list(GET pair 0 layer)
+  list(GET pair 1 folder)
+  if(NOT layer STREQUAL "cli")
+    install(DIRECTORY ${folder}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/smctune/${layer}
+            FILES_MATCHING PATTERN "*.h")
+  endif()
+endforeach()
+set(SMCTUNE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/smctune)
+install(EXPORT smctuneTargets NAMESPACE smctune:: DESTINATION ${SMCTUNE_CMAKE_DIR})
+configure_package_config_file(src/cmake/smctuneConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/smctuneConfig.cmake INSTALL_DESTINATION ${SMCTUNE_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/smctuneConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/smctuneConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/smctuneConfigVersion.cmake
+        DESTINATION ${SMCTUNE_CMAKE_DIR})
+
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()

@@ -68,3 +68,10 @@ smctune_add_test(report_test report/report_test.cc LINK smctune_test_cli)
 smctune_add_test(cli_test cli/cli_test.cc LINK smctune_test_cli)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc LINK smctune_test_cli
                  LABELS slow)
+
+# The installed package, used by a separate project (find_package(smctune)).
+add_test(NAME consumer_test
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/output/consumer
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(consumer_test PROPERTIES TIMEOUT 600 LABELS install)

@@ -27,6 +27,24 @@ class TuneLoader : public KeyReader {
   TuneConfig Load();
 
  private:
+  static std::vector<std::string> ScenarioNames(const PlantEntry& plant) {
+    std::vector<std::string> names;
+    for (const auto& sc : plant.scenarios) names.push_back(sc.name);
+    return names;
+  }
+  void DeclarePlantAndScenarios(const PlantEntry& plant);
+  void DeclareTuning();
+  void DeclareStages();
+  void DeclareBounds(const PlantEntry& plant);
+  void DeclareSimulationAndHeldOut(const PlantEntry& plant);
+  void ReadPlantAndScenarios(const PlantEntry& plant);
+  void ReadTuning();
+  void ReadStages();
+  void ReadSimulationAndHeldOut(const PlantEntry& plant);
+
+  TuneConfig* config_ = nullptr;  // being loaded
+  // The laws that can drive the plant's chain order (their gains are [bounds] keys).
+  std::map<std::string, std::unique_ptr<Controller>> laws_;
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",       "constraints", "controller",
             "global",     "local",    "bounds",      "simulation", "held_out"};
@@ -63,14 +81,9 @@ class TuneLoader : public KeyReader {
   }
 };
 
-TuneConfig TuneLoader::Load() {
-  TuneConfig config;
-  config.source = source_;
-  config.problem.plant = &ReadPlant();
-  const PlantEntry& plant = *config.problem.plant;
-  std::vector<std::string> scenario_names;
-  for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
-
+// Declarations of the keys, section by section (defaults from the structs' initialisers).
+void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
+  const auto scenario_names = ScenarioNames(plant);
   DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
   table_.Add({"scenario.names", JoinNames(scenario_names), false});
@@ -83,6 +96,9 @@ TuneConfig TuneLoader::Load() {
                           : FormatNumber(spec.default_value),
                 false});
   }
+}
+
+void TuneLoader::DeclareTuning() {
   const TuningProblem problem;
   const TuningOptions options;
   table_.Add({"tune.controllers", JoinWords(problem.controllers), false});
@@ -102,6 +118,10 @@ TuneConfig TuneLoader::Load() {
   for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
     table_.Add({std::string("constraints.") + key, "published", false});
   }
+}
+
+void TuneLoader::DeclareStages() {
+  const TuningOptions options;
   DeclareControllerOptions();
   const GlobalSearchOptions global;
   table_.Add({"global.algorithm", global.algorithm, false, GlobalAlgorithmNames()});
@@ -116,21 +136,26 @@ TuneConfig TuneLoader::Load() {
   table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
   table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)});
   table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)});
-  // Search ranges of every controller that can drive this plant's chain order.
+}
+
+// Search ranges of every controller that can drive this plant's chain order.
+void TuneLoader::DeclareBounds(const PlantEntry& plant) {
   const int order = plant.chain_order;
   const std::string& y_unit = plant.output_unit;
-  std::map<std::string, std::unique_ptr<Controller>> laws;
   for (const auto& entry : ControllerTable()) {
     try {
-      laws[std::string(entry.name)] = entry.make(order, ControllerOptions{}, y_unit);
+      laws_[std::string(entry.name)] = entry.make(order, ControllerOptions{}, y_unit);
     } catch (const ConfigError&) {
       continue;  // this law does not support the plant's order
     }
-    for (const auto& g : laws[std::string(entry.name)]->gain_specs()) {
+    for (const auto& g : laws_[std::string(entry.name)]->gain_specs()) {
       table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
                   FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
     }
   }
+}
+
+void TuneLoader::DeclareSimulationAndHeldOut(const PlantEntry& plant) {
   DeclareSimulation(plant);
   const HeldOutOptions held_out;
   table_.Add({"held_out.members", std::to_string(held_out.members)});
@@ -154,8 +179,12 @@ TuneConfig TuneLoader::Load() {
       table_.Add({"held_out." + scenario.name + "." + spec.name, held_out_text(spec), false});
     }
   }
-  CheckKnownKeys();
+}
 
+// Typed values, section by section; every violation is collected.
+void TuneLoader::ReadPlantAndScenarios(const PlantEntry& plant) {
+  TuneConfig& config = *config_;
+  const auto scenario_names = ScenarioNames(plant);
   config.problem.plant_params = Params("plant", plant.params);
   AddSourced(ValidateValues(plant.params, config.problem.plant_params, "plant"));
   config.problem.scenario_names = Words("scenario.names");
@@ -181,15 +210,21 @@ TuneConfig TuneLoader::Load() {
       AddSourced(one);
     }
   }
+}
+
+void TuneLoader::ReadTuning() {
+  TuneConfig& config = *config_;
+  const TuningProblem problem;
+  const TuningOptions options;
   config.problem.controllers = Words("tune.controllers");
   if (config.problem.controllers.empty()) {
     violations_.AddMessage(Where("tune.controllers") + ": tune.controllers is empty; valid choices are: " +
                            JoinNames(ControllerNames()));
   }
   for (const auto& n : config.problem.controllers) {
-    if (laws.count(n) == 0) {
+    if (laws_.count(n) == 0) {
       std::vector<std::string> valid;
-      for (const auto& [name, law] : laws) valid.push_back(name);
+      for (const auto& [name, law] : laws_) valid.push_back(name);
       violations_.AddMessage(Where("tune.controllers") + ": tune.controllers = " +
                              Text("tune.controllers") + " violates: valid choices are: " +
                              JoinNames(valid));
@@ -218,6 +253,12 @@ TuneConfig TuneLoader::Load() {
   config.problem.rms_u = Limit("constraints.rms_u");
   config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s");
   config.problem.saturated_fraction = Limit("constraints.saturated_fraction");
+}
+
+void TuneLoader::ReadStages() {
+  TuneConfig& config = *config_;
+  const TuningOptions options;
+  const GlobalSearchOptions global;
   config.problem.controller_options = ReadControllerOptions();
   config.options.global.algorithm = Text("global.algorithm");
   config.options.global.max_evaluations = Whole("global.max_evaluations", 1, 100000000, global.max_evaluations);
@@ -246,12 +287,17 @@ TuneConfig TuneLoader::Load() {
     v.RequirePositive("local.abs_tol", config.options.local_abs_tol);
     AddSourced(v);
   }
-  for (const auto& [name, law] : laws) {
+  for (const auto& [name, law] : laws_) {
     for (const auto& g : law->gain_specs()) {
       const std::string key = "bounds." + name + "." + g.name;
       config.problem.bounds[name][g.name] = Range(key, false);
     }
   }
+}
+
+void TuneLoader::ReadSimulationAndHeldOut(const PlantEntry& plant) {
+  TuneConfig& config = *config_;
+  const HeldOutOptions held_out;
   config.problem.simulation = ReadSimulation();
   AddSourced(FindViolations(config.problem.simulation, "simulation"));
   config.problem.held_out.members = static_cast<int>(Whole("held_out.members", 2, 10000, held_out.members));
@@ -275,6 +321,24 @@ TuneConfig TuneLoader::Load() {
           held_out_range("held_out." + scenario.name + "." + spec.name, spec);
     }
   }
+}
+
+TuneConfig TuneLoader::Load() {
+  TuneConfig config;
+  config_ = &config;
+  config.source = source_;
+  config.problem.plant = &ReadPlant();
+  const PlantEntry& plant = *config.problem.plant;
+  DeclarePlantAndScenarios(plant);
+  DeclareTuning();
+  DeclareStages();
+  DeclareBounds(plant);
+  DeclareSimulationAndHeldOut(plant);
+  CheckKnownKeys();
+  ReadPlantAndScenarios(plant);
+  ReadTuning();
+  ReadStages();
+  ReadSimulationAndHeldOut(plant);
   violations_.ThrowIfAny();
   config.effective = Effective();
   try {
