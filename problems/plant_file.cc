@@ -272,6 +272,10 @@ void PlantFileParser::CheckUnknownKeys() {
   }
 }
 
+// Long (about 340 lines) on purpose for now: one pass over the file in the order a plant is
+// declared (names, signals, ranges, parameters, scenarios, then each expression context), where
+// every later step reads the symbol tables and slots the earlier ones built; each step is a
+// commented block. Splitting it means moving those tables into members first (a follow-up).
 std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
   auto m = std::make_shared<DeclarativeModel>();
   m->source = ini_.path;

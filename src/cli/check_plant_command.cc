@@ -46,10 +46,7 @@ int CheckPlantCommand(const std::vector<std::string>& args, std::ostream& out, s
   po::positional_options_description positional;
   positional.add("file", 1);
   const CommandLine cl = ParseCommand("check-plant", args, options, positional);
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   const std::string file = Positional(cl, "file", "check-plant", "FILE", options);
   PlantCheckOptions o;
   o.samples = cl.vm["samples"].as<int>();

@@ -61,6 +61,11 @@ CommandLine ParseCommand(const std::string& command, const std::vector<std::stri
   return cl;
 }
 
+bool ShowHelp(const CommandLine& cl, const po::options_description& options, std::ostream& out) {
+  if (cl.help) out << options << "\n";
+  return cl.help;
+}
+
 // The required positional argument `key` of a command (shown as NAME in the usage error).
 std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
                        const std::string& name, const po::options_description& options) {

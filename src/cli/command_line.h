@@ -27,6 +27,9 @@ CommandLine ParseCommand(const std::string& command, const std::vector<std::stri
                          const po::options_description& options,
                          const po::positional_options_description& positional);
 
+// Prints the usage and returns true if --help was given.
+bool ShowHelp(const CommandLine& cl, const po::options_description& options, std::ostream& out);
+
 // The required positional argument `key` of a command (shown as NAME in the usage error).
 std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
                        const std::string& name, const po::options_description& options);

@@ -14,10 +14,7 @@ int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "(gains).\n\noptions");
   options.add_options()("help,h", "show this help");
   const CommandLine cl = ParseCommand("list", args, options, {});
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   out << "plants (plant.name):\n";
   for (const auto& p : PlantTable()) {
     out << "  " << p.name << ": " << p.summary << "\n    scenarios (scenario.name):";

@@ -55,10 +55,7 @@ int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::
   po::positional_options_description positional;
   positional.add("dir", 1);
   const CommandLine cl = ParseCommand("report", args, options, positional);
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   return ReportDirectory(Positional(cl, "dir", "report", "DIR", options), cl.vm.count("quiet") > 0,
                          out, err);
 }

@@ -68,10 +68,7 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
   po::positional_options_description positional;
   positional.add("config", 1);
   const CommandLine cl = ParseCommand("simulate", args, options, positional);
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   const std::string config = Positional(cl, "config", "simulate", "CONFIG", options);
   const auto sets = cl.Sets();
   std::string dir;

@@ -93,10 +93,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   positional.add("config", -1);
   const CommandLine cl = ParseCommand("tune", args, options, positional);
   const bool no_report = cl.vm.count("no-report") > 0;
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   std::vector<std::string> configs = cl.vm.count("config")
                                          ? cl.vm["config"].as<std::vector<std::string>>()
                                          : std::vector<std::string>{"configs/robot_2dof.tune.ini",

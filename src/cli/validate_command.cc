@@ -35,10 +35,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
       "plant-file", po::value<std::string>(), "a plant file (see problems/README.md)")(
       "out", po::value<std::string>()->default_value("results/validate"), "output folder");
   const CommandLine cl = ParseCommand("validate", args, options, {});
-  if (cl.help) {
-    out << options << "\n";
-    return kExitOk;
-  }
+  if (ShowHelp(cl, options, out)) return kExitOk;
   if (cl.vm.count("plant-file")) {
     if (cl.vm.count("plant")) throw ConfigError("smctune validate: give --plant or --plant-file, not both");
     const std::string path = cl.vm["plant-file"].as<std::string>();

@@ -17,6 +17,9 @@ class Loader : public KeyReader {
   RunConfig Load();
 };
 
+// Long (about 125 lines): names first (they decide which keys exist), then the key table of
+// this plant x scenario x controller, then the typed reads, in that order, sharing the entries
+// found at the start; the steps are commented blocks.
 RunConfig Loader::Load() {
   RunConfig run;
   run.source = source_ == "--set" ? "" : source_;

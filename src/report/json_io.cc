@@ -113,6 +113,8 @@ ordered_json LocalTraceJson(const std::vector<std::pair<long, double>>& trace) {
 
 }  // namespace
 
+// Long (about 100 lines): a flat, field-by-field mirror of TuningResult, kept in one place so
+// that ParseTuningResult below can be read against it line by line.
 std::string TuningResultJson(const TuningResult& r) {
   ordered_json doc;
   doc["plant"] = r.plant;

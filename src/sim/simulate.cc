@@ -303,6 +303,8 @@ bool Run::Setup() {
   return true;
 }
 
+// Long (about 100 lines): the CVODE driving loop (hold samples, stop times, restarts, output
+// grid, status mapping) reads best as one sequence; its helpers are the members above.
 SimulationResult Run::Execute() {
   const auto start = std::chrono::steady_clock::now();
   const double horizon = scenario_.horizon_s;

@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -72,7 +73,9 @@ unsigned BigEndian32(const std::string& bytes, std::size_t at) {
 class ReportOnFixture : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(ReportOfFixture("report_fixture"));
+    // One folder per process: ctest runs each test of this suite as its own process, in
+    // parallel, and each process writes the fixture's report once.
+    dir_ = new std::string(ReportOfFixture("report_fixture_" + std::to_string(::getpid())));
     result_ = new test::CliResult(test::RunCliCaptured({"report", *dir_}));
   }
   static void TearDownTestSuite() {
