@@ -98,6 +98,7 @@ smctune_layer(objective src/objective
   DEPENDS smctune_sim smctune_optim Threads::Threads)
 smctune_layer(tuning src/tuning
   SOURCES src/tuning/scenario_set.cc src/tuning/search_space.cc src/tuning/tune.cc
+          src/tuning/tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)
 smctune_layer(report src/report
   SOURCES src/report/figures.cc src/report/gnuplot.cc src/report/json_io.cc src/report/markdown.cc

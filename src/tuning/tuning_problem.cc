@@ -1,0 +1,61 @@
+#include "smctune/tuning/tuning_problem.h"
+
+#include <algorithm>
+
+#include "smctune/core/config_error.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+
+namespace smctune {
+
+std::string_view ToString(Sampling sampling) {
+  switch (sampling) {
+    case Sampling::kCorners: return "corners";
+    case Sampling::kGrid: return "grid";
+    case Sampling::kRandom: return "random";
+  }
+  return "?";
+}
+
+std::vector<std::string> SamplingNames() { return {"corners", "grid", "random"}; }
+
+Sampling ParseSampling(std::string_view text, const std::string& key) {
+  for (Sampling s : {Sampling::kCorners, Sampling::kGrid, Sampling::kRandom}) {
+    if (ToString(s) == text) return s;
+  }
+  throw ConfigError(key + " = " + std::string(text) +
+                    " violates: valid choices are: " + JoinNames(SamplingNames()));
+}
+
+void ValidateTuningProblem(const TuningProblem& c) {
+  Violations v;
+  BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
+  if (c.plant->FindPreset("intsmc", "paper") == nullptr) {
+    v.AddMessage(c.plant->name +
+                 " has no published intsmc preset, which normalises the scores and sets the "
+                 "effort limits");
+  }
+  for (const auto& name : c.controllers) {
+    const auto controller = MakeTuningController(c, name);
+    for (const auto& d : SearchSpace(*controller, c)) {
+      const auto& spec = *std::find_if(controller->gain_specs().begin(),
+                                       controller->gain_specs().end(),
+                                       [&](const GainSpec& s) { return s.name == d.name; });
+      const std::string key = "bounds." + name + "." + d.name;
+      const std::string text = FormatNumber(d.lower) + " " + FormatNumber(d.upper);
+      if (!(d.lower < d.upper)) v.Add(key, text, "lower < upper");
+      const bool inside = (spec.lower_open ? d.lower > spec.lower : d.lower >= spec.lower) &&
+                          (spec.upper_open ? d.upper < spec.upper : d.upper <= spec.upper);
+      if (!inside) {
+        v.Add(key, text,
+              "both ends inside the admissible range " +
+                  IntervalRule(name + "." + d.name, spec.lower, spec.upper, spec.lower_open,
+                               spec.upper_open) +
+                  (spec.rule_note.empty() ? "" : " (" + spec.rule_note + ")"));
+      }
+    }
+  }
+  v.ThrowIfAny();
+}
+
+}  // namespace smctune
