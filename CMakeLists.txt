@@ -97,11 +97,12 @@ smctune_layer(objective src/objective
   SOURCES src/objective/metrics.cc src/objective/robust_objective.cc
   DEPENDS smctune_sim smctune_optim Threads::Threads)
 smctune_layer(tuning src/tuning
-  SOURCES src/tuning/scenario_set.cc src/tuning/search_space.cc src/tuning/tune.cc
+  SOURCES src/tuning/adversary.cc src/tuning/scenario_set.cc src/tuning/search_space.cc
+          src/tuning/tune.cc
           src/tuning/tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)
 smctune_layer(report src/report
-  SOURCES src/report/figures.cc src/report/gnuplot.cc src/report/json_io.cc src/report/markdown.cc
+  SOURCES src/report/findings.cc src/report/figures.cc src/report/gnuplot.cc src/report/json_io.cc src/report/markdown.cc
           src/report/report_data.cc src/report/trajectory_csv.cc src/report/validate.cc
   DEPENDS smctune_tuning
   PRIVATE nlohmann_json::nlohmann_json)

@@ -103,6 +103,7 @@ std::vector<PlantEntry> BuildTable() {
     e.name = "robot_2dof";
     e.chain_order = 2;      // joint angles, 2nd order (spec §2)
     e.output_unit = "rad";
+    e.num_inputs = 2;       // joint torques
     e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (spec 3, paper Eqs. 16-18)";
     e.params = Robot2Dof::ParamSpecs();
     e.truth = Robot2Dof::TruthSpecs();
@@ -129,6 +130,7 @@ std::vector<PlantEntry> BuildTable() {
     e.name = "hydraulic_axis";
     e.chain_order = 3;      // position, controlled in 3rd-order form (spec §4.4)
     e.output_unit = "m";
+    e.num_inputs = 1;       // valve command
     e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (spec 4, paper Eqs. 19-30)";
     e.params = HydraulicAxis::ParamSpecs();
     e.truth = HydraulicAxis::TruthSpecs();

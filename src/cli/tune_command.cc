@@ -19,30 +19,45 @@ extern "C" void OnSigint(int) { g_stop_requested = true; }
 
 void PrintTable(const TuningResult& report, std::ostream& out) {
   out << "\n## " << report.plant << (report.interrupted ? " (interrupted)" : "") << "\n\n";
-  out << "| gain set | robust objective | per-scenario score J_s (RMSE / published INTSMC RMSE) |";
+  out << "| gain set | robust objective | per-member score J_s | effort limits broken (any member) |";
   for (std::size_t j = 0; j < report.input_names.size(); ++j) {
-    out << " max |" << report.input_names[j] << "| (" << report.input_units[j] << ") | RMS "
-        << report.input_names[j] << " |";
+    out << " max |" << report.input_names[j] << "| over members (" << report.input_units[j] << ") |";
   }
-  out << "\n|---|---|---|";
-  for (std::size_t j = 0; j < report.input_names.size(); ++j) out << "---|---|";
+  out << "\n|---|---|---|---|";
+  for (std::size_t j = 0; j < report.input_names.size(); ++j) out << "---|";
   out << "\n";
   for (const auto& g : report.gain_sets) {
     out << "| " << g.name << " | " << FormatSignificant(g.evaluation.cost, 5) << " | ";
     for (std::size_t s = 0; s < g.evaluation.scenario_score.size(); ++s) {
       out << (s ? ", " : "") << FormatSignificant(g.evaluation.scenario_score[s], 3);
     }
-    out << " |";
-    for (const auto& e : g.evaluation.nominal_effort) {
-      out << " " << FormatSignificant(e.max_abs, 4) << " | " << FormatSignificant(e.rms, 4) << " |";
+    out << " | " << g.evaluation.breaks.size() << " |";
+    for (std::size_t j = 0; j < report.input_names.size(); ++j) {
+      double peak = 0;
+      for (const auto& member : g.evaluation.effort) {
+        if (j < member.size()) peak = std::max(peak, member[j].max_abs);
+      }
+      out << " " << FormatSignificant(peak, 4) << " |";
     }
     out << "\n";
   }
   out << "\nscenario members:";
-  for (std::size_t s = 0; s < report.scenario_labels.size(); ++s) {
-    out << (s ? "; " : " ") << "[" << s << "] " << report.scenario_labels[s];
+  for (std::size_t s = 0; s < report.members.size(); ++s) {
+    out << (s ? "; " : " ") << "[" << s << "] " << report.members[s].label;
   }
   out << "\n";
+  for (const auto& round : report.adversarial) {
+    out << "adversarial round " << round.round << ":";
+    for (const auto& f : round.findings) {
+      out << " " << f.gain_set << "/" << f.scenario << " "
+          << (f.failure.empty() ? FormatSignificant(f.score, 4) : std::string("failed")) << " vs "
+          << FormatSignificant(f.tuning_worst, 4) << (f.flagged ? " (flagged)" : "") << ";";
+    }
+    if (!round.added_members.empty()) {
+      out << " added " << round.added_members.size() << " member(s), re-tuned";
+    }
+    out << "\n";
+  }
   for (const auto& g : report.gain_sets) {
     if (!g.tuned) continue;
     out << g.name << ": global " << g.global.evaluations << " evaluations -> "

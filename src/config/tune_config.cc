@@ -46,8 +46,8 @@ class TuneLoader : public KeyReader {
   // The laws that can drive the plant's chain order (their gains are [bounds] keys).
   std::map<std::string, std::unique_ptr<Controller>> laws_;
   static std::vector<std::string> Sections() {
-    return {"plant",      "scenario", "uncertainty", "tune",       "constraints", "controller",
-            "global",     "local",    "bounds",      "simulation", "held_out"};
+    return {"plant",  "scenario", "uncertainty", "tune",       "constraints", "adversarial",
+            "controller", "global", "local",  "bounds",      "simulation", "held_out"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -68,16 +68,27 @@ class TuneLoader : public KeyReader {
     }
     return {lo, hi};
   }
-  LimitSetting Limit(const std::string& key) {
+  // published | none | one number >= 0 for every input | one per input.
+  LimitSetting Limit(const std::string& key, int inputs) {
     const std::string text = Text(key);
-    if (text == "published") return {LimitSetting::Kind::kPublished, 0};
-    if (text == "none") return {LimitSetting::Kind::kNone, 0};
-    double v = 0;
-    if (!ParseNumber(text, &v) || !(v >= 0)) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
-                             " violates: published, none, or a number >= 0 (the input's unit)");
+    if (text == "published") return {LimitSetting::Kind::kPublished, {}};
+    if (text == "none") return {LimitSetting::Kind::kNone, {}};
+    LimitSetting s{LimitSetting::Kind::kValue, {}};
+    bool ok = true;
+    for (const auto& w : Words(key)) {
+      double v = 0;
+      ok = ok && ParseNumber(w, &v) && v >= 0;
+      s.values.push_back(v);
     }
-    return {LimitSetting::Kind::kValue, v};
+    const auto count = static_cast<int>(s.values.size());
+    if (!ok || !(count == 1 || count == inputs)) {
+      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+                             " violates: published, none, or numbers >= 0 in the input's unit "
+                             "(one for every input, or one per input: " +
+                             std::to_string(inputs) + ")");
+      s.values.assign(1, 0.0);
+    }
+    return s;
   }
 };
 
@@ -118,6 +129,18 @@ void TuneLoader::DeclareTuning() {
   for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
     table_.Add({std::string("constraints.") + key, "published", false});
   }
+  table_.Add({"constraints.on", std::string(ToString(problem.constraints_on)), false,
+              ConstraintScopeNames()});
+  table_.Add({"constraints.tolerance", FormatNumber(problem.objective.limit_tolerance)});
+  const AdversarialOptions& adversarial = options.adversarial;
+  table_.Add({"adversarial.mode", std::string(ToString(adversarial.mode)), false,
+              AdversarialModeNames()});
+  table_.Add({"adversarial.algorithm", adversarial.search.algorithm, false, GlobalAlgorithmNames()});
+  table_.Add({"adversarial.max_evaluations", std::to_string(adversarial.search.max_evaluations)});
+  table_.Add({"adversarial.seed", std::to_string(adversarial.search.seed)});
+  table_.Add({"adversarial.tolerance", FormatNumber(adversarial.tolerance)});
+  table_.Add({"adversarial.max_rounds", std::to_string(adversarial.max_rounds)});
+  table_.Add({"adversarial.refine_evaluations", std::to_string(adversarial.refine_evaluations)});
 }
 
 void TuneLoader::DeclareStages() {
@@ -249,10 +272,37 @@ void TuneLoader::ReadTuning() {
   }
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.options.threads = static_cast<int>(Whole("tune.threads", 1, 1024, options.threads));
-  config.problem.max_abs_u = Limit("constraints.max_abs_u");
-  config.problem.rms_u = Limit("constraints.rms_u");
-  config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s");
-  config.problem.saturated_fraction = Limit("constraints.saturated_fraction");
+  const int inputs = config.problem.plant->num_inputs;
+  config.problem.max_abs_u = Limit("constraints.max_abs_u", inputs);
+  config.problem.rms_u = Limit("constraints.rms_u", inputs);
+  config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s", inputs);
+  config.problem.saturated_fraction = Limit("constraints.saturated_fraction", inputs);
+  config.problem.constraints_on =
+      Choice("constraints.on", problem.constraints_on, &ParseConstraintScope);
+  config.problem.objective.limit_tolerance = Number("constraints.tolerance");
+  AdversarialOptions& adversarial = config.options.adversarial;
+  adversarial.mode = Choice("adversarial.mode", options.adversarial.mode, &ParseAdversarialMode);
+  adversarial.search.algorithm = Text("adversarial.algorithm");
+  adversarial.search.max_evaluations = Whole("adversarial.max_evaluations", 1, 100000000,
+                                             options.adversarial.search.max_evaluations);
+  adversarial.search.seed = static_cast<unsigned>(
+      Whole("adversarial.seed", 0, 4294967295L, options.adversarial.search.seed));
+  adversarial.tolerance = Number("adversarial.tolerance");
+  adversarial.max_rounds =
+      static_cast<int>(Whole("adversarial.max_rounds", 1, 100, options.adversarial.max_rounds));
+  adversarial.refine_evaluations = Whole("adversarial.refine_evaluations", 0, 100000000,
+                                         options.adversarial.refine_evaluations);
+  {
+    Violations v;
+    if (!(adversarial.tolerance >= 0)) {
+      v.Add("adversarial.tolerance", adversarial.tolerance, "adversarial.tolerance >= 0");
+    }
+    if (!(config.problem.objective.limit_tolerance >= 0)) {
+      v.Add("constraints.tolerance", config.problem.objective.limit_tolerance,
+            "constraints.tolerance >= 0");
+    }
+    AddSourced(v);
+  }
 }
 
 void TuneLoader::ReadStages() {

@@ -69,10 +69,11 @@ struct PlantEntry {
   std::vector<PublishedRmse> published;  // plant files only ([published])
   // The plant file it was loaded from (empty for a compiled plant).
   std::string file;
-  // The chain order n of every instance and the SI unit of the tracked output y (what a
+  // The chain order n of every instance, the SI unit of the tracked output y and the input count (what a
   // controller is built for; checked against instances by the plant conformance tests).
   int chain_order = 0;
   std::string output_unit;
+  int num_inputs = 0;  // of every instance (also checked by the conformance tests)
 
   const ScenarioEntry& FindScenario(std::string_view scenario, const std::string& key) const;
   const GainPreset* FindPreset(std::string_view controller, std::string_view preset) const;

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/enum_names.h"
 #include "smctune/sim/simulate.h"
 
 namespace smctune {
@@ -19,15 +20,38 @@ std::string_view ToString(Aggregation a) {
   return "worst";
 }
 
-std::vector<std::string> AggregationNames() { return {"worst", "mean", "cvar"}; }
+namespace {
+constexpr std::initializer_list<Aggregation> kAggregations = {
+    Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar};
+}  // namespace
+
+std::vector<std::string> AggregationNames() { return EnumNames(kAggregations); }
 
 Aggregation ParseAggregation(std::string_view text, const std::string& key) {
-  for (Aggregation a : {Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar}) {
-    if (ToString(a) == text) return a;
-  }
-  throw ConfigError(key + " = " + std::string(text) +
-                    " violates: valid choices are: " + JoinNames(AggregationNames()));
+  return ParseEnum(text, key, kAggregations);
 }
+
+std::vector<std::string> EffortLimitNames() {
+  return {"max_abs", "rms", "total_variation_per_s", "saturated_fraction"};
+}
+
+namespace {
+
+// The four limits and the effort values they bound, in EffortLimitNames() order.
+std::vector<double> EffortLimits::*const kLimitField[] = {
+    &EffortLimits::max_abs, &EffortLimits::rms, &EffortLimits::total_variation_per_s,
+    &EffortLimits::saturated_fraction};
+double InputEffort::*const kEffortField[] = {&InputEffort::max_abs, &InputEffort::rms,
+                                             &InputEffort::total_variation_per_s,
+                                             &InputEffort::saturated_fraction};
+
+// The limit `which` of input j (NaN: none).
+double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
+  const auto& v = limits.*kLimitField[which];
+  return j < v.size() ? v[j] : std::nan("");
+}
+
+}  // namespace
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   const int workers = std::max(1, std::min(threads, n));
@@ -55,12 +79,11 @@ struct RobustObjective::ScenarioRun {
 
 RobustObjective::RobustObjective(const Controller& controller,
                                  const std::vector<TuningScenario>& scenarios,
-                                 std::vector<SearchDimension> space, EffortLimits limits,
+                                 std::vector<SearchDimension> space,
                                  SimulationOptions simulation, RobustObjectiveOptions options)
     : controller_(controller),
       scenarios_(scenarios),
       space_(std::move(space)),
-      limits_(std::move(limits)),
       simulation_(simulation),
       options_(options) {
   SMCTUNE_CHECK(!scenarios_.empty() && static_cast<int>(space_.size()) == controller.num_gains());
@@ -74,8 +97,8 @@ RobustObjective::RobustObjective(const Controller& controller,
     }
     samples_.push_back(count);
     num_residuals_ += static_cast<int>(count) * s.plants.truth->num_channels();
+    if (s.constrained) num_residuals_ += 4 * s.plants.truth->num_inputs();
   }
-  num_residuals_ += 4 * scenarios_.front().plants.truth->num_inputs();
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
 }
 
@@ -135,7 +158,7 @@ std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& g
     for (int c = 0; c < channels; ++c) {
       run.rmse.push_back(std::sqrt(run.errors.col(c).squaredNorm() / static_cast<double>(row)));
     }
-    if (s.nominal) run.effort = ComputeMetrics(traj, truth, s.window).effort;
+    run.effort = ComputeMetrics(traj, truth, s.window).effort;
   });
   return runs;
 }
@@ -161,22 +184,45 @@ std::vector<double> RobustObjective::AggregateWeights(const std::vector<double>&
   return w;
 }
 
-std::vector<double> RobustObjective::PenaltyResiduals(const std::vector<InputEffort>& effort) const {
-  // p = weight * max(0, value - limit) / scale; no limit (NaN) gives 0.
-  auto hinge = [&](double value, double limit, double scale) {
-    return std::isfinite(limit) ? options_.constraint_weight * std::max(0.0, value - limit) / scale
-                                : 0.0;
-  };
+std::vector<double> RobustObjective::PenaltyResiduals(
+    const std::vector<std::vector<InputEffort>>& effort) const {
+  // p = weight * max(0, value - limit) / scale, scale = the limit (saturated fraction: 1 %, so
+  // that a zero limit is usable); no limit (NaN) gives 0.
   std::vector<double> p;
-  for (std::size_t j = 0; j < effort.size(); ++j) {
-    const auto& u = effort[j];
-    p.push_back(hinge(u.max_abs, limits_.max_abs[j], limits_.max_abs[j]));
-    p.push_back(hinge(u.rms, limits_.rms[j], limits_.rms[j]));
-    p.push_back(hinge(u.total_variation_per_s, limits_.total_variation_per_s[j],
-                      limits_.total_variation_per_s[j]));
-    p.push_back(hinge(u.saturated_fraction, limits_.saturated_fraction[j], 0.01));
+  for (std::size_t s = 0; s < scenarios_.size(); ++s) {
+    if (!scenarios_[s].constrained) continue;
+    for (std::size_t j = 0; j < effort[s].size(); ++j) {
+      for (int which = 0; which < 4; ++which) {
+        const double limit = LimitOf(scenarios_[s].limits, which, j);
+        const double scale = which == 3 ? 0.01 : limit;
+        const double value = effort[s][j].*kEffortField[which];
+        p.push_back(std::isfinite(limit)
+                        ? options_.constraint_weight * std::max(0.0, value - limit) / scale
+                        : 0.0);
+      }
+    }
   }
   return p;
+}
+
+std::vector<LimitBreak> RobustObjective::Breaks(
+    const std::vector<std::vector<InputEffort>>& effort) const {
+  std::vector<LimitBreak> breaks;
+  const auto names = EffortLimitNames();
+  for (std::size_t s = 0; s < scenarios_.size(); ++s) {
+    for (std::size_t j = 0; j < effort[s].size(); ++j) {
+      for (int which = 0; which < 4; ++which) {
+        const double limit = LimitOf(scenarios_[s].limits, which, j);
+        const double value = effort[s][j].*kEffortField[which];
+        const double scale = which == 3 ? 0.01 : limit;
+        if (std::isfinite(limit) && value > limit + options_.limit_tolerance * scale) {
+          breaks.push_back({static_cast<int>(s), static_cast<int>(j),
+                            names[static_cast<std::size_t>(which)], value, limit});
+        }
+      }
+    }
+  }
+  return breaks;
 }
 
 GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) const {
@@ -204,8 +250,9 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
     squared.push_back(mean_sq);
     e.scenario_score.push_back(std::sqrt(mean_sq));
     e.rmse.push_back(runs[s].rmse);
-    if (scenarios_[s].nominal) e.nominal_effort = runs[s].effort;
   }
+  for (const auto& run : runs) e.effort.push_back(run.effort);
+  e.breaks = Breaks(e.effort);
   if (!e.failures.empty()) {
     e.ok = false;
     e.cost = options_.failure_penalty * (1.0 + worst_failure);
@@ -213,7 +260,7 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   }
   e.weights = AggregateWeights(squared);
   for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];
-  e.penalty_residuals = PenaltyResiduals(e.nominal_effort);
+  e.penalty_residuals = PenaltyResiduals(e.effort);
   for (double p : e.penalty_residuals) e.penalty += 0.5 * p * p;
   e.ok = true;
   e.cost = 0.5 * e.aggregate + e.penalty;

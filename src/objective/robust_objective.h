@@ -8,9 +8,11 @@
 // when normalisation is off.
 // Aggregate A over scenarios: worst = max_s J_s^2, mean = mean_s J_s^2, cvar(level) = mean of the
 // ceil((1 - level) S) largest J_s^2.
-// Effort constraints, on the nominal scenario and per input j, as smooth (quadratic hinge)
-// penalties p = weight * max(0, value - limit) / scale: max |u|, RMS u, total variation per
-// second, saturated fraction.
+// Effort constraints, on every constrained member (TuningScenario::constrained: each named
+// scenario's nominal member, or every member) and per input j, against that member's limits, as
+// smooth (quadratic hinge) penalties p = weight * max(0, value - limit) / scale: max |u|, RMS u,
+// total variation per second, saturated fraction. Every member's effort is measured, and every
+// limit exceeded on any member (constrained or not) is listed in GainEvaluation::breaks.
 //   cost = 0.5 * A + 0.5 * sum p^2 = 0.5 * ||r||^2
 // Residuals r: for each scenario, each channel and each grid sample k of the window,
 //   r = sqrt(w_s) e_{s,c}(t_k) / (norm_{s,c} sqrt(N_s C)),  so each block contributes w_s J_s^2,
@@ -43,6 +45,24 @@ std::vector<std::string> AggregationNames();
 // Throws ConfigError naming `key` and listing the valid choices.
 Aggregation ParseAggregation(std::string_view text, const std::string& key);
 
+// Effort limits per input (NaN: no limit).
+struct EffortLimits {
+  std::vector<double> max_abs, rms, total_variation_per_s, saturated_fraction;
+};
+
+// The names of the four effort limits, in EffortLimits' order.
+std::vector<std::string> EffortLimitNames();
+
+// One limit exceeded on one member by more than the tolerance:
+//   value > limit + limit_tolerance * scale,
+// scale = the limit (saturated fraction: 1 %, as the penalty's scale, so that a zero limit works).
+struct LimitBreak {
+  int member = 0;
+  int input = 0;
+  std::string limit;  // one of EffortLimitNames()
+  double value = 0, bound = 0;
+};
+
 // One member of the scenario set: a named scenario of the plant with one realisation of the
 // true plant's deviations.
 struct TuningScenario {
@@ -52,8 +72,11 @@ struct TuningScenario {
   PlantPair plants;           // nominal (controller's model) and truth
   Scenario scenario;
   TimeWindow window;
-  bool nominal = false;       // the effort constraints are measured on this member
+  bool nominal = false;       // the first member of its named scenario (the report's case)
+  bool constrained = false;   // its effort limits are penalised in the objective
+  EffortLimits limits;        // per input (NaN or empty: no limit); breaks are reported
   std::vector<double> normalisation;  // per channel, > 0
+  std::string origin = "sampled";     // or "adversarial round k (gain set)"
 };
 
 // One gain of the search: its range and whether the optimiser sees log(g).
@@ -63,16 +86,16 @@ struct SearchDimension {
   bool log_scale = false;
 };
 
-// Effort limits per input (NaN: no limit).
-struct EffortLimits {
-  std::vector<double> max_abs, rms, total_variation_per_s, saturated_fraction;
-};
-
 struct RobustObjectiveOptions {
   Aggregation aggregation = Aggregation::kWorst;
   double cvar_level = 0.8;         // (0, 1)
   double constraint_weight = 100;  // penalty residual per unit of relative violation
   double failure_penalty = 1e4;    // cost of a run that fails at t = 0 is 2x this
+  // A limit counts as broken (GainEvaluation::breaks) above limit + tolerance * scale. The smooth
+  // hinge lets an optimum sit slightly above a limit it presses against (by ~ the objective's
+  // slope / weight^2); 1 % is far above that at the default weight and below what a control
+  // engineer would call a violation.
+  double limit_tolerance = 0.01;
   int threads = 1;                 // scenarios simulated in parallel; results are independent of it
 };
 
@@ -82,10 +105,11 @@ struct GainEvaluation {
   double cost = 0;                            // the robust cost
   double aggregate = 0;                       // A
   double penalty = 0;                         // 0.5 sum p^2
-  std::vector<double> penalty_residuals;      // p, 4 per input
+  std::vector<double> penalty_residuals;      // p, 4 per input per constrained member
   std::vector<double> scenario_score;         // J_s (normalised RMSE)
   std::vector<std::vector<double>> rmse;      // [s][c] RMSE of e_y (output unit)
-  std::vector<InputEffort> nominal_effort;    // per input, on the nominal member
+  std::vector<std::vector<InputEffort>> effort;  // [s][j] (empty where the run failed)
+  std::vector<LimitBreak> breaks;             // every limit exceeded, on any member
   std::vector<std::string> failures;          // "label: message"
   std::vector<double> weights;                // w_s of the aggregate at this point
 };
@@ -93,8 +117,8 @@ struct GainEvaluation {
 class RobustObjective final : public LeastSquaresObjective {
  public:
   RobustObjective(const Controller& controller, const std::vector<TuningScenario>& scenarios,
-                  std::vector<SearchDimension> space, EffortLimits limits,
-                  SimulationOptions simulation, RobustObjectiveOptions options);
+                  std::vector<SearchDimension> space, SimulationOptions simulation,
+                  RobustObjectiveOptions options);
 
   int num_parameters() const override { return static_cast<int>(space_.size()); }
   int num_residuals() const override { return num_residuals_; }
@@ -123,14 +147,15 @@ class RobustObjective final : public LeastSquaresObjective {
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
   std::vector<double> AggregateWeights(const std::vector<double>& scores) const;
-  std::vector<double> PenaltyResiduals(const std::vector<InputEffort>& effort) const;
+  // Penalty residuals of the constrained members' effort; the breaks of every member.
+  std::vector<double> PenaltyResiduals(const std::vector<std::vector<InputEffort>>& effort) const;
+  std::vector<LimitBreak> Breaks(const std::vector<std::vector<InputEffort>>& effort) const;
   // Counts one evaluation, keeps the best cost and reports progress.
   void Count(double cost);
 
   const Controller& controller_;
   const std::vector<TuningScenario>& scenarios_;
   std::vector<SearchDimension> space_;
-  EffortLimits limits_;
   SimulationOptions simulation_;
   RobustObjectiveOptions options_;
   int num_residuals_ = 0;

@@ -105,6 +105,61 @@ ordered_json Vector(const std::vector<double>& v) {
   return a;
 }
 
+ordered_json LimitsJson(const EffortLimits& l) {
+  return {{"max_abs", Vector(l.max_abs)},
+          {"rms", Vector(l.rms)},
+          {"total_variation_per_s", Vector(l.total_variation_per_s)},
+          {"saturated_fraction", Vector(l.saturated_fraction)}};
+}
+
+ordered_json ValuesJson(const std::map<std::string, double>& values) {
+  ordered_json o = ordered_json::object();
+  for (const auto& [k, v] : values) o[k] = v;
+  return o;
+}
+
+ordered_json BreaksJson(const std::vector<LimitBreak>& breaks) {
+  ordered_json a = ordered_json::array();
+  for (const auto& b : breaks) {
+    a.push_back({{"member", b.member}, {"input", b.input}, {"limit", b.limit},
+                 {"value", Number(b.value)}, {"bound", Number(b.bound)}});
+  }
+  return a;
+}
+
+ordered_json AdversarialJson(const std::vector<AdversarialRound>& rounds) {
+  ordered_json a = ordered_json::array();
+  for (const auto& r : rounds) {
+    ordered_json findings = ordered_json::array();
+    for (const auto& f : r.findings) {
+      ordered_json j = {{"gain_set", f.gain_set},
+                        {"scenario", f.scenario},
+                        {"truth", ValuesJson(f.truth)},
+                        {"settings", ValuesJson(f.settings)},
+                        {"box", f.box},
+                        {"score", Number(f.score)},
+                        {"objective", Number(f.objective)},
+                        {"rmse", Vector(f.rmse)},
+                        {"limit_breaks", BreaksJson(f.breaks)},
+                        {"tuning_worst_score", Number(f.tuning_worst)},
+                        {"tuning_worst_member", f.tuning_worst_member},
+                        {"evaluations", f.evaluations},
+                        {"algorithm_status", f.status},
+                        {"flagged", f.flagged}};
+      if (!f.failure.empty()) j["failure"] = f.failure;
+      findings.push_back(j);
+    }
+    ordered_json retuned = ordered_json::array();
+    for (const auto& t : r.retuned) {
+      retuned.push_back({{"gain_set", t.gain_set}, {"cost_before", Number(t.cost_before)},
+                         {"cost_after", Number(t.cost_after)}, {"evaluations", t.evaluations}});
+    }
+    a.push_back({{"round", r.round}, {"tolerance", r.tolerance}, {"findings", findings}, {"added_members", r.added_members},
+                 {"retuned", retuned}});
+  }
+  return a;
+}
+
 ordered_json LocalTraceJson(const std::vector<std::pair<long, double>>& trace) {
   ordered_json a = ordered_json::array();
   for (const auto& [evaluations, cost] : trace) a.push_back({evaluations, Number(cost)});
@@ -122,23 +177,21 @@ std::string TuningResultJson(const TuningResult& r) {
   doc["status"] = r.interrupted ? "interrupted" : "complete";
   doc["seed"] = r.seed;
   ordered_json scenarios = ordered_json::array();
-  for (std::size_t s = 0; s < r.scenario_labels.size(); ++s) {
-    ordered_json truth = ordered_json::object();
-    for (const auto& [k, v] : r.scenario_truth[s]) truth[k] = v;
-    scenarios.push_back({{"label", r.scenario_labels[s]},
-                         {"scenario", r.scenario_names[s]},
-                         {"truth", truth},
-                         {"window_s", {r.scenario_windows[s].first, r.scenario_windows[s].second}},
-                         {"normalisation", Vector(r.normalisation[s])},
-                         {"nominal", static_cast<int>(s) == r.nominal_member}});
+  for (const auto& m : r.members) {
+    scenarios.push_back({{"label", m.label},
+                         {"scenario", m.scenario},
+                         {"truth", ValuesJson(m.truth)},
+                         {"settings", ValuesJson(m.settings)},
+                         {"window_s", {m.window_s.first, m.window_s.second}},
+                         {"normalisation", Vector(m.normalisation)},
+                         {"nominal", m.nominal},
+                         {"constrained", m.constrained},
+                         {"effort_limits", LimitsJson(m.limits)},
+                         {"origin", m.origin}});
   }
   doc["scenarios"] = scenarios;
   doc["outputs"] = {{"names", r.output_names}, {"units", r.output_units}};
   doc["inputs"] = {{"names", r.input_names}, {"units", r.input_units}};
-  doc["effort_limits"] = {{"max_abs", Vector(r.limits.max_abs)},
-                          {"rms", Vector(r.limits.rms)},
-                          {"total_variation_per_s", Vector(r.limits.total_variation_per_s)},
-                          {"saturated_fraction", Vector(r.limits.saturated_fraction)}};
   ordered_json sets = ordered_json::array();
   ordered_json timing = ordered_json::object();
   for (const auto& g : r.gain_sets) {
@@ -161,8 +214,13 @@ std::string TuningResultJson(const TuningResult& r) {
     for (const auto& per_channel : e.rmse) rmse.push_back(Vector(per_channel));
     set["scenario_rmse"] = rmse;
     ordered_json effort = ordered_json::array();
-    for (const auto& u : e.nominal_effort) effort.push_back(EffortJson(u));
-    set["nominal_effort"] = effort;
+    for (const auto& member : e.effort) {
+      ordered_json per_input = ordered_json::array();
+      for (const auto& u : member) per_input.push_back(EffortJson(u));
+      effort.push_back(per_input);
+    }
+    set["scenario_effort"] = effort;
+    set["limit_breaks"] = BreaksJson(e.breaks);
     set["failures"] = e.failures;
     if (g.tuned) {
       set["evaluations"] = g.evaluations;
@@ -209,6 +267,7 @@ std::string TuningResultJson(const TuningResult& r) {
     sets.push_back(set);
   }
   doc["gain_sets"] = sets;
+  doc["adversarial"] = AdversarialJson(r.adversarial);
   doc["effective_config"] = ConfigJson(r.effective_config);
   doc["versions"] = {{"smctune", SmctuneVersion()},
                      {"sundials", SundialsVersion()},
@@ -238,6 +297,60 @@ InputEffort ReadEffort(const ordered_json& j) {
           ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
 }
 
+EffortLimits ReadLimits(const ordered_json& j) {
+  return {ReadVector(j.at("max_abs")), ReadVector(j.at("rms")),
+          ReadVector(j.at("total_variation_per_s")), ReadVector(j.at("saturated_fraction"))};
+}
+
+std::map<std::string, double> ReadValues(const ordered_json& j) {
+  return j.get<std::map<std::string, double>>();
+}
+
+std::vector<LimitBreak> ReadBreaks(const ordered_json& j) {
+  std::vector<LimitBreak> breaks;
+  for (const auto& b : j) {
+    breaks.push_back({b.at("member").get<int>(), b.at("input").get<int>(),
+                      b.at("limit").get<std::string>(), ReadNumber(b.at("value")),
+                      ReadNumber(b.at("bound"))});
+  }
+  return breaks;
+}
+
+std::vector<AdversarialRound> ReadAdversarial(const ordered_json& j) {
+  std::vector<AdversarialRound> rounds;
+  for (const auto& r : j) {
+    AdversarialRound round;
+    round.round = r.at("round").get<int>();
+    round.tolerance = r.at("tolerance").get<double>();
+    for (const auto& f : r.at("findings")) {
+      AdversaryFinding a;
+      a.gain_set = f.at("gain_set").get<std::string>();
+      a.scenario = f.at("scenario").get<std::string>();
+      a.truth = ReadValues(f.at("truth"));
+      a.settings = ReadValues(f.at("settings"));
+      a.box = f.at("box").get<std::vector<std::string>>();
+      a.score = ReadNumber(f.at("score"));
+      a.objective = ReadNumber(f.at("objective"));
+      a.rmse = ReadVector(f.at("rmse"));
+      a.breaks = ReadBreaks(f.at("limit_breaks"));
+      a.tuning_worst = ReadNumber(f.at("tuning_worst_score"));
+      a.tuning_worst_member = f.at("tuning_worst_member").get<std::string>();
+      a.evaluations = f.at("evaluations").get<long>();
+      a.status = f.at("algorithm_status").get<std::string>();
+      a.flagged = f.at("flagged").get<bool>();
+      a.failure = f.value("failure", "");
+      round.findings.push_back(std::move(a));
+    }
+    round.added_members = r.at("added_members").get<std::vector<std::string>>();
+    for (const auto& t : r.at("retuned")) {
+      round.retuned.push_back({t.at("gain_set").get<std::string>(), ReadNumber(t.at("cost_before")),
+                               ReadNumber(t.at("cost_after")), t.at("evaluations").get<long>()});
+    }
+    rounds.push_back(std::move(round));
+  }
+  return rounds;
+}
+
 GainSetResult ReadGainSet(const ordered_json& j) {
   GainSetResult g;
   g.name = j.at("name").get<std::string>();
@@ -257,7 +370,12 @@ GainSetResult ReadGainSet(const ordered_json& j) {
   e.penalty = ReadNumber(j.at("penalty"));
   e.scenario_score = ReadVector(j.at("scenario_score"));
   for (const auto& per_channel : j.at("scenario_rmse")) e.rmse.push_back(ReadVector(per_channel));
-  for (const auto& u : j.at("nominal_effort")) e.nominal_effort.push_back(ReadEffort(u));
+  for (const auto& member : j.at("scenario_effort")) {
+    std::vector<InputEffort> per_input;
+    for (const auto& u : member) per_input.push_back(ReadEffort(u));
+    e.effort.push_back(std::move(per_input));
+  }
+  e.breaks = ReadBreaks(j.at("limit_breaks"));
   e.failures = j.at("failures").get<std::vector<std::string>>();
   if (!j.contains("global")) return g;
   g.tuned = true;
@@ -320,25 +438,26 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
     r.config_source = doc.value("config_source", "");
     r.interrupted = doc.at("status").get<std::string>() == "interrupted";
     r.seed = doc.at("seed").get<unsigned>();
-    int index = 0;
     for (const auto& s : doc.at("scenarios")) {
-      r.scenario_labels.push_back(s.at("label").get<std::string>());
-      r.scenario_names.push_back(s.at("scenario").get<std::string>());
-      r.scenario_truth.push_back(s.at("truth").get<std::map<std::string, double>>());
-      r.scenario_windows.push_back({s.at("window_s").at(0).get<double>(), s.at("window_s").at(1).get<double>()});
-      r.normalisation.push_back(ReadVector(s.at("normalisation")));
-      if (s.at("nominal").get<bool>()) r.nominal_member = index;
-      ++index;
+      MemberRecord m;
+      m.label = s.at("label").get<std::string>();
+      m.scenario = s.at("scenario").get<std::string>();
+      m.truth = ReadValues(s.at("truth"));
+      m.settings = ReadValues(s.at("settings"));
+      m.window_s = {s.at("window_s").at(0).get<double>(), s.at("window_s").at(1).get<double>()};
+      m.normalisation = ReadVector(s.at("normalisation"));
+      m.nominal = s.at("nominal").get<bool>();
+      m.constrained = s.at("constrained").get<bool>();
+      m.limits = ReadLimits(s.at("effort_limits"));
+      m.origin = s.at("origin").get<std::string>();
+      r.members.push_back(std::move(m));
     }
     r.output_names = doc.at("outputs").at("names").get<std::vector<std::string>>();
     r.output_units = doc.at("outputs").at("units").get<std::vector<std::string>>();
     r.input_names = doc.at("inputs").at("names").get<std::vector<std::string>>();
     r.input_units = doc.at("inputs").at("units").get<std::vector<std::string>>();
-    const auto& limits = doc.at("effort_limits");
-    r.limits = {ReadVector(limits.at("max_abs")), ReadVector(limits.at("rms")),
-                ReadVector(limits.at("total_variation_per_s")),
-                ReadVector(limits.at("saturated_fraction"))};
     for (const auto& g : doc.at("gain_sets")) r.gain_sets.push_back(ReadGainSet(g));
+    r.adversarial = ReadAdversarial(doc.at("adversarial"));
     for (const auto& [key, value] : doc.at("effective_config").items()) {
       if (value.is_number()) {
         r.effective_config.push_back({key, FormatNumber(value.get<double>()), true});

@@ -7,6 +7,7 @@
 
 #include "smctune/core/atomic_file.h"
 #include "smctune/report/figures.h"
+#include "smctune/report/findings.h"
 #include "smctune/report/trajectory_csv.h"
 
 namespace smctune {
@@ -21,6 +22,16 @@ std::string Sig(double v, int digits = 4) {
 }
 
 std::string Percent(double fraction) { return FormatFixed(100 * fraction, 1) + " %"; }
+
+double LimitAt(const std::vector<double>& limits, std::size_t j) {
+  return j < limits.size() ? limits[j] : std::nan("");
+}
+
+std::vector<std::vector<SearchDimension>> Spaces(const ReportData& data) {
+  std::vector<std::vector<SearchDimension>> spaces;
+  for (const auto& g : data.sets) spaces.push_back(g.space);
+  return spaces;
+}
 
 std::string GainValues(const GainSetResult& g) {
   std::string s;
@@ -48,18 +59,35 @@ void Summary(const ReportData& data, std::ostringstream& md) {
   const auto held_out_scores = [&](std::size_t g) { return Summarise(data.held_out.evaluations[g].scenario_score); };
   if (!tuned_sets.empty()) {
     const GainSetResult& best = *tuned_sets.front()->result;
-    md << "- **Winner: " << best.name << "** with robust objective " << Sig(best.evaluation.cost)
-       << " (0.5 = the published INTSMC gains on this scenario set; lower is better)";
+    const bool normalised = data.problem->normalise;
+    const std::string aggregation(ToString(data.problem->objective.aggregation));
+    md << "- **Winner: " << best.name << "**: J = " << Sig(std::sqrt(best.evaluation.aggregate))
+       << " (the " << aggregation << " of the members' scores"
+       << (normalised ? "; 1 = the published INTSMC gains on every member" : ", RMSE in SI")
+       << "; lower is better)";
     if (tuned_sets.size() > 1) {
       const GainSetResult& second = *tuned_sets[1]->result;
-      md << ", " << Percent(1 - best.evaluation.cost / second.evaluation.cost) << " below "
-         << second.name << " (" << Sig(second.evaluation.cost) << ")";
+      md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
+         << " below " << second.name << " (" << Sig(std::sqrt(second.evaluation.aggregate)) << ")";
     }
-    md << ".";
+    md << ";";
     for (const auto& g : sets) {
-      if (!g.result->tuned) md << " " << g.result->name << ": " << Sig(g.result->evaluation.cost) << ".";
+      if (!g.result->tuned) {
+        md << " " << g.result->name << ": " << Sig(std::sqrt(g.result->evaluation.aggregate)) << ";";
+      }
     }
-    md << "\n";
+    md << " worst tracking RMSE over the " << tuned.members.size() << " tuning-set members:";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      md << (c ? "," : "") << " e_" << tuned.output_names[c];
+      for (const auto& g : sets) {
+        double worst = 0;
+        for (const auto& r : g.result->evaluation.rmse) {
+          worst = std::max(worst, c < r.size() ? r[c] : HUGE_VAL);
+        }
+        md << " " << Sig(worst) << " " << tuned.output_units[c] << " (" << g.result->name << ")";
+      }
+    }
+    md << ". Robust objective (0.5 J² + the penalty terms) " << Sig(best.evaluation.cost) << ".\n";
     md << "- **Held out** (" << data.held_out.members.size() << " cases never seen by the tuner; score "
        << "= RMSE relative to the published INTSMC on the nominal case, mean / 95th percentile / "
           "worst):";
@@ -70,18 +98,36 @@ void Summary(const ReportData& data, std::ostringstream& md) {
          << (h.failures ? " (" + std::to_string(h.failures) + " failed)" : "");
     }
     md << ".\n";
-    md << "- **Effort** of " << best.name << " on the nominal member:";
-    for (std::size_t j = 0; j < tuned.input_names.size() && j < best.evaluation.nominal_effort.size(); ++j) {
-      const auto& e = best.evaluation.nominal_effort[j];
-      md << (j ? ";" : "") << " max |" << tuned.input_names[j] << "| = " << Sig(e.max_abs) << " "
-         << tuned.input_units[j] << " (limit " << Sig(tuned.limits.max_abs[j]) << "), RMS "
-         << Sig(e.rms) << " (limit " << Sig(tuned.limits.rms[j]) << "), TV "
-         << Sig(e.total_variation_per_s) << " " << tuned.input_units[j] << "/s (limit "
-         << Sig(tuned.limits.total_variation_per_s[j]) << ")";
-    }
-    md << ". The limits are the published INTSMC gains' own effort unless the config says "
-          "otherwise; the objective's penalty term is " << Sig(best.evaluation.penalty, 3) << ".\n";
   }
+  // Effort limits on every member, the adversarial worst cases, gains at a bound.
+  for (const auto& line : LimitFindings(tuned)) md << "- " << line << "\n";
+  md << "- Effort limits, on every member:";
+  const TuningProblem& problem = *data.problem;
+  const std::pair<const char*, const LimitSetting*> limits[] = {
+      {"max |u|", &problem.max_abs_u},
+      {"RMS u", &problem.rms_u},
+      {"TV/s of u", &problem.total_variation_per_s},
+      {"saturated fraction", &problem.saturated_fraction}};
+  for (std::size_t k = 0; k < 4; ++k) {
+    const LimitSetting& l = *limits[k].second;
+    md << (k ? ";" : "") << " " << limits[k].first << " ";
+    if (l.kind == LimitSetting::Kind::kPublished) {
+      md << "≤ the published INTSMC gains' value on the same member";
+    } else if (l.kind == LimitSetting::Kind::kNone) {
+      md << "unlimited";
+    } else {
+      md << "≤";
+      for (double v : l.values) md << " " << Sig(v);
+    }
+  }
+  md << ". A limit counts as broken above limit + " << Percent(problem.objective.limit_tolerance)
+     << " of it (saturated fraction: of 1 % of the time; `constraints.tolerance`). The objective "
+     << (problem.constraints_on == ConstraintScope::kAll ? "penalises them on every member"
+                                                         : "penalises them on each scenario's nominal member")
+     << " (`constraints.on = " << ToString(problem.constraints_on)
+     << "`); breaks are checked on every member. Per member: gains.json.\n";
+  for (const auto& line : AdversarialFindings(tuned)) md << "- " << line << "\n";
+  for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {
     md << "- No tuned set is worse than any published gain set on any tuning or "
@@ -154,13 +200,64 @@ void TuningSetTable(const ReportData& data, std::ostringstream& md) {
   md << "\n|---|";
   for (std::size_t g = 0; g < sets.size(); ++g) md << "---|";
   md << "\n";
-  for (std::size_t s = 0; s < tuned.scenario_labels.size(); ++s) {
-    md << "| " << tuned.scenario_labels[s] << " |";
+  for (std::size_t s = 0; s < tuned.members.size(); ++s) {
+    md << "| " << tuned.members[s].label << " |";
     for (const auto& g : sets) {
       const auto& scores = g.result->evaluation.scenario_score;
       md << " " << (s < scores.size() ? Sig(scores[s], 4) : "failed") << " |";
     }
     md << "\n";
+  }
+}
+
+void AdversarialSection(const ReportData& data, std::ostringstream& md) {
+  const TuningResult& tuned = *data.tuning;
+  if (tuned.adversarial.empty()) return;
+  md << "\n## Adversarial worst-case check\n\nFor every gain set and scenario, an NLopt global "
+        "maximisation (budget and seed in the effective config, `adversarial.*`) of the score plus "
+        "the absolute effort-limit violations over the continuous box of every truth deviation and "
+        "setting with a tuning or held-out range, started from the set's worst tuning member. "
+        "Score = RMS over channels of RMSE / the normalisation of the scenario's nominal member "
+        "(so it compares across the box). Flagged: the run fails, an effort limit breaks, or the "
+        "score exceeds the set's worst tuning member by more than "
+     << Percent(tuned.adversarial.front().tolerance) << " (`adversarial.tolerance`).\n";
+  for (const auto& round : tuned.adversarial) {
+    md << "\n### Round " << round.round << "\n\n| gain set | scenario | worst tuning member | score "
+          "| worst found | score | ratio |";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      md << " RMSE e_" << tuned.output_names[c] << " (" << tuned.output_units[c] << ") |";
+    }
+    md << " evaluations | flagged |\n|---|---|---|---|---|---|---|";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) md << "---|";
+    md << "---|---|\n";
+    for (const auto& f : round.findings) {
+      std::string point;
+      for (const auto& name : f.box) {
+        const auto t = f.truth.find(name);
+        point += (point.empty() ? "" : ", ") + name + " = " +
+                 Sig(t != f.truth.end() ? t->second : f.settings.at(name));
+      }
+      md << "| " << f.gain_set << " | " << f.scenario << " | " << f.tuning_worst_member << " | "
+         << Sig(f.tuning_worst) << " | " << (point.empty() ? "—" : point) << " | "
+         << (f.failure.empty() ? Sig(f.score) : "failed: " + f.failure) << " | "
+         << Sig(f.score / f.tuning_worst, 3) << " |";
+      for (double r : f.rmse) md << " " << Sig(r) << " |";
+      md << " " << f.evaluations << " | " << (f.flagged ? "**yes**" : "no") << " |\n";
+    }
+    if (!round.added_members.empty()) {
+      md << "\nAdded to the tuning set:";
+      for (std::size_t k = 0; k < round.added_members.size(); ++k) {
+        md << (k ? ";" : "") << " " << round.added_members[k];
+      }
+      md << ". Re-tuned from the current gains (robust objective on the enlarged set, before → "
+            "after):";
+      for (std::size_t k = 0; k < round.retuned.size(); ++k) {
+        const auto& t = round.retuned[k];
+        md << (k ? ";" : "") << " " << t.gain_set << " " << Sig(t.cost_before) << " → "
+           << Sig(t.cost_after) << " (" << t.evaluations << " evaluations)";
+      }
+      md << ".\n";
+    }
   }
 }
 
@@ -458,6 +555,7 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& render
   GainTable(data, md);
   NominalSections(data, md);
   TuningSetTable(data, md);
+  AdversarialSection(data, md);
   HeldOutSection(data, md);
   SensitivitySection(data, md);
   ConvergenceTable(data, md);

@@ -78,17 +78,16 @@ std::vector<NominalRuns> RunNominal(const TuningProblem& problem,
 HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningResult& tuned,
                               const std::vector<ReportGainSet>& sets, int threads) {
   std::map<std::string, std::vector<double>> normalisation;
-  for (std::size_t s = 0; s < tuned.scenario_names.size(); ++s) {
-    normalisation.emplace(tuned.scenario_names[s], tuned.normalisation[s]);  // first one wins
+  for (const auto& m : tuned.members) {
+    if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
   }
   HeldOutResult held_out;
   held_out.members = BuildHeldOutSet(problem, normalisation);
-  const int inputs = held_out.members.front().plants.truth->num_inputs();
   RobustObjectiveOptions options = problem.objective;
   options.threads = threads;
   for (const auto& g : sets) {
-    RobustObjective objective(*g.controller, held_out.members, g.space, NoLimits(inputs),
-                              problem.simulation, options);
+    RobustObjective objective(*g.controller, held_out.members, g.space, problem.simulation,
+                              options);
     held_out.evaluations.push_back(objective.Evaluate(g.result->gains));
   }
   return held_out;
@@ -166,15 +165,6 @@ Statistics Summarise(const std::vector<double>& values) {
   s.p95 = Quantile(finite, 0.95);
   s.worst = *std::max_element(finite.begin(), finite.end());
   return s;
-}
-
-std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
-                                   const std::string& scenario) {
-  std::vector<std::size_t> index;
-  for (std::size_t m = 0; m < members.size(); ++m) {
-    if (members[m].scenario.name == scenario) index.push_back(m);
-  }
-  return index;
 }
 
 double Quantile(std::vector<double> values, double q) {

@@ -11,6 +11,7 @@
 #include "smctune/objective/metrics.h"
 #include "smctune/report/gnuplot.h"
 #include "smctune/sim/simulate.h"
+#include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/tune.h"
 
 namespace smctune {
@@ -65,9 +66,5 @@ struct ReportData {
 // and the result must outlive the data. Throws ConfigError if a gain set of the result does not
 // list its controller's gains in their order.
 ReportData BuildReport(const TuningProblem& problem, const TuningResult& result, int threads);
-
-// Indices of the members of one named scenario.
-std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
-                                   const std::string& scenario);
 
 }  // namespace smctune

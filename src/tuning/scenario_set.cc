@@ -74,21 +74,6 @@ std::string Label(const std::string& scenario, const ParamValues& point, const T
   return label;
 }
 
-TuningScenario MakeMember(const TuningProblem& c, const std::string& scenario, std::string label,
-                          const ParamValues& truth, const ParamValues& settings) {
-  TuningScenario m;
-  m.label = std::move(label);
-  m.truth = truth;
-  m.settings = settings;
-  m.plants = MakePlantPair(*c.plant, c.plant_params, truth);
-  m.scenario = c.plant->make_scenario(scenario, settings, *m.plants.truth);
-  m.window = {0, m.scenario.horizon_s};
-  m.normalisation.assign(static_cast<std::size_t>(m.plants.truth->num_channels()), 1.0);
-  return m;
-}
-
-// A random permutation of 0..n-1 (Fisher-Yates on Uniform: the same on every platform, unlike
-// std::shuffle).
 // A random permutation of 0..n-1 (Fisher-Yates on Uniform: the same on every platform, unlike
 // std::shuffle).
 std::vector<int> Permutation(int n, std::mt19937_64& rng) {
@@ -101,15 +86,19 @@ std::vector<int> Permutation(int n, std::mt19937_64& rng) {
   return p;
 }
 
-EffortLimits Limits(const TuningProblem& c, const GainEvaluation& published, int inputs) {
+}  // namespace
+
+EffortLimits MemberLimits(const TuningProblem& c, int inputs,
+                          const std::vector<InputEffort>* published) {
   EffortLimits limits;
   auto pick = [&](const LimitSetting& s, auto member) {
     std::vector<double> v;
-    for (int j = 0; j < inputs; ++j) {
-      const auto& e = published.nominal_effort[static_cast<std::size_t>(j)];
-      v.push_back(s.kind == LimitSetting::Kind::kPublished ? e.*member
-                  : s.kind == LimitSetting::Kind::kValue   ? s.value
-                                                           : std::nan(""));
+    for (std::size_t j = 0; j < static_cast<std::size_t>(inputs); ++j) {
+      v.push_back(s.kind == LimitSetting::Kind::kPublished
+                      ? (published != nullptr ? (*published)[j].*member : std::nan(""))
+                  : s.kind == LimitSetting::Kind::kValue
+                      ? s.values[s.values.size() == 1 ? 0 : j]
+                      : std::nan(""));
     }
     return v;
   };
@@ -120,19 +109,50 @@ EffortLimits Limits(const TuningProblem& c, const GainEvaluation& published, int
   return limits;
 }
 
-}  // namespace
+bool HasPublishedLimits(const TuningProblem& c) {
+  for (const LimitSetting* s : {&c.max_abs_u, &c.rms_u, &c.total_variation_per_s, &c.saturated_fraction}) {
+    if (s->kind == LimitSetting::Kind::kPublished) return true;
+  }
+  return false;
+}
+
+TuningScenario MakeTuningMember(const TuningProblem& c, const std::string& scenario,
+                                std::string label, const ParamValues& truth,
+                                const ParamValues& settings) {
+  TuningScenario m;
+  m.label = std::move(label);
+  m.truth = truth;
+  m.settings = settings;
+  m.plants = MakePlantPair(*c.plant, c.plant_params, truth);
+  m.scenario = c.plant->make_scenario(scenario, settings, *m.plants.truth);
+  m.window = {0, m.scenario.horizon_s};
+  m.normalisation.assign(static_cast<std::size_t>(m.plants.truth->num_channels()), 1.0);
+  return m;
+}
+
+ParamValues NominalTruth(const TuningProblem& c) { return SamplePoints(c).front(); }
 
 std::vector<TuningScenario> BuildTuningSet(const TuningProblem& c) {
   std::vector<TuningScenario> members;
   const auto points = SamplePoints(c);
   for (const auto& name : c.scenario_names) {
     const ScenarioEntry& entry = c.plant->FindScenario(name, "scenario.names");
-    for (const auto& point : points) {
-      members.push_back(MakeMember(c, name, Label(name, point, c), point, DefaultValues(entry.params)));
-      members.back().nominal = members.size() == 1;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      members.push_back(MakeTuningMember(c, name, Label(name, points[k], c), points[k],
+                                         DefaultValues(entry.params)));
+      members.back().nominal = k == 0;
     }
   }
   return members;
+}
+
+std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
+                                   const std::string& scenario) {
+  std::vector<std::size_t> index;
+  for (std::size_t m = 0; m < members.size(); ++m) {
+    if (members[m].scenario.name == scenario) index.push_back(m);
+  }
+  return index;
 }
 
 bool SameCase(const TuningScenario& a, const TuningScenario& b) {
@@ -179,7 +199,7 @@ std::vector<TuningScenario> BuildHeldOutSet(
       for (std::size_t d = 0; d < setting_ranges.size(); ++d) {
         values[setting_ranges[d].first] = setting_draws[d][static_cast<std::size_t>(k)];
       }
-      TuningScenario m = MakeMember(c, name, name + " #" + std::to_string(k + 1), truth, values);
+      TuningScenario m = MakeTuningMember(c, name, name + " #" + std::to_string(k + 1), truth, values);
       for (const auto& t : tuning) {
         if (SameCase(m, t)) {
           throw ConfigError("held_out member " + m.label + " is the tuning member " +
@@ -188,7 +208,7 @@ std::vector<TuningScenario> BuildHeldOutSet(
         }
       }
       if (norm != tuning_normalisation.end()) m.normalisation = norm->second;
-      m.nominal = members.empty();
+      m.nominal = k == 0;
       members.push_back(std::move(m));
     }
   }
@@ -203,14 +223,12 @@ EffortLimits NoLimits(int inputs) {
 ScenarioSet BuildNormalisedScenarioSet(const TuningProblem& c, int threads) {
   ScenarioSet set;
   set.members = BuildTuningSet(c);
-  const int inputs = set.members.front().plants.truth->num_inputs();
   const auto intsmc = MakeTuningController(c, "intsmc");
   const Gains published_intsmc = PresetGains(*c.plant, *intsmc);
   RobustObjectiveOptions objective = c.objective;
   objective.threads = threads;
   set.published_intsmc =
-      RobustObjective(*intsmc, set.members, SearchSpace(*intsmc, c), NoLimits(inputs),
-                      c.simulation, objective)
+      RobustObjective(*intsmc, set.members, SearchSpace(*intsmc, c), c.simulation, objective)
           .Evaluate(published_intsmc);
   if (!set.published_intsmc.ok) {
     throw std::runtime_error("the published intsmc gains fail on the scenario set: " +
@@ -221,7 +239,11 @@ ScenarioSet BuildNormalisedScenarioSet(const TuningProblem& c, int threads) {
       set.members[s].normalisation = set.published_intsmc.rmse[s];
     }
   }
-  set.limits = Limits(c, set.published_intsmc, inputs);
+  for (std::size_t s = 0; s < set.members.size(); ++s) {
+    auto& m = set.members[s];
+    m.limits = MemberLimits(c, m.plants.truth->num_inputs(), &set.published_intsmc.effort[s]);
+    m.constrained = m.nominal || c.constraints_on == ConstraintScope::kAll;
+  }
   return set;
 }
 

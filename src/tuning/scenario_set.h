@@ -12,14 +12,33 @@
 
 namespace smctune {
 
-// The tuning set's members (unnormalised). The first member is the nominal one.
+// The tuning set's members (unnormalised, without limits), named scenario by named scenario;
+// the first member of each is its nominal one (the paper's truth values clamped into the box).
 std::vector<TuningScenario> BuildTuningSet(const TuningProblem& problem);
 
+// One member of a named scenario at the given truth deviations and scenario settings (absent
+// ones at their defaults), unnormalised and unconstrained. Throws ConfigError for values the
+// plant rejects.
+TuningScenario MakeTuningMember(const TuningProblem& problem, const std::string& scenario,
+                                std::string label, const ParamValues& truth,
+                                const ParamValues& settings);
+
+// The truth deviations of the nominal members.
+ParamValues NominalTruth(const TuningProblem& problem);
+
+// The effort limits of one member from the problem's LimitSettings: "published" is the published
+// INTSMC gains' effort on that same member (`published`, per input; null: no such limit).
+EffortLimits MemberLimits(const TuningProblem& problem, int inputs,
+                          const std::vector<InputEffort>* published);
+// True if any limit is "published".
+bool HasPublishedLimits(const TuningProblem& problem);
+
 // The tuning set normalised by the published INTSMC gains (per member and channel, when
-// problem.normalise), with the effort limits, and the published INTSMC's evaluation on it.
+// problem.normalise) and the published INTSMC's evaluation on it. Every member carries its
+// effort limits (MemberLimits); the nominal members (or, with ConstraintScope::kAll, every
+// member) are constrained.
 struct ScenarioSet {
   std::vector<TuningScenario> members;
-  EffortLimits limits;
   GainEvaluation published_intsmc;
 };
 // Throws std::runtime_error if the published INTSMC gains fail on the set.
@@ -33,6 +52,10 @@ ScenarioSet BuildNormalisedScenarioSet(const TuningProblem& problem, int threads
 std::vector<TuningScenario> BuildHeldOutSet(
     const TuningProblem& problem,
     const std::map<std::string, std::vector<double>>& tuning_normalisation = {});
+
+// Indices of the members of one named scenario.
+std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
+                                   const std::string& scenario);
 
 // True if two members are the same case: same scenario, truth deviations and settings.
 bool SameCase(const TuningScenario& a, const TuningScenario& b);

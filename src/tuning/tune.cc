@@ -1,6 +1,8 @@
 #include "smctune/tuning/tune.h"
 
 #include <chrono>
+#include <map>
+#include <memory>
 #include <utility>
 
 #include "smctune/tuning/scenario_set.h"
@@ -33,20 +35,27 @@ GainSetResult Describe(const std::string& name, const Controller& controller, co
   return r;
 }
 
-// The scenario set, signals and limits of the result (everything but the gain sets).
-TuningResult DescribeSet(const TuningProblem& problem, const TuningOptions& options,
-                         const ScenarioSet& set) {
+MemberRecord Record(const TuningScenario& m) {
+  MemberRecord r;
+  r.label = m.label;
+  r.scenario = m.scenario.name;
+  r.truth = m.truth;
+  r.settings = m.settings;
+  r.window_s = {m.window.start_s, m.window.end_s};
+  r.normalisation = m.normalisation;
+  r.nominal = m.nominal;
+  r.constrained = m.constrained;
+  r.limits = m.limits;
+  r.origin = m.origin;
+  return r;
+}
+
+// The signals of the result (everything but the members and the gain sets).
+TuningResult DescribeSignals(const TuningProblem& problem, const TuningOptions& options,
+                             const ScenarioSet& set) {
   TuningResult result;
   result.plant = problem.plant->name;
   result.seed = options.global.seed;
-  result.limits = set.limits;
-  for (const auto& m : set.members) {
-    result.scenario_labels.push_back(m.label);
-    result.scenario_names.push_back(m.scenario.name);
-    result.scenario_truth.push_back(m.truth);
-    result.scenario_windows.push_back({m.window.start_s, m.window.end_s});
-    result.normalisation.push_back(m.normalisation);
-  }
   const auto& shape = set.members.front().plants.truth->shape();
   for (const auto& u : shape.inputs) {
     result.input_names.push_back(u.name);
@@ -124,28 +133,108 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   return r;
 }
 
+// The robust loop after tuning (options.adversarial): check every gain set's worst case in the
+// box; in refine mode, add the tuned sets' flagged worst cases to the tuning set, re-evaluate
+// the published sets on it and re-tune the tuned ones from their gains, until nothing is
+// flagged or max_rounds re-tunings are done (a final check follows the last one).
+void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
+                     std::vector<TuningScenario>* members, std::vector<GainSetResult>* sets,
+                     TuningObserver* observer, const std::atomic<bool>* stop, TuningResult* result) {
+  const AdversarialOptions& a = options.adversarial;
+  if (a.mode == AdversarialMode::kOff) return;
+  RobustObjectiveOptions objective_options = problem.objective;
+  objective_options.threads = options.threads;
+  std::map<std::string, std::unique_ptr<Controller>> controllers;
+  for (const auto& g : *sets) {
+    if (controllers.count(g.controller) == 0) {
+      controllers[g.controller] = MakeTuningController(problem, g.controller);
+    }
+  }
+  for (int round = 1;; ++round) {
+    std::vector<AdversaryJob> jobs;
+    for (const auto& g : *sets) {
+      jobs.push_back({g.name, controllers.at(g.controller).get(), g.gains, &g.evaluation});
+    }
+    AdversarialRound record;
+    record.round = round;
+    record.tolerance = a.tolerance;
+    record.findings = FindWorstCases(problem, a, *members, jobs, options.threads, stop);
+    const bool last = a.mode != AdversarialMode::kRefine || round > a.max_rounds;
+    std::vector<TuningScenario> added;
+    for (std::size_t f = 0; !last && f < record.findings.size(); ++f) {
+      const AdversaryFinding& finding = record.findings[f];
+      if (!finding.flagged || !(*sets)[f / problem.scenario_names.size()].tuned) continue;
+      TuningScenario m = AdversarialMember(problem, *members, finding, round);
+      bool known = false;
+      for (const auto& existing : *members) known = known || SameCase(existing, m);
+      for (const auto& existing : added) known = known || SameCase(existing, m);
+      if (!known) added.push_back(std::move(m));
+    }
+    for (auto& m : added) {
+      record.added_members.push_back(m.label);
+      members->push_back(std::move(m));
+    }
+    const bool stopped = stop != nullptr && stop->load();
+    if (added.empty() || stopped) {
+      result->adversarial.push_back(std::move(record));
+      result->interrupted = result->interrupted || stopped;
+      return;
+    }
+    // Re-tune on the enlarged set, warm-started from the current gains.
+    TuningOptions retune = options;
+    retune.global.max_evaluations = a.refine_evaluations > 0
+                                        ? a.refine_evaluations
+                                        : std::max(1L, options.global.max_evaluations / 2);
+    for (auto& g : *sets) {
+      const Controller& controller = *controllers.at(g.controller);
+      RobustObjective objective(controller, *members, SearchSpace(controller, problem),
+                                problem.simulation, objective_options);
+      objective.set_stop_flag(stop);
+      const GainEvaluation before = objective.Evaluate(g.gains);
+      if (!g.tuned) {
+        g.evaluation = before;
+        continue;
+      }
+      bool interrupted = false;
+      GainSetResult next = TuneController(problem, retune, controller, objective, g.gains,
+                                          observer, &interrupted);
+      record.retuned.push_back({g.name, before.cost, next.evaluation.cost, next.evaluations});
+      next.evaluations += g.evaluations;
+      next.wall_time_s += g.wall_time_s;
+      if (next.evaluation.cost <= before.cost) {
+        g = std::move(next);
+      } else {  // keep the gains (the search returned no better point)
+        g.evaluation = before;
+      }
+      result->interrupted = result->interrupted || interrupted;
+    }
+    result->adversarial.push_back(std::move(record));
+    if (result->interrupted) return;
+  }
+}
+
 }  // namespace
 
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
                   TuningObserver* observer, const std::atomic<bool>* stop) {
   const auto start = Clock::now();
   ValidateTuningProblem(problem);
-  const ScenarioSet set = BuildNormalisedScenarioSet(problem, options.threads);
-  TuningResult result = DescribeSet(problem, options, set);
+  ScenarioSet set = BuildNormalisedScenarioSet(problem, options.threads);
+  TuningResult result = DescribeSignals(problem, options, set);
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = options.threads;
 
-  std::vector<GainSetResult> tuned;
+  std::vector<GainSetResult> published, tuned;
   for (const auto& name : problem.controllers) {
     const auto controller = MakeTuningController(problem, name);
     RobustObjective objective(*controller, set.members, SearchSpace(*controller, problem),
-                              result.limits, problem.simulation, objective_options);
+                              problem.simulation, objective_options);
     objective.set_stop_flag(stop);
     Gains start_gains;
     if (HasPresetGains(*problem.plant, *controller)) {
       start_gains = PresetGains(*problem.plant, *controller);
-      result.gain_sets.push_back(Describe("published_" + name, *controller, start_gains,
-                                          objective.Evaluate(start_gains)));
+      published.push_back(Describe("published_" + name, *controller, start_gains,
+                                   objective.Evaluate(start_gains)));
     } else {
       const Eigen::VectorXd mid = 0.5 * (objective.lower_bounds() + objective.upper_bounds());
       start_gains = objective.Decode(mid);
@@ -158,7 +247,12 @@ TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
       break;
     }
   }
+  result.gain_sets = std::move(published);
   for (auto& t : tuned) result.gain_sets.push_back(std::move(t));
+  if (!result.interrupted) {
+    AdversarialLoop(problem, options, &set.members, &result.gain_sets, observer, stop, &result);
+  }
+  for (const auto& m : set.members) result.members.push_back(Record(m));
   result.wall_time_s = Seconds(start);
   return result;
 }

@@ -19,6 +19,7 @@
 
 #include "smctune/core/config_entry.h"
 #include "smctune/optim/sensitivity.h"
+#include "smctune/tuning/adversary.h"
 #include "smctune/tuning/tuning_problem.h"
 
 namespace smctune {
@@ -41,21 +42,31 @@ struct GainSetResult {
   double wall_time_s = 0;
 };
 
+// One member of the tuning set, as gains.json records it.
+struct MemberRecord {
+  std::string label;
+  std::string scenario;                     // the named scenario
+  std::map<std::string, double> truth;      // truth deviations
+  std::map<std::string, double> settings;   // scenario settings (absent: the scenario's defaults)
+  std::pair<double, double> window_s;
+  std::vector<double> normalisation;        // per channel
+  bool nominal = false;
+  bool constrained = false;
+  EffortLimits limits;                      // per input (NaN: none)
+  std::string origin;                       // "sampled" or "adversarial round k (gain set)"
+};
+
 // The result of Tune (what gains.json holds).
 struct TuningResult {
   std::string plant;
   std::string config_source;  // the tune config file (or "--set"); set by the caller
   bool interrupted = false;
-  std::vector<std::string> scenario_labels;
-  std::vector<std::string> scenario_names;
-  std::vector<std::map<std::string, double>> scenario_truth;
-  std::vector<std::pair<double, double>> scenario_windows;
-  std::vector<std::vector<double>> normalisation;
-  int nominal_member = 0;
+  std::vector<MemberRecord> members;  // the final tuning set (adversarial members included)
   std::vector<std::string> input_names, input_units, output_names, output_units;
-  EffortLimits limits;
   // Published sets first (in controller order), then the tuned ones.
   std::vector<GainSetResult> gain_sets;
+  // The adversarial checks (tune.adversarial != off): one round per check, refinements between.
+  std::vector<AdversarialRound> adversarial;
   std::vector<ConfigEntry> effective_config;  // set by the caller (the config layer's)
   unsigned seed = 0;
   double wall_time_s = 0;

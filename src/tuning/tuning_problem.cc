@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/enum_names.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 
@@ -17,14 +18,27 @@ std::string_view ToString(Sampling sampling) {
   return "?";
 }
 
-std::vector<std::string> SamplingNames() { return {"corners", "grid", "random"}; }
+namespace {
+constexpr std::initializer_list<Sampling> kSamplings = {Sampling::kCorners, Sampling::kGrid,
+                                                       Sampling::kRandom};
+constexpr std::initializer_list<ConstraintScope> kScopes = {ConstraintScope::kNominal,
+                                                           ConstraintScope::kAll};
+}  // namespace
+
+std::vector<std::string> SamplingNames() { return EnumNames(kSamplings); }
 
 Sampling ParseSampling(std::string_view text, const std::string& key) {
-  for (Sampling s : {Sampling::kCorners, Sampling::kGrid, Sampling::kRandom}) {
-    if (ToString(s) == text) return s;
-  }
-  throw ConfigError(key + " = " + std::string(text) +
-                    " violates: valid choices are: " + JoinNames(SamplingNames()));
+  return ParseEnum(text, key, kSamplings);
+}
+
+std::string_view ToString(ConstraintScope scope) {
+  return scope == ConstraintScope::kAll ? "all" : "nominal";
+}
+
+std::vector<std::string> ConstraintScopeNames() { return EnumNames(kScopes); }
+
+ConstraintScope ParseConstraintScope(std::string_view text, const std::string& key) {
+  return ParseEnum(text, key, kScopes);
 }
 
 void ValidateTuningProblem(const TuningProblem& c) {

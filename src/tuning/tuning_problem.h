@@ -14,6 +14,7 @@
 #include "smctune/optim/global_search.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/sim/simulation_options.h"
+#include "smctune/tuning/adversary.h"
 
 namespace smctune {
 
@@ -29,12 +30,21 @@ std::vector<std::string> SamplingNames();
 // Throws ConfigError naming `key` and listing the valid choices.
 Sampling ParseSampling(std::string_view text, const std::string& key);
 
-// One effort limit: the published INTSMC value on the nominal member, none, or a number in the
-// input's unit (applied to every input).
+// One effort limit: the published INTSMC gains' value on the nominal member of the same named
+// scenario, none, or numbers in the input's unit (one for every input, or one per input).
 struct LimitSetting {
   enum class Kind { kPublished, kNone, kValue } kind = Kind::kPublished;
-  double value = 0;
+  std::vector<double> values;  // kValue: 1 or num_inputs values, >= 0
 };
+
+// Which members the effort limits are penalised on (every member's breaks are reported).
+enum class ConstraintScope {
+  kNominal,  // the nominal member of every named scenario
+  kAll,      // every member
+};
+std::string_view ToString(ConstraintScope scope);
+std::vector<std::string> ConstraintScopeNames();
+ConstraintScope ParseConstraintScope(std::string_view text, const std::string& key);
 
 // The held-out evaluation of a tuning (the report's): per named scenario, `members` draws of a
 // Latin hypercube over every varying range (truth deviations and that scenario's settings),
@@ -75,6 +85,7 @@ struct TuningProblem {
   // Scores relative to the published INTSMC RMSE per member and channel (else absolute RMSE).
   bool normalise = true;
   LimitSetting max_abs_u, rms_u, total_variation_per_s, saturated_fraction;
+  ConstraintScope constraints_on = ConstraintScope::kNominal;
   // The integrator of the global stage, the final evaluations and the report.
   SimulationOptions simulation;
   HeldOutOptions held_out;
@@ -91,6 +102,8 @@ struct TuningOptions {
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).
   double local_rel_tol = 1e-8;
   double local_abs_tol = 1e-10;
+  // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
+  AdversarialOptions adversarial;
   // Scenario-set members simulated in parallel, >= 1; results are independent of it.
   int threads = 1;
 };

@@ -169,7 +169,7 @@ void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int 
   const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, config.options.threads);
   const auto controller = MakeTuningController(config.problem, "intsmc");
   const RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
-                                  set.limits, config.problem.simulation, ObjectiveOptions(config));
+                                  config.problem.simulation, ObjectiveOptions(config));
   const Gains gains = PresetGains(*config.problem.plant, *controller);
   for (auto _ : state) benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
   state.counters["members"] = static_cast<double>(set.members.size());
@@ -206,7 +206,7 @@ void TuningStudy(const std::string& plant) {
     const auto controller = MakeTuningController(config.problem, name);
     auto make = [&] {
       return std::make_unique<RobustObjective>(*controller, set.members,
-                                               SearchSpace(*controller, config.problem), set.limits,
+                                               SearchSpace(*controller, config.problem),
                                                config.problem.simulation, ObjectiveOptions(config));
     };
     const Gains start = PresetGains(*config.problem.plant, *controller);

@@ -48,8 +48,14 @@ struct Fixture {
     options.cvar_level = 0.5;
     options.threads = threads;
   }
-  RobustObjective Make() const {
-    return RobustObjective(*controller, members, space, limits, simulation, options);
+  // The objective with `limits` on every member, penalised on the nominal one only (or on
+  // every member with `constrain_all`).
+  RobustObjective Make(bool constrain_all = false) {
+    for (auto& m : members) {
+      m.limits = limits;
+      m.constrained = m.nominal || constrain_all;
+    }
+    return RobustObjective(*controller, members, space, simulation, options);
   }
   std::vector<TuningScenario> members;
   std::unique_ptr<Controller> controller;
@@ -107,12 +113,41 @@ TEST(RobustObjective, EffortPenaltyIsASmoothHinge) {
   Fixture f(Aggregation::kMean, 2);
   f.options.constraint_weight = 10;
   const GainEvaluation free = f.Make().Evaluate(f.gains);
-  const double peak = free.nominal_effort[0].max_abs;
+  const double peak = free.effort[0][0].max_abs;
   f.limits.max_abs = {0.5 * peak, std::nan("")};  // violated by 100 % of the limit
   const GainEvaluation limited = f.Make().Evaluate(f.gains);
   // p = weight * (peak - limit) / limit = 10 * 1, penalty = 0.5 p^2 = 50.
   EXPECT_NEAR(limited.penalty, 50.0, 1e-9);
   EXPECT_NEAR(limited.cost, free.cost + 50.0, 1e-9);
+}
+
+TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEveryMember) {
+  Fixture f(Aggregation::kMean, 2);
+  f.options.constraint_weight = 10;
+  const GainEvaluation free = f.Make().Evaluate(f.gains);
+  // A limit below every member's RMS torque of joint 1: broken on all 4 members.
+  double lowest = HUGE_VAL;
+  for (const auto& member : free.effort) lowest = std::min(lowest, member[0].rms);
+  f.limits.rms = {0.5 * lowest, std::nan("")};
+  const GainEvaluation nominal_only = f.Make(false).Evaluate(f.gains);
+  const GainEvaluation every = f.Make(true).Evaluate(f.gains);
+  ASSERT_EQ(nominal_only.breaks.size(), 4u);  // reported on every member either way
+  ASSERT_EQ(every.breaks.size(), 4u);
+  double expected_all = 0;
+  for (std::size_t s = 0; s < 4; ++s) {
+    const LimitBreak& b = every.breaks[s];
+    EXPECT_EQ(b.member, static_cast<int>(s));
+    EXPECT_EQ(b.input, 0);
+    EXPECT_EQ(b.limit, "rms");
+    EXPECT_EQ(b.value, free.effort[s][0].rms);
+    const double p = 10 * (b.value - b.bound) / b.bound;
+    expected_all += 0.5 * p * p;
+  }
+  const double p0 = 10 * (free.effort[0][0].rms - f.limits.rms[0]) / f.limits.rms[0];
+  EXPECT_NEAR(nominal_only.penalty, 0.5 * p0 * p0, 1e-12 * nominal_only.penalty);
+  EXPECT_NEAR(every.penalty, expected_all, 1e-12 * expected_all);
+  // The residual vector carries 4 penalty residuals per input per constrained member.
+  EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * 4 * 2);
 }
 
 TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {

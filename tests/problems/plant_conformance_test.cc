@@ -40,6 +40,9 @@ class PlantConformance : public ::testing::TestWithParam<std::string> {
 TEST_P(PlantConformance, ShapesAreConsistent) {
   const Plant& p = *pair_.truth;
   EXPECT_EQ(p.name(), entry_->name);
+  EXPECT_EQ(p.chain_order(), entry_->chain_order);
+  EXPECT_EQ(p.num_inputs(), entry_->num_inputs);
+  EXPECT_EQ(p.shape().outputs.front().unit, entry_->output_unit);
   EXPECT_EQ(scenario_.x0.size(), p.num_states());
   EXPECT_EQ(scenario_.reference->num_channels(), p.num_channels());
   EXPECT_TRUE((p.shape().state_scales.array() > 0).all());

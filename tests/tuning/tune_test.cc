@@ -93,7 +93,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"uncertainty_inadmissible", "uncertainty.m2_scale=-1 1.2",
                 "uncertainty.m2_scale = -1 violates: 0 < uncertainty.m2_scale"},
         BadTune{"limit_text", "constraints.rms_u=lots",
-                "constraints.rms_u = lots violates: published, none, or a number >= 0"},
+                "constraints.rms_u = lots violates: published, none, or numbers >= 0"},
         BadTune{"unknown_key", "tune.budget=3", "unknown key tune.budget; valid keys in [tune]"},
         BadTune{"held_out_members", "held_out.members=1",
                 "held_out.members = 1 violates: a whole number in [2, 10000]"},
@@ -204,7 +204,9 @@ TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
   for (const auto& g : doc["gain_sets"]) {
     EXPECT_TRUE(g["ok"].get<bool>());
     EXPECT_EQ(g["scenario_rmse"].size(), 5u);
-    EXPECT_EQ(g["nominal_effort"].size(), 2u);  // two joint torques
+    ASSERT_EQ(g["scenario_effort"].size(), 5u);  // effort on every member
+    for (const auto& member : g["scenario_effort"]) EXPECT_EQ(member.size(), 2u);  // two torques
+    EXPECT_TRUE(g["limit_breaks"].is_array());
     if (g["name"].get<std::string>().rfind("tuned", 0) == 0) {
       EXPECT_EQ(g["global"]["evaluations"], 20);
       // The local stage is accepted only when it improves the robust objective.

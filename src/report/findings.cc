@@ -1,0 +1,162 @@
+#include "smctune/report/findings.h"
+
+#include <cmath>
+
+#include "smctune/core/violations.h"
+
+namespace smctune {
+namespace {
+
+std::string Sig(double v, int digits = 4) {
+  return std::isfinite(v) ? FormatSignificant(v, digits) : std::string("—");
+}
+
+std::string LimitLabel(const std::string& limit, const std::string& input) {
+  if (limit == "max_abs") return "max |" + input + "|";
+  if (limit == "rms") return "RMS " + input;
+  if (limit == "total_variation_per_s") return "TV/s of " + input;
+  return "saturated fraction of " + input;
+}
+
+std::string LimitUnit(const std::string& limit, const std::string& unit) {
+  if (limit == "total_variation_per_s") return " " + unit + "/s";
+  if (limit == "saturated_fraction") return "";
+  return " " + unit;
+}
+
+// The point of a finding: its box dimensions' values.
+std::string Point(const AdversaryFinding& f) {
+  std::string s;
+  for (const auto& name : f.box) {
+    const auto t = f.truth.find(name);
+    const double v = t != f.truth.end() ? t->second : f.settings.at(name);
+    s += (s.empty() ? "" : ", ") + name + " = " + Sig(v);
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string DescribeBreak(const LimitBreak& b, const std::string& member_label,
+                          const TuningResult& result) {
+  const auto j = static_cast<std::size_t>(b.input);
+  const std::string unit = LimitUnit(b.limit, result.input_units[j]);
+  std::string text = LimitLabel(b.limit, result.input_names[j]) + " on " + member_label + ": ";
+  if (b.limit == "saturated_fraction") {
+    return text + FormatFixed(100 * b.value, 2) + " % of the time > " +
+           FormatFixed(100 * b.bound, 2) + " %";
+  }
+  text += Sig(b.value) + unit + " > " + Sig(b.bound) + unit;
+  if (b.bound > 0) text += " (+" + FormatFixed(100 * (b.value / b.bound - 1), 2) + " %)";
+  return text;
+}
+
+std::vector<std::string> LimitFindings(const TuningResult& result) {
+  std::vector<std::string> lines;
+  bool any = false;
+  for (const auto& g : result.gain_sets) {
+    const auto& e = g.evaluation;
+    if (!e.breaks.empty()) {
+      any = true;
+      std::string line = "**" + g.name + " breaks " + std::to_string(e.breaks.size()) +
+                         " effort limit" + (e.breaks.size() > 1 ? "s" : "") + "**:";
+      for (std::size_t k = 0; k < e.breaks.size(); ++k) {
+        const auto& b = e.breaks[k];
+        line += (k ? "; " : " ") +
+                DescribeBreak(b, result.members[static_cast<std::size_t>(b.member)].label, result);
+      }
+      lines.push_back(line + ".");
+    }
+    std::string saturated;
+    int count = 0;
+    for (std::size_t s = 0; s < e.effort.size(); ++s) {
+      for (std::size_t j = 0; j < e.effort[s].size(); ++j) {
+        const double f = e.effort[s][j].saturated_fraction;
+        if (f > 0) {
+          ++count;
+          saturated += (saturated.empty() ? " " : "; ") + result.input_names[j] + " on " +
+                       result.members[s].label + ": " + FormatFixed(100 * f, 2) + " % of the time";
+        }
+      }
+    }
+    if (count > 0) {
+      any = true;
+      lines.push_back("**" + g.name + " saturates the input on " + std::to_string(count) +
+                      " member" + (count > 1 ? "s" : "") + "**:" + saturated + ".");
+    }
+  }
+  if (!any && !result.members.empty()) {
+    lines.push_back("Every gain set is within every effort limit (to the tolerance) on all " +
+                    std::to_string(result.members.size()) +
+                    " tuning-set members, and none saturates an input.");
+  }
+  return lines;
+}
+
+std::vector<std::string> AdversarialFindings(const TuningResult& result) {
+  std::vector<std::string> lines;
+  if (result.adversarial.empty()) return lines;
+  const AdversarialRound& last = result.adversarial.back();
+  for (const auto& g : result.gain_sets) {
+    std::string flagged;
+    int count = 0, scenarios = 0;
+    for (const auto& f : last.findings) {
+      if (f.gain_set != g.name) continue;
+      ++scenarios;
+      if (!f.flagged) continue;
+      ++count;
+      flagged += (flagged.empty() ? " " : "; ") + f.scenario + " at " + Point(f) + ": ";
+      if (!f.failure.empty()) {
+        flagged += "fails (" + f.failure + ")";
+      } else {
+        flagged += "score " + Sig(f.score) + " vs " + Sig(f.tuning_worst) +
+                   " on its worst tuning member (x" + Sig(f.score / f.tuning_worst, 3) + ")";
+        for (const auto& b : f.breaks) flagged += ", breaks " + DescribeBreak(b, "that case", result);
+      }
+    }
+    if (count > 0) {
+      lines.push_back("**Adversarial check: " + g.name + " has a worse case inside the box on " +
+                      std::to_string(count) + " of " + std::to_string(scenarios) +
+                      " scenarios**:" + flagged + ".");
+    } else if (scenarios > 0) {
+      lines.push_back("Adversarial check: the worst case of " + g.name + " found in the box is "
+                      "within the tolerance of its worst tuning member on all " +
+                      std::to_string(scenarios) + " scenarios.");
+    }
+  }
+  return lines;
+}
+
+std::vector<std::string> BoundFindings(const TuningResult& result,
+                                       const std::vector<std::vector<SearchDimension>>& spaces) {
+  std::vector<std::string> lines;
+  for (std::size_t g = 0; g < result.gain_sets.size(); ++g) {
+    const auto& set = result.gain_sets[g];
+    if (!set.tuned) continue;
+    std::string at;
+    int count = 0;
+    for (std::size_t i = 0; i < spaces[g].size(); ++i) {
+      const auto& d = spaces[g][i];
+      const double v = set.gains[static_cast<Eigen::Index>(i)];
+      auto coordinate = [&](double x) { return d.log_scale ? std::log(x) : x; };
+      const double width = coordinate(d.upper) - coordinate(d.lower);
+      for (const bool upper : {false, true}) {
+        const double bound = upper ? d.upper : d.lower;
+        if (std::abs(coordinate(v) - coordinate(bound)) <= kBindingFraction * width) {
+          ++count;
+          at += (at.empty() ? " " : ", ") + d.name + " = " + Sig(v, 5) + " at its " +
+                (upper ? "upper" : "lower") + " bound " + Sig(bound, 5);
+        }
+      }
+    }
+    if (count > 0) {
+      lines.push_back("**" + set.name + " has " + std::to_string(count) + " gain" +
+                      (count > 1 ? "s" : "") + " at a search bound**:" + at +
+                      " (within 1 % of the search range); widening the bound may improve the "
+                      "result.");
+    }
+  }
+  return lines;
+}
+
+}  // namespace smctune

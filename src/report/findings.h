@@ -1,0 +1,33 @@
+#pragma once
+// The findings a report's summary states about a tuning result, each checked on every member,
+// scenario or gain set it names: broken effort limits and saturated time on any tuning-set
+// member, the adversarial worst cases, and tuned gains at a search bound. A finding that
+// something is wrong starts with a bold phrase; the positive statements ("every gain set is
+// within every effort limit on all 4 members") appear only when they hold.
+
+#include <string>
+#include <vector>
+
+#include "smctune/objective/robust_objective.h"
+#include "smctune/tuning/tune.h"
+
+namespace smctune {
+
+// Every effort limit broken by every gain set on every member, and every member with saturated
+// time, one line per gain set.
+std::vector<std::string> LimitFindings(const TuningResult& result);
+
+// The last adversarial round: per gain set, the flagged worst cases (or that none was found).
+std::vector<std::string> AdversarialFindings(const TuningResult& result);
+
+// A tuned gain within `fraction` of its search range (in search coordinates: ln g for
+// log-scaled gains) of a bound: "widening the bound may improve the result".
+constexpr double kBindingFraction = 0.01;
+std::vector<std::string> BoundFindings(const TuningResult& result,
+                                       const std::vector<std::vector<SearchDimension>>& spaces);
+
+// "max |u| on regulation, delta = 60: 10 V > 1.787 V (+460 %)".
+std::string DescribeBreak(const LimitBreak& b, const std::string& member_label,
+                          const TuningResult& result);
+
+}  // namespace smctune
