@@ -12,6 +12,10 @@
 namespace smctune {
 namespace {
 
+// Time-domain requirements per scenario of the plant ("none" or a number).
+const char* const kRequirementKeys[] = {"overshoot", "settling_time_s", "settling_band",
+                                        "max_error", "max_error_after_s", "final_error"};
+
 std::string JoinWords(const std::vector<std::string>& words) {
   std::string s;
   for (const auto& w : words) s += (s.empty() ? "" : " ") + w;
@@ -46,8 +50,9 @@ class TuneLoader : public KeyReader {
   // The laws that can drive the plant's chain order (their gains are [bounds] keys).
   std::map<std::string, std::unique_ptr<Controller>> laws_;
   static std::vector<std::string> Sections() {
-    return {"plant",  "scenario", "uncertainty", "tune",       "constraints", "adversarial",
-            "controller", "global", "local",  "bounds",      "simulation", "held_out"};
+    return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
+            "adversarial", "controller", "global", "local",  "bounds",      "simulation",
+            "held_out"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -98,6 +103,12 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
   DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
   table_.Add({"scenario.names", JoinNames(scenario_names), false});
+  for (const auto& scenario : scenario_names) {
+    for (const char* key : kRequirementKeys) {
+      table_.Add({"requirements." + scenario + "." + key,
+                  std::string(key) == "max_error_after_s" ? "0" : "none", false});
+    }
+  }
   for (const auto& spec : plant.truth) {
     const bool uncertain = !std::isnan(spec.uncertainty_lower) &&
                            spec.uncertainty_lower < spec.uncertainty_upper;
@@ -122,6 +133,8 @@ void TuneLoader::DeclareTuning() {
   table_.Add({"tune.cvar_level", FormatNumber(problem.objective.cvar_level)});
   table_.Add({"tune.normalisation", problem.normalise ? "published" : "none", false,
               {"published", "none"}});
+  table_.Add({"tune.objective", std::string(ToString(problem.objective.measure)), false,
+              ErrorMeasureNames()});
   // The machine's cores (recorded in the effective config; results do not depend on it).
   table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
   table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)});
@@ -271,6 +284,29 @@ void TuneLoader::ReadTuning() {
     AddSourced(v);
   }
   config.problem.normalise = Text("tune.normalisation") == "published";
+  config.problem.objective.measure =
+      Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);
+  for (const auto& scenario : config.problem.scenario_names) {
+    Requirements q;
+    double* fields[] = {&q.overshoot,  &q.settling_time_s,    &q.settling_band,
+                        &q.max_error,  &q.max_error_after_s,  &q.final_error};
+    bool any = false;
+    for (std::size_t k = 0; k < 6; ++k) {
+      const std::string key = "requirements." + scenario + "." + kRequirementKeys[k];
+      if (table_.Find(key) == nullptr) continue;  // not a scenario of this plant (reported above)
+      const std::string text = Text(key);
+      if (text == "none") continue;
+      double v = 0;
+      if (!ParseNumber(text, &v) || !(v >= 0)) {
+        violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+                               " violates: none or a number >= 0");
+        continue;
+      }
+      *fields[k] = v;
+      any = any || std::string(kRequirementKeys[k]) != "max_error_after_s";
+    }
+    if (any) config.problem.requirements[scenario] = q;
+  }
   config.options.threads = static_cast<int>(Whole("tune.threads", 1, 1024, options.threads));
   const int inputs = config.problem.plant->num_inputs;
   config.problem.max_abs_u = Limit("constraints.max_abs_u", inputs);

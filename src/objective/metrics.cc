@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "smctune/core/enum_names.h"
+
 namespace smctune {
 namespace {
 
@@ -64,6 +66,90 @@ InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Ei
   e.total_variation_per_s = variation / (window.end_s - window.start_s);
   e.saturated_fraction = static_cast<double>(saturated) / static_cast<double>(count);
   return e;
+}
+
+namespace {
+constexpr std::initializer_list<ErrorMeasure> kMeasures = {
+    ErrorMeasure::kRmse, ErrorMeasure::kIae, ErrorMeasure::kItae, ErrorMeasure::kMaxAbs};
+}  // namespace
+
+std::string_view ToString(ErrorMeasure measure) {
+  switch (measure) {
+    case ErrorMeasure::kRmse: return "rmse";
+    case ErrorMeasure::kIae: return "iae";
+    case ErrorMeasure::kItae: return "itae";
+    case ErrorMeasure::kMaxAbs: return "max";
+  }
+  return "?";
+}
+
+std::vector<std::string> ErrorMeasureNames() { return EnumNames(kMeasures); }
+
+ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key) {
+  return ParseEnum(text, key, kMeasures);
+}
+
+double MeasureError(ErrorMeasure measure, const Eigen::VectorXd& time,
+                    const Eigen::Ref<const Eigen::VectorXd>& e, const TimeWindow& window) {
+  if (measure == ErrorMeasure::kRmse) return Rmse(time, e, window);
+  double value = 0, previous_t = 0, previous_f = 0;
+  bool first = true;
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    const double a = std::abs(e[k]);
+    if (measure == ErrorMeasure::kMaxAbs) {
+      value = std::max(value, a);
+      continue;
+    }
+    const double f = measure == ErrorMeasure::kItae ? time[k] * a : a;
+    if (!first) value += 0.5 * (f + previous_f) * (time[k] - previous_t);
+    previous_t = time[k];
+    previous_f = f;
+    first = false;
+  }
+  return value;
+}
+
+std::vector<std::string> RequirementNames() {
+  return {"overshoot", "settling_time_s", "max_error", "final_error"};
+}
+
+ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
+                                const Eigen::Ref<const Eigen::VectorXd>& y,
+                                const Eigen::Ref<const Eigen::VectorXd>& reference,
+                                const TimeWindow& window, double settling_band,
+                                double max_error_after_s) {
+  ResponseMetrics r;
+  Eigen::Index first = -1, last = -1;
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    if (first < 0) first = k;
+    last = k;
+  }
+  if (first < 0) return r;
+  const double r_end = reference[last], step = r_end - y[first];
+  const double sign = step > 0 ? 1.0 : -1.0;
+  double past = 0, max_error = 0;
+  Eigen::Index last_outside = -1;
+  for (Eigen::Index k = first; k <= last; ++k) {
+    const double e = std::abs(y[k] - reference[k]);
+    past = std::max(past, sign * (y[k] - r_end));
+    if (time[k] >= max_error_after_s - 1e-12) max_error = std::max(max_error, e);
+    if (!(e <= settling_band)) last_outside = k;
+  }
+  r.overshoot = step != 0 ? past / std::abs(step) : std::nan("");
+  r.max_error = max_error;
+  r.final_error = std::abs(y[last] - reference[last]);
+  if (std::isnan(settling_band)) {
+    r.settling_time_s = std::nan("");
+  } else if (last_outside < 0) {
+    r.settling_time_s = 0;
+  } else if (last_outside == last) {
+    r.settling_time_s = window.end_s - window.start_s;  // never settles
+  } else {
+    r.settling_time_s = time[last_outside + 1] - window.start_s;
+  }
+  return r;
 }
 
 TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,

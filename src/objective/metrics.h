@@ -7,6 +7,8 @@
 //   chattering), and the fraction of points at the saturation limits.
 
 #include <Eigen/Core>
+#include <cmath>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,50 @@ struct InputEffort {
 
 InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u,
                           double lower, double upper, const TimeWindow& window);
+
+// The measure of a tracking error over the window that the objective scores (per channel):
+//   RMSE   sqrt(mean_k e_k^2)                     (the default; output unit)
+//   IAE    integral |e| dt        (trapezoid rule; output unit x s)
+//   ITAE   integral t |e| dt      (trapezoid rule, t from 0; output unit x s^2)
+//   max    max_k |e_k|                            (output unit)
+enum class ErrorMeasure { kRmse, kIae, kItae, kMaxAbs };
+std::string_view ToString(ErrorMeasure measure);
+std::vector<std::string> ErrorMeasureNames();
+ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key);
+double MeasureError(ErrorMeasure measure, const Eigen::VectorXd& time,
+                    const Eigen::Ref<const Eigen::VectorXd>& e, const TimeWindow& window);
+
+// Time-domain requirements on a tracked output over the window (NaN: none), per channel:
+//   overshoot        max(0, max_k s (y_k - r_end)) / |r_end - y_start|, s = sign(r_end - y_start):
+//                    the fraction by which y passes the reference's final value (undefined, and
+//                    not penalised, when r_end = y_start);
+//   settling_time_s  the time from the window's start after which |e| stays within
+//                    settling_band (the window's length if it never does);
+//   max_error        max |e| over t >= max_error_after_s;
+//   final_error      |e| at the window's end (steady-state error).
+struct Requirements {
+  double overshoot = NAN;         // 1 (fraction of the step)
+  double settling_time_s = NAN;   // s
+  double settling_band = NAN;     // output unit, > 0 when settling_time_s is given
+  double max_error = NAN;         // output unit
+  double max_error_after_s = 0;   // s
+  double final_error = NAN;       // output unit
+  bool any() const {
+    return !std::isnan(overshoot) || !std::isnan(settling_time_s) || !std::isnan(max_error) ||
+           !std::isnan(final_error);
+  }
+};
+
+// The four values the requirements bound, in their order (NaN overshoot: undefined).
+struct ResponseMetrics {
+  double overshoot = NAN, settling_time_s = NAN, max_error = NAN, final_error = NAN;
+};
+std::vector<std::string> RequirementNames();  // "overshoot", "settling_time_s", ...
+ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
+                                const Eigen::Ref<const Eigen::VectorXd>& y,
+                                const Eigen::Ref<const Eigen::VectorXd>& reference,
+                                const TimeWindow& window, double settling_band,
+                                double max_error_after_s);
 
 // Every metric of one run, named for reports: "rmse_e_x_p" style keys are built by the caller.
 struct TrackingMetrics {

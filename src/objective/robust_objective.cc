@@ -74,6 +74,8 @@ struct RobustObjective::ScenarioRun {
   std::string message;
   Eigen::MatrixXd errors;       // samples x channels, e_y inside the window
   std::vector<double> rmse;     // per channel
+  std::vector<double> measure;  // per channel
+  std::vector<ResponseMetrics> response;  // per channel
   std::vector<InputEffort> effort;
 };
 
@@ -96,8 +98,11 @@ RobustObjective::RobustObjective(const Controller& controller,
       if (t >= s.window.start_s - 1e-9 && t <= s.window.end_s + 1e-9) ++count;
     }
     samples_.push_back(count);
-    num_residuals_ += static_cast<int>(count) * s.plants.truth->num_channels();
+    const int channels = s.plants.truth->num_channels();
+    num_residuals_ += options_.measure == ErrorMeasure::kRmse ? static_cast<int>(count) * channels
+                                                              : channels;
     if (s.constrained) num_residuals_ += 4 * s.plants.truth->num_inputs();
+    if (s.requirements.any()) num_residuals_ += 4 * channels;
   }
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
 }
@@ -157,6 +162,16 @@ std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& g
     SMCTUNE_CHECK(row == run.errors.rows());
     for (int c = 0; c < channels; ++c) {
       run.rmse.push_back(std::sqrt(run.errors.col(c).squaredNorm() / static_cast<double>(row)));
+      run.measure.push_back(options_.measure == ErrorMeasure::kRmse
+                                ? run.rmse.back()
+                                : MeasureError(options_.measure, traj.time,
+                                               traj.errors.col(c * n), s.window));
+      if (s.requirements.any()) {
+        const Eigen::VectorXd y = traj.reference.col(c) + traj.errors.col(c * n);
+        run.response.push_back(ComputeResponse(traj.time, y, traj.reference.col(c), s.window,
+                                               s.requirements.settling_band,
+                                               s.requirements.max_error_after_s));
+      }
     }
     run.effort = ComputeMetrics(traj, truth, s.window).effort;
   });
@@ -225,6 +240,32 @@ std::vector<LimitBreak> RobustObjective::Breaks(
   return breaks;
 }
 
+void RobustObjective::RequirementTerms(const std::vector<std::vector<ResponseMetrics>>& response,
+                                       std::vector<double>* p,
+                                       std::vector<LimitBreak>* breaks) const {
+  const auto names = RequirementNames();
+  for (std::size_t s = 0; s < scenarios_.size(); ++s) {
+    const Requirements& q = scenarios_[s].requirements;
+    if (!q.any()) continue;
+    const double limit[4] = {q.overshoot, q.settling_time_s, q.max_error, q.final_error};
+    for (std::size_t c = 0; c < response[s].size(); ++c) {
+      const ResponseMetrics& m = response[s][c];
+      const double value[4] = {m.overshoot, m.settling_time_s, m.max_error, m.final_error};
+      for (int k = 0; k < 4; ++k) {
+        // Scale: the limit itself (a zero limit: 1 % of the step for overshoot, else 1 unit).
+        const double scale = limit[k] > 0 ? limit[k] : k == 0 ? 0.01 : 1.0;
+        const bool active = std::isfinite(limit[k]) && std::isfinite(value[k]);
+        p->push_back(active ? options_.constraint_weight * std::max(0.0, value[k] - limit[k]) / scale
+                            : 0.0);
+        if (active && value[k] > limit[k] + options_.limit_tolerance * scale) {
+          breaks->push_back({static_cast<int>(s), static_cast<int>(c),
+                             names[static_cast<std::size_t>(k)], value[k], limit[k]});
+        }
+      }
+    }
+  }
+}
+
 GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) const {
   // Per-member scores and RMSE are reported for every member (NaN where a run failed), so that
   // a report can show where a gain set fails; the cost is the failure penalty then.
@@ -238,20 +279,24 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
       worst_failure = std::max(worst_failure, 1.0 - runs[s].fraction_reached);
       squared.push_back(nan);
       e.scenario_score.push_back(nan);
-      e.rmse.emplace_back(static_cast<std::size_t>(scenarios_[s].normalisation.size()), nan);
+      e.rmse.emplace_back(scenarios_[s].normalisation.size(), nan);
       continue;
     }
     double mean_sq = 0;
     const auto& norm = scenarios_[s].normalisation;
-    for (std::size_t c = 0; c < runs[s].rmse.size(); ++c) {
-      mean_sq += std::pow(runs[s].rmse[c] / norm[c], 2);
+    for (std::size_t c = 0; c < runs[s].measure.size(); ++c) {
+      mean_sq += std::pow(runs[s].measure[c] / norm[c], 2);
     }
-    mean_sq /= static_cast<double>(runs[s].rmse.size());
+    mean_sq /= static_cast<double>(runs[s].measure.size());
     squared.push_back(mean_sq);
     e.scenario_score.push_back(std::sqrt(mean_sq));
     e.rmse.push_back(runs[s].rmse);
   }
-  for (const auto& run : runs) e.effort.push_back(run.effort);
+  for (const auto& run : runs) {
+    e.effort.push_back(run.effort);
+    e.measure.push_back(run.measure);
+    e.response.push_back(run.response);
+  }
   e.breaks = Breaks(e.effort);
   if (!e.failures.empty()) {
     e.ok = false;
@@ -261,6 +306,7 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   e.weights = AggregateWeights(squared);
   for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];
   e.penalty_residuals = PenaltyResiduals(e.effort);
+  RequirementTerms(e.response, &e.penalty_residuals, &e.requirement_breaks);
   for (double p : e.penalty_residuals) e.penalty += 0.5 * p * p;
   e.ok = true;
   e.cost = 0.5 * e.aggregate + e.penalty;
@@ -299,11 +345,18 @@ bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   Eigen::Index at = 0;
   for (std::size_t s = 0; s < runs.size(); ++s) {
     const auto& errors = runs[s].errors;
+    const auto& norm = scenarios_[s].normalisation;
+    if (options_.measure != ErrorMeasure::kRmse) {
+      const double scale = std::sqrt(frozen_weights_[s] / static_cast<double>(errors.cols()));
+      for (std::size_t c = 0; c < runs[s].measure.size(); ++c) {
+        (*r)[at++] = scale * runs[s].measure[c] / norm[c];
+      }
+      continue;
+    }
     const double scale =
         std::sqrt(frozen_weights_[s] / static_cast<double>(errors.rows() * errors.cols()));
     for (Eigen::Index c = 0; c < errors.cols(); ++c) {
-      r->segment(at, errors.rows()) =
-          errors.col(c) * (scale / scenarios_[s].normalisation[static_cast<std::size_t>(c)]);
+      r->segment(at, errors.rows()) = errors.col(c) * (scale / norm[static_cast<std::size_t>(c)]);
       at += errors.rows();
     }
   }

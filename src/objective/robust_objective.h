@@ -2,10 +2,11 @@
 // The tuning objective: gains -> closed-loop simulations over a scenario set -> one robust cost.
 //
 // Per scenario s (all channels c of the tracked output y = x1), on the scenario's window:
-//   J_s^2 = mean_c (RMSE_{s,c} / norm_{s,c})^2
-// with norm_{s,c} the published INTSMC gains' RMSE of that scenario and channel (so J_s = 1 means
-// "as good as the paper's gains here", and scenarios of very different size weigh alike), or 1
-// when normalisation is off.
+//   J_s^2 = mean_c (m_{s,c} / norm_{s,c})^2
+// with m the error measure (RobustObjectiveOptions::measure: RMSE by default, IAE, ITAE or max
+// |e|; metrics.h) and norm_{s,c} the published INTSMC gains' measure on that member and channel
+// (so J_s = 1 means "as good as the paper's gains here", and scenarios of very different size
+// weigh alike), or 1 when normalisation is off (J_s is then the measure in SI).
 // Aggregate A over scenarios: worst = max_s J_s^2, mean = mean_s J_s^2, cvar(level) = mean of the
 // ceil((1 - level) S) largest J_s^2.
 // Effort constraints, on every constrained member (TuningScenario::constrained: each named
@@ -14,8 +15,12 @@
 // total variation per second, saturated fraction. Every member's effort is measured, and every
 // limit exceeded on any member (constrained or not) is listed in GainEvaluation::breaks.
 //   cost = 0.5 * A + 0.5 * sum p^2 = 0.5 * ||r||^2
-// Residuals r: for each scenario, each channel and each grid sample k of the window,
-//   r = sqrt(w_s) e_{s,c}(t_k) / (norm_{s,c} sqrt(N_s C)),  so each block contributes w_s J_s^2,
+// Requirements per member and channel (overshoot, settling time into a band, max |e| after a
+// time, final error; metrics.h), as hinge penalties like the effort ones, on every member of a
+// scenario that has them, with their breaks in GainEvaluation::requirement_breaks.
+// Residuals r: for RMSE, for each scenario, each channel and each grid sample k of the window,
+//   r = sqrt(w_s) e_{s,c}(t_k) / (norm_{s,c} sqrt(N_s C)),  so each block contributes w_s J_s^2;
+// for the other measures one residual per scenario and channel, sqrt(w_s / C) m_{s,c}/norm_{s,c};
 // with weights w reproducing the aggregate at the point (worst: 1 on the worst scenario; cvar:
 // 1/k on the k worst; mean: 1/S), followed by the penalty residuals. For the local stage the
 // weights are frozen at its start point (it refines the active scenarios), and its result is
@@ -75,6 +80,7 @@ struct TuningScenario {
   bool nominal = false;       // the first member of its named scenario (the report's case)
   bool constrained = false;   // its effort limits are penalised in the objective
   EffortLimits limits;        // per input (NaN or empty: no limit); breaks are reported
+  Requirements requirements;  // on every channel (NaN: none)
   std::vector<double> normalisation;  // per channel, > 0
   std::string origin = "sampled";     // or "adversarial round k (gain set)"
 };
@@ -96,6 +102,7 @@ struct RobustObjectiveOptions {
   // slope / weight^2); 1 % is far above that at the default weight and below what a control
   // engineer would call a violation.
   double limit_tolerance = 0.01;
+  ErrorMeasure measure = ErrorMeasure::kRmse;  // what J_s measures
   int threads = 1;                 // scenarios simulated in parallel; results are independent of it
 };
 
@@ -105,9 +112,13 @@ struct GainEvaluation {
   double cost = 0;                            // the robust cost
   double aggregate = 0;                       // A
   double penalty = 0;                         // 0.5 sum p^2
-  std::vector<double> penalty_residuals;      // p, 4 per input per constrained member
+  std::vector<double> penalty_residuals;      // p: 4 per input per constrained member, then 4
+                                              // per channel per member with requirements
   std::vector<double> scenario_score;         // J_s (normalised RMSE)
   std::vector<std::vector<double>> rmse;      // [s][c] RMSE of e_y (output unit)
+  std::vector<std::vector<double>> measure;   // [s][c] the scored measure (= rmse for RMSE)
+  std::vector<std::vector<ResponseMetrics>> response;  // [s][c] (empty where the run failed)
+  std::vector<LimitBreak> requirement_breaks;  // input = channel, limit = a RequirementNames()
   std::vector<std::vector<InputEffort>> effort;  // [s][j] (empty where the run failed)
   std::vector<LimitBreak> breaks;             // every limit exceeded, on any member
   std::vector<std::string> failures;          // "label: message"
@@ -150,6 +161,9 @@ class RobustObjective final : public LeastSquaresObjective {
   // Penalty residuals of the constrained members' effort; the breaks of every member.
   std::vector<double> PenaltyResiduals(const std::vector<std::vector<InputEffort>>& effort) const;
   std::vector<LimitBreak> Breaks(const std::vector<std::vector<InputEffort>>& effort) const;
+  // Requirement penalty residuals (appended to `p`) and breaks.
+  void RequirementTerms(const std::vector<std::vector<ResponseMetrics>>& response,
+                        std::vector<double>* p, std::vector<LimitBreak>* breaks) const;
   // Counts one evaluation, keeps the best cost and reports progress.
   void Count(double cost);
 

@@ -67,6 +67,22 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
       }
       lines.push_back(line + ".");
     }
+    if (!e.requirement_breaks.empty()) {
+      any = true;
+      std::string line = "**" + g.name + " misses " + std::to_string(e.requirement_breaks.size()) +
+                         " requirement" + (e.requirement_breaks.size() > 1 ? "s" : "") + "**:";
+      for (std::size_t k = 0; k < e.requirement_breaks.size(); ++k) {
+        const auto& b = e.requirement_breaks[k];
+        const auto c = static_cast<std::size_t>(b.input);
+        const std::string unit = b.limit == "overshoot" ? ""
+                                 : b.limit == "settling_time_s" ? " s"
+                                                               : " " + result.output_units[c];
+        line += (k ? "; " : " ") + b.limit + " of " + result.output_names[c] + " on " +
+                result.members[static_cast<std::size_t>(b.member)].label + ": " + Sig(b.value) +
+                unit + " > " + Sig(b.bound) + unit;
+      }
+      lines.push_back(line + ".");
+    }
     std::string saturated;
     int count = 0;
     for (std::size_t s = 0; s < e.effort.size(); ++s) {
@@ -86,7 +102,8 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
     }
   }
   if (!any && !result.members.empty()) {
-    lines.push_back("Every gain set is within every effort limit (to the tolerance) on all " +
+    lines.push_back("Every gain set is within every effort limit and requirement (to the "
+                    "tolerance) on all " +
                     std::to_string(result.members.size()) +
                     " tuning-set members, and none saturates an input.");
   }

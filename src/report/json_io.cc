@@ -221,6 +221,10 @@ std::string TuningResultJson(const TuningResult& r) {
     }
     set["scenario_effort"] = effort;
     set["limit_breaks"] = BreaksJson(e.breaks);
+    set["requirement_breaks"] = BreaksJson(e.requirement_breaks);
+    ordered_json measure = ordered_json::array();
+    for (const auto& per_channel : e.measure) measure.push_back(Vector(per_channel));
+    set["scenario_measure"] = measure;
     set["failures"] = e.failures;
     if (g.tuned) {
       set["evaluations"] = g.evaluations;
@@ -376,6 +380,8 @@ GainSetResult ReadGainSet(const ordered_json& j) {
     e.effort.push_back(std::move(per_input));
   }
   e.breaks = ReadBreaks(j.at("limit_breaks"));
+  e.requirement_breaks = ReadBreaks(j.at("requirement_breaks"));
+  for (const auto& per_channel : j.at("scenario_measure")) e.measure.push_back(ReadVector(per_channel));
   e.failures = j.at("failures").get<std::vector<std::string>>();
   if (!j.contains("global")) return g;
   g.tuned = true;

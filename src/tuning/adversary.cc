@@ -14,12 +14,12 @@ namespace {
 constexpr std::initializer_list<AdversarialMode> kModes = {
     AdversarialMode::kOff, AdversarialMode::kCheck, AdversarialMode::kRefine};
 
-// The score of an evaluation's member s against a fixed normalisation.
-double ScoreAgainst(const std::vector<double>& rmse, const std::vector<double>& norm) {
-  if (rmse.empty()) return std::nan("");
+// The score of a member's error measures against a fixed normalisation.
+double ScoreAgainst(const std::vector<double>& measure, const std::vector<double>& norm) {
+  if (measure.empty()) return std::nan("");
   double mean_sq = 0;
-  for (std::size_t c = 0; c < rmse.size(); ++c) mean_sq += std::pow(rmse[c] / norm[c], 2);
-  return std::sqrt(mean_sq / static_cast<double>(rmse.size()));
+  for (std::size_t c = 0; c < measure.size(); ++c) mean_sq += std::pow(measure[c] / norm[c], 2);
+  return std::sqrt(mean_sq / static_cast<double>(measure.size()));
 }
 
 std::string PointLabel(const std::string& scenario, const std::vector<BoxDimension>& box,
@@ -161,7 +161,7 @@ AdversaryFinding SearchOne(const TuningProblem& problem, const AdversarialOption
   std::size_t worst = members.front();
   f.tuning_worst = -1;
   for (std::size_t m : members) {
-    double s = ScoreAgainst(job.evaluation->rmse[m], nominal->normalisation);
+    double s = ScoreAgainst(job.evaluation->measure[m], nominal->normalisation);
     if (std::isnan(s)) s = HUGE_VAL;  // failed there
     if (s > f.tuning_worst) {
       f.tuning_worst = s;

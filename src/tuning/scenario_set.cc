@@ -127,6 +127,8 @@ TuningScenario MakeTuningMember(const TuningProblem& c, const std::string& scena
   m.scenario = c.plant->make_scenario(scenario, settings, *m.plants.truth);
   m.window = {0, m.scenario.horizon_s};
   m.normalisation.assign(static_cast<std::size_t>(m.plants.truth->num_channels()), 1.0);
+  const auto requirements = c.requirements.find(scenario);
+  if (requirements != c.requirements.end()) m.requirements = requirements->second;
   return m;
 }
 
@@ -224,24 +226,23 @@ ScenarioSet BuildNormalisedScenarioSet(const TuningProblem& c, int threads) {
   ScenarioSet set;
   set.members = BuildTuningSet(c);
   const auto intsmc = MakeTuningController(c, "intsmc");
-  const Gains published_intsmc = PresetGains(*c.plant, *intsmc);
-  RobustObjectiveOptions objective = c.objective;
-  objective.threads = threads;
-  set.published_intsmc =
-      RobustObjective(*intsmc, set.members, SearchSpace(*intsmc, c), c.simulation, objective)
-          .Evaluate(published_intsmc);
-  if (!set.published_intsmc.ok) {
-    throw std::runtime_error("the published intsmc gains fail on the scenario set: " +
-                             set.published_intsmc.failures.front());
-  }
-  if (c.normalise) {
-    for (std::size_t s = 0; s < set.members.size(); ++s) {
-      set.members[s].normalisation = set.published_intsmc.rmse[s];
+  const bool published = HasPresetGains(*c.plant, *intsmc);
+  if (published) {
+    RobustObjectiveOptions objective = c.objective;
+    objective.threads = threads;
+    set.published_intsmc =
+        RobustObjective(*intsmc, set.members, SearchSpace(*intsmc, c), c.simulation, objective)
+            .Evaluate(PresetGains(*c.plant, *intsmc));
+    if (!set.published_intsmc.ok) {
+      throw std::runtime_error("the published intsmc gains fail on the scenario set: " +
+                               set.published_intsmc.failures.front());
     }
   }
   for (std::size_t s = 0; s < set.members.size(); ++s) {
     auto& m = set.members[s];
-    m.limits = MemberLimits(c, m.plants.truth->num_inputs(), &set.published_intsmc.effort[s]);
+    if (c.normalise) m.normalisation = set.published_intsmc.measure[s];
+    m.limits = MemberLimits(c, m.plants.truth->num_inputs(),
+                            published ? &set.published_intsmc.effort[s] : nullptr);
     m.constrained = m.nominal || c.constraints_on == ConstraintScope::kAll;
   }
   return set;

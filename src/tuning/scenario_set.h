@@ -33,8 +33,10 @@ EffortLimits MemberLimits(const TuningProblem& problem, int inputs,
 // True if any limit is "published".
 bool HasPublishedLimits(const TuningProblem& problem);
 
-// The tuning set normalised by the published INTSMC gains (per member and channel, when
-// problem.normalise) and the published INTSMC's evaluation on it. Every member carries its
+// The tuning set normalised by the published INTSMC gains' error measure (per member and
+// channel, when problem.normalise) and the published INTSMC's evaluation on it (empty if the
+// plant has no published intsmc preset: then problem.normalise is false and no limit is
+// "published", ValidateTuningProblem checks it). Every member carries its
 // effort limits (MemberLimits); the nominal members (or, with ConstraintScope::kAll, every
 // member) are constrained.
 struct ScenarioSet {

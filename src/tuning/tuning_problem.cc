@@ -1,6 +1,7 @@
 #include "smctune/tuning/tuning_problem.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
@@ -44,10 +45,24 @@ ConstraintScope ParseConstraintScope(std::string_view text, const std::string& k
 void ValidateTuningProblem(const TuningProblem& c) {
   Violations v;
   BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
-  if (c.plant->FindPreset("intsmc", "paper") == nullptr) {
+  if (c.plant->FindPreset("intsmc", "paper") == nullptr && (c.normalise || HasPublishedLimits(c))) {
     v.AddMessage(c.plant->name +
-                 " has no published intsmc preset, which normalises the scores and sets the "
-                 "effort limits");
+                 " has no published intsmc preset, which tune.normalisation = published and the "
+                 "constraints.* = published limits need (set tune.normalisation = none and the "
+                 "limits to numbers or none)");
+  }
+  for (const auto& [scenario, q] : c.requirements) {
+    const std::string key = "requirements." + scenario;
+    if (!std::isnan(q.settling_time_s) && !(q.settling_band > 0)) {
+      v.Add(key + ".settling_band", q.settling_band,
+            key + ".settling_band > 0 (output unit) when " + key + ".settling_time_s is given");
+    }
+    for (const auto& [name, value] : {std::pair<const char*, double>{"overshoot", q.overshoot},
+                                      {"settling_time_s", q.settling_time_s},
+                                      {"max_error", q.max_error},
+                                      {"final_error", q.final_error}}) {
+      if (!std::isnan(value) && !(value >= 0)) v.Add(key + "." + name, value, "none or a number >= 0");
+    }
   }
   for (const auto& name : c.controllers) {
     const auto controller = MakeTuningController(c, name);

@@ -72,8 +72,8 @@ struct TuningProblem {
   int grid_points = 3;       // per uncertain dimension (kGrid), >= 2
   int random_samples = 8;    // members drawn uniformly (kRandom), plus the nominal one, >= 1
   unsigned sampling_seed = 1;  // of kRandom (the CLI sets it to tune.seed)
-  // Controllers tuned, in this order. The plant must have a published "paper" intsmc preset: it
-  // normalises the scores and sets the "published" effort limits.
+  // Controllers tuned, in this order. With normalise or a "published" limit, the plant must have
+  // a published "paper" intsmc preset: it normalises the scores and sets those limits.
   std::vector<std::string> controllers = {"intsmc", "ntsmc"};
   ControllerOptions controller_options;
   // Search ranges per controller and gain, narrowing the controller's declared search ranges;
@@ -82,10 +82,14 @@ struct TuningProblem {
   // Aggregation, CVaR level, constraint weight and failure penalty (its `threads` is ignored:
   // TuningOptions::threads is used).
   RobustObjectiveOptions objective;
-  // Scores relative to the published INTSMC RMSE per member and channel (else absolute RMSE).
+  // Scores relative to the published INTSMC's error measure per member and channel (else the
+  // measure in SI: tune.normalisation = none, which needs no preset).
   bool normalise = true;
   LimitSetting max_abs_u, rms_u, total_variation_per_s, saturated_fraction;
   ConstraintScope constraints_on = ConstraintScope::kNominal;
+  // Time-domain requirements per named scenario, on every channel of every member of it (the
+  // objective's hinge penalties; breaks reported). Absent: none.
+  std::map<std::string, Requirements> requirements;
   // The integrator of the global stage, the final evaluations and the report.
   SimulationOptions simulation;
   HeldOutOptions held_out;

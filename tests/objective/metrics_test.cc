@@ -58,5 +58,92 @@ TEST(ErrorSignal, NamesAndUnits) {
   EXPECT_EQ(ErrorSignal(y, 2).unit, "m/s^2");
 }
 
+// ---- Error measures and requirements against closed forms ---------------------------------
+
+// The trapezoid rule's error on a grid of step h over [a, b] is at most (b - a) h^2 max|f''| / 12;
+// for |sin t| and t sin t on [0, pi] with h = 1e-3, max|f''| <= 2 + pi: below 1.4e-6.
+constexpr double kTrapezoidBound = 1.4e-6;
+
+TEST(MeasureError, IaeItaeAndMaxOfAHalfSineHaveTheirClosedForms) {
+  const double h = 1e-3, pi = std::acos(-1.0);
+  const int n = static_cast<int>(std::round(pi / h));
+  Eigen::VectorXd t(n + 1), e(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    t[k] = pi * k / n;
+    e[k] = -std::sin(t[k]);  // the sign must not matter
+  }
+  const TimeWindow w{0, pi};
+  EXPECT_NEAR(MeasureError(ErrorMeasure::kIae, t, e, w), 2.0, kTrapezoidBound);    // int sin = 2
+  EXPECT_NEAR(MeasureError(ErrorMeasure::kItae, t, e, w), pi, kTrapezoidBound);    // int t sin = pi
+  // max |sin| = 1 at pi/2; the nearest grid point is within h/2: 1 - cos(h/2) < h^2/8.
+  EXPECT_NEAR(MeasureError(ErrorMeasure::kMaxAbs, t, e, w), 1.0, h * h / 8);
+  EXPECT_EQ(MeasureError(ErrorMeasure::kRmse, t, e, w), Rmse(t, e, w));
+}
+
+// Step response of y'' + 2 zeta w y' + w^2 y = w^2 from rest: overshoot exp(-pi zeta / sqrt(1 -
+// zeta^2)) at t = pi / w_d, |e(t)| = exp(-zeta w t) |cos(w_d t - phi)| / sqrt(1 - zeta^2).
+struct StepResponse {
+  double zeta = 0.3, w = 2.0;
+  double wd() const { return w * std::sqrt(1 - zeta * zeta); }
+  double y(double t) const {
+    return 1 - std::exp(-zeta * w * t) *
+                   (std::cos(wd() * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd() * t));
+  }
+};
+
+TEST(ComputeResponse, OvershootSettlingMaxAndFinalErrorOfASecondOrderStep) {
+  const StepResponse s;
+  const double h = 1e-4, end = 10;
+  const int n = static_cast<int>(std::round(end / h));
+  Eigen::VectorXd t(n + 1), y(n + 1), r = Eigen::VectorXd::Ones(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    t[k] = end * k / n;
+    y[k] = s.y(t[k]);
+  }
+  const double band = 0.02, after = 3.0;
+  const ResponseMetrics m = ComputeResponse(t, y, r, {0, end}, band, after);
+  // Overshoot: the grid misses the peak by at most h/2, where y - 1 drops by <= |y''| h^2 / 8
+  // with |y''| <= w^2 = 4.
+  const double overshoot = std::exp(-std::acos(-1.0) * s.zeta / std::sqrt(1 - s.zeta * s.zeta));
+  EXPECT_NEAR(m.overshoot, overshoot, 4 * h * h / 8);
+  // Settling: the last time |e| = band, found by bisection on the closed form between the last
+  // grid point outside the band and the next; the metric is that next grid point (within h).
+  double last_out = 0;
+  for (int k = 0; k <= n; ++k) {
+    if (std::abs(1 - s.y(t[k])) > band) last_out = t[k];
+  }
+  double lo = last_out, hi = last_out + h;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::abs(1 - s.y(mid)) > band ? lo : hi) = mid;
+  }
+  EXPECT_GE(m.settling_time_s, lo - 1e-12);
+  EXPECT_LE(m.settling_time_s, lo + h + 1e-12);
+  // Envelope check of the closed form: |e| <= exp(-zeta w t) / sqrt(1 - zeta^2) <= band for
+  // t >= ln(1 / (band sqrt(1 - zeta^2))) / (zeta w).
+  EXPECT_LE(m.settling_time_s,
+            std::log(1 / (band * std::sqrt(1 - s.zeta * s.zeta))) / (s.zeta * s.w) + h);
+  // Max |e| after 3 s: a dense independent sample of the closed form (1e6 points).
+  double max_after = 0;
+  for (int k = 0; k <= 1000000; ++k) {
+    const double tk = after + (end - after) * k / 1e6;
+    max_after = std::max(max_after, std::abs(1 - s.y(tk)));
+  }
+  EXPECT_NEAR(m.max_error, max_after, 4 * h * h / 8 + 1e-12);
+  EXPECT_NEAR(m.final_error, std::abs(1 - s.y(end)), 1e-15);
+}
+
+TEST(ComputeResponse, OvershootIsUndefinedWithoutAStepAndSettlingIsTheWindowIfNeverSettled) {
+  Eigen::VectorXd t(3), y(3), r(3);
+  t << 0, 1, 2;
+  y << 0.5, 0.7, 0.1;
+  r << 0.5, 0.5, 0.5;
+  const ResponseMetrics m = ComputeResponse(t, y, r, {0, 2}, 0.1, 0);
+  EXPECT_TRUE(std::isnan(m.overshoot));
+  EXPECT_EQ(m.settling_time_s, 2.0);  // |e| = 0.4 at the last sample
+  EXPECT_DOUBLE_EQ(m.max_error, 0.4);
+  EXPECT_DOUBLE_EQ(m.final_error, 0.4);
+}
+
 }  // namespace
 }  // namespace smctune

@@ -1,4 +1,5 @@
 #include "smctune/objective/robust_objective.h"
+#include "smctune/sim/simulate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -148,6 +149,73 @@ TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEve
   EXPECT_NEAR(every.penalty, expected_all, 1e-12 * expected_all);
   // The residual vector carries 4 penalty residuals per input per constrained member.
   EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * 4 * 2);
+}
+
+TEST(RobustObjective, ScoresUseTheChosenMeasureAndCostIsStillHalfTheSquaredResiduals) {
+  for (ErrorMeasure measure : {ErrorMeasure::kIae, ErrorMeasure::kItae, ErrorMeasure::kMaxAbs}) {
+    SCOPED_TRACE(std::string(ToString(measure)));
+    Fixture f(Aggregation::kCvar, 2);
+    f.options.measure = measure;
+    RobustObjective objective = f.Make();
+    const GainEvaluation e = objective.Evaluate(f.gains);
+    ASSERT_TRUE(e.ok);
+    for (std::size_t s = 0; s < f.members.size(); ++s) {
+      // The measure recomputed from an independent run of the same member.
+      const auto& m = f.members[s];
+      const SimulationResult run = Simulate(*m.plants.truth, *m.plants.nominal, *f.controller,
+                                            f.gains, m.scenario, f.simulation);
+      const int n = m.plants.truth->chain_order();
+      double mean_sq = 0;
+      for (int c = 0; c < 2; ++c) {
+        const double v = MeasureError(measure, run.trajectory.time,
+                                      run.trajectory.errors.col(c * n), m.window);
+        EXPECT_EQ(e.measure[s][static_cast<std::size_t>(c)], v);
+        mean_sq += std::pow(v / m.normalisation[static_cast<std::size_t>(c)], 2) / 2;
+      }
+      EXPECT_NEAR(e.scenario_score[s], std::sqrt(mean_sq), 1e-14 * std::sqrt(mean_sq));
+    }
+    const Eigen::VectorXd x = objective.Encode(f.gains);
+    objective.FreezeWeights(x);
+    Eigen::VectorXd r;
+    ASSERT_TRUE(objective.Residuals(x, &r));
+    EXPECT_EQ(r.size(), 4 * 2 + 4 * 2);  // one per member and channel, 4 per input (nominal)
+    EXPECT_NEAR(0.5 * r.squaredNorm(), objective.Cost(x), 1e-12 * e.cost);  // same runs
+  }
+}
+
+TEST(RobustObjective, RequirementsArePenalisedAndReportedOnEveryMemberOfTheScenario) {
+  Fixture f(Aggregation::kMean, 2);
+  f.options.constraint_weight = 10;
+  const GainEvaluation free = f.Make().Evaluate(f.gains);
+  // A final-error requirement at half the smallest final error of joint 1 over the members.
+  Requirements q;
+  double smallest = HUGE_VAL;
+  std::vector<double> final_errors;
+  for (const auto& m : f.members) {
+    const SimulationResult run = Simulate(*m.plants.truth, *m.plants.nominal, *f.controller,
+                                          f.gains, m.scenario, f.simulation);
+    const auto& tr = run.trajectory;
+    const Eigen::Index last = tr.num_samples() - 1;
+    for (int c = 0; c < 2; ++c) final_errors.push_back(std::abs(tr.errors(last, c * 2)));
+    smallest = std::min(smallest, final_errors[final_errors.size() - 2]);
+  }
+  q.final_error = 0.5 * smallest;
+  for (auto& m : f.members) m.requirements = q;
+  RobustObjective objective = f.Make();
+  const GainEvaluation e = objective.Evaluate(f.gains);
+  double expected = 0;
+  int broken = 0;
+  for (double v : final_errors) {
+    const double p = 10 * std::max(0.0, v - q.final_error) / q.final_error;
+    expected += 0.5 * p * p;
+    broken += v > q.final_error * 1.01;
+  }
+  EXPECT_NEAR(e.penalty, expected, 1e-9 * expected);
+  EXPECT_NEAR(e.cost, free.cost + expected, 1e-9 * expected);
+  EXPECT_EQ(static_cast<int>(e.requirement_breaks.size()), broken);
+  EXPECT_GE(broken, 4);  // joint 1 on every member at least
+  for (const auto& b : e.requirement_breaks) EXPECT_EQ(b.limit, "final_error");
+  EXPECT_EQ(objective.num_residuals(), f.Make().num_residuals());
 }
 
 TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {
