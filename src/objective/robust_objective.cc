@@ -51,6 +51,10 @@ double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
   return j < v.size() ? v[j] : std::nan("");
 }
 
+// The scale of limit `which`: the limit itself (saturated fraction: 1 % of the time, so that a
+// zero limit is usable). Shared by the penalty and the break tolerance.
+double LimitScale(int which, double limit) { return which == 3 ? 0.01 : limit; }
+
 }  // namespace
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
@@ -201,15 +205,14 @@ std::vector<double> RobustObjective::AggregateWeights(const std::vector<double>&
 
 std::vector<double> RobustObjective::PenaltyResiduals(
     const std::vector<std::vector<InputEffort>>& effort) const {
-  // p = weight * max(0, value - limit) / scale, scale = the limit (saturated fraction: 1 %, so
-  // that a zero limit is usable); no limit (NaN) gives 0.
+  // p = weight * max(0, value - limit) / LimitScale; no limit (NaN) gives 0.
   std::vector<double> p;
   for (std::size_t s = 0; s < scenarios_.size(); ++s) {
     if (!scenarios_[s].constrained) continue;
     for (std::size_t j = 0; j < effort[s].size(); ++j) {
       for (int which = 0; which < 4; ++which) {
         const double limit = LimitOf(scenarios_[s].limits, which, j);
-        const double scale = which == 3 ? 0.01 : limit;
+        const double scale = LimitScale(which, limit);
         const double value = effort[s][j].*kEffortField[which];
         p.push_back(std::isfinite(limit)
                         ? options_.constraint_weight * std::max(0.0, value - limit) / scale
@@ -229,7 +232,7 @@ std::vector<LimitBreak> RobustObjective::Breaks(
       for (int which = 0; which < 4; ++which) {
         const double limit = LimitOf(scenarios_[s].limits, which, j);
         const double value = effort[s][j].*kEffortField[which];
-        const double scale = which == 3 ? 0.01 : limit;
+        const double scale = LimitScale(which, limit);
         if (std::isfinite(limit) && value > limit + options_.limit_tolerance * scale) {
           breaks.push_back({static_cast<int>(s), static_cast<int>(j),
                             names[static_cast<std::size_t>(which)], value, limit});

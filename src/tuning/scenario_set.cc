@@ -217,11 +217,6 @@ std::vector<TuningScenario> BuildHeldOutSet(
   return members;
 }
 
-EffortLimits NoLimits(int inputs) {
-  const std::vector<double> none(static_cast<std::size_t>(inputs), std::nan(""));
-  return {none, none, none, none};
-}
-
 ScenarioSet BuildNormalisedScenarioSet(const TuningProblem& c, int threads) {
   ScenarioSet set;
   set.members = BuildTuningSet(c);

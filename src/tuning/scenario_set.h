@@ -62,7 +62,5 @@ std::vector<std::size_t> MembersOf(const std::vector<TuningScenario>& members,
 // True if two members are the same case: same scenario, truth deviations and settings.
 bool SameCase(const TuningScenario& a, const TuningScenario& b);
 
-// No limit on any of `inputs` inputs.
-EffortLimits NoLimits(int inputs);
 
 }  // namespace smctune
