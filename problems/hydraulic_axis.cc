@@ -104,12 +104,13 @@ bool HydraulicAxis::DoCalcInput(double /*t*/, const Eigen::Ref<const Eigen::Vect
 }
 
 Eigen::Vector4d HydraulicAxis::InitialState(double position, double velocity,
-                                            double acceleration) const {
+                                            double acceleration, double pressure_offset) const {
   const auto& p = params_;
   const double f0 = p.friction * velocity + p.external_force + (p.mass + p.delta) * acceleration;
   const double r2 = (p.a1 / p.a2) * (p.a1 / p.a2);
   const double p2 =
-      (p.supply_pressure - f0 / p.a1 + r2 * p.tank_pressure) / (r2 + p.a2 / p.a1);
+      (p.supply_pressure - f0 / p.a1 + r2 * p.tank_pressure) / (r2 + p.a2 / p.a1) +
+      pressure_offset;
   double p1 = (f0 + p.a2 * p2) / p.a1;
   Eigen::Vector4d x(position, velocity, p1, p2);
   // Polish p1 (a few ulps at most) so that the measured x3(0) equals `acceleration` exactly.

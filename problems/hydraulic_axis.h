@@ -67,7 +67,10 @@ class HydraulicAxis final : public Plant {
   //   A1 p1 - A2 p2 = F0 = b v + Fe + (M + delta) x3,   (Ps - p1)/(p2 - Pa) = (A1/A2)^2.
   // p1 is then polished by a few ulps so that Acceleration() returns x3 exactly in floating
   // point: the regulation scenario starts with e''(0) = 0 exactly, as the paper states.
-  Eigen::Vector4d InitialState(double position, double velocity, double acceleration) const;
+  // `pressure_offset` (Pa) raises p2 by that much and p1 by A2/A1 of it: another pre-load of
+  // the same force balance (x3(0) unchanged), for studying the unstated initial pressures (E15).
+  Eigen::Vector4d InitialState(double position, double velocity, double acceleration,
+                               double pressure_offset = 0.0) const;
 
   static std::vector<ParamSpec> ParamSpecs();
   static std::vector<ParamSpec> TruthSpecs();

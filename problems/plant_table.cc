@@ -65,7 +65,19 @@ Scenario MakeHydraulicScenario(const std::string& name, const ParamValues& value
   s.name = name;
   s.horizon_s = Get(values, "horizon_s");
   s.x0 = axis.InitialState(Get(values, "x0_position"), Get(values, "x0_velocity"),
-                           Get(values, "x0_acceleration"));
+                           Get(values, "x0_acceleration"), Get(values, "x0_pressure_offset"));
+  // Both chambers between tank and supply pressure, or the orifice flows have no meaning.
+  const double pa = axis.params().tank_pressure, ps = axis.params().supply_pressure;
+  for (int chamber : {1, 2}) {
+    const double p = s.x0[chamber + 1];
+    if (!(p > pa && p < ps)) {
+      v.Add("scenario.x0_pressure_offset", Get(values, "x0_pressure_offset"),
+            "must keep p" + std::to_string(chamber) + "(0) = " + FormatNumber(p) +
+                " Pa strictly between the tank pressure " + FormatNumber(pa) +
+                " Pa and the supply pressure " + FormatNumber(ps) + " Pa");
+    }
+  }
+  v.ThrowIfAny();
   s.reference = std::make_shared<SinusoidReference>(std::vector<Sinusoid>{
       Sinusoid{Get(values, "reference_offset"), Get(values, "reference_amplitude"),
                Get(values, "reference_omega"), 0.0}});
@@ -90,6 +102,9 @@ std::vector<ParamSpec> HydraulicScenarioSpecs(double offset, double amplitude, d
       {"x0_velocity", 0.005, "m/s", "initial velocity x2(0)", "[P] X0"},
       {"x0_acceleration", 0.0, "m/s^2", "initial acceleration x3(0); pressures follow (spec 4.6)",
        "[P] X0"},
+      {"x0_pressure_offset", 0.0, "Pa",
+       "raises p2(0) by this and p1(0) by A2/A1 of it (same force balance, x3(0) unchanged)",
+       "[A] (E15: the paper gives no initial pressures)"},
       {"reference_offset", offset, "m", "x_d = offset + amplitude sin(omega t)", reference_source},
       amplitude_spec,
       omega_spec,

@@ -12,41 +12,92 @@ std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits);
 
 }  // namespace
 
+namespace {
+
+// A run and the same run at 100x tighter tolerances (spec §9: a reported number is checked
+// at a tighter tolerance).
+struct CheckedRun {
+  SimulationResult result;
+  SimulationResult tight;
+};
+
+CheckedRun SimulateChecked(const RunConfig& run) {
+  SimulationOptions tight = run.simulation;
+  tight.rel_tol *= 0.01;
+  tight.abs_tol *= 0.01;
+  return {SimulateRun(run), Simulate(*run.plants.truth, *run.plants.nominal, *run.controller,
+                                     run.gains, run.scenario, tight)};
+}
+
+// RMSE of one error signal over a window, at the run's tolerances and at the tight ones.
+std::pair<double, double> Rmse(const CheckedRun& c, const Plant& truth, const TimeWindow& window,
+                               const std::string& signal) {
+  const auto column = static_cast<std::size_t>(ErrorColumn(truth, signal));
+  return {ComputeMetrics(c.result.trajectory, truth, window).error_rmse[column],
+          ComputeMetrics(c.tight.trajectory, truth, window).error_rmse[column]};
+}
+
+double RelativeChange(double value, double reference) {
+  return std::abs(value - reference) / std::abs(reference);
+}
+
+}  // namespace
+
 ValidationReport ValidatePaperCases(const std::vector<std::string>& plants) {
-  ValidationReport report;
-  // Build every run first: a bad case is a bug, found before anything is written.
-  std::vector<ValidationRow>& rows = report.rows;
-  std::vector<SweepRow>& sweeps = report.sweeps;
+  // Load every run first: a bad case is a bug, found before anything is simulated or written.
+  std::vector<ValidationCase> cases;
+  std::vector<SweepCase> sweep_cases;
+  std::vector<RunConfig> case_runs, sweep_runs;
   for (const auto& plant_name : plants) {
     for (const auto& c : PaperValidationCases(plant_name)) {
-      const RunConfig run = LoadNamedRun(c.plant, c.controller, c.scenario,
-                                         {"scenario.horizon_s=" + FormatNumber(c.horizon_s)});
-      const SimulationResult result = SimulateRun(run);
-      if (!result.ok()) {
-        report.failures.push_back(c.plant + "/" + c.controller + "/" + c.scenario + ": " +
-                                  result.message);
-      }
-      for (const auto& window : c.windows) {
-        const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, window);
-        for (const auto& [signal, paper] : c.paper) {
-          const int column = ErrorColumn(*run.plants.truth, signal);
-          ValidationRow row{c.plant, c.controller, c.scenario, window, signal,
-                            ErrorSignalOfColumn(*run.plants.truth, column).unit, paper,
-                            m.error_rmse[static_cast<std::size_t>(column)], ""};
-          row.note = ExplainDifference(row);
-          rows.push_back(row);
-        }
-      }
+      cases.push_back(c);
+      case_runs.push_back(LoadNamedRun(c.plant, c.controller, c.scenario,
+                                       {"scenario.horizon_s=" + FormatNumber(c.horizon_s)}));
     }
     for (const auto& s : AssumptionSweeps(plant_name)) {
-      const RunConfig run = LoadNamedRun(s.plant, s.controller, s.scenario, s.overrides);
-      const SimulationResult result = SimulateRun(run);
-      const TrackingMetrics m = ComputeMetrics(result.trajectory, *run.plants.truth, s.window);
-      sweeps.push_back({s, m.error_rmse[static_cast<std::size_t>(ErrorColumn(*run.plants.truth, s.signal))],
-                        std::string(ToString(result.status))});
+      sweep_cases.push_back(s);
+      sweep_runs.push_back(LoadNamedRun(s.plant, s.controller, s.scenario, s.overrides));
     }
   }
-  report.markdown = ValidateMarkdown(rows, sweeps);
+  ValidationReport report;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const ValidationCase& c = cases[i];
+    const RunConfig& run = case_runs[i];
+    const CheckedRun checked = SimulateChecked(run);
+    for (const SimulationResult* r : {&checked.result, &checked.tight}) {
+      if (!r->ok()) {
+        report.failures.push_back(c.plant + "/" + c.controller + "/" + c.scenario + ": " +
+                                  r->message);
+      }
+    }
+    for (const auto& window : c.windows) {
+      for (const auto& [signal, paper] : c.paper) {
+        const auto [rmse, tight] = Rmse(checked, *run.plants.truth, window, signal);
+        ValidationRow row{c.plant, c.controller, c.scenario, window, signal,
+                          ErrorSignalOfColumn(*run.plants.truth, ErrorColumn(*run.plants.truth,
+                                                                             signal)).unit,
+                          paper, rmse, ""};
+        row.tight_change = RelativeChange(rmse, tight);
+        report.rows.push_back(row);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < sweep_cases.size(); ++i) {
+    const CheckedRun checked = SimulateChecked(sweep_runs[i]);
+    SweepRow row{sweep_cases[i], {}, std::string(ToString(checked.result.status))};
+    if (checked.result.ok() && !checked.tight.ok()) {
+      row.status += " (" + std::string(ToString(checked.tight.status)) + " at 100x tighter)";
+    }
+    for (const auto& signal : sweep_cases[i].signals) {
+      const auto [rmse, tight] =
+          Rmse(checked, *sweep_runs[i].plants.truth, sweep_cases[i].window, signal);
+      row.rmse.push_back(rmse);
+      row.tight_change = std::max(row.tight_change, RelativeChange(rmse, tight));
+    }
+    report.sweeps.push_back(row);
+  }
+  for (auto& row : report.rows) row.note = ExplainDifference(row, report.sweeps);
+  report.markdown = ValidateMarkdown(report.rows, report.sweeps);
   return report;
 }
 

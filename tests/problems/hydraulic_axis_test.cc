@@ -103,6 +103,19 @@ TEST(HydraulicAxis, InitialPressuresOfSteadyExtension) {
   }
 }
 
+// A pre-load offset keeps the force balance: p2 + d, p1 + (A2/A1) d, x3(0) still exactly 0.
+TEST(HydraulicAxis, PressureOffsetKeepsTheForceBalance) {
+  const HydraulicAxis axis{HydraulicAxis::Params{}};
+  const auto& p = axis.params();
+  const Eigen::Vector4d base = axis.InitialState(0.4, 0.005, 0.0);
+  for (double offset : {-1e6, 3e6}) {
+    const Eigen::Vector4d x = axis.InitialState(0.4, 0.005, 0.0, offset);
+    EXPECT_NEAR(x[3] - base[3], offset, 1e-9 * p.supply_pressure);
+    EXPECT_NEAR(x[2] - base[2], p.a2 / p.a1 * offset, 1e-9 * p.supply_pressure);
+    EXPECT_EQ(axis.Acceleration(x), 0.0);
+  }
+}
+
 TEST(HydraulicAxis, SignOfTheInputFollowsW) {
   const auto run = test::PaperRun("hydraulic_axis", "intsmc", "tracking");
   const Plant& nominal = *run.plants.nominal;

@@ -11,7 +11,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <fstream>
 #include <thread>
 #include <nlohmann/json.hpp>
@@ -20,6 +23,7 @@
 #include "smctune/config/tune_config.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
+#include "smctune/tuning/tune.h"
 #include "smctune/core/config_error.h"
 #include "tests/cli_util.h"
 #include "tests/test_util.h"
@@ -269,6 +273,146 @@ TEST(Tune, InterruptWritesTheBestSoFarAndExits130) {
     }
   }
   EXPECT_TRUE(found);
+}
+
+// Requirements on a plant with a known answer: y'' = w^2 (1 - y) - 2 zeta w y' (the input does not
+// act, so every gain set has the same response), a unit step from rest. Overshoot
+// exp(-pi zeta / sqrt(1 - zeta^2)), settling into a band and the final error have closed forms;
+// the tuning set is zeta = 0.2, 0.4 (nominal), 0.6. The whole path is checked: tune config ->
+// scenario set -> CVODE -> response metrics -> requirement breaks in the result.
+constexpr const char* kStepPlant = R"(
+[plant]
+name = step_lag
+summary = second-order lag answering a unit step, input unused (test plant)
+order = 2
+[states]
+names = y v
+units = m m/s
+scales = 1 1
+lower = -10 -10
+upper = 10 10
+[inputs]
+names = u
+units = 1
+lower = -1
+upper = 1
+[outputs]
+names = y
+units = m
+[parameters]
+w = 2 1/s positive
+[truth]
+zeta = 0.4 1 positive nominal 0.4 uncertainty 0.2 0.6
+[dynamics]
+y = v
+v = w^2*(1 - y) - 2*zeta*w*v
+[chain]
+y.0 = y
+y.1 = v
+[control]
+f.y = 0
+b.y.u = 1
+[scenario.step]
+horizon_s = 10 s positive
+[reference]
+y.0 = 1
+y.1 = 0
+y.2 = 0
+[initial]
+y = 0
+v = 0
+[preset.intsmc]
+c1 = 1
+c2 = 1
+alpha1 = 1.01
+lambda = 1
+K = 0.1
+[simulation]
+method = adams
+control_period_s = 0
+rel_tol = 1e-10
+abs_tol = 1e-12
+)";
+
+struct StepLag {
+  double zeta, w = 2;
+  double y(double t) const {
+    const double wd = w * std::sqrt(1 - zeta * zeta);
+    return 1 - std::exp(-zeta * w * t) *
+                   (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+  }
+  double overshoot() const {
+    return std::exp(-std::acos(-1.0) * zeta / std::sqrt(1 - zeta * zeta));
+  }
+  // The last time |1 - y| = band, by a dense scan and bisection of the closed form.
+  double settling(double band, double end) const {
+    double last = 0;
+    const int n = 1000000;
+    for (int k = 0; k <= n; ++k) {
+      if (std::abs(1 - y(end * k / n)) > band) last = end * k / n;
+    }
+    double lo = last, hi = last + end / n;
+    for (int i = 0; i < 60; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (std::abs(1 - y(mid)) > band ? lo : hi) = mid;
+    }
+    return lo;
+  }
+};
+
+TEST(Tune, RequirementsOnALinearPlantMatchTheirClosedForms) {
+  const std::string dir = test::FreshOutputDir("step_lag_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir + "/step_lag.plant.ini") << kStepPlant;
+  const double overshoot_limit = 0.2, settling_limit = 4.0, band = 0.02;
+  std::ofstream(dir + "/step_lag.tune.ini")
+      << "[plant]\nfile = step_lag.plant.ini\n[tune]\ncontrollers = intsmc\n"
+         "sampling = corners\nnormalisation = none\nthreads = 1\n"
+         "[constraints]\nmax_abs_u = none\nrms_u = none\ntotal_variation_per_s = none\n"
+         "saturated_fraction = none\n[requirements]\nstep.overshoot = "
+      << overshoot_limit << "\nstep.settling_time_s = " << settling_limit
+      << "\nstep.settling_band = " << band
+      << "\nstep.final_error = 1e-3\n[global]\nmax_evaluations = 4\n[local]\n"
+         "max_iterations = 1\n[held_out]\nmembers = 2\n[adversarial]\nmode = off\n";
+  const TuneConfig config = LoadTuneConfig(dir + "/step_lag.tune.ini", {});
+  const TuningResult result = Tune(config.problem, config.options);
+  ASSERT_EQ(result.members.size(), 3u);
+  const GainSetResult& published = result.gain_sets.front();
+  ASSERT_EQ(published.evaluation.response.size(), 3u);
+  // Tolerances: the 1 ms output grid misses the overshoot peak by at most h/2, where y drops by
+  // |y''| h^2 / 8 <= w^2 h^2 / 8 = 5e-7; the integration error at rel 1e-10 adds < 1e-8 (the
+  // response is O(1)). The settling time is the first grid point after the crossing (<= h).
+  const double h = 1e-3, grid = 4 * h * h / 8 + 1e-8;
+  std::map<double, std::set<std::string>> expected_breaks;
+  for (std::size_t s = 0; s < result.members.size(); ++s) {
+    const StepLag lag{result.members[s].truth.at("zeta")};
+    SCOPED_TRACE("zeta = " + std::to_string(lag.zeta));
+    const ResponseMetrics& m = published.evaluation.response[s][0];
+    EXPECT_NEAR(m.overshoot, lag.overshoot(), grid);
+    const double settling = lag.settling(band, 10);
+    EXPECT_GE(m.settling_time_s, settling - 1e-8);
+    EXPECT_LE(m.settling_time_s, settling + h + 1e-8);
+    EXPECT_NEAR(m.final_error, std::abs(1 - lag.y(10)), 1e-8);
+    // What the closed form says must break (beyond the 1 % reporting tolerance).
+    if (lag.overshoot() > overshoot_limit * 1.01) expected_breaks[lag.zeta].insert("overshoot");
+    if (settling > settling_limit * 1.01) expected_breaks[lag.zeta].insert("settling_time_s");
+    if (std::abs(1 - lag.y(10)) > 1e-3 * 1.01) expected_breaks[lag.zeta].insert("final_error");
+  }
+  // The light-damped members break (overshoot 0.53 and 0.25 against 0.2), the zeta = 0.6 one
+  // meets every requirement.
+  ASSERT_EQ(expected_breaks.size(), 2u);
+  EXPECT_EQ(expected_breaks.count(0.6), 0u);
+  // Every gain set sees the same response (the input does not act), so every one reports the
+  // same breaks: the tuner cannot trade a requirement away.
+  for (const auto& set : result.gain_sets) {
+    SCOPED_TRACE(set.name);
+    std::map<double, std::set<std::string>> reported;
+    for (const auto& b : set.evaluation.requirement_breaks) {
+      reported[result.members[static_cast<std::size_t>(b.member)].truth.at("zeta")].insert(b.limit);
+    }
+    EXPECT_EQ(reported, expected_breaks);
+    EXPECT_GT(set.evaluation.penalty, 0);
+  }
 }
 
 }  // namespace
