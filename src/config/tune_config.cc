@@ -305,6 +305,14 @@ void TuneLoader::ReadTuning() {
       *fields[k] = v;
       any = any || std::string(kRequirementKeys[k]) != "max_error_after_s";
     }
+    // A settling time needs its band; the message names where the settling time was given.
+    const std::string settling = "requirements." + scenario + ".settling_time_s";
+    const std::string band = "requirements." + scenario + ".settling_band";
+    if (!std::isnan(q.settling_time_s) && std::isnan(q.settling_band)) {
+      violations_.AddMessage(Where(settling) + ": " + settling + " = " + Text(settling) +
+                             " needs " + band + " (> 0, output unit), which is not given");
+      continue;
+    }
     if (any) config.problem.requirements[scenario] = q;
   }
   config.options.threads = static_cast<int>(Whole("tune.threads", 1, 1024, options.threads));

@@ -54,8 +54,14 @@ void ValidateTuningProblem(const TuningProblem& c) {
   for (const auto& [scenario, q] : c.requirements) {
     const std::string key = "requirements." + scenario;
     if (!std::isnan(q.settling_time_s) && !(q.settling_band > 0)) {
-      v.Add(key + ".settling_band", q.settling_band,
-            key + ".settling_band > 0 (output unit) when " + key + ".settling_time_s is given");
+      const std::string rule =
+          key + ".settling_band > 0 (output unit) when " + key + ".settling_time_s is given";
+      if (std::isnan(q.settling_band)) {
+        v.AddMessage(key + ".settling_time_s = " + FormatNumber(q.settling_time_s) + " needs " +
+                     key + ".settling_band, which is not given: " + rule);
+      } else {
+        v.Add(key + ".settling_band", q.settling_band, rule);
+      }
     }
     for (const auto& [name, value] : {std::pair<const char*, double>{"overshoot", q.overshoot},
                                       {"settling_time_s", q.settling_time_s},

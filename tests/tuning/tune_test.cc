@@ -105,6 +105,11 @@ INSTANTIATE_TEST_SUITE_P(
                 "held_out.m2_scale = -1 violates: 0 < held_out.m2_scale"},
         BadTune{"held_out_text", "held_out.tracking.q1_0=abc",
                 "held_out.tracking.q1_0 = abc violates: one number, or two (lower upper)"},
+        BadTune{"settling_without_band", "requirements.tracking.settling_time_s=2",
+                "--set: requirements.tracking.settling_time_s = 2 needs "
+                "requirements.tracking.settling_band (> 0, output unit), which is not given"},
+        BadTune{"negative_requirement", "requirements.tracking.overshoot=-0.1",
+                "--set: requirements.tracking.overshoot = -0.1 violates: none or a number >= 0"},
         BadTune{"held_out_unknown", "held_out.delta=0 60",
                 "unknown key held_out.delta; valid keys in [held_out]"}),
     [](const auto& param_info) { return param_info.param.name; });
