@@ -9,6 +9,7 @@
 #include "smctune/cli/progress.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/atomic_file.h"
+#include "smctune/optim/local_refine.h"
 #include "smctune/report/json_io.h"
 
 namespace smctune {
@@ -91,7 +92,7 @@ int TuneOne(const TuneConfig& config, const std::string& dir, bool quiet, std::o
 
 int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
-      "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n\n"
+      "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet] [--verbose]\n\n"
       "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
       "DIR/gains.json. Without CONFIG: configs/robot_2dof.tune.ini and\n"
       "configs/hydraulic_axis.tune.ini into results/<plant>/ (run from the repository root).\n"
@@ -103,6 +104,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "out", po::value<std::string>(),
       "output folder (one config) or parent of <plant>/ folders (several); default results/")(
       "quiet,q", "no progress and no table")(
+      "verbose", "also Ceres' own log (glog) on stderr; silent by default")(
       "no-report", "skip `smctune report DIR` after each plant");
   po::positional_options_description positional;
   positional.add("config", -1);
@@ -118,6 +120,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   std::vector<TuneConfig> loaded;
   for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
   const bool quiet = cl.vm.count("quiet") > 0;
+  SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;
   auto previous = std::signal(SIGINT, OnSigint);
   int code = kExitOk;
@@ -128,7 +131,8 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
     }
     code = TuneOne(config, dir, quiet, out, err);
-    if (code != kExitOk || no_report) break;
+    if (code != kExitOk) break;
+    if (no_report) continue;  // the next config still runs
     code = ReportDirectory(dir, quiet, out, err);
     if (code != kExitOk) break;
   }

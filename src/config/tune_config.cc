@@ -172,6 +172,9 @@ void TuneLoader::DeclareStages() {
   table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
   table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)});
   table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)});
+  std::vector<std::string> fallbacks = LocalAlgorithmNames();
+  fallbacks.push_back("none");
+  table_.Add({"local.fallback", options.local_fallback, false, fallbacks});
 }
 
 // Search ranges of every controller that can drive this plant's chain order.
@@ -374,6 +377,7 @@ void TuneLoader::ReadStages() {
   config.options.local.relative_step = Number("local.relative_step");
   config.options.local_rel_tol = Number("local.rel_tol");
   config.options.local_abs_tol = Number("local.abs_tol");
+  config.options.local_fallback = Text("local.fallback");
   AddSourced(FindViolations(config.options.local, "local"));
   {
     Violations v;

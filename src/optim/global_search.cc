@@ -61,6 +61,15 @@ double Trampoline(unsigned n, const double* x, double* gradient, void* data_ptr)
   }
 }
 
+// NLopt's derivative-free local algorithms: the local stage's fallback where Ceres cannot
+// evaluate residuals (failed simulations around the start point).
+const std::map<std::string, nlopt::algorithm>& LocalAlgorithms() {
+  static const std::map<std::string, nlopt::algorithm> table = {
+      {"LN_SBPLX", nlopt::LN_SBPLX}, {"LN_BOBYQA", nlopt::LN_BOBYQA},
+      {"LN_COBYLA", nlopt::LN_COBYLA}, {"LN_NELDERMEAD", nlopt::LN_NELDERMEAD}};
+  return table;
+}
+
 std::string ResultName(nlopt::result r) {
   switch (r) {
     case nlopt::SUCCESS: return "success";
@@ -78,6 +87,12 @@ std::string ResultName(nlopt::result r) {
 std::vector<std::string> GlobalAlgorithmNames() {
   std::vector<std::string> names;
   for (const auto& [name, algorithm] : Algorithms()) names.push_back(name);
+  return names;
+}
+
+std::vector<std::string> LocalAlgorithmNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, algorithm] : LocalAlgorithms()) names.push_back(name);
   return names;
 }
 
@@ -99,9 +114,10 @@ Violations FindViolations(const GlobalSearchOptions& o, const std::string& secti
   return v;
 }
 
-GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
-                                   const GlobalSearchOptions& options) {
-  SMCTUNE_CHECK(FindViolations(options, "global").empty());
+namespace {
+
+GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
+                       nlopt::algorithm algorithm, const GlobalSearchOptions& options) {
   const int n = objective.num_parameters();
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   SMCTUNE_CHECK(start.size() == n && (lower.array() < upper.array()).all());
@@ -111,7 +127,7 @@ GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen
   data.max_evaluations = options.max_evaluations;
   data.trace = &result.trace;
 
-  nlopt::opt opt(Algorithms().at(options.algorithm), static_cast<unsigned>(n));
+  nlopt::opt opt(algorithm, static_cast<unsigned>(n));
   opt.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + n));
   opt.set_upper_bounds(std::vector<double>(upper.data(), upper.data() + n));
   opt.set_min_objective(Trampoline, &data);
@@ -143,6 +159,26 @@ GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen
     result.cost = std::numeric_limits<double>::infinity();
   }
   return result;
+}
+
+}  // namespace
+
+GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
+                                   const GlobalSearchOptions& options) {
+  SMCTUNE_CHECK(FindViolations(options, "global").empty());
+  return Run(objective, start, Algorithms().at(options.algorithm), options);
+}
+
+GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
+                                          const Eigen::VectorXd& start,
+                                          const std::string& algorithm, long max_evaluations) {
+  SMCTUNE_CHECK(LocalAlgorithms().count(algorithm) == 1 && max_evaluations >= 1);
+  GlobalSearchOptions options;
+  options.algorithm = algorithm;
+  options.max_evaluations = max_evaluations;
+  options.max_time_s = std::numeric_limits<double>::max();
+  options.xtol_rel = 1e-6;
+  return Run(objective, start, LocalAlgorithms().at(algorithm), options);
 }
 
 std::string NloptVersion() {

@@ -44,6 +44,14 @@ struct GlobalSearchResult {
 GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                                    const GlobalSearchOptions& options);
 
+// A derivative-free local search from `start` (NLopt's LN_SBPLX, LN_BOBYQA, LN_COBYLA or
+// LN_NELDERMEAD) on Cost within the bounds: the local stage's fallback where Ceres cannot
+// evaluate residuals and a difference Jacobian around the start point. Deterministic (no RNG).
+std::vector<std::string> LocalAlgorithmNames();
+GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
+                                          const Eigen::VectorXd& start,
+                                          const std::string& algorithm, long max_evaluations);
+
 std::string NloptVersion();
 
 }  // namespace smctune

@@ -10,9 +10,11 @@
 
 #include <ceres/ceres.h>
 #include <ceres/version.h>
+#include <glog/logging.h>
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "smctune/core/config_error.h"
 
@@ -21,6 +23,8 @@ namespace {
 
 class BoundedDifferenceCost final : public ceres::CostFunction {
  public:
+  static constexpr int kShrinks = 3;
+
   BoundedDifferenceCost(LeastSquaresObjective* objective, double relative_step, long* evaluations)
       : objective_(objective),
         relative_step_(relative_step),
@@ -42,18 +46,43 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
     if (jacobians == nullptr || jacobians[0] == nullptr) return true;
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(
         jacobians[0], m, n);
-    Eigen::VectorXd r_plus(m), r_minus(m);
     for (int j = 0; j < n; ++j) {
-      const double h = relative_step_ * std::max(std::abs(x[j]), 1.0);
+      if (!Column(x, r, j, jac.col(j))) return false;
+    }
+    return true;
+  }
+
+ private:
+  // Column j of the Jacobian. A neighbour whose simulation fails is treated like a bound: the
+  // difference becomes one-sided towards the other neighbour, and if both fail the step is
+  // quartered (up to kShrinks times) before the column, and with it the step, is given up.
+  template <typename ColumnRef>
+  bool Column(const Eigen::VectorXd& x, const Eigen::VectorXd& r, int j, ColumnRef&& column) const {
+    const int m = objective_->num_residuals();
+    Eigen::VectorXd r_plus(m), r_minus(m);
+    double h = relative_step_ * std::max(std::abs(x[j]), 1.0);
+    for (int shrink = 0; shrink <= kShrinks; ++shrink, h *= 0.25) {
       Eigen::VectorXd xp = x, xm = x;
       xp[j] = std::min(x[j] + h, upper_[j]);
       xm[j] = std::max(x[j] - h, lower_[j]);
       *evaluations_ += 2;
-      if (!objective_->Residuals(xp, &r_plus) || !objective_->Residuals(xm, &r_minus)) return false;
-      jac.col(j) = (r_plus - r_minus) / (xp[j] - xm[j]);
+      const bool plus = xp[j] > x[j] && objective_->Residuals(xp, &r_plus);
+      const bool minus = xm[j] < x[j] && objective_->Residuals(xm, &r_minus);
+      if (plus && minus) {
+        column = (r_plus - r_minus) / (xp[j] - xm[j]);
+      } else if (plus) {
+        column = (r_plus - r) / (xp[j] - x[j]);
+      } else if (minus) {
+        column = (r - r_minus) / (x[j] - xm[j]);
+      } else {
+        continue;
+      }
+      return true;
     }
-    return true;
+    return false;
   }
+
+ public:
 
  private:
   LeastSquaresObjective* objective_;
@@ -61,6 +90,24 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
   Eigen::VectorXd lower_, upper_;
   long* evaluations_;
 };
+
+// Ceres logs through glog; uninitialised, glog prints "WARNING: Logging before
+// InitGoogleLogging()" and every warning of a rejected step. Initialised once and silent unless
+// SetOptimiserLogging(true): Ceres' errors (e.g. "Residual and Jacobian evaluation failed")
+// reach the user as LocalRefineResult::message, in the tuner's own words.
+bool& VerboseLogging() {
+  static bool verbose = false;
+  return verbose;
+}
+
+void InitialiseLogging() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("smctune");
+    FLAGS_logtostderr = true;
+  });
+  FLAGS_minloglevel = VerboseLogging() ? google::GLOG_INFO : google::GLOG_FATAL;
+}
 
 // Records the cost trace and stops the solver cleanly when the objective asks to (Ctrl-C).
 class IterationRecorder final : public ceres::IterationCallback {
@@ -109,6 +156,7 @@ bool ResidualJacobian(LeastSquaresObjective& objective, const Eigen::VectorXd& x
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                                  const LocalRefineOptions& options) {
   SMCTUNE_CHECK(FindViolations(options, "local").empty());
+  InitialiseLogging();
   const int n = objective.num_parameters();
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   LocalRefineResult result;
@@ -143,6 +191,9 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   ceres::Solve(solver, &problem, &summary);
   result.iterations = static_cast<int>(summary.iterations.size());
   result.message = summary.message;
+  // Ceres ends with FAILURE when the residuals or the Jacobian cannot be evaluated at the start
+  // point (every other failed evaluation only rejects a step).
+  result.evaluation_failed = summary.termination_type == ceres::FAILURE;
   if (summary.IsSolutionUsable()) {
     const Eigen::VectorXd candidate = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
     const double cost = objective.Cost(candidate);
@@ -156,6 +207,8 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   }
   return result;
 }
+
+void SetOptimiserLogging(bool verbose) { VerboseLogging() = verbose; }
 
 std::string CeresVersion() { return std::string("Ceres ") + CERES_VERSION_STRING; }
 

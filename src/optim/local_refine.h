@@ -1,6 +1,7 @@
 #pragma once
 // Local stage: Ceres' trust-region least squares on LeastSquaresObjective::Residuals, with
-// central differences whose steps are clamped to the bounds (one-sided at a bound).
+// central differences whose steps are clamped to the bounds (one-sided at a bound or next to a
+// failed simulation, shrunk where both neighbours fail).
 
 #include <Eigen/Core>
 #include <string>
@@ -30,6 +31,10 @@ struct LocalRefineResult {
   int iterations = 0;
   long evaluations = 0;    // residual evaluations, Jacobian columns included
   std::string message;     // Ceres' termination message
+  // Ceres could not evaluate the residuals or the Jacobian at the start point (failed
+  // simulations); the caller may fall back to RunDerivativeFreeLocal from the same start.
+  bool evaluation_failed = false;
+  std::string fallback;    // the fallback's algorithm, "" if none ran
   // Per successful Ceres iteration (and the start): (residual evaluations so far, Ceres' cost). The cost is the frozen-
   // weight sum of squares the local stage minimises (equal to Cost() at the start point).
   std::vector<std::pair<long, double>> trace;
@@ -37,6 +42,9 @@ struct LocalRefineResult {
 
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                                  const LocalRefineOptions& options);
+
+// Ceres' own log (glog, to stderr): silent by default, everything with verbose = true.
+void SetOptimiserLogging(bool verbose);
 
 std::string CeresVersion();
 

@@ -23,10 +23,6 @@ std::string Sig(double v, int digits = 4) {
 
 std::string Percent(double fraction) { return FormatFixed(100 * fraction, 1) + " %"; }
 
-double LimitAt(const std::vector<double>& limits, std::size_t j) {
-  return j < limits.size() ? limits[j] : std::nan("");
-}
-
 std::vector<std::vector<SearchDimension>> Spaces(const ReportData& data) {
   std::vector<std::vector<SearchDimension>> spaces;
   for (const auto& g : data.sets) spaces.push_back(g.space);

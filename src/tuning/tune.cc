@@ -104,6 +104,28 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     watch.OnStageStart(name, TuningStage::kLocal, "Ceres",
                        before + (2L * objective.num_parameters() + 1) * options.local.max_iterations);
     local = RunLocalRefine(objective, best, options.local);
+    if (local.evaluation_failed && options.local_fallback != "none" &&
+        !objective.StopRequested()) {
+      // Failed simulations around the start point leave Ceres without a Jacobian: search the
+      // neighbourhood derivative-free on the true objective with the stage's budget instead.
+      const long budget = (2L * objective.num_parameters() + 1) * options.local.max_iterations;
+      const GlobalSearchResult fallback =
+          RunDerivativeFreeLocal(objective, best, options.local_fallback, budget);
+      local.fallback = options.local_fallback;
+      local.evaluations += fallback.evaluations;
+      local.message += "; then " + options.local_fallback + " from the same start: " +
+                       fallback.status;
+      // A lower failure penalty is no improvement: accept only a point whose runs all succeed.
+      Eigen::VectorXd residuals;
+      const bool better = fallback.cost < local.start_cost;
+      const bool evaluable = better && objective.Residuals(fallback.x, &residuals);
+      local.evaluations += better;
+      if (evaluable) {
+        local.x = fallback.x;
+        local.final_cost = fallback.cost;
+        local.accepted = true;
+      }
+    }
     watch.OnStageEnd();
     local_run = true;
     *interrupted = objective.StopRequested();

@@ -101,6 +101,10 @@ struct TuningOptions {
   // Ceres stage. Its result is kept only if the true robust objective improves.
   LocalRefineOptions local;
   bool local_enabled = true;
+  // Where Ceres cannot evaluate the residuals at the start point (failed simulations at the
+  // local stage's tolerances), the stage runs this NLopt derivative-free local algorithm from
+  // the same start with the same budget; "none" keeps the start.
+  std::string local_fallback = "LN_SBPLX";
   // The local stage's tightened integrator tolerances: central differences of an adaptive
   // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).

@@ -73,5 +73,21 @@ TEST(GlobalSearch, OptionsAreValidated) {
   EXPECT_THAT(v.messages()[1], HasSubstr("global.max_evaluations = 0 violates"));
 }
 
+// The local stage's fallback: from a start inside the failed region, every derivative-free
+// local search follows the failure penalty out into the valley; the default (LN_SBPLX)
+// converges on its end at (1, 1). (COBYLA's linear models stall in the curved valley at ~1e-3.)
+TEST(DerivativeFreeLocal, LeavesAFailedRegionAndConverges) {
+  for (const std::string& algorithm : LocalAlgorithmNames()) {
+    SCOPED_TRACE(algorithm);
+    test::FailingRosenbrock f;
+    const auto r = RunDerivativeFreeLocal(f, Eigen::Vector2d(1.5, 1.0), algorithm, 2000);
+    EXPECT_LE(r.evaluations, 2000);
+    EXPECT_LE(r.x[0], f.fail_above);
+    EXPECT_LT(r.cost, 1e-2);  // from 1.5e3 at the start
+    if (algorithm == "LN_SBPLX") EXPECT_LT(r.cost, 1e-8);
+  }
+  EXPECT_EQ(LocalAlgorithmNames().size(), 4u);
+}
+
 }  // namespace
 }  // namespace smctune

@@ -48,5 +48,33 @@ TEST(LocalRefine, NeverWorsensTheStartPoint) {
   EXPECT_EQ(r.final_cost, r.start_cost);
 }
 
+// The optimum (1, 1) lies 5e-4 from a region where every evaluation fails, closer than the
+// difference step (1e-3): the failed neighbour is treated like a bound (one-sided difference),
+// and the stage still converges. Gauss-Newton's fixed point r = 0 does not depend on the
+// Jacobian's O(h) error, so the cost reaches the same 1e-12 as the smooth case.
+TEST(LocalRefine, AFailedNeighbourIsTreatedLikeABound) {
+  test::FailingRosenbrock f;
+  LocalRefineOptions o;
+  o.max_iterations = 100;
+  o.function_tolerance = 1e-15;
+  const auto r = RunLocalRefine(f, Eigen::Vector2d(-1.2, 1), o);
+  EXPECT_FALSE(r.evaluation_failed) << r.message;
+  EXPECT_TRUE(r.accepted);
+  EXPECT_GT(f.failures, 0);  // the failed region was touched
+  EXPECT_NEAR(r.x[0], 1.0, 1e-6);
+  EXPECT_LT(r.final_cost, 1e-12);
+}
+
+// A start point that cannot be evaluated: Ceres gives up, the result says so and keeps the start
+// (the tuner then runs the derivative-free fallback, see global_search_test).
+TEST(LocalRefine, AFailedStartIsReportedAndKept) {
+  test::FailingRosenbrock f;
+  const Eigen::Vector2d start(1.5, 1.0);
+  const auto r = RunLocalRefine(f, start, LocalRefineOptions{});
+  EXPECT_TRUE(r.evaluation_failed);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.x, Eigen::VectorXd(start));
+}
+
 }  // namespace
 }  // namespace smctune

@@ -33,6 +33,30 @@ class Rosenbrock : public LeastSquaresObjective {
   long stop_after = 0;
 };
 
+// Rosenbrock whose evaluation fails (a simulation that diverged) for x1 > fail_above; its Cost
+// there is a finite penalty that grows into the failed region, as RobustObjective's does.
+class FailingRosenbrock : public Rosenbrock {
+ public:
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    if (x[0] > fail_above) {
+      ++evaluations;
+      ++failures;
+      return false;
+    }
+    return Rosenbrock::Residuals(x, r);
+  }
+  double Cost(const Eigen::VectorXd& x) override {
+    if (x[0] > fail_above) {
+      ++evaluations;
+      ++failures;
+      return 1e3 * (1 + x[0] - fail_above);
+    }
+    return Rosenbrock::Cost(x);
+  }
+  double fail_above = 1.0005;
+  long failures = 0;
+};
+
 // r = x - c on the box [0, 1]^3 with c = (0.3, 1.7, -0.4): the minimum is on the bounds,
 // x* = (0.3, 1, 0), cost 0.5 (0.7^2 + 0.4^2).
 class BoundedQuadratic : public LeastSquaresObjective {

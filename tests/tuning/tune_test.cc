@@ -420,5 +420,63 @@ TEST(Tune, RequirementsOnALinearPlantMatchTheirClosedForms) {
   }
 }
 
+// The local stage survives a start point it cannot evaluate: at local.rel_tol = 1e-16 every
+// simulation of the stage fails (CVODE: too much accuracy requested), Ceres ends with "Residual and
+// Jacobian evaluation failed", the derivative-free fallback runs from the same start with the
+// stage's budget, and the tuned gains stay the global stage's. Ceres' own log (glog) stays off
+// stderr. Runs the real binary: glog writes to the process's stderr, not to a stream.
+TEST(Tune, ALocalStageThatCannotEvaluateFallsBackAndStaysQuiet) {
+  const std::string dir = test::FreshOutputDir("local_fallback_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir + "/step_lag.plant.ini") << kStepPlant;
+  std::ofstream(dir + "/step_lag.tune.ini")
+      << "[plant]\nfile = step_lag.plant.ini\n[tune]\ncontrollers = intsmc\n"
+         "sampling = corners\nnormalisation = none\nthreads = 2\n"
+         "[constraints]\nmax_abs_u = none\nrms_u = none\ntotal_variation_per_s = none\n"
+         "saturated_fraction = none\n[global]\nmax_evaluations = 6\n[local]\n"
+         "max_iterations = 1\nrel_tol = 1e-16\nabs_tol = 1e-18\n[held_out]\nmembers = 2\n"
+         "[adversarial]\nmode = off\n";
+  const std::string out = dir + "/out";
+  const std::string command = std::string(SMCTUNE_BINARY) + " tune " + dir +
+                              "/step_lag.tune.ini --no-report --quiet --out " + out + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) output += buffer;
+  ASSERT_EQ(WEXITSTATUS(pclose(pipe)), 0) << output;
+  EXPECT_THAT(output, ::testing::Not(HasSubstr("InitGoogleLogging")));
+  EXPECT_THAT(output, ::testing::Not(HasSubstr("trust_region_minimizer")));
+  const auto gains = nlohmann::json::parse(test::ReadFile(out + "/gains.json"));
+  const auto& tuned = gains["gain_sets"][1];
+  ASSERT_EQ(tuned["name"], "tuned_intsmc");
+  const std::string message = tuned["local"]["message"];
+  EXPECT_THAT(message, HasSubstr("Residual and Jacobian evaluation failed"));
+  EXPECT_THAT(message, HasSubstr("then LN_SBPLX from the same start"));
+  EXPECT_EQ(tuned["local"]["accepted"], false);
+  // The fallback's budget is the stage's: (2n + 1) max_iterations evaluations, plus Ceres' one.
+  EXPECT_LE(tuned["local"]["evaluations"].get<long>(), 2 * (2 * 5 + 1) * 1 + 2);
+}
+
+// `tune --no-report` with several configs tunes every one of them (it stopped after the first).
+TEST(Tune, NoReportStillRunsEveryConfig) {
+  const std::string dir = test::FreshOutputDir("no_report_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir + "/step_lag.plant.ini") << kStepPlant;
+  const std::string tail = "[tune]\ncontrollers = intsmc\nsampling = corners\n"
+                           "normalisation = none\n[constraints]\nmax_abs_u = none\n"
+                           "rms_u = none\ntotal_variation_per_s = none\nsaturated_fraction = "
+                           "none\n[global]\nmax_evaluations = 2\n[local]\nenabled = false\n"
+                           "[held_out]\nmembers = 2\n[adversarial]\nmode = off\n";
+  std::ofstream(dir + "/a.tune.ini") << "[plant]\nfile = step_lag.plant.ini\n" << tail;
+  std::ofstream(dir + "/b.tune.ini") << "[plant]\nfile = " << test::ConfigPath("../problems/duffing.plant.ini")
+                                     << "\n" << tail;
+  const auto r = test::RunCliCaptured({"tune", dir + "/a.tune.ini", dir + "/b.tune.ini",
+                                       "--no-report", "--quiet", "--out", dir + "/out"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir + "/out/step_lag/gains.json"));
+  EXPECT_TRUE(fs::exists(dir + "/out/duffing/gains.json"));
+}
+
 }  // namespace
 }  // namespace smctune
