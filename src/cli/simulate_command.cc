@@ -38,7 +38,8 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
       const auto& e = metrics.effort[static_cast<std::size_t>(j)];
       out << in.name << ": max |u| = " << Sig(e.max_abs) << " " << in.unit
           << ", RMS = " << Sig(e.rms) << " " << in.unit << ", TV = " << Sig(e.total_variation_per_s)
-          << " " << in.unit << "/s, saturated " << Sig(100 * e.saturated_fraction, 3) << " %\n";
+          << " " << in.unit << "/s, saturated " << Sig(100 * e.saturated_fraction, 3)
+          << " %, u_cmd beyond the range by " << Sig(e.command_excess) << " " << in.unit << "\n";
     }
     const auto& st = result.stats;
     out << "CVODE: " << st.steps << " steps, " << st.total_rhs_evals() << " RHS evaluations, "

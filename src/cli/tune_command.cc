@@ -1,6 +1,7 @@
 // `smctune tune [CONFIG]...`: robust NLopt -> Ceres tuning of every controller of each config,
 // DIR/gains.json, the comparison table, then `smctune report DIR`. Ctrl-C stops cleanly.
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <ostream>
@@ -20,11 +21,12 @@ extern "C" void OnSigint(int) { g_stop_requested = true; }
 
 void PrintTable(const TuningResult& report, std::ostream& out) {
   out << "\n## " << report.plant << (report.interrupted ? " (interrupted)" : "") << "\n\n";
-  out << "| gain set | robust objective | per-member score J_s | effort limits broken (any member) |";
+  out << "| gain set | robust objective | per-member score J_s | effort limits broken (any member) "
+         "| feasible members |";
   for (std::size_t j = 0; j < report.input_names.size(); ++j) {
     out << " max |" << report.input_names[j] << "| over members (" << report.input_units[j] << ") |";
   }
-  out << "\n|---|---|---|---|";
+  out << "\n|---|---|---|---|---|";
   for (std::size_t j = 0; j < report.input_names.size(); ++j) out << "---|";
   out << "\n";
   for (const auto& g : report.gain_sets) {
@@ -32,7 +34,9 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
     for (std::size_t s = 0; s < g.evaluation.scenario_score.size(); ++s) {
       out << (s ? ", " : "") << FormatSignificant(g.evaluation.scenario_score[s], 3);
     }
-    out << " | " << g.evaluation.breaks.size() << " |";
+    const std::vector<bool> feasible = FeasibleMembers(g.evaluation);
+    out << " | " << g.evaluation.breaks.size() << " | "
+        << std::count(feasible.begin(), feasible.end(), true) << "/" << feasible.size() << " |";
     for (std::size_t j = 0; j < report.input_names.size(); ++j) {
       double peak = 0;
       for (const auto& member : g.evaluation.effort) {

@@ -145,6 +145,8 @@ void TuneLoader::DeclareTuning() {
   table_.Add({"constraints.on", std::string(ToString(problem.constraints_on)), false,
               ConstraintScopeNames()});
   table_.Add({"constraints.tolerance", FormatNumber(problem.objective.limit_tolerance)});
+  table_.Add({"constraints.command_in_range", problem.command_in_range ? "true" : "false", false,
+              {"true", "false"}});
   const AdversarialOptions& adversarial = options.adversarial;
   table_.Add({"adversarial.mode", std::string(ToString(adversarial.mode)), false,
               AdversarialModeNames()});
@@ -324,6 +326,7 @@ void TuneLoader::ReadTuning() {
   config.problem.rms_u = Limit("constraints.rms_u", inputs);
   config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s", inputs);
   config.problem.saturated_fraction = Limit("constraints.saturated_fraction", inputs);
+  config.problem.command_in_range = Text("constraints.command_in_range") == "true";
   config.problem.constraints_on =
       Choice("constraints.on", problem.constraints_on, &ParseConstraintScope);
   config.problem.objective.limit_tolerance = Number("constraints.tolerance");

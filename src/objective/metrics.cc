@@ -152,6 +152,22 @@ ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
   return r;
 }
 
+double CommandExcess(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
+                     double lower, double upper, const TimeWindow& window) {
+  double excess = 0;
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    excess = std::max({excess, u_cmd[k] - upper, lower - u_cmd[k]});
+  }
+  return excess;
+}
+
+double RangeScale(double lower, double upper) {
+  if (std::isfinite(lower) && std::isfinite(upper)) return 0.5 * (upper - lower);
+  const double end = std::isfinite(lower) ? std::abs(lower) : std::isfinite(upper) ? std::abs(upper) : 0;
+  return end > 0 ? end : 1.0;
+}
+
 TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
                                const TimeWindow& window) {
   TrackingMetrics m;
@@ -161,8 +177,13 @@ TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
   }
   const auto& shape = plant.shape();
   for (int j = 0; j < plant.num_inputs(); ++j) {
-    m.effort.push_back(ComputeEffort(trajectory.time, trajectory.inputs.col(j),
-                                     shape.input_lower[j], shape.input_upper[j], window));
+    const double lower = shape.input_lower[j], upper = shape.input_upper[j];
+    InputEffort e = ComputeEffort(trajectory.time, trajectory.inputs.col(j), lower, upper, window);
+    if (trajectory.commands.cols() > j) {
+      e.command_excess = CommandExcess(trajectory.time, trajectory.commands.col(j), lower, upper, window);
+      e.command_excess_fraction = e.command_excess / RangeScale(lower, upper);
+    }
+    m.effort.push_back(e);
   }
   return m;
 }

@@ -34,10 +34,20 @@ struct InputEffort {
   double rms = 0;                    // input unit
   double total_variation_per_s = 0;  // input unit / s
   double saturated_fraction = 0;     // 1
+  // How far the law's command u_cmd (before saturation) leaves [lower, upper]: the largest
+  // distance over the window (input unit), and that distance over RangeScale (1).
+  double command_excess = 0;
+  double command_excess_fraction = 0;
 };
 
 InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u,
                           double lower, double upper, const TimeWindow& window);
+// max_k dist(u_cmd(t_k), [lower, upper]) over the window (0 inside the range).
+double CommandExcess(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
+                     double lower, double upper, const TimeWindow& window);
+// The scale of an input range: half its width if finite, else the magnitude of its finite end
+// (1 input unit if that is 0 or there is none).
+double RangeScale(double lower, double upper);
 
 // The measure of a tracking error over the window that the objective scores (per channel):
 //   RMSE   sqrt(mean_k e_k^2)                     (the default; output unit)

@@ -32,18 +32,21 @@ Aggregation ParseAggregation(std::string_view text, const std::string& key) {
 }
 
 std::vector<std::string> EffortLimitNames() {
-  return {"max_abs", "rms", "total_variation_per_s", "saturated_fraction"};
+  return {"max_abs", "rms", "total_variation_per_s", "saturated_fraction", "command_range"};
 }
 
 namespace {
 
-// The four limits and the effort values they bound, in EffortLimitNames() order.
-std::vector<double> EffortLimits::*const kLimitField[] = {
+// The limits and the effort values they bound, in EffortLimitNames() order. The last one, the
+// command range, is penalised on every member (a command the input cannot follow is
+// infeasible wherever it happens); the others on the constrained members.
+constexpr int kLimits = 5, kCommandRange = 4;
+std::vector<double> EffortLimits::*const kLimitField[kLimits] = {
     &EffortLimits::max_abs, &EffortLimits::rms, &EffortLimits::total_variation_per_s,
-    &EffortLimits::saturated_fraction};
-double InputEffort::*const kEffortField[] = {&InputEffort::max_abs, &InputEffort::rms,
-                                             &InputEffort::total_variation_per_s,
-                                             &InputEffort::saturated_fraction};
+    &EffortLimits::saturated_fraction, &EffortLimits::command_range};
+double InputEffort::*const kEffortField[kLimits] = {
+    &InputEffort::max_abs, &InputEffort::rms, &InputEffort::total_variation_per_s,
+    &InputEffort::saturated_fraction, &InputEffort::command_excess_fraction};
 
 // The limit `which` of input j (NaN: none).
 double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
@@ -51,11 +54,23 @@ double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
   return j < v.size() ? v[j] : std::nan("");
 }
 
-// The scale of limit `which`: the limit itself (saturated fraction: 1 % of the time, so that a
-// zero limit is usable). Shared by the penalty and the break tolerance.
-double LimitScale(int which, double limit) { return which == 3 ? 0.01 : limit; }
+// The scale of limit `which`: the limit itself (saturated fraction: 1 % of the time; command
+// range: 1 % of the range's scale, so that their zero limits are usable). Shared by the penalty
+// and the break tolerance.
+double LimitScale(int which, double limit) { return which >= 3 ? 0.01 : limit; }
 
 }  // namespace
+
+std::vector<bool> FeasibleMembers(const GainEvaluation& e) {
+  std::vector<bool> feasible(e.effort.size());
+  for (std::size_t s = 0; s < e.effort.size(); ++s) feasible[s] = !e.effort[s].empty();
+  for (const auto& b : e.breaks) {
+    if (b.member >= 0 && static_cast<std::size_t>(b.member) < feasible.size()) {
+      feasible[static_cast<std::size_t>(b.member)] = false;
+    }
+  }
+  return feasible;
+}
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   const int workers = std::max(1, std::min(threads, n));
@@ -105,7 +120,7 @@ RobustObjective::RobustObjective(const Controller& controller,
     const int channels = s.plants.truth->num_channels();
     num_residuals_ += options_.measure == ErrorMeasure::kRmse ? static_cast<int>(count) * channels
                                                               : channels;
-    if (s.constrained) num_residuals_ += 4 * s.plants.truth->num_inputs();
+    num_residuals_ += (s.constrained ? kLimits : 1) * s.plants.truth->num_inputs();
     if (s.requirements.any()) num_residuals_ += 4 * channels;
   }
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
@@ -208,9 +223,8 @@ std::vector<double> RobustObjective::PenaltyResiduals(
   // p = weight * max(0, value - limit) / LimitScale; no limit (NaN) gives 0.
   std::vector<double> p;
   for (std::size_t s = 0; s < scenarios_.size(); ++s) {
-    if (!scenarios_[s].constrained) continue;
     for (std::size_t j = 0; j < effort[s].size(); ++j) {
-      for (int which = 0; which < 4; ++which) {
+      for (int which = scenarios_[s].constrained ? 0 : kCommandRange; which < kLimits; ++which) {
         const double limit = LimitOf(scenarios_[s].limits, which, j);
         const double scale = LimitScale(which, limit);
         const double value = effort[s][j].*kEffortField[which];
@@ -229,13 +243,15 @@ std::vector<LimitBreak> RobustObjective::Breaks(
   const auto names = EffortLimitNames();
   for (std::size_t s = 0; s < scenarios_.size(); ++s) {
     for (std::size_t j = 0; j < effort[s].size(); ++j) {
-      for (int which = 0; which < 4; ++which) {
+      for (int which = 0; which < kLimits; ++which) {
         const double limit = LimitOf(scenarios_[s].limits, which, j);
         const double value = effort[s][j].*kEffortField[which];
         const double scale = LimitScale(which, limit);
         if (std::isfinite(limit) && value > limit + options_.limit_tolerance * scale) {
-          breaks.push_back({static_cast<int>(s), static_cast<int>(j),
-                            names[static_cast<std::size_t>(which)], value, limit});
+          LimitBreak b{static_cast<int>(s), static_cast<int>(j),
+                       names[static_cast<std::size_t>(which)], value, limit};
+          if (which == kCommandRange) b.excess = effort[s][j].command_excess;
+          breaks.push_back(b);
         }
       }
     }

@@ -32,6 +32,7 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,9 +54,12 @@ Aggregation ParseAggregation(std::string_view text, const std::string& key);
 // Effort limits per input (NaN: no limit).
 struct EffortLimits {
   std::vector<double> max_abs, rms, total_variation_per_s, saturated_fraction;
+  // u_cmd within the input range: the largest excess over RangeScale (1); 0 when the constraint
+  // is on, NaN or empty when off. Penalised on every member, constrained or not.
+  std::vector<double> command_range;
 };
 
-// The names of the four effort limits, in EffortLimits' order.
+// The names of the effort limits, in EffortLimits' order.
 std::vector<std::string> EffortLimitNames();
 
 // One limit exceeded on one member by more than the tolerance:
@@ -66,6 +70,8 @@ struct LimitBreak {
   int input = 0;
   std::string limit;  // one of EffortLimitNames()
   double value = 0, bound = 0;
+  // The command range's break in the input's unit (value is relative to RangeScale); NaN else.
+  double excess = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One member of the scenario set: a named scenario of the plant with one realisation of the
@@ -112,8 +118,9 @@ struct GainEvaluation {
   double cost = 0;                            // the robust cost
   double aggregate = 0;                       // A
   double penalty = 0;                         // 0.5 sum p^2
-  std::vector<double> penalty_residuals;      // p: 4 per input per constrained member, then 4
-                                              // per channel per member with requirements
+  std::vector<double> penalty_residuals;      // p: 5 per input per constrained member (1, the
+                                              // command range, per other member), then 4 per
+                                              // channel per member with requirements
   std::vector<double> scenario_score;         // J_s (normalised RMSE)
   std::vector<std::vector<double>> rmse;      // [s][c] RMSE of e_y (output unit)
   std::vector<std::vector<double>> measure;   // [s][c] the scored measure (= rmse for RMSE)
@@ -124,6 +131,9 @@ struct GainEvaluation {
   std::vector<std::string> failures;          // "label: message"
   std::vector<double> weights;                // w_s of the aggregate at this point
 };
+
+// Per member: its run succeeded and it breaks no effort limit (the command range included).
+std::vector<bool> FeasibleMembers(const GainEvaluation& e);
 
 class RobustObjective final : public LeastSquaresObjective {
  public:

@@ -35,6 +35,7 @@ struct CallbackData {
   SearchTrace* trace;
   std::exception_ptr error;
   bool interrupted = false;
+  bool budget_spent = false;
 };
 
 // NLopt replaces an exception's message by "nlopt failure": keep our own and rethrow it later.
@@ -43,6 +44,12 @@ double Trampoline(unsigned n, const double* x, double* gradient, void* data_ptr)
   (void)gradient;  // derivative-free algorithms only
   if (data->objective->StopRequested()) {
     data->interrupted = true;
+    throw nlopt::forced_stop();
+  }
+  // NLopt checks maxeval only between some steps (CRS2 evaluates a trial's points, ISRES and
+  // ESCH a whole population, before looking): the budget is enforced here, exactly.
+  if (data->evaluations >= data->max_evaluations) {
+    data->budget_spent = true;
     throw nlopt::forced_stop();
   }
   try {
@@ -142,7 +149,9 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   try {
     result.status = ResultName(opt.optimize(x, f));
   } catch (const nlopt::forced_stop&) {
-    result.status = data.interrupted ? "interrupted" : "forced_stop";
+    result.status = data.interrupted    ? "interrupted"
+                    : data.budget_spent ? "maxeval_reached"
+                                        : "forced_stop";
   } catch (const nlopt::roundoff_limited&) {
     result.status = "roundoff_limited";
   } catch (const std::exception& e) {

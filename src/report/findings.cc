@@ -15,6 +15,7 @@ std::string LimitLabel(const std::string& limit, const std::string& input) {
   if (limit == "max_abs") return "max |" + input + "|";
   if (limit == "rms") return "RMS " + input;
   if (limit == "total_variation_per_s") return "TV/s of " + input;
+  if (limit == "command_range") return "command " + input + "_cmd outside the range of " + input;
   return "saturated fraction of " + input;
 }
 
@@ -45,6 +46,10 @@ std::string DescribeBreak(const LimitBreak& b, const std::string& member_label,
   if (b.limit == "saturated_fraction") {
     return text + FormatFixed(100 * b.value, 2) + " % of the time > " +
            FormatFixed(100 * b.bound, 2) + " %";
+  }
+  if (b.limit == "command_range") {
+    return text + "by up to " + Sig(b.excess) + " " + result.input_units[j] + " (" +
+           FormatFixed(100 * b.value, 2) + " % of the range's scale)";
   }
   text += Sig(b.value) + unit + " > " + Sig(b.bound) + unit;
   if (b.bound > 0) text += " (+" + FormatFixed(100 * (b.value / b.bound - 1), 2) + " %)";

@@ -68,7 +68,8 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
                        {"max_abs", Number(e.max_abs)},
                        {"rms", Number(e.rms)},
                        {"total_variation_per_s", Number(e.total_variation_per_s)},
-                       {"saturated_fraction", Number(e.saturated_fraction)}};
+                       {"saturated_fraction", Number(e.saturated_fraction)},
+                       {"command_excess", Number(e.command_excess)}};
   }
   m["effort"] = effort;
   doc["metrics"] = m;
@@ -96,7 +97,9 @@ ordered_json EffortJson(const InputEffort& e) {
   return {{"max_abs", Number(e.max_abs)},
           {"rms", Number(e.rms)},
           {"total_variation_per_s", Number(e.total_variation_per_s)},
-          {"saturated_fraction", Number(e.saturated_fraction)}};
+          {"saturated_fraction", Number(e.saturated_fraction)},
+          {"command_excess", Number(e.command_excess)},
+          {"command_excess_fraction", Number(e.command_excess_fraction)}};
 }
 
 ordered_json Vector(const std::vector<double>& v) {
@@ -109,7 +112,8 @@ ordered_json LimitsJson(const EffortLimits& l) {
   return {{"max_abs", Vector(l.max_abs)},
           {"rms", Vector(l.rms)},
           {"total_variation_per_s", Vector(l.total_variation_per_s)},
-          {"saturated_fraction", Vector(l.saturated_fraction)}};
+          {"saturated_fraction", Vector(l.saturated_fraction)},
+          {"command_range", Vector(l.command_range)}};
 }
 
 ordered_json ValuesJson(const std::map<std::string, double>& values) {
@@ -121,8 +125,10 @@ ordered_json ValuesJson(const std::map<std::string, double>& values) {
 ordered_json BreaksJson(const std::vector<LimitBreak>& breaks) {
   ordered_json a = ordered_json::array();
   for (const auto& b : breaks) {
-    a.push_back({{"member", b.member}, {"input", b.input}, {"limit", b.limit},
-                 {"value", Number(b.value)}, {"bound", Number(b.bound)}});
+    ordered_json o = {{"member", b.member}, {"input", b.input}, {"limit", b.limit},
+                      {"value", Number(b.value)}, {"bound", Number(b.bound)}};
+    if (!std::isnan(b.excess)) o["excess"] = Number(b.excess);
+    a.push_back(o);
   }
   return a;
 }
@@ -221,6 +227,9 @@ std::string TuningResultJson(const TuningResult& r) {
     }
     set["scenario_effort"] = effort;
     set["limit_breaks"] = BreaksJson(e.breaks);
+    ordered_json feasible = ordered_json::array();
+    for (bool f : FeasibleMembers(e)) feasible.push_back(f);
+    set["feasible_members"] = feasible;  // derived from scenario_effort and limit_breaks
     set["requirement_breaks"] = BreaksJson(e.requirement_breaks);
     ordered_json measure = ordered_json::array();
     for (const auto& per_channel : e.measure) measure.push_back(Vector(per_channel));
@@ -297,13 +306,17 @@ std::vector<double> ReadVector(const ordered_json& j) {
 }
 
 InputEffort ReadEffort(const ordered_json& j) {
-  return {ReadNumber(j.at("max_abs")), ReadNumber(j.at("rms")),
-          ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
+  InputEffort e{ReadNumber(j.at("max_abs")), ReadNumber(j.at("rms")),
+                ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
+  e.command_excess = ReadNumber(j.at("command_excess"));
+  e.command_excess_fraction = ReadNumber(j.at("command_excess_fraction"));
+  return e;
 }
 
 EffortLimits ReadLimits(const ordered_json& j) {
   return {ReadVector(j.at("max_abs")), ReadVector(j.at("rms")),
-          ReadVector(j.at("total_variation_per_s")), ReadVector(j.at("saturated_fraction"))};
+          ReadVector(j.at("total_variation_per_s")), ReadVector(j.at("saturated_fraction")),
+          ReadVector(j.at("command_range"))};
 }
 
 std::map<std::string, double> ReadValues(const ordered_json& j) {
@@ -313,9 +326,11 @@ std::map<std::string, double> ReadValues(const ordered_json& j) {
 std::vector<LimitBreak> ReadBreaks(const ordered_json& j) {
   std::vector<LimitBreak> breaks;
   for (const auto& b : j) {
-    breaks.push_back({b.at("member").get<int>(), b.at("input").get<int>(),
-                      b.at("limit").get<std::string>(), ReadNumber(b.at("value")),
-                      ReadNumber(b.at("bound"))});
+    LimitBreak k{b.at("member").get<int>(), b.at("input").get<int>(),
+                 b.at("limit").get<std::string>(), ReadNumber(b.at("value")),
+                 ReadNumber(b.at("bound"))};
+    if (b.contains("excess")) k.excess = ReadNumber(b.at("excess"));
+    breaks.push_back(k);
   }
   return breaks;
 }

@@ -143,10 +143,24 @@ void Summary(const ReportData& data, std::ostringstream& md) {
 void GainTable(const ReportData& data, std::ostringstream& md) {
   const std::vector<ReportGainSet>& sets = data.sets;
   // Gains.
-  md << "\n## Gain sets\n\n| gain set | controller | gains | robust objective |\n|---|---|---|---|\n";
+  md << "\n## Gain sets\n\nFeasible: the member's run succeeds and breaks no effort limit, the "
+        "command u_cmd within the input range included (member numbers as in the scenario "
+        "set).\n\n| gain set | controller | gains | robust objective | feasible members |\n"
+        "|---|---|---|---|---|\n";
   for (const auto& g : sets) {
+    const std::vector<bool> feasible = FeasibleMembers(g.result->evaluation);
+    std::size_t count = 0;
+    std::string infeasible;
+    for (std::size_t s = 0; s < feasible.size(); ++s) {
+      if (feasible[s]) {
+        ++count;
+      } else {
+        infeasible += (infeasible.empty() ? "" : ", ") + std::to_string(s);
+      }
+    }
     md << "| " << g.result->name << " | " << g.result->controller << " | " << GainValues(*g.result)
-       << " | " << Sig(g.result->evaluation.cost) << " |\n";
+       << " | " << Sig(g.result->evaluation.cost) << " | " << count << "/" << feasible.size()
+       << (infeasible.empty() ? "" : " (**not " + infeasible + "**)") << " |\n";
   }
 }
 
@@ -171,14 +185,15 @@ void NominalSections(const ReportData& data, std::ostringstream& md) {
       md << "\n";
     }
     md << "\nEffort (chattering = total variation of the input per second):\n\n"
-       << "| gain set | input | max \\|u\\| | RMS u | TV/s | saturated |\n|---|---|---|---|---|---|\n";
+       << "| gain set | input | max \\|u\\| | RMS u | TV/s | saturated | u_cmd beyond the range |\n"
+          "|---|---|---|---|---|---|---|\n";
     for (std::size_t g = 0; g < sets.size(); ++g) {
       for (int j = 0; j < p.num_inputs(); ++j) {
         const auto& in = p.shape().inputs[static_cast<std::size_t>(j)];
         const auto& e = r.metrics[g].effort[static_cast<std::size_t>(j)];
         md << "| " << sets[g].result->name << " | " << in.name << " (" << in.unit << ") | "
            << Sig(e.max_abs) << " | " << Sig(e.rms) << " | " << Sig(e.total_variation_per_s)
-           << " | " << Percent(e.saturated_fraction) << " |\n";
+           << " | " << Percent(e.saturated_fraction) << " | " << Sig(e.command_excess) << " |\n";
       }
     }
   }

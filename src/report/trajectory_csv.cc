@@ -46,6 +46,7 @@ std::vector<std::string> TrajectoryColumns(const Plant& plant, const Controller&
     for (int k = 0; k < plant.chain_order(); ++k) columns.push_back(ColumnName(ErrorSignal(y, k)));
   }
   for (const auto& u : shape.inputs) columns.push_back(ColumnName(u));
+  for (const auto& u : shape.inputs) columns.push_back(ColumnName({u.name + "_cmd", u.unit}));
   for (const auto& y : shape.outputs) {
     columns.push_back(
         ColumnName({"sliding_" + y.name, PerSecondUnit(y.unit, controller.sliding_time_exponent())}));
@@ -72,6 +73,7 @@ std::string TrajectoryCsv(const Trajectory& t, const Plant& plant, const Control
     for (Eigen::Index c = 0; c < t.reference.cols(); ++c) append(t.reference(k, c), false);
     for (Eigen::Index c = 0; c < t.errors.cols(); ++c) append(t.errors(k, c), false);
     for (Eigen::Index c = 0; c < t.inputs.cols(); ++c) append(t.inputs(k, c), false);
+    for (Eigen::Index c = 0; c < t.commands.cols(); ++c) append(t.commands(k, c), false);
     for (Eigen::Index c = 0; c < t.sliding.cols(); ++c) append(t.sliding(k, c), false);
     out += '\n';
   }

@@ -29,6 +29,7 @@ ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controlle
   reference_.resize(channels_ * (order_ + 1));
   nu_.resize(channels_);
   u_.resize(channels_);
+  command_ = Eigen::VectorXd::Zero(channels_);
   zdot_.resize(nz_);
 }
 
@@ -64,6 +65,7 @@ ControlStatus ClosedLoop::CalcControl(double t, const double* y, double* u) {
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   Eigen::Map<Eigen::VectorXd> u_out(u, channels_);
   if (!nominal_.CalcInput(t, x, chain_, nu_, u_out)) return ControlStatus::kSingularInput;
+  command_ = u_out;
   const auto& shape = truth_.shape();
   for (int j = 0; j < channels_; ++j) {
     u[j] = std::clamp(u[j], shape.input_lower[j], shape.input_upper[j]);

@@ -54,6 +54,8 @@ class ClosedLoop {
   const Eigen::VectorXd& sliding() const { return sliding_; }      // channels
   const Eigen::VectorXd& reference() const { return reference_; }  // channels*(n+1)
   const Eigen::VectorXd& nu() const { return nu_; }                // channels
+  // The command of the last CalcControl before saturation (u_cmd; the applied u is clamped).
+  const Eigen::VectorXd& command() const { return command_; }      // inputs
 
  private:
   const Plant& truth_;
@@ -62,7 +64,7 @@ class ClosedLoop {
   const Gains gains_;
   const Reference& reference_model_;
   int nx_, channels_, order_, nz_per_channel_, nz_;
-  Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, zdot_;
+  Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, command_, zdot_;
 };
 
 }  // namespace smctune

@@ -163,7 +163,7 @@ class Run {
   LinearSolverPtr linear_solver_;
   NonlinearSolverPtr nonlinear_solver_;
   CvodePtr mem_;
-  Eigen::VectorXd u_held_, u_row_, scales_;
+  Eigen::VectorXd u_held_, u_row_, command_held_, scales_;
   std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
   std::size_t next_switch_ = 0;
   long next_sample_ = 1;                  // index k of the next sample time k * h
@@ -213,6 +213,7 @@ bool Run::CheckState(double t, const double* y) {
 
 bool Run::Sample(double t, const double* y) {
   const ControlStatus status = loop_.CalcControl(t, y, u_held_.data());
+  command_held_ = loop_.command();
   ++result_.stats.control_samples;
   if (status != ControlStatus::kOk) {
     Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
@@ -241,6 +242,7 @@ bool Run::Record(double t, const double* y) {
   traj.errors.row(row_) = loop_.errors().transpose();
   traj.sliding.row(row_) = loop_.sliding().transpose();
   traj.inputs.row(row_) = (continuous ? u_row_ : u_held_).transpose();
+  traj.commands.row(row_) = (continuous ? loop_.command() : command_held_).transpose();
   ++row_;
   return true;
 }
@@ -323,8 +325,10 @@ SimulationResult Run::Execute() {
   traj.reference.resize(last_row + 1, channels);
   traj.errors.resize(last_row + 1, channels * loop_.order());
   traj.inputs.resize(last_row + 1, channels);
+  traj.commands.resize(last_row + 1, channels);
   traj.sliding.resize(last_row + 1, channels);
   u_held_ = Eigen::VectorXd::Zero(channels);
+  command_held_ = Eigen::VectorXd::Zero(channels);
   u_row_ = Eigen::VectorXd::Zero(channels);
   const bool sampled = options_.control_period_s > 0;
   data_.u_held = sampled ? u_held_.data() : nullptr;
@@ -401,6 +405,7 @@ SimulationResult Run::Execute() {
   traj.reference.conservativeResize(row_, Eigen::NoChange);
   traj.errors.conservativeResize(row_, Eigen::NoChange);
   traj.inputs.conservativeResize(row_, Eigen::NoChange);
+  traj.commands.conservativeResize(row_, Eigen::NoChange);
   traj.sliding.conservativeResize(row_, Eigen::NoChange);
   result_.stats.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -48,6 +48,7 @@ struct Trajectory {
   Eigen::MatrixXd reference;  // y_d per channel
   Eigen::MatrixXd errors;     // e^(k), channel-major: column i*n + k
   Eigen::MatrixXd inputs;     // applied (saturated) input per channel
+  Eigen::MatrixXd commands;   // the law's command u_cmd before saturation (held like u)
   Eigen::MatrixXd sliding;    // sliding variable (sigma for INTSMC, s for NTSMC) per channel
   Eigen::Index num_samples() const { return time.size(); }
 };

@@ -106,6 +106,7 @@ EffortLimits MemberLimits(const TuningProblem& c, int inputs,
   limits.rms = pick(c.rms_u, &InputEffort::rms);
   limits.total_variation_per_s = pick(c.total_variation_per_s, &InputEffort::total_variation_per_s);
   limits.saturated_fraction = pick(c.saturated_fraction, &InputEffort::saturated_fraction);
+  limits.command_range.assign(static_cast<std::size_t>(inputs), c.command_in_range ? 0.0 : std::nan(""));
   return limits;
 }
 

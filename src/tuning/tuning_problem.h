@@ -87,6 +87,10 @@ struct TuningProblem {
   bool normalise = true;
   LimitSetting max_abs_u, rms_u, total_variation_per_s, saturated_fraction;
   ConstraintScope constraints_on = ConstraintScope::kNominal;
+  // The law's command u_cmd must stay within every input's range on every member (penalised
+  // smoothly, breaks reported beyond limit_tolerance of the range's scale). Inputs with an
+  // unbounded range have nothing to check.
+  bool command_in_range = true;
   // Time-domain requirements per named scenario, on every channel of every member of it (the
   // objective's hinge penalties; breaks reported). Absent: none.
   std::map<std::string, Requirements> requirements;

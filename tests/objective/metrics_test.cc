@@ -43,6 +43,19 @@ TEST(Effort, PeakRmsVariationAndSaturation) {
   EXPECT_DOUBLE_EQ(e.saturated_fraction, 3.0 / 5.0);
 }
 
+TEST(Effort, CommandExcessAndRangeScale) {
+  Eigen::VectorXd t(5), u(5);
+  t << 0, 1, 2, 3, 4;
+  u << 0.5, 9.7, -0.2, 3, 12;  // the last point lies outside the window [0, 3]
+  EXPECT_EQ(CommandExcess(t, u, 0, 9, {0, 3}), 9.7 - 9.0);
+  EXPECT_EQ(CommandExcess(t, u, -1, 10, {0, 3}), 0.0);
+  EXPECT_EQ(RangeScale(0, 9), 4.5);
+  EXPECT_EQ(RangeScale(-24, 24), 24);
+  EXPECT_EQ(RangeScale(0, HUGE_VAL), 1);     // no finite non-zero end: 1 input unit
+  EXPECT_EQ(RangeScale(-HUGE_VAL, 5), 5);
+  EXPECT_EQ(RangeScale(-HUGE_VAL, HUGE_VAL), 1);
+}
+
 TEST(Window, ValidationNamesKeys) {
   EXPECT_TRUE(FindViolations(TimeWindow{0, 10}, 10, "metrics").empty());
   EXPECT_THAT(FindViolations(TimeWindow{5, 4}, 10, "metrics").messages(),

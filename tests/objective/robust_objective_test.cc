@@ -147,8 +147,59 @@ TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEve
   const double p0 = 10 * (free.effort[0][0].rms - f.limits.rms[0]) / f.limits.rms[0];
   EXPECT_NEAR(nominal_only.penalty, 0.5 * p0 * p0, 1e-12 * nominal_only.penalty);
   EXPECT_NEAR(every.penalty, expected_all, 1e-12 * expected_all);
-  // The residual vector carries 4 penalty residuals per input per constrained member.
-  EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * 4 * 2);
+  // 5 penalty residuals per input per constrained member, 1 (the command range) per other one.
+  EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * (5 - 1) * 2);
+}
+
+// The command range is penalised on every member, constrained or not: on the hydraulic axis
+// with the valve limited to 1 V the command leaves the range on both members; the penalty is
+// w (excess / RangeScale) / 1 % per member and the breaks carry the excess in volts.
+TEST(RobustObjective, TheCommandRangeIsPenalisedOnEveryMember) {
+  std::vector<TuningScenario> members;
+  std::unique_ptr<Controller> controller;
+  Gains gains;
+  SimulationOptions simulation;
+  for (double delta : {0.0, 60.0}) {
+    RunConfig run = test::PaperRun("hydraulic_axis", "intsmc", "tracking",
+                                   {"plant.max_input=1", "scenario.horizon_s=1",
+                                    "scenario.delta=" + FormatNumber(delta)});
+    TuningScenario m;
+    m.label = "delta " + FormatNumber(delta);
+    m.plants = std::move(run.plants);
+    m.scenario = run.scenario;
+    m.window = {0, 1};
+    m.nominal = members.empty();
+    m.constrained = m.nominal;
+    m.normalisation = {1};
+    const std::vector<double> none(1, std::nan(""));
+    m.limits = {none, none, none, none, {0.0}};
+    members.push_back(std::move(m));
+    controller = std::move(run.controller);
+    gains = run.gains;
+    simulation = run.simulation;
+  }
+  std::vector<SearchDimension> space;
+  for (const auto& s : controller->gain_specs()) {
+    space.push_back({s.name, s.search_lower, s.search_upper, s.log_scale});
+  }
+  RobustObjectiveOptions options;
+  options.constraint_weight = 10;
+  const GainEvaluation e = RobustObjective(*controller, members, space, simulation, options).Evaluate(gains);
+  ASSERT_TRUE(e.ok);
+  ASSERT_EQ(e.breaks.size(), 2u);
+  double expected = 0;
+  for (std::size_t s = 0; s < 2; ++s) {
+    const LimitBreak& b = e.breaks[s];
+    EXPECT_EQ(b.member, static_cast<int>(s));
+    EXPECT_EQ(b.limit, "command_range");
+    EXPECT_EQ(b.excess, e.effort[s][0].command_excess);
+    EXPECT_GT(b.excess, 0.0);
+    EXPECT_EQ(b.value, b.excess / 1.0);  // RangeScale(-1, 1) = 1 V
+    const double p = 10 * b.value / 0.01;
+    expected += 0.5 * p * p;
+  }
+  EXPECT_NEAR(e.penalty, expected, 1e-12 * expected);
+  EXPECT_EQ(FeasibleMembers(e), std::vector<bool>({false, false}));
 }
 
 TEST(RobustObjective, ScoresUseTheChosenMeasureAndCostIsStillHalfTheSquaredResiduals) {
@@ -178,7 +229,9 @@ TEST(RobustObjective, ScoresUseTheChosenMeasureAndCostIsStillHalfTheSquaredResid
     objective.FreezeWeights(x);
     Eigen::VectorXd r;
     ASSERT_TRUE(objective.Residuals(x, &r));
-    EXPECT_EQ(r.size(), 4 * 2 + 4 * 2);  // one per member and channel, 4 per input (nominal)
+    // One per member and channel; 5 per input on the nominal member, 1 (the command range) per
+    // input on the 3 others.
+    EXPECT_EQ(r.size(), 4 * 2 + 5 * 2 + 1 * 2 * 3);
     EXPECT_NEAR(0.5 * r.squaredNorm(), objective.Cost(x), 1e-12 * e.cost);  // same runs
   }
 }

@@ -73,6 +73,23 @@ TEST(GlobalSearch, OptionsAreValidated) {
   EXPECT_THAT(v.messages()[1], HasSubstr("global.max_evaluations = 0 violates"));
 }
 
+// The budget is exact for every algorithm: NLopt's own maxeval check lags behind CRS2's trial
+// points and the populations of ISRES and ESCH (it overshot 80 by up to 23 on the hydraulic axis).
+TEST(GlobalSearch, TheEvaluationBudgetIsExact) {
+  for (const std::string& algorithm : GlobalAlgorithmNames()) {
+    SCOPED_TRACE(algorithm);
+    test::Rosenbrock f;
+    GlobalSearchOptions o;
+    o.algorithm = algorithm;
+    o.max_evaluations = 37;
+    o.xtol_rel = 0;
+    const auto r = RunGlobalSearch(f, Eigen::Vector2d(-1.2, 1), o);
+    EXPECT_EQ(r.evaluations, 37);
+    EXPECT_EQ(f.evaluations, 37);
+    EXPECT_EQ(r.status, "maxeval_reached");
+  }
+}
+
 // The local stage's fallback: from a start inside the failed region, every derivative-free
 // local search follows the failure penalty out into the valley; the default (LN_SBPLX)
 // converges on its end at (1, 1). (COBYLA's linear models stall in the curved valley at ~1e-3.)
@@ -84,7 +101,9 @@ TEST(DerivativeFreeLocal, LeavesAFailedRegionAndConverges) {
     EXPECT_LE(r.evaluations, 2000);
     EXPECT_LE(r.x[0], f.fail_above);
     EXPECT_LT(r.cost, 1e-2);  // from 1.5e3 at the start
-    if (algorithm == "LN_SBPLX") EXPECT_LT(r.cost, 1e-8);
+    if (algorithm == "LN_SBPLX") {
+      EXPECT_LT(r.cost, 1e-8);
+    }
   }
   EXPECT_EQ(LocalAlgorithmNames().size(), 4u);
 }

@@ -5,8 +5,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "smctune/objective/metrics.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -153,6 +155,31 @@ TEST(Simulate, ZeroOrderHoldRestartsAtEverySample) {
     if (k % 50 != 0) {
       EXPECT_EQ(r.trajectory.inputs(k, 0), r.trajectory.inputs(k - 1, 0)) << k;
     }
+  }
+}
+
+// u_cmd, the law's command before saturation, is recorded beside the applied input: on the
+// hydraulic axis with the valve limited to 1 V the command leaves the range, the applied input
+// is its clamp at every sample, and both are held between the 1 kHz samples.
+TEST(Simulate, TheCommandBeforeSaturationIsRecorded) {
+  for (const char* period : {"0.001", "0"}) {
+    SCOPED_TRACE(std::string("control_period_s = ") + period);
+    const auto run = test::PaperRun("hydraulic_axis", "intsmc", "tracking",
+                                    {"plant.max_input=1", "scenario.horizon_s=1",
+                                     std::string("simulation.control_period_s=") + period});
+    const auto r = test::SimulateRun(run);
+    ASSERT_TRUE(r.ok()) << r.message;
+    const auto& t = r.trajectory;
+    ASSERT_EQ(t.commands.rows(), t.inputs.rows());
+    double peak = 0;
+    for (Eigen::Index k = 0; k < t.num_samples(); ++k) {
+      EXPECT_EQ(t.inputs(k, 0), std::clamp(t.commands(k, 0), -1.0, 1.0)) << k;
+      peak = std::max(peak, std::abs(t.commands(k, 0)));
+    }
+    EXPECT_GT(peak, 1.0);
+    const TrackingMetrics m = ComputeMetrics(t, *run.plants.truth, {0, 1});
+    EXPECT_EQ(m.effort[0].command_excess, peak - 1.0);
+    EXPECT_EQ(m.effort[0].command_excess_fraction, (peak - 1.0) / 1.0);  // RangeScale(-1, 1) = 1
   }
 }
 
