@@ -45,6 +45,7 @@ class TuneLoader : public KeyReader {
   void ReadTuning();
   void ReadStages();
   void ReadSimulationAndHeldOut(const PlantEntry& plant);
+  void ReadScenarioList();
 
   TuneConfig* config_ = nullptr;  // being loaded
   // The laws that can drive the plant's chain order (their gains are [bounds] keys).
@@ -52,7 +53,7 @@ class TuneLoader : public KeyReader {
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
             "adversarial", "controller", "global", "local",  "bounds",      "simulation",
-            "held_out"};
+            "held_out",   "scenario_set"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -107,6 +108,14 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
     for (const char* key : kRequirementKeys) {
       table_.Add({"requirements." + scenario + "." + key,
                   std::string(key) == "max_error_after_s" ? "0" : "none", false});
+    }
+  }
+  // An explicit scenario list: scenario_set.members names the members, one key per member
+  // ("name=value ..." truth deviations; the others at the nominal point's values).
+  table_.Add({"scenario_set.members", "", false});
+  for (const auto& label : smctune::Words(Lookup(given_, "scenario_set.members", ""))) {
+    if (table_.Find("scenario_set." + label) == nullptr) {
+      table_.Add({"scenario_set." + label, "", false});
     }
   }
   for (const auto& spec : plant.truth) {
@@ -253,6 +262,39 @@ void TuneLoader::ReadPlantAndScenarios(const PlantEntry& plant) {
   }
 }
 
+// scenario_set.<label> = name=value ...; only with tune.sampling = list (the values' rules are
+// ValidateTuningProblem's).
+void TuneLoader::ReadScenarioList() {
+  TuningProblem& problem = config_->problem;
+  const auto labels = Words("scenario_set.members");
+  if (problem.sampling != Sampling::kList) {
+    if (!labels.empty()) {
+      violations_.AddMessage(Where("scenario_set.members") + ": scenario_set.members = " +
+                             Text("scenario_set.members") + " is given but tune.sampling = " +
+                             Text("tune.sampling") + " (set tune.sampling = list to use it)");
+    }
+    return;
+  }
+  for (const auto& label : labels) {
+    const std::string key = "scenario_set." + label;
+    ListedMember m{label, {}};
+    for (const auto& word : Words(key)) {
+      const auto eq = word.find('=');
+      double value = 0;
+      if (eq == std::string::npos || eq == 0 || !ParseNumber(word.substr(eq + 1), &value)) {
+        violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " +
+                               "NAME=VALUE pairs of truth deviations (e.g. m2_scale=1.2), "
+                               "separated by spaces; \"" + word + "\" is not one");
+        continue;
+      }
+      if (!m.truth.emplace(word.substr(0, eq), value).second) {
+        violations_.AddMessage(Where(key) + ": " + key + " sets " + word.substr(0, eq) + " twice");
+      }
+    }
+    problem.listed.push_back(std::move(m));
+  }
+}
+
 void TuneLoader::ReadTuning() {
   TuneConfig& config = *config_;
   const TuningProblem problem;
@@ -272,6 +314,7 @@ void TuneLoader::ReadTuning() {
     }
   }
   config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseSampling);
+  ReadScenarioList();
   config.problem.grid_points = static_cast<int>(Whole("tune.grid_points", 2, 100, problem.grid_points));
   config.problem.random_samples =
       static_cast<int>(Whole("tune.random_samples", 1, 100000, problem.random_samples));

@@ -12,9 +12,15 @@
 namespace smctune {
 namespace {
 
+// One realisation of the truth deviations; `label` empty: named after its uncertain values.
+struct SamplePoint {
+  ParamValues truth;
+  std::string label;
+};
+
 // The realisations of the truth deviations the scenario set is built from. The first is the
 // nominal one (the paper's scenario values, clamped into the ranges).
-std::vector<ParamValues> SamplePoints(const TuningProblem& c) {
+std::vector<SamplePoint> SamplePoints(const TuningProblem& c) {
   const auto& specs = c.plant->truth;
   ParamValues nominal = DefaultValues(specs);
   std::vector<std::string> dims;
@@ -22,15 +28,22 @@ std::vector<ParamValues> SamplePoints(const TuningProblem& c) {
     nominal[name] = std::clamp(nominal[name], range.first, range.second);
     if (range.first < range.second) dims.push_back(name);
   }
-  std::vector<ParamValues> points = {nominal};
+  std::vector<SamplePoint> points = {{nominal, ""}};
   auto add = [&](const ParamValues& p) {
     for (const auto& q : points) {
-      if (q == p) return;
+      if (q.truth == p) return;
     }
-    points.push_back(p);
+    points.push_back({p, ""});
   };
   const auto d = dims.size();
-  if (c.sampling == Sampling::kCorners) {
+  if (c.sampling == Sampling::kList) {
+    // As given (ValidateTuningProblem refuses a member that repeats another or the nominal one).
+    for (const auto& m : c.listed) {
+      ParamValues p = nominal;
+      for (const auto& [name, value] : m.truth) p[name] = value;
+      points.push_back({p, m.label});
+    }
+  } else if (c.sampling == Sampling::kCorners) {
     for (std::size_t mask = 0; mask < (std::size_t{1} << d); ++mask) {
       ParamValues p = nominal;
       for (std::size_t i = 0; i < d; ++i) {
@@ -133,7 +146,7 @@ TuningScenario MakeTuningMember(const TuningProblem& c, const std::string& scena
   return m;
 }
 
-ParamValues NominalTruth(const TuningProblem& c) { return SamplePoints(c).front(); }
+ParamValues NominalTruth(const TuningProblem& c) { return SamplePoints(c).front().truth; }
 
 std::vector<TuningScenario> BuildTuningSet(const TuningProblem& c) {
   std::vector<TuningScenario> members;
@@ -141,7 +154,9 @@ std::vector<TuningScenario> BuildTuningSet(const TuningProblem& c) {
   for (const auto& name : c.scenario_names) {
     const ScenarioEntry& entry = c.plant->FindScenario(name, "scenario.names");
     for (std::size_t k = 0; k < points.size(); ++k) {
-      members.push_back(MakeTuningMember(c, name, Label(name, points[k], c), points[k],
+      const std::string label = points[k].label.empty() ? Label(name, points[k].truth, c)
+                                                        : name + ", " + points[k].label;
+      members.push_back(MakeTuningMember(c, name, label, points[k].truth,
                                          DefaultValues(entry.params)));
       members.back().nominal = k == 0;
     }

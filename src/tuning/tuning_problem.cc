@@ -15,13 +15,14 @@ std::string_view ToString(Sampling sampling) {
     case Sampling::kCorners: return "corners";
     case Sampling::kGrid: return "grid";
     case Sampling::kRandom: return "random";
+    case Sampling::kList: return "list";
   }
   return "?";
 }
 
 namespace {
 constexpr std::initializer_list<Sampling> kSamplings = {Sampling::kCorners, Sampling::kGrid,
-                                                       Sampling::kRandom};
+                                                       Sampling::kRandom, Sampling::kList};
 constexpr std::initializer_list<ConstraintScope> kScopes = {ConstraintScope::kNominal,
                                                            ConstraintScope::kAll};
 }  // namespace
@@ -50,6 +51,37 @@ void ValidateTuningProblem(const TuningProblem& c) {
                  " has no published intsmc preset, which tune.normalisation = published and the "
                  "constraints.* = published limits need (set tune.normalisation = none and the "
                  "limits to numbers or none)");
+  }
+  if (c.sampling == Sampling::kList) {
+    if (c.listed.empty()) {
+      v.AddMessage("tune.sampling = list needs members: scenario_set.members is empty");
+    }
+    const ParamValues nominal = NominalTruth(c);
+    std::vector<std::pair<std::string, ParamValues>> seen = {{"the nominal point", nominal}};
+    for (const auto& m : c.listed) {
+      const std::string key = "scenario_set." + m.label;
+      ParamValues point = nominal;
+      for (const auto& [name, value] : m.truth) {
+        const auto spec = std::find_if(c.plant->truth.begin(), c.plant->truth.end(),
+                                       [&](const ParamSpec& t) { return t.name == name; });
+        if (spec == c.plant->truth.end()) {
+          std::vector<std::string> names;
+          for (const auto& t : c.plant->truth) names.push_back(t.name);
+          v.AddMessage(key + " sets " + name + ", which is not a truth deviation of " +
+                       c.plant->name + "; valid names are: " + JoinNames(names));
+          continue;
+        }
+        Violations one;
+        one.RequireInRange(name, value, spec->lower, spec->upper, spec->lower_open,
+                           spec->upper_open);
+        for (const auto& message : one.messages()) v.AddMessage(key + ": " + message);
+        point[name] = value;
+      }
+      for (const auto& [label, other] : seen) {
+        if (other == point) v.AddMessage(key + " repeats " + label + " (the same truth values)");
+      }
+      seen.emplace_back("scenario_set." + m.label, point);
+    }
   }
   for (const auto& [scenario, q] : c.requirements) {
     const std::string key = "requirements." + scenario;

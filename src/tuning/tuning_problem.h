@@ -23,6 +23,15 @@ enum class Sampling {
   kCorners,  // every corner of the box of varying deviations (2^d members)
   kGrid,     // a full grid with `grid_points` per varying deviation
   kRandom,   // `random_samples` seeded uniform draws
+  kList,     // the members of TuningProblem::listed, as given
+};
+
+// One member of an explicit scenario list: its label and the truth deviations it sets (the
+// others at the nominal point's values). Any admissible values, inside the uncertainty box or
+// not.
+struct ListedMember {
+  std::string label;
+  ParamValues truth;
 };
 
 std::string_view ToString(Sampling sampling);
@@ -72,6 +81,7 @@ struct TuningProblem {
   int grid_points = 3;       // per uncertain dimension (kGrid), >= 2
   int random_samples = 8;    // members drawn uniformly (kRandom), plus the nominal one, >= 1
   unsigned sampling_seed = 1;  // of kRandom (the CLI sets it to tune.seed)
+  std::vector<ListedMember> listed;  // kList: after the nominal point, in this order, >= 1
   // Controllers tuned, in this order. With normalise or a "published" limit, the plant must have
   // a published "paper" intsmc preset: it normalises the scores and sets those limits.
   std::vector<std::string> controllers = {"intsmc", "ntsmc"};

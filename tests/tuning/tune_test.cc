@@ -478,5 +478,67 @@ TEST(Tune, NoReportStillRunsEveryConfig) {
   EXPECT_TRUE(fs::exists(dir + "/out/duffing/gains.json"));
 }
 
+// An explicit scenario list (tune.sampling = list): the nominal point, then the listed members
+// in order with their labels and truth values (the rest at the nominal point's); bad lists are
+// refused naming the member's key, the value and the rule.
+TEST(ScenarioList, MembersAreTheNominalPointThenTheListAsGiven) {
+  const std::string dir = test::FreshOutputDir("scenario_list_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir + "/step_lag.plant.ini") << kStepPlant;
+  const std::string path = dir + "/list.tune.ini";
+  std::ofstream(path) << "[plant]\nfile = step_lag.plant.ini\n[tune]\nsampling = list\n"
+                         "normalisation = none\n[constraints]\nmax_abs_u = none\nrms_u = none\n"
+                         "total_variation_per_s = none\nsaturated_fraction = none\n"
+                         "[scenario_set]\nmembers = light heavy\nlight = zeta=0.2\n"
+                         "heavy = zeta=0.9\n";
+  const TuneConfig config = LoadTuneConfig(path, {});
+  const auto members = BuildTuningSet(config.problem);
+  ASSERT_EQ(members.size(), 3u);
+  EXPECT_TRUE(members[0].nominal);
+  EXPECT_EQ(members[0].truth.at("zeta"), 0.4);
+  EXPECT_EQ(members[1].label, "step, light");
+  EXPECT_EQ(members[1].truth.at("zeta"), 0.2);
+  EXPECT_EQ(members[2].label, "step, heavy");
+  EXPECT_EQ(members[2].truth.at("zeta"), 0.9);  // outside the uncertainty box: allowed
+  // Round trip through the effective config (what gains.json stores).
+  bool listed = false;
+  for (const auto& e : config.effective) listed = listed || (e.key == "scenario_set.heavy" && e.value == "zeta=0.9");
+  EXPECT_TRUE(listed);
+
+  const auto refused = [&](std::vector<std::string> sets, const std::string& expected) {
+    try {
+      LoadTuneConfig(path, sets);
+      ADD_FAILURE() << "accepted: " << expected;
+    } catch (const ConfigError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(expected));
+    }
+  };
+  refused({"scenario_set.light=damping=0.2"},
+          "scenario_set.light sets damping, which is not a truth deviation of step_lag; valid "
+          "names are: zeta");
+  refused({"scenario_set.light=zeta=-1"}, "scenario_set.light: zeta = -1 violates: 0 < zeta");
+  refused({"scenario_set.light=zeta=0.4"},
+          "scenario_set.light repeats the nominal point (the same truth values)");
+  refused({"scenario_set.heavy=zeta=0.2"},
+          "scenario_set.heavy repeats scenario_set.light (the same truth values)");
+  refused({"scenario_set.light=zeta:0.2"},
+          "--set: scenario_set.light = zeta:0.2 violates: NAME=VALUE pairs of truth deviations");
+  refused({"scenario_set.members=heavy"},
+          "unknown key scenario_set.light; valid keys in [scenario_set] are: "
+          "scenario_set.members, scenario_set.heavy");
+  try {
+    LoadTuneConfig("", {"plant.file=" + dir + "/step_lag.plant.ini", "tune.sampling=list",
+                        "tune.normalisation=none", "constraints.max_abs_u=none",
+                        "constraints.rms_u=none", "constraints.total_variation_per_s=none",
+                        "constraints.saturated_fraction=none"});
+    ADD_FAILURE() << "an empty list was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("tune.sampling = list needs members: scenario_set.members is empty"));
+  }
+  refused({"tune.sampling=corners"},
+          "scenario_set.members = light heavy is given but tune.sampling = corners");
+  refused({"scenario_set.extra=zeta=0.3"}, "unknown key scenario_set.extra");
+}
+
 }  // namespace
 }  // namespace smctune
