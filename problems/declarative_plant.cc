@@ -23,6 +23,8 @@ PlantShape DeclarativeShape(const DeclarativeModel& m) {
   shape.state_scales = m.state_scales;
   shape.input_lower = m.input_lower;
   shape.input_upper = m.input_upper;
+  shape.state_limit_lower = m.state_limit_lower;
+  shape.state_limit_upper = m.state_limit_upper;
   return shape;
 }
 

@@ -36,6 +36,7 @@ struct DeclarativeModel {
   int order = 2;
   std::vector<SignalInfo> states, inputs, outputs;
   Eigen::VectorXd state_scales, state_lower, state_upper;  // check-plant samples inside
+  Eigen::VectorXd state_limit_lower, state_limit_upper;     // [limits]: the failure region
   Eigen::VectorXd input_lower, input_upper;                // saturation
   std::vector<ParamSpec> params, truth;
   std::vector<ScenarioEntry> scenarios;  // settings per scenario (each has horizon_s)

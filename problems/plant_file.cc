@@ -264,7 +264,7 @@ void PlantFileParser::CheckUnknownKeys() {
     static const std::set<std::string> kSections = {
         "plant",      "states",  "inputs",    "outputs", "parameters", "truth",
         "definitions", "dynamics", "chain",   "control", "reference",  "initial",
-        "events",     "scenario", "preset",   "simulation", "published"};
+        "events",     "scenario", "preset",   "simulation", "published", "limits"};
     errors_.push_back(Where(key) + (kSections.count(section) ? " is not a key this plant declares"
                                                                : " is in an unknown section [" +
                                                                      section + "]") +
@@ -338,9 +338,28 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
   auto to_vector = [](const std::vector<double>& v) {
     return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
   };
+  // [limits]: the failure region, "lower upper [unit]" per state (inf allowed; a state without
+  // a key has none). A run fails when a state leaves it.
+  std::vector<double> limit_lower(nx, -HUGE_VAL), limit_upper(nx, HUGE_VAL);
+  for (std::size_t i = 0; i < nx; ++i) {
+    const std::string key = "limits." + m->states[i].name;
+    if (!Has(key)) continue;
+    const auto words = List(key, false);
+    double lo = 0, hi = 0;
+    const bool unit_ok = words.size() == 2 || (words.size() == 3 && words[2] == m->states[i].unit);
+    if (!unit_ok || !ParseDouble(words[0], &lo) || !ParseDouble(words[1], &hi) || !(lo < hi)) {
+      Fail(key, "= " + Text(key) + " violates: two numbers lower < upper in the state's unit (" +
+                    m->states[i].unit + "; inf allowed, the unit may follow)");
+      continue;
+    }
+    limit_lower[i] = lo;
+    limit_upper[i] = hi;
+  }
   m->state_scales = to_vector(scales);
   m->state_lower = to_vector(lower);
   m->state_upper = to_vector(upper);
+  m->state_limit_lower = to_vector(limit_lower);
+  m->state_limit_upper = to_vector(limit_upper);
   m->input_lower = to_vector(input_lower);
   m->input_upper = to_vector(input_upper);
 

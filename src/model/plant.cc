@@ -1,10 +1,20 @@
 #include "smctune/model/plant.h"
 
+#include <cmath>
+
 #include "smctune/core/config_error.h"
 
 namespace smctune {
 
 Plant::Plant(PlantShape shape) : shape_(std::move(shape)) {
+  if (shape_.state_limit_lower.size() == 0) {
+    shape_.state_limit_lower = Eigen::VectorXd::Constant(num_states(), -HUGE_VAL);
+  }
+  if (shape_.state_limit_upper.size() == 0) {
+    shape_.state_limit_upper = Eigen::VectorXd::Constant(num_states(), HUGE_VAL);
+  }
+  SMCTUNE_CHECK(shape_.state_limit_lower.size() == num_states() &&
+                shape_.state_limit_upper.size() == num_states());
   SMCTUNE_CHECK(shape_.chain_order >= 2);
   SMCTUNE_CHECK(shape_.inputs.size() == shape_.outputs.size());
   SMCTUNE_CHECK(shape_.state_scales.size() == num_states());

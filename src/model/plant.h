@@ -39,6 +39,9 @@ struct PlantShape {
   Eigen::VectorXd state_scales;     // typical magnitudes (absolute tolerances, divergence)
   Eigen::VectorXd input_lower;      // saturation limits (may be -inf)
   Eigen::VectorXd input_upper;      // saturation limits (may be +inf)
+  // The failure region: a run fails (SimulationStatus::kStateLimit) when a physical state leaves
+  // [state_limit_lower, state_limit_upper] on the output grid. Empty: no limits (+-inf).
+  Eigen::VectorXd state_limit_lower, state_limit_upper;
 };
 
 class Plant {

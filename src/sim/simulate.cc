@@ -195,6 +195,18 @@ void Run::FailFromFlag(int flag, double t) {
 }
 
 bool Run::CheckState(double t, const double* y) {
+  const PlantShape& shape = truth_.shape();
+  for (int i = 0; i < loop_.num_plant_states(); ++i) {
+    const double lower = shape.state_limit_lower[i], upper = shape.state_limit_upper[i];
+    if (y[i] < lower || y[i] > upper) {
+      const auto& s = shape.states[static_cast<std::size_t>(i)];
+      Fail(SimulationStatus::kStateLimit, t,
+           s.name + " = " + FormatNumber(y[i]) + " " + s.unit + " left its limits [" +
+               FormatNumber(lower) + ", " + FormatNumber(upper) + "] " + s.unit + " at t = " +
+               FormatNumber(t) + " s (the plant's failure region)");
+      return false;
+    }
+  }
   for (int i = 0; i < loop_.num_states(); ++i) {
     if (!std::isfinite(y[i])) {
       Fail(SimulationStatus::kNonFiniteState, t, "state " + std::to_string(i) + " is not finite");
@@ -422,6 +434,7 @@ std::string_view ToString(SimulationStatus status) {
     case SimulationStatus::kSolverFailure: return "solver_failure";
     case SimulationStatus::kNonFiniteState: return "non_finite_state";
     case SimulationStatus::kSingularControl: return "singular_control";
+    case SimulationStatus::kStateLimit: return "state_limit";
     case SimulationStatus::kNotRun: return "not_run";
   }
   return "unknown";

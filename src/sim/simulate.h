@@ -23,6 +23,7 @@ enum class SimulationStatus {
   kSolverFailure,    // any other CVODE failure (flag name in cvode_flag)
   kNonFiniteState,   // the right-hand side or the state became NaN/inf
   kSingularControl,  // the law or the nominal inverse is singular (e.g. Eq. 14 unguarded)
+  kStateLimit,       // a state left the plant's failure limits (PlantShape::state_limit_*)
   kNotRun,
 };
 std::string_view ToString(SimulationStatus status);

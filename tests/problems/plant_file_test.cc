@@ -252,9 +252,49 @@ INSTANTIATE_TEST_SUITE_P(
                  {"[parameters]: 'sin' is reserved"}},
         BadPlant{"bad_parameter", "c = 0.5 N*s/m", "c = fast N*s/m",
                  {"parameters.c = fast N*s/m violates: a finite value first"}},
+        BadPlant{"limits_order", "[chain]", "[limits]\nx = 0.1 -0.1\n[chain]",
+                 {"limits.x = 0.1 -0.1 violates: two numbers lower < upper in the state's unit (m"}},
+        BadPlant{"limits_unit", "[chain]", "[limits]\nx = -1 1 mm\n[chain]",
+                 {"limits.x = -1 1 mm violates: two numbers lower < upper"}},
+        BadPlant{"limits_unknown_state", "[chain]", "[limits]\ny = -1 1\n[chain]",
+                 {"limits.y is not a key this plant declares"}},
         BadPlant{"no_scenario", "[scenario.step]\nhorizon_s = 5 s\nx_0 = 0.1 m", "",
                  {"no scenario: declare at least one [scenario.NAME] section"}}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// [limits]: a run fails when a state leaves its failure region, with one message naming the
+// state, the value, the limits and the time: the first output-grid point outside, within one
+// grid step after the crossing of the closed-form free response.
+TEST(PlantFiles, LeavingTheFailureRegionEndsTheRunWithTheStateLimitAndTime) {
+  // x(0) = 0.1 m and the spring pulls it back through 0 toward -0.1: a lower limit of -0.05 m
+  // is crossed on the first swing unless the controller holds x; with F limited to 1e-9 N it
+  // cannot.
+  std::string text = Replace(kSpring, "lower = -10\nupper = 10", "lower = -1e-9\nupper = 1e-9");
+  text = Replace(text, "[chain]", "[limits]\nx = -0.05 inf m\n[chain]");
+  const std::string path = WritePlant("spring_limits", text);
+  const RunConfig run = LoadRunConfig("", {"plant.file=" + path, "controller.name=intsmc"});
+  const SimulationResult r = SimulateRun(run);
+  ASSERT_EQ(r.status, SimulationStatus::kStateLimit) << r.message;
+  EXPECT_THAT(r.message, HasSubstr("x = -0.05"));
+  EXPECT_THAT(r.message, HasSubstr(" m left its limits [-0.05, inf] m at t = "));
+  // The free response x = 0.1 e^(-a t)(cos wd t + a/wd sin wd t), a = c/2m, wd = sqrt(k/m - a^2),
+  // crosses -0.05 at t*; the run stops at the first grid point after it (1 ms grid).
+  const double a = 0.25, wd = std::sqrt(2 - a * a);
+  const auto x = [&](double t) {
+    return 0.1 * std::exp(-a * t) * (std::cos(wd * t) + a / wd * std::sin(wd * t));
+  };
+  double lo = 0.5, hi = std::acos(-1.0) / wd;  // x falls monotonically to its first minimum
+  ASSERT_LT(x(hi), -0.05);
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (x(mid) > -0.05 ? lo : hi) = mid;
+  }
+  // Slack: the integration error (rel 1e-6 on x ~ 0.05 m) over |x'| ~ 0.1 m/s, < 1e-5 s.
+  EXPECT_GE(r.t_reached, lo - 1e-5);
+  EXPECT_LE(r.t_reached, lo + 1e-3 + 1e-5);
+  // check-plant accepts the file (the limits are not a defect).
+  EXPECT_EQ(test::RunCliCaptured({"check-plant", path}).code, 0);
+}
 
 // A chain form that does not match the truth model is found (exit 1) and located.
 TEST(CheckPlant, FindsAChainFormThatDisagreesWithTheDynamics) {
