@@ -21,8 +21,14 @@ extern "C" void OnSigint(int) { g_stop_requested = true; }
 
 void PrintTable(const TuningResult& report, std::ostream& out) {
   out << "\n## " << report.plant << (report.interrupted ? " (interrupted)" : "") << "\n\n";
-  out << "| gain set | robust objective | per-member score J_s | effort limits broken (any member) "
-         "| feasible members |";
+  // The score's meaning follows tune.normalisation.
+  bool normalised = true;
+  for (const auto& e : report.effective_config) {
+    if (e.key == "tune.normalisation") normalised = e.value != "none";
+  }
+  out << "| gain set | robust objective | per-member score J_s ("
+      << (normalised ? "relative to the published INTSMC" : "error measure in SI")
+      << ") | effort limits broken (any member) | feasible members |";
   for (std::size_t j = 0; j < report.input_names.size(); ++j) {
     out << " max |" << report.input_names[j] << "| over members (" << report.input_units[j] << ") |";
   }

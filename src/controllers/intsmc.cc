@@ -1,5 +1,7 @@
 #include "smctune/controllers/intsmc.h"
 
+#include <utility>
+
 #include <cmath>
 
 #include "smctune/core/config_error.h"
@@ -36,8 +38,9 @@ std::vector<double> Intsmc::Alphas(double alpha1, int order) {
   return alpha;
 }
 
-Intsmc::Intsmc(int order, const ControllerOptions& options, const std::string& output_unit)
-    : order_(order), options_(options) {
+Intsmc::Intsmc(int order, const ControllerOptions& options, const std::string& output_unit,
+               std::string name)
+    : order_(order), options_(options), name_(std::move(name)) {
   if (order < 2 || order > kMaxOrder) {
     throw ConfigError("intsmc supports chain orders 2.." + std::to_string(kMaxOrder) + ", got " +
                       std::to_string(order));

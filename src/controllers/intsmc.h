@@ -19,6 +19,7 @@
 // (4/3 for n = 2, 8/7 for n = 3). This is stricter than alpha_n > 0 (alpha1 < 2^(n-1)/(2^(n-1)-1))
 // and is the premise the paper states for its theorems.
 
+#include <string>
 #include <vector>
 
 #include "smctune/controllers/controller_options.h"
@@ -31,9 +32,12 @@ class Intsmc final : public Controller {
   static constexpr int kMaxOrder = 8;
   // `output_unit` is the tracked output's SI unit (used in the gains' unit strings only).
   // Throws ConfigError if order is outside [2, kMaxOrder] or options are invalid.
-  Intsmc(int order, const ControllerOptions& options, const std::string& output_unit);
+  // `name` is the entry's: "intsmc", or "intsmc_ns" for the entry that fixes the non-singular
+  // surface (its options.surface is then kNonsingular).
+  Intsmc(int order, const ControllerOptions& options, const std::string& output_unit,
+         std::string name = "intsmc");
 
-  std::string_view name() const override { return "intsmc"; }
+  std::string_view name() const override { return name_; }
   int order() const override { return order_; }
   const std::vector<GainSpec>& gain_specs() const override { return specs_; }
   int num_internal_states() const override { return 1; }
@@ -52,6 +56,7 @@ class Intsmc final : public Controller {
 
   int order_;
   ControllerOptions options_;
+  std::string name_;
   std::vector<GainSpec> specs_;
 };
 

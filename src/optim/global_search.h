@@ -16,8 +16,13 @@ struct GlobalSearchOptions {
   // nlopt::srand(seed).
   std::string algorithm = "GN_CRS2_LM";
   long max_evaluations = 400;  // >= 1
-  double max_time_s = 600;     // wall-clock budget, > 0
-  double xtol_rel = 1e-4;      // stop when the step is below this fraction of the parameters
+  // Wall-clock budget, > 0. A day by default: the evaluation budget decides, not the machine's
+  // speed (a time limit makes results depend on the load).
+  double max_time_s = 86400;
+  // Stop when the step is below this fraction of the parameters; 0 (default): never, the
+  // evaluation budget is spent (CRS2 and ESCH would otherwise stop at different points on
+  // different seeds).
+  double xtol_rel = 0;
   unsigned seed = 1;           // nlopt::srand before the run (the RNG is process-global)
   long population = 0;         // 0: NLopt's default population for CRS2/ISRES/ESCH
 };

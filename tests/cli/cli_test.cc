@@ -135,9 +135,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"unknown_plant", "[plant]\nname = robot_3dof\n[controller]\nname = intsmc\n", {},
                  {"plant.name = robot_3dof violates: valid choices are: hydraulic_axis, robot_2dof"}},
         BadInput{"unknown_controller", "[plant]\nname = robot_2dof\n[controller]\nname = pid\n", {},
-                 {"controller.name = pid violates: valid choices are: intsmc, ntsmc"}},
+                 {"controller.name = pid violates: valid choices are: intsmc, intsmc_ns, ntsmc"}},
         BadInput{"missing_controller", "[plant]\nname = robot_2dof\n", {},
-                 {"controller.name is missing; valid choices are: intsmc, ntsmc"}},
+                 {"controller.name is missing; valid choices are: intsmc, intsmc_ns, ntsmc"}},
         BadInput{"unknown_scenario", std::string(kHydraulic) + "[scenario]\nname = step\n", {},
                  {"scenario.name = step violates: valid choices for hydraulic_axis are: tracking, "
                   "regulation"}},

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "smctune/controllers/controller_table.h"
 #include "smctune/core/config_error.h"
 #include "smctune/core/signed_power.h"
 #include "tests/test_util.h"
@@ -152,6 +153,30 @@ TEST(Intsmc, GainSpecsAreOrderedAndSearchRangesAdmissible) {
       }
     }
   }
+}
+
+// intsmc_ns is the INTSMC with the non-singular surface fixed, whatever controller.surface says:
+// the same law as intsmc with surface = nonsingular (equal outputs, bit for bit), its own name
+// (for presets and gain-set names), and the non-singular surface's gain units.
+TEST(Intsmc, TheNonSingularEntryFixesTheSurface) {
+  ControllerOptions published;
+  published.surface = IntsmcSurface::kPublished;
+  ControllerOptions nonsingular;
+  nonsingular.surface = IntsmcSurface::kNonsingular;
+  const auto ns = FindController("intsmc_ns", "controller.name").make(3, published, "m");
+  const auto reference = FindController("intsmc", "controller.name").make(3, nonsingular, "m");
+  const auto other = FindController("intsmc", "controller.name").make(3, published, "m");
+  EXPECT_EQ(ns->name(), "intsmc_ns");
+  EXPECT_EQ(ns->gain_specs()[2].unit, reference->gain_specs()[2].unit);  // c3 in 1/s^2
+  EXPECT_NE(ns->gain_specs()[2].unit, other->gain_specs()[2].unit);
+  const double gains[] = {2.1, 4.7, 1.5, 1.001, 3, 10};
+  const double e[] = {0.01, -0.02, 0.3}, z[] = {0.004};
+  double zdot_ns = 0, zdot_ref = 0;
+  const LawOutput a = ns->CalcLaw(e, 0.2, z, gains, &zdot_ns);
+  const LawOutput b = reference->CalcLaw(e, 0.2, z, gains, &zdot_ref);
+  EXPECT_EQ(a.nu, b.nu);
+  EXPECT_EQ(a.sliding, b.sliding);
+  EXPECT_EQ(zdot_ns, zdot_ref);
 }
 
 }  // namespace

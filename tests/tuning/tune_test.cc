@@ -91,7 +91,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "tune.cvar_level = 1 violates: 0 < tune.cvar_level < 1"},
         BadTune{"zero_threads", "tune.threads=0", "tune.threads = 0 violates: a whole number in [1,"},
         BadTune{"unknown_controller", "tune.controllers=intsmc pid",
-                "tune.controllers = intsmc pid violates: valid choices are: intsmc, ntsmc"},
+                "tune.controllers = intsmc pid violates: valid choices are: intsmc, intsmc_ns, ntsmc"},
         BadTune{"uncertainty_range", "uncertainty.m2_scale=1.2 0.8",
                 "uncertainty.m2_scale = 1.2 0.8 violates: lower <= upper"},
         BadTune{"uncertainty_inadmissible", "uncertainty.m2_scale=-1 1.2",
