@@ -183,6 +183,10 @@ void TuneLoader::DeclareStages() {
   table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
   table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)});
   table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)});
+  table_.Add({"tune.accuracy_check", options.accuracy_check ? "true" : "false", false,
+              {"true", "false"}});
+  table_.Add({"tune.accuracy_factor", FormatNumber(options.accuracy_factor)});
+  table_.Add({"tune.accuracy_bound", FormatNumber(options.accuracy_bound)});
   std::vector<std::string> fallbacks = LocalAlgorithmNames();
   fallbacks.push_back("none");
   table_.Add({"local.fallback", options.local_fallback, false, fallbacks});
@@ -424,6 +428,15 @@ void TuneLoader::ReadStages() {
   config.options.local_rel_tol = Number("local.rel_tol");
   config.options.local_abs_tol = Number("local.abs_tol");
   config.options.local_fallback = Text("local.fallback");
+  config.options.accuracy_check = Text("tune.accuracy_check") == "true";
+  config.options.accuracy_factor = Number("tune.accuracy_factor");
+  config.options.accuracy_bound = Number("tune.accuracy_bound");
+  {
+    Violations v;
+    v.RequireInRange("tune.accuracy_factor", config.options.accuracy_factor, 0.0, 1.0, true, true);
+    v.RequirePositive("tune.accuracy_bound", config.options.accuracy_bound);
+    AddSourced(v);
+  }
   AddSourced(FindViolations(config.options.local, "local"));
   {
     Violations v;

@@ -115,6 +115,33 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
   return lines;
 }
 
+std::vector<std::string> AccuracyFindings(const TuningResult& result) {
+  std::vector<std::string> lines;
+  double largest = -1, bound = 0;
+  std::string where, reference;
+  for (const auto& g : result.gain_sets) {
+    const AccuracyCheck& a = g.accuracy;
+    if (!a.run) continue;
+    bound = a.bound;
+    if (a.flagged) {
+      lines.push_back("**Accuracy guard: " + g.name + "'s numbers are not confirmed**: " + a.note +
+                      " (bound " + Sig(a.bound) + "); tighten simulation.rel_tol or change "
+                      "simulation.method.");
+    }
+    if (a.max_relative_difference > largest) {
+      largest = a.max_relative_difference;
+      reference = a.reference;
+      where = g.name;
+    }
+  }
+  if (lines.empty() && largest >= 0) {
+    lines.push_back("Accuracy guard: every gain set's RMSE on every tuning member was simulated "
+                    "again (" + reference + "); the largest relative difference is " +
+                    Sig(largest, 2) + " (" + where + "), within the bound " + Sig(bound) + ".");
+  }
+  return lines;
+}
+
 std::vector<std::string> AdversarialFindings(const TuningResult& result) {
   std::vector<std::string> lines;
   if (result.adversarial.empty()) return lines;

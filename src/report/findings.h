@@ -19,6 +19,9 @@ std::vector<std::string> LimitFindings(const TuningResult& result);
 
 // The last adversarial round: per gain set, the flagged worst cases (or that none was found).
 std::vector<std::string> AdversarialFindings(const TuningResult& result);
+// The accuracy guard: a bold line per flagged gain set, or one line stating the largest
+// difference found when none is flagged (nothing if the check did not run).
+std::vector<std::string> AccuracyFindings(const TuningResult& result);
 
 // A tuned gain within `fraction` of its search range (in search coordinates: ln g for
 // log-scaled gains) of a bound: "widening the bound may improve the result".

@@ -235,6 +235,16 @@ std::string TuningResultJson(const TuningResult& r) {
     for (const auto& per_channel : e.measure) measure.push_back(Vector(per_channel));
     set["scenario_measure"] = measure;
     set["failures"] = e.failures;
+    if (g.accuracy.run) {
+      const AccuracyCheck& a = g.accuracy;
+      set["accuracy"] = {{"max_relative_difference", Number(a.max_relative_difference)},
+                         {"member", a.member},
+                         {"channel", a.channel},
+                         {"reference", a.reference},
+                         {"bound", Number(a.bound)},
+                         {"flagged", a.flagged},
+                         {"note", a.note}};
+    }
     if (g.tuned) {
       set["evaluations"] = g.evaluations;
       set["global"] = {{"algorithm_status", g.global.status},
@@ -398,6 +408,17 @@ GainSetResult ReadGainSet(const ordered_json& j) {
   e.requirement_breaks = ReadBreaks(j.at("requirement_breaks"));
   for (const auto& per_channel : j.at("scenario_measure")) e.measure.push_back(ReadVector(per_channel));
   e.failures = j.at("failures").get<std::vector<std::string>>();
+  if (j.contains("accuracy")) {
+    const auto& a = j.at("accuracy");
+    g.accuracy.run = true;
+    g.accuracy.max_relative_difference = ReadNumber(a.at("max_relative_difference"));
+    g.accuracy.member = a.at("member").get<int>();
+    g.accuracy.channel = a.at("channel").get<int>();
+    g.accuracy.reference = a.at("reference").get<std::string>();
+    g.accuracy.bound = ReadNumber(a.at("bound"));
+    g.accuracy.flagged = a.at("flagged").get<bool>();
+    g.accuracy.note = a.at("note").get<std::string>();
+  }
   if (!j.contains("global")) return g;
   g.tuned = true;
   g.evaluations = j.at("evaluations").get<long>();

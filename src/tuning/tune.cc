@@ -235,7 +235,69 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
   }
 }
 
+// The largest relative RMSE difference between two evaluations of one gain set (accumulated into
+// `check`); a member that succeeds in one and fails in the other is flagged.
+void Compare(const GainEvaluation& e, const GainEvaluation& reference, const std::string& label,
+             const std::vector<TuningScenario>& members, AccuracyCheck* check) {
+  for (std::size_t s = 0; s < e.rmse.size() && s < reference.rmse.size(); ++s) {
+    const bool ok = !e.effort[s].empty(), reference_ok = !reference.effort[s].empty();
+    if (ok != reference_ok) {
+      check->flagged = true;
+      check->note += (check->note.empty() ? "" : "; ") + members[s].label + " " +
+                     (ok ? "fails" : "succeeds") + " with " + label;
+      continue;
+    }
+    for (std::size_t c = 0; ok && c < e.rmse[s].size(); ++c) {
+      const double d = std::abs(e.rmse[s][c] - reference.rmse[s][c]) / std::abs(reference.rmse[s][c]);
+      if (d > check->max_relative_difference || check->member < 0) {
+        check->max_relative_difference = d;
+        check->member = static_cast<int>(s);
+        check->channel = static_cast<int>(c);
+        check->reference = label;
+      }
+    }
+  }
+}
+
 }  // namespace
+
+AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
+                            const std::vector<TuningScenario>& members, const GainSetResult& g) {
+  RobustObjectiveOptions objective_options = problem.objective;
+  objective_options.threads = options.threads;
+  std::vector<std::pair<std::string, SimulationOptions>> references;
+  SimulationOptions tight = problem.simulation;
+  tight.rel_tol *= options.accuracy_factor;
+  tight.abs_tol *= options.accuracy_factor;
+  const auto label = [](const SimulationOptions& o) {
+    return std::string(ToString(o.method)) + ", rel_tol " + FormatNumber(o.rel_tol) +
+           ", abs_tol " + FormatNumber(o.abs_tol);
+  };
+  references.emplace_back(label(tight), tight);
+  if (tight.method == IntegrationMethod::kBdf) {  // a second method: BDF's difference-quotient
+    SimulationOptions adams = tight;               // Jacobian is the suspect (spec §9)
+    adams.method = IntegrationMethod::kAdams;
+    references.emplace_back(label(adams), adams);
+  }
+  const auto controller = MakeTuningController(problem, g.controller);
+  AccuracyCheck check;
+  check.run = true;
+  check.bound = options.accuracy_bound;
+  for (const auto& [name, simulation] : references) {
+    RobustObjective objective(*controller, members, SearchSpace(*controller, problem), simulation,
+                              objective_options);
+    Compare(g.evaluation, objective.Evaluate(g.gains), name, members, &check);
+  }
+  if (check.max_relative_difference > check.bound) {
+    check.flagged = true;
+    check.note = (check.note.empty() ? "" : check.note + "; ") + "RMSE of channel " +
+                 std::to_string(check.channel) + " on " +
+                 members[static_cast<std::size_t>(check.member)].label + " differs by " +
+                 FormatSignificant(check.max_relative_difference, 3) + " (relative) from " +
+                 check.reference;
+  }
+  return check;
+}
 
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
                   TuningObserver* observer, const std::atomic<bool>* stop) {
@@ -273,6 +335,9 @@ TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
   for (auto& t : tuned) result.gain_sets.push_back(std::move(t));
   if (!result.interrupted) {
     AdversarialLoop(problem, options, &set.members, &result.gain_sets, observer, stop, &result);
+  }
+  if (options.accuracy_check && !result.interrupted) {
+    for (auto& g : result.gain_sets) g.accuracy = CheckAccuracy(problem, options, set.members, g);
   }
   for (const auto& m : set.members) result.members.push_back(Record(m));
   result.wall_time_s = Seconds(start);

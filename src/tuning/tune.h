@@ -24,6 +24,20 @@
 
 namespace smctune {
 
+// The accuracy guard of one gain set (spec §9): its evaluation on the tuning set simulated
+// again at TuningOptions::accuracy_factor times the tolerances (and, where the problem
+// integrates with BDF, with Adams as well), compared RMSE by RMSE.
+struct AccuracyCheck {
+  bool run = false;
+  double max_relative_difference = 0;  // over every member and channel
+  int member = -1, channel = -1;       // where it is largest (-1: none)
+  std::string reference;               // the settings compared with, e.g. "adams, rel_tol 1e-08"
+  double bound = 0;                    // TuningOptions::accuracy_bound
+  // Above the bound, or a member that succeeds at one setting and fails at the other.
+  bool flagged = false;
+  std::string note;                    // what was flagged ("" if nothing)
+};
+
 // One gain set and its evaluation on the tuning set (published or tuned).
 struct GainSetResult {
   std::string name;        // published_intsmc, tuned_ntsmc, ...
@@ -40,6 +54,7 @@ struct GainSetResult {
   bool sensitivity_run = false;
   long evaluations = 0;       // objective evaluations of both stages
   double wall_time_s = 0;
+  AccuracyCheck accuracy;     // of `evaluation`, after tuning (TuningOptions::accuracy_check)
 };
 
 // One member of the tuning set, as gains.json records it.
@@ -86,6 +101,11 @@ class TuningObserver {
   virtual void OnEvaluation(long /*evaluations*/, double /*best_cost*/) {}
   virtual void OnStageEnd() {}
 };
+
+// The accuracy guard of one gain set on `members` (the set its evaluation was made on): see
+// AccuracyCheck and TuningOptions::accuracy_*.
+AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
+                            const std::vector<TuningScenario>& members, const GainSetResult& set);
 
 // Validates the problem (ValidateTuningProblem) and tunes it. `stop` (may be null) is polled
 // between simulations. Throws ConfigError for an invalid problem and std::runtime_error if the

@@ -126,6 +126,12 @@ struct TuningOptions {
   double local_abs_tol = 1e-10;
   // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
   AdversarialOptions adversarial;
+  // The accuracy guard (AccuracyCheck): every gain set's final evaluation simulated again at
+  // accuracy_factor times the tolerances (and with Adams where the problem uses BDF); a relative
+  // RMSE difference above accuracy_bound is flagged in the result and the report.
+  bool accuracy_check = true;
+  double accuracy_factor = 0.01;  // (0, 1)
+  double accuracy_bound = 1e-3;   // > 0
   // Scenario-set members simulated in parallel, >= 1; results are independent of it.
   int threads = 1;
 };

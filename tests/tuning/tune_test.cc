@@ -24,6 +24,7 @@
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "smctune/tuning/tune.h"
+#include "smctune/objective/robust_objective.h"
 #include "smctune/core/config_error.h"
 #include "tests/cli_util.h"
 #include "tests/test_util.h"
@@ -538,6 +539,43 @@ TEST(ScenarioList, MembersAreTheNominalPointThenTheListAsGiven) {
   refused({"tune.sampling=corners"},
           "scenario_set.members = light heavy is given but tune.sampling = corners");
   refused({"scenario_set.extra=zeta=0.3"}, "unknown key scenario_set.extra");
+}
+
+// The accuracy guard on the case where BDF is silently wrong (spec §9: |x|^(alpha-1) with alpha
+// near 1 breaks difference-quotient Jacobians): hydraulic tracking, continuous control, gains
+// c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8. BDF at the default tolerances is off by
+// about 4 % in the x RMSE and the guard flags it; Adams at the same tolerances passes.
+TEST(AccuracyGuard, FlagsBdfOnTheHydraulicCaseAndPassesAdams) {
+  for (const char* method : {"bdf", "adams"}) {
+    SCOPED_TRACE(method);
+    const TuneConfig config = LoadTuneConfig(
+        test::ConfigPath("hydraulic_axis.tune.ini"),
+        {"scenario.names=tracking", "uncertainty.delta=60", "tune.controllers=intsmc",
+         std::string("simulation.method=") + method, "simulation.control_period_s=0"});
+    const auto members = BuildTuningSet(config.problem);
+    ASSERT_EQ(members.size(), 1u);
+    const auto controller = MakeTuningController(config.problem, "intsmc");
+    Gains gains(6);
+    gains << 1, 3, 2, 1.05, 4, 8;
+    RobustObjective objective(*controller, members, SearchSpace(*controller, config.problem),
+                              config.problem.simulation, config.problem.objective);
+    GainSetResult set;
+    set.name = "case";
+    set.controller = "intsmc";
+    set.gains = gains;
+    set.evaluation = objective.Evaluate(gains);
+    ASSERT_TRUE(set.evaluation.ok);
+    const AccuracyCheck check = CheckAccuracy(config.problem, config.options, members, set);
+    ASSERT_TRUE(check.run);
+    if (std::string(method) == "bdf") {
+      EXPECT_TRUE(check.flagged);
+      EXPECT_GT(check.max_relative_difference, 0.02);  // measured 0.042
+      EXPECT_THAT(check.note, HasSubstr("differs by"));
+    } else {
+      EXPECT_FALSE(check.flagged) << check.note;
+      EXPECT_LT(check.max_relative_difference, config.options.accuracy_bound);
+    }
+  }
 }
 
 }  // namespace
