@@ -264,7 +264,8 @@ void PlantFileParser::CheckUnknownKeys() {
     static const std::set<std::string> kSections = {
         "plant",      "states",  "inputs",    "outputs", "parameters", "truth",
         "definitions", "dynamics", "chain",   "control", "reference",  "initial",
-        "events",     "scenario", "preset",   "simulation", "published", "limits"};
+        "events",     "scenario", "preset",   "simulation", "published", "limits",
+        "scenario_set"};
     errors_.push_back(Where(key) + (kSections.count(section) ? " is not a key this plant declares"
                                                                : " is in an unknown section [" +
                                                                      section + "]") +
@@ -451,6 +452,34 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
     if (key.rfind("simulation.", 0) == 0) {
       used_.insert(key);
       m->recommended[key] = value;
+    }
+  }
+  // [scenario_set]: the plant's own scenario list, the default of a tune config's (tune.sampling
+  // = list); members = labels, one "NAME=VALUE ..." key of truth deviations per label.
+  if (Has("scenario_set.members")) {
+    const auto labels = List("scenario_set.members");
+    m->recommended["tune.sampling"] = "list";
+    m->recommended["scenario_set.members"] = Text("scenario_set.members");
+    for (const auto& label : labels) {
+      const std::string key = "scenario_set." + label;
+      used_.insert(key);
+      if (!Has(key)) {
+        errors_.push_back(ini_.path + ": " + key + " is missing (scenario_set.members lists " +
+                          label + ")");
+        continue;
+      }
+      for (const auto& word : Words(Text(key))) {
+        const auto eq = word.find('=');
+        double v = 0;
+        const std::string name = eq == std::string::npos ? word : word.substr(0, eq);
+        const bool known = std::any_of(m->truth.begin(), m->truth.end(),
+                                       [&](const ParamSpec& t) { return t.name == name; });
+        if (eq == std::string::npos || !ParseDouble(word.substr(eq + 1), &v) || !known) {
+          Fail(key, "= " + Text(key) + " violates: NAME=VALUE pairs of [truth] deviations; \"" +
+                        word + "\" is not one");
+        }
+      }
+      m->recommended[key] = Text(key);
     }
   }
 

@@ -1,5 +1,6 @@
 #include "tests/test_util.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,6 +19,21 @@ std::string FreshOutputDir(const std::string& name) {
 
 std::string ConfigPath(const std::string& file) {
   return std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + file;
+}
+
+std::vector<std::string> ShippedPlantFiles() {
+  std::vector<std::string> files;
+  const std::string suffix = ".plant.ini";
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(SMCTUNE_SOURCE_DIR) + "/problems")) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() > suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      files.push_back(name);
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 std::string ReadFile(const std::string& path) {

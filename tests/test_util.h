@@ -12,6 +12,8 @@ namespace smctune::test {
 // A fresh, empty folder below the build tree (never results/).
 std::string FreshOutputDir(const std::string& name);
 std::string ConfigPath(const std::string& file);  // <source>/configs/<file>
+// The file names of every plant file shipped in <source>/problems (*.plant.ini), sorted.
+std::vector<std::string> ShippedPlantFiles();
 // The whole content of a file ("" if it cannot be read).
 std::string ReadFile(const std::string& path);
 

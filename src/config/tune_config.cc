@@ -37,7 +37,7 @@ class TuneLoader : public KeyReader {
     return names;
   }
   void DeclarePlantAndScenarios(const PlantEntry& plant);
-  void DeclareTuning();
+  void DeclareTuning(const PlantEntry& plant);
   void DeclareStages();
   void DeclareBounds(const PlantEntry& plant);
   void DeclareSimulationAndHeldOut(const PlantEntry& plant);
@@ -112,10 +112,16 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
   }
   // An explicit scenario list: scenario_set.members names the members, one key per member
   // ("name=value ..." truth deviations; the others at the nominal point's values).
-  table_.Add({"scenario_set.members", "", false});
-  for (const auto& label : smctune::Words(Lookup(given_, "scenario_set.members", ""))) {
+  // A plant file's [scenario_set] is the default list.
+  const auto recommended = [&](const std::string& key) {
+    const auto it = plant.recommended.find(key);
+    return it != plant.recommended.end() ? it->second : std::string();
+  };
+  table_.Add({"scenario_set.members", recommended("scenario_set.members"), false});
+  for (const auto& label : smctune::Words(Lookup(given_, "scenario_set.members",
+                                                  recommended("scenario_set.members")))) {
     if (table_.Find("scenario_set." + label) == nullptr) {
-      table_.Add({"scenario_set." + label, "", false});
+      table_.Add({"scenario_set." + label, recommended("scenario_set." + label), false});
     }
   }
   for (const auto& spec : plant.truth) {
@@ -129,11 +135,15 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
   }
 }
 
-void TuneLoader::DeclareTuning() {
+void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   const TuningProblem problem;
   const TuningOptions options;
   table_.Add({"tune.controllers", JoinWords(problem.controllers), false});
-  table_.Add({"tune.sampling", std::string(ToString(problem.sampling)), false, SamplingNames()});
+  // A plant file with a [scenario_set] samples it by default.
+  const auto list = plant.recommended.find("tune.sampling");
+  table_.Add({"tune.sampling",
+              list != plant.recommended.end() ? list->second : std::string(ToString(problem.sampling)),
+              false, SamplingNames()});
   table_.Add({"tune.grid_points", FormatNumber(problem.grid_points)});
   table_.Add({"tune.random_samples", FormatNumber(problem.random_samples)});
   table_.Add({"tune.seed", FormatNumber(options.global.seed)});
@@ -272,7 +282,7 @@ void TuneLoader::ReadScenarioList() {
   TuningProblem& problem = config_->problem;
   const auto labels = Words("scenario_set.members");
   if (problem.sampling != Sampling::kList) {
-    if (!labels.empty()) {
+    if (given_.count("scenario_set.members") != 0 && !labels.empty()) {
       violations_.AddMessage(Where("scenario_set.members") + ": scenario_set.members = " +
                              Text("scenario_set.members") + " is given but tune.sampling = " +
                              Text("tune.sampling") + " (set tune.sampling = list to use it)");
@@ -487,7 +497,7 @@ TuneConfig TuneLoader::Load() {
   config.problem.plant = &ReadPlant();
   const PlantEntry& plant = *config.problem.plant;
   DeclarePlantAndScenarios(plant);
-  DeclareTuning();
+  DeclareTuning(plant);
   DeclareStages();
   DeclareBounds(plant);
   DeclareSimulationAndHeldOut(plant);

@@ -54,12 +54,20 @@ double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
   return j < v.size() ? v[j] : std::nan("");
 }
 
-// The scale of limit `which`: the limit itself (saturated fraction: 1 % of the time; command
-// range: 1 % of the range's scale, so that their zero limits are usable). Shared by the penalty
-// and the break tolerance.
-double LimitScale(int which, double limit) { return which >= 3 ? 0.01 : limit; }
+// The scale of limit `which`: the limit itself; saturated fraction: 1 % of the time; command
+// range: its value is already relative to the range's scale, so 1 (a break is then an excess
+// beyond limit_tolerance = 1 % of that scale). Zero limits are usable for both. Shared by the
+// penalty and the break tolerance.
+double LimitScale(int which, double limit) {
+  return which == 3 ? 0.01 : which == kCommandRange ? 1.0 : limit;
+}
 
 }  // namespace
+
+double CappedPenalty(double raw, double failure_penalty) {
+  const double cap = 0.5 * failure_penalty;
+  return raw > 0 ? raw / (1.0 + raw / cap) : 0.0;  // strictly increasing, unlike tanh in doubles
+}
 
 std::vector<bool> FeasibleMembers(const GainEvaluation& e) {
   std::vector<bool> feasible(e.effort.size());
@@ -326,7 +334,13 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];
   e.penalty_residuals = PenaltyResiduals(e.effort);
   RequirementTerms(e.response, &e.penalty_residuals, &e.requirement_breaks);
-  for (double p : e.penalty_residuals) e.penalty += 0.5 * p * p;
+  double raw = 0;
+  for (double p : e.penalty_residuals) raw += 0.5 * p * p;
+  e.penalty = CappedPenalty(raw, options_.failure_penalty);
+  if (raw > 0) {  // the residuals carry the capped penalty: 0.5 ||p||^2 = e.penalty
+    const double scale = std::sqrt(e.penalty / raw);
+    for (double& p : e.penalty_residuals) p *= scale;
+  }
   e.ok = true;
   e.cost = 0.5 * e.aggregate + e.penalty;
   return e;

@@ -117,7 +117,7 @@ struct GainEvaluation {
   bool ok = false;
   double cost = 0;                            // the robust cost
   double aggregate = 0;                       // A
-  double penalty = 0;                         // 0.5 sum p^2
+  double penalty = 0;                         // 0.5 sum p^2 (CappedPenalty of the hinges)
   std::vector<double> penalty_residuals;      // p: 5 per input per constrained member (1, the
                                               // command range, per other member), then 4 per
                                               // channel per member with requirements
@@ -131,6 +131,13 @@ struct GainEvaluation {
   std::vector<std::string> failures;          // "label: message"
   std::vector<double> weights;                // w_s of the aggregate at this point
 };
+
+// The penalty of a run that succeeds, from its raw hinge sum 0.5 sum p^2: soft-capped at half the
+// failure penalty, raw / (1 + raw / cap), so that no run that succeeds costs more than one that
+// fails (else a search would prefer failing gains to ones that break a limit: seen on a plant
+// whose preset commands 30 V beyond its pump range). Strictly increasing (a search still sees
+// which violation is smaller); within raw^2 / cap of raw.
+double CappedPenalty(double raw, double failure_penalty);
 
 // Per member: its run succeeded and it breaks no effort limit (the command range included).
 std::vector<bool> FeasibleMembers(const GainEvaluation& e);

@@ -118,8 +118,23 @@ TEST(RobustObjective, EffortPenaltyIsASmoothHinge) {
   f.limits.max_abs = {0.5 * peak, std::nan("")};  // violated by 100 % of the limit
   const GainEvaluation limited = f.Make().Evaluate(f.gains);
   // p = weight * (peak - limit) / limit = 10 * 1, penalty = 0.5 p^2 = 50.
-  EXPECT_NEAR(limited.penalty, 50.0, 1e-9);
-  EXPECT_NEAR(limited.cost, free.cost + 50.0, 1e-9);
+  EXPECT_NEAR(limited.penalty, CappedPenalty(50.0, f.options.failure_penalty), 1e-9);
+  EXPECT_NEAR(limited.cost, free.cost + CappedPenalty(50.0, f.options.failure_penalty), 1e-9);
+}
+
+// The cap keeps the order of penalties and stays below half the failure penalty, so a run that
+// succeeds never costs more than one that fails (cost of a failure >= failure_penalty).
+TEST(RobustObjective, ThePenaltyCapKeepsOrderAndStaysBelowAFailure) {
+  const double fp = 1e4;
+  EXPECT_EQ(CappedPenalty(0, fp), 0.0);
+  EXPECT_NEAR(CappedPenalty(50, fp), 50, 50.0 * 50 / 5e3);  // ~ raw when small
+  double previous = 0;
+  for (double raw : {1.0, 1e2, 1e3, 1e4, 1e6, 1e12}) {
+    const double p = CappedPenalty(raw, fp);
+    EXPECT_GT(p, previous);
+    EXPECT_LT(p, 0.5 * fp + 1e-9);
+    previous = p;
+  }
 }
 
 TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEveryMember) {
@@ -145,15 +160,16 @@ TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEve
     expected_all += 0.5 * p * p;
   }
   const double p0 = 10 * (free.effort[0][0].rms - f.limits.rms[0]) / f.limits.rms[0];
-  EXPECT_NEAR(nominal_only.penalty, 0.5 * p0 * p0, 1e-12 * nominal_only.penalty);
-  EXPECT_NEAR(every.penalty, expected_all, 1e-12 * expected_all);
+  const double fp = f.options.failure_penalty;
+  EXPECT_NEAR(nominal_only.penalty, CappedPenalty(0.5 * p0 * p0, fp), 1e-12 * nominal_only.penalty);
+  EXPECT_NEAR(every.penalty, CappedPenalty(expected_all, fp), 1e-12 * expected_all);
   // 5 penalty residuals per input per constrained member, 1 (the command range) per other one.
   EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * (5 - 1) * 2);
 }
 
 // The command range is penalised on every member, constrained or not: on the hydraulic axis
 // with the valve limited to 1 V the command leaves the range on both members; the penalty is
-// w (excess / RangeScale) / 1 % per member and the breaks carry the excess in volts.
+// w excess / RangeScale per member and the breaks carry the excess in volts.
 TEST(RobustObjective, TheCommandRangeIsPenalisedOnEveryMember) {
   std::vector<TuningScenario> members;
   std::unique_ptr<Controller> controller;
@@ -195,11 +211,12 @@ TEST(RobustObjective, TheCommandRangeIsPenalisedOnEveryMember) {
     EXPECT_EQ(b.excess, e.effort[s][0].command_excess);
     EXPECT_GT(b.excess, 0.0);
     EXPECT_EQ(b.value, b.excess / 1.0);  // RangeScale(-1, 1) = 1 V
-    const double p = 10 * b.value / 0.01;
+    const double p = 10 * b.value / 1.0;  // LimitScale of the command range: 1 (value is relative)
     expected += 0.5 * p * p;
   }
-  EXPECT_NEAR(e.penalty, expected, 1e-12 * expected);
+  EXPECT_NEAR(e.penalty, CappedPenalty(expected, options.failure_penalty), 1e-12 * expected);
   EXPECT_EQ(FeasibleMembers(e), std::vector<bool>({false, false}));
+  EXPECT_LT(e.cost, options.failure_penalty);
 }
 
 TEST(RobustObjective, ScoresUseTheChosenMeasureAndCostIsStillHalfTheSquaredResiduals) {
@@ -263,8 +280,8 @@ TEST(RobustObjective, RequirementsArePenalisedAndReportedOnEveryMemberOfTheScena
     expected += 0.5 * p * p;
     broken += v > q.final_error * 1.01;
   }
-  EXPECT_NEAR(e.penalty, expected, 1e-9 * expected);
-  EXPECT_NEAR(e.cost, free.cost + expected, 1e-9 * expected);
+  EXPECT_NEAR(e.penalty, CappedPenalty(expected, f.options.failure_penalty), 1e-9 * expected);
+  EXPECT_NEAR(e.cost, free.cost + CappedPenalty(expected, f.options.failure_penalty), 1e-9 * expected);
   EXPECT_EQ(static_cast<int>(e.requirement_breaks.size()), broken);
   EXPECT_GE(broken, 4);  // joint 1 on every member at least
   for (const auto& b : e.requirement_breaks) EXPECT_EQ(b.limit, "final_error");

@@ -11,6 +11,7 @@
 
 #include "smctune/problems/plant_check.h"
 #include "smctune/problems/plant_file.h"
+#include "tests/test_util.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -63,8 +64,7 @@ TEST_P(DeclarativePlantCalls, AllocateNothingAfterTheFirstCall) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ShippedFiles, DeclarativePlantCalls,
-                         ::testing::Values("robot_2dof.plant.ini", "hydraulic_axis.plant.ini",
-                                           "duffing.plant.ini", "dc_motor.plant.ini"),
+                         ::testing::ValuesIn(test::ShippedPlantFiles()),
                          [](const auto& param_info) {
                            std::string name = param_info.param;
                            return name.substr(0, name.find('.'));

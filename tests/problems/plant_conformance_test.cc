@@ -10,6 +10,7 @@
 #include "smctune/problems/plant_table.h"
 #include "smctune/problems/plant_check.h"
 #include "smctune/problems/plant_file.h"
+#include "tests/test_util.h"
 
 namespace smctune {
 namespace {
@@ -105,10 +106,7 @@ TEST_P(PlantConformance, WrongSizesAreInternalErrors) {
 
 std::vector<std::string> AllPlants() {
   std::vector<std::string> plants = PlantNames();
-  for (const char* file : {"robot_2dof.plant.ini", "hydraulic_axis.plant.ini", "duffing.plant.ini",
-                           "dc_motor.plant.ini"}) {
-    plants.push_back(file);
-  }
+  for (const auto& file : test::ShippedPlantFiles()) plants.push_back(file);
   return plants;
 }
 

@@ -113,8 +113,7 @@ TEST(DeclarativePlant, IsReentrantAcrossThreads) {
 // ---- check-plant ---------------------------------------------------------------------------------
 
 TEST(CheckPlant, PassesOnEveryShippedPlantFile) {
-  for (const char* file : {"robot_2dof.plant.ini", "hydraulic_axis.plant.ini", "duffing.plant.ini",
-                           "dc_motor.plant.ini"}) {
+  for (const auto& file : test::ShippedPlantFiles()) {
     const auto r = test::RunCliCaptured({"check-plant", Problem(file)});
     EXPECT_EQ(r.code, 0) << file << "\n" << r.out << r.err;
     EXPECT_THAT(r.out, HasSubstr("plant file OK")) << file;
@@ -258,6 +257,13 @@ INSTANTIATE_TEST_SUITE_P(
                  {"limits.x = -1 1 mm violates: two numbers lower < upper"}},
         BadPlant{"limits_unknown_state", "[chain]", "[limits]\ny = -1 1\n[chain]",
                  {"limits.y is not a key this plant declares"}},
+        BadPlant{"scenario_set_unknown_truth", "[preset.intsmc]",
+                 "[scenario_set]\nmembers = heavy\nheavy = mass=2\n[preset.intsmc]",
+                 {"scenario_set.heavy = mass=2 violates: NAME=VALUE pairs of [truth] deviations; "
+                  "\"mass=2\" is not one"}},
+        BadPlant{"scenario_set_missing_member", "[preset.intsmc]",
+                 "[scenario_set]\nmembers = heavy\n[preset.intsmc]",
+                 {"scenario_set.heavy is missing (scenario_set.members lists heavy)"}},
         BadPlant{"no_scenario", "[scenario.step]\nhorizon_s = 5 s\nx_0 = 0.1 m", "",
                  {"no scenario: declare at least one [scenario.NAME] section"}}),
     [](const auto& param_info) { return param_info.param.name; });

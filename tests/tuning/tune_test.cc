@@ -578,5 +578,21 @@ TEST(AccuracyGuard, FlagsBdfOnTheHydraulicCaseAndPassesAdams) {
   }
 }
 
+// A plant file's [scenario_set] is the tune config's default list: the coupled tanks tune on
+// nominal, worn and clogged; tune.sampling = corners still samples the box instead.
+TEST(ScenarioList, APlantFilesListIsTheDefault) {
+  const TuneConfig config = LoadTuneConfig(test::ConfigPath("coupled_tanks.tune.ini"), {});
+  EXPECT_EQ(config.problem.sampling, Sampling::kList);
+  const auto members = BuildTuningSet(config.problem);
+  ASSERT_EQ(members.size(), 3u);
+  EXPECT_EQ(members[1].label, "tracking, worn");
+  EXPECT_EQ(members[1].truth.at("pump_scale"), 0.85);
+  EXPECT_EQ(members[1].truth.at("leak"), 3e-6);
+  EXPECT_EQ(members[2].label, "tracking, clogged");
+  const TuneConfig corners =
+      LoadTuneConfig(test::ConfigPath("coupled_tanks.tune.ini"), {"tune.sampling=corners"});
+  EXPECT_EQ(BuildTuningSet(corners.problem).size(), 1u + 8u);  // nominal + 2^3 corners
+}
+
 }  // namespace
 }  // namespace smctune
