@@ -28,7 +28,8 @@ std::vector<SamplePoint> SamplePoints(const TuningProblem& c) {
     nominal[name] = std::clamp(nominal[name], range.first, range.second);
     if (range.first < range.second) dims.push_back(name);
   }
-  std::vector<SamplePoint> points = {{nominal, ""}};
+  // In a list, the nominal point is named like the listed members.
+  std::vector<SamplePoint> points = {{nominal, c.sampling == Sampling::kList ? "nominal" : ""}};
   auto add = [&](const ParamValues& p) {
     for (const auto& q : points) {
       if (q.truth == p) return;

@@ -585,6 +585,7 @@ TEST(ScenarioList, APlantFilesListIsTheDefault) {
   EXPECT_EQ(config.problem.sampling, Sampling::kList);
   const auto members = BuildTuningSet(config.problem);
   ASSERT_EQ(members.size(), 3u);
+  EXPECT_EQ(members[0].label, "tracking, nominal");
   EXPECT_EQ(members[1].label, "tracking, worn");
   EXPECT_EQ(members[1].truth.at("pump_scale"), 0.85);
   EXPECT_EQ(members[1].truth.at("leak"), 3e-6);
