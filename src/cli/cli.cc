@@ -3,7 +3,14 @@
 
 #include "smctune/cli/cli.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <ostream>
+#include <sstream>
 
 #include "smctune/cli/command_line.h"
 #include "smctune/core/config_error.h"
@@ -67,6 +74,34 @@ bool ShowHelp(const CommandLine& cl, const po::options_description& options, std
 }
 
 // The required positional argument `key` of a command (shown as NAME in the usage error).
+void CheckOutputFolder(const std::string& dir, const std::string& option) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) {
+    throw ConfigError(option + " = \"\" violates: an output folder is required (an empty path "
+                      "would write into the working directory's root)");
+  }
+  std::error_code ec;
+  const fs::path path(dir);
+  if (fs::exists(path, ec) && !fs::is_directory(path, ec)) {
+    throw ConfigError(option + " = " + dir + " violates: it exists and is not a folder");
+  }
+  fs::path existing = fs::absolute(path, ec);
+  while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+  if (!fs::is_directory(existing, ec)) {
+    throw ConfigError(option + " = " + dir + " violates: " + existing.string() +
+                      " is not a folder, so the folder cannot be created");
+  }
+  // A probe file, removed at once: access(W_OK) says yes to root on a read-only file system.
+  const fs::path probe = existing / (".smctune-probe-" + std::to_string(::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    throw ConfigError(option + " = " + dir + " violates: " + existing.string() +
+                      " is not writable (" + std::strerror(errno) + ")");
+  }
+  ::close(fd);
+  fs::remove(probe, ec);
+}
+
 std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
                        const std::string& name, const po::options_description& options) {
   if (!cl.vm.count(key)) {

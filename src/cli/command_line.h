@@ -34,6 +34,11 @@ bool ShowHelp(const CommandLine& cl, const po::options_description& options, std
 std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
                        const std::string& name, const po::options_description& options);
 
+// Checks, before any work, that `dir` (the value of `option`, e.g. "--out") can be an output
+// folder: not empty, not an existing file, and its nearest existing ancestor a writable folder
+// (tried with a probe file that is removed at once; nothing else is created). Throws ConfigError naming the option, the value and the rule.
+void CheckOutputFolder(const std::string& dir, const std::string& option);
+
 // The subcommands: args exclude the command name; they throw ConfigError for bad input.
 int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);

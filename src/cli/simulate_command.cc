@@ -80,6 +80,7 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
     stem = stem.substr(0, stem.rfind(".ini"));
     dir = "out/simulate/" + stem;
   }
+  CheckOutputFolder(dir, "--out");
   RunConfig run = LoadRunConfig(config, sets);
   return WriteRun(run, dir, cl.Has("quiet"), out, err);
 }

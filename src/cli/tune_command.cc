@@ -129,17 +129,24 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   // Load and validate every config before the first simulation.
   std::vector<TuneConfig> loaded;
   for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
+  const auto folder = [&](const TuneConfig& config) {
+    std::string dir = "results/" + config.problem.plant->name;
+    if (cl.vm.count("out")) {
+      dir = cl.vm["out"].as<std::string>();
+      if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
+    }
+    return dir;
+  };
+  // Every output folder is checked before the first simulation (not after minutes of tuning).
+  if (cl.vm.count("out")) CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
+  for (const auto& config : loaded) CheckOutputFolder(folder(config), "the output folder");
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;
   auto previous = std::signal(SIGINT, OnSigint);
   int code = kExitOk;
   for (const auto& config : loaded) {
-    std::string dir = "results/" + config.problem.plant->name;
-    if (cl.vm.count("out")) {
-      dir = cl.vm["out"].as<std::string>();
-      if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
-    }
+    const std::string dir = folder(config);
     code = TuneOne(config, dir, quiet, out, err);
     if (code != kExitOk) break;
     if (no_report) continue;  // the next config still runs

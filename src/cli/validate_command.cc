@@ -36,6 +36,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
       "out", po::value<std::string>()->default_value("results/validate"), "output folder");
   const CommandLine cl = ParseCommand("validate", args, options, {});
   if (ShowHelp(cl, options, out)) return kExitOk;
+  CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
   if (cl.vm.count("plant-file")) {
     if (cl.vm.count("plant")) throw ConfigError("smctune validate: give --plant or --plant-file, not both");
     const std::string path = cl.vm["plant-file"].as<std::string>();

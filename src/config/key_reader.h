@@ -122,7 +122,8 @@ class KeyReader {
   // A whole number in [lower, upper].
   long Whole(const std::string& key, long lower, long upper, long fallback) {
     const double v = Number(key);
-    if (std::isnan(v)) return fallback;
+    if (malformed_.count(key) != 0) return fallback;  // Number reported it
+    // "nan" parses as a number but is no whole number: refused like 2.5.
     if (!(v == std::floor(v) && v >= static_cast<double>(lower) && v <= static_cast<double>(upper))) {
       violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
                              " violates: a whole number in [" + std::to_string(lower) + ", " +

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "smctune/core/config_error.h"
@@ -45,14 +46,18 @@ IniText ReadIniText(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw ConfigError("cannot read config file '" + path + "': it is a folder");
   }
-  std::ifstream in(path);
-  if (!in) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
     throw ConfigError("cannot read config file '" + path + "': " + std::strerror(errno));
   }
+  std::string content((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  // A UTF-8 byte-order mark (editors on Windows write one) is not part of the first line.
+  if (content.compare(0, 3, "\xEF\xBB\xBF") == 0) content.erase(0, 3);
   IniText ini;
   ini.path = path;
   try {
     po::options_description none;
+    std::istringstream in(content);
     const po::parsed_options parsed = po::parse_config_file(in, none, true);
     Violations v;
     for (const auto& option : parsed.options) {
@@ -67,7 +72,7 @@ IniText ReadIniText(const std::string& path) {
   }
   // Lines of the keys, for messages only (the values come from Boost.Program_options above,
   // which does not report lines).
-  std::ifstream again(path);
+  std::istringstream again(content);
   std::string line, section;
   for (int number = 1; std::getline(again, line); ++number) {
     const std::string text = Trim(line.substr(0, line.find('#')));

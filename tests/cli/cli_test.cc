@@ -165,10 +165,45 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--set: unknown key simulation.tolerance", "simulation.rel_tol"}},
         BadInput{"set_bad_value", kRobot, {"--set", "simulation.max_num_steps=2.5"},
                  {"--set: simulation.max_num_steps = 2.5 violates: a whole number in [1, "}},
+        BadInput{"nan_whole_number", std::string(kRobot) + "[simulation]\nmax_num_steps = nan\n", {},
+                 {"simulation.max_num_steps = nan violates: a whole number in [1, "}},
         BadInput{"zero_output_interval", std::string(kRobot) + "[simulation]\noutput_interval_s = 0\n",
                  {}, {"simulation.output_interval_s = 0 violates"}},
         BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// The output folder is checked before any work (it was checked after 19 s of tuning): empty,
+// an existing file, below a file, or below a read-only folder; nothing is created.
+TEST(Cli, TheOutputFolderIsCheckedBeforeAnyWork) {
+  const std::string config = WriteConfig("out_checks", kRobot);
+  const std::string file = test::FreshOutputDir("out_checks_file");
+  fs::create_directories(file);
+  std::ofstream(file + "/a_file") << "x";
+  struct Case {
+    std::vector<std::string> args;
+    std::string expected;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{"simulate", config, "--out", ""}, "--out = \"\" violates: an output folder is required"},
+           {{"simulate", config, "--out", file + "/a_file"}, "it exists and is not a folder"},
+           {{"simulate", config, "--out", file + "/a_file/sub"}, "is not a folder, so the folder cannot be created"},
+           {{"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", file + "/a_file"},
+            "--out = " + file + "/a_file violates: it exists and is not a folder"},
+           {{"validate", "--out", ""}, "--out = \"\" violates"}}) {
+    const auto r = test::RunCliCaptured(c.args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.expected));
+  }
+  EXPECT_EQ(fs::directory_iterator(file)->path().filename(), "a_file");  // nothing else written
+}
+
+// A config saved with a UTF-8 byte-order mark reads like one without.
+TEST(Cli, AByteOrderMarkIsIgnored) {
+  const std::string config = WriteConfig("bom", std::string("\xEF\xBB\xBF") + kRobot +
+                                                    "[scenario]\nhorizon_s = 0.2\n");
+  const auto r = test::RunCliCaptured({"simulate", config, "--out", test::FreshOutputDir("bom_out")});
+  EXPECT_EQ(r.code, 0) << r.err;
+}
 
 TEST(Cli, AMalformedNumberIsReportedOnce) {
   const std::string path = WriteConfig("malformed_once", std::string(kRobot) + "[simulation]\nrel_tol = abc\n");
