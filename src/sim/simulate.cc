@@ -22,6 +22,8 @@
 #include <cstdlib>
 #include <limits>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "smctune/core/config_error.h"
@@ -68,6 +70,7 @@ struct RhsData {
   long non_finite_count = 0;
   double failure_time = 0;
   std::string cvode_message;
+  std::string exception;  // what the model threw inside the callback ("" if nothing)
 };
 
 int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
@@ -75,7 +78,19 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   double* out = N_VGetArrayPointer(ydot);
   // Poison the output (Ceres' InvalidateArray): an entry the model forgot to write is caught.
   std::fill(out, out + data->size, std::numeric_limits<double>::quiet_NaN());
-  const ControlStatus status = data->loop->CalcDerivatives(t, N_VGetArrayPointer(y), data->u_held, out);
+  ControlStatus status = ControlStatus::kOk;
+  // No exception may unwind through CVODE's C frames: it becomes a failed run.
+  try {
+    status = data->loop->CalcDerivatives(t, N_VGetArrayPointer(y), data->u_held, out);
+  } catch (const std::exception& e) {
+    data->exception = e.what();
+    data->failure_time = t;
+    return -1;
+  } catch (...) {
+    data->exception = "an exception that is not a std::exception";
+    data->failure_time = t;
+    return -1;
+  }
   if (status != ControlStatus::kOk) {
     data->control_status = status;
     data->failure_time = t;
@@ -179,7 +194,10 @@ void Run::Fail(SimulationStatus status, double t, const std::string& message) {
 
 void Run::FailFromFlag(int flag, double t) {
   result_.cvode_flag = FlagName(flag);
-  if (data_.control_status != ControlStatus::kOk) {
+  if (!data_.exception.empty()) {
+    Fail(SimulationStatus::kSolverFailure, data_.failure_time,
+         "the model's right-hand side threw: " + data_.exception);
+  } else if (data_.control_status != ControlStatus::kOk) {
     Fail(SimulationStatus::kSingularControl, data_.failure_time,
          std::string(ControlStatusText(data_.control_status)));
   } else if (data_.non_finite) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "smctune/objective/metrics.h"
 #include "tests/test_util.h"
@@ -20,7 +21,7 @@ using ::testing::HasSubstr;
 // Failure modes for the status tests.
 class Oscillator final : public Plant {
  public:
-  enum class Mode { kNormal, kNanAfterOneSecond, kBlowUp };
+  enum class Mode { kNormal, kNanAfterOneSecond, kBlowUp, kThrowAfterOneSecond };
   explicit Oscillator(Mode mode = Mode::kNormal) : Plant(Shape()), mode_(mode) {}
   std::string_view name() const override { return "oscillator"; }
 
@@ -41,6 +42,7 @@ class Oscillator final : public Plant {
     xdot[0] = x[1];
     xdot[1] = mode_ == Mode::kBlowUp ? x[1] * x[1] : -kOmega2 * x[0] + u[0];
     if (mode_ == Mode::kNanAfterOneSecond && t > 1.0) xdot[1] = std::nan("");
+    if (mode_ == Mode::kThrowAfterOneSecond && t > 1.0) throw std::runtime_error("model exploded");
   }
   void DoCalcChainState(double, const Eigen::Ref<const Eigen::VectorXd>& x,
                         Eigen::Ref<Eigen::VectorXd> chain) const override {
@@ -181,6 +183,17 @@ TEST(Simulate, TheCommandBeforeSaturationIsRecorded) {
     EXPECT_EQ(m.effort[0].command_excess, peak - 1.0);
     EXPECT_EQ(m.effort[0].command_excess_fraction, (peak - 1.0) / 1.0);  // RangeScale(-1, 1) = 1
   }
+}
+
+// An exception thrown by the model inside CVODE's callback never unwinds through C: the run ends
+// with a status that carries the model's message.
+TEST(Simulate, AnExceptionInTheRightHandSideIsAStatus) {
+  const Fixture f(Oscillator::Mode::kThrowAfterOneSecond);
+  const auto r = f.Run(SimulationOptions{});
+  EXPECT_EQ(r.status, SimulationStatus::kSolverFailure);
+  EXPECT_THAT(r.message, HasSubstr("the model's right-hand side threw: model exploded"));
+  EXPECT_GT(r.t_reached, 1.0);
+  EXPECT_LT(r.t_reached, 1.1);
 }
 
 TEST(Simulate, NonFiniteRightHandSideIsAStatus) {
