@@ -135,8 +135,10 @@ std::vector<ParamSpec> Robot2Dof::ParamSpecs() {
 
 std::vector<ParamSpec> Robot2Dof::TruthSpecs() {
   const double inf = HUGE_VAL;
+  // A model error beyond a factor of 10 is another robot, not an uncertainty (and 1e-300 makes
+  // the mass matrix singular in floating point): the scales are admissible in [0.1, 10].
   auto scale = [&](const std::string& name, const std::string& what, double lo, double hi) {
-    ParamSpec s{name, 1.0, "1", "true " + what + " / nominal " + what, "[A]", 0, inf, true};
+    ParamSpec s{name, 1.0, "1", "true " + what + " / nominal " + what, "[A]", 0.1, 10.0};
     s.nominal_value = 1.0;
     s.uncertainty_lower = lo;
     s.uncertainty_upper = hi;
