@@ -62,7 +62,7 @@ std::vector<Check> ChainChecks(const DeclarativePlant& plant, const PlantCheckOp
                      : std::string("f + B u [control]"));
     }
   }
-  form.name = "f, B finite and B non-singular";
+  form.name = "[dynamics], [chain], f, B finite and B non-singular";
   Eigen::VectorXd x(nx), xdot(nx), u(channels), chain(channels * n), plus(channels * n),
       minus(channels * n), f;
   Eigen::MatrixXd b;
@@ -83,8 +83,23 @@ std::vector<Check> ChainChecks(const DeclarativePlant& plant, const PlantCheckOp
     for (Eigen::Index j = 0; j < channels; ++j) signs.push_back(u[j] >= 0 ? 1.0 : -1.0);
     const bool finite = plant.CalcChainForm(t, x, chain, signs.data(), &f, &b);
     if (!finite || !xdot.allFinite() || !chain.allFinite() || !(std::abs(b.determinant()) > 0)) {
+      // Name the section that failed first: the dynamics, the measured chain, then f and B.
+      std::string cause;
+      for (Eigen::Index i = 0; i < nx && cause.empty(); ++i) {
+        if (!std::isfinite(xdot[i])) {
+          cause = "dynamics." + m.states[static_cast<std::size_t>(i)].name + " = " +
+                  FormatNumber(xdot[i]);
+        }
+      }
+      for (Eigen::Index i = 0; i < chain.size() && cause.empty(); ++i) {
+        if (!std::isfinite(chain[i])) {
+          cause = "chain." + m.outputs[static_cast<std::size_t>(i / n)].name + "." +
+                  std::to_string(i % n) + " = " + FormatNumber(chain[i]);
+        }
+      }
+      if (cause.empty()) cause = finite ? "[control] B is singular" : "[control] f or B is not finite";
       ++form.failures;
-      form.where.push_back(where);
+      form.where.push_back(cause + " at " + where);
       continue;
     }
     // Central difference along the flow: a step moving each state by ~1e-6 of its scale.

@@ -32,8 +32,9 @@ struct PlantCheckResult {
   std::string plant;  // plant.name of the file
   int order = 0;
   PlantCheckOptions options;
-  // Samples where f, B, the chain state or the derivatives were not finite or B was singular,
-  // and the first of them.
+  // Samples where the derivatives ([dynamics]), the chain state, f or B were not finite or B was
+  // singular, and the first of them: "dynamics.v = inf at t = ..., x = [...]" (the section and
+  // expression that failed first).
   int form_failures = 0;
   std::string first_form_failure;
   std::vector<PlantCheckRow> chain;      // one per channel and chain derivative

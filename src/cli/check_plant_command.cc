@@ -15,7 +15,7 @@ void Print(const PlantCheckResult& r, std::ostream& out) {
       << " random states and inputs inside the declared ranges, seed " << o.seed
       << ", tolerance " << FormatSignificant(o.tolerance, 3) << " (relative, central differences)\n\n"
       << "| check | worst mismatch | at | result |\n|---|---|---|---|\n";
-  out << "| f, B finite and B non-singular | " << r.form_failures << " of " << o.samples
+  out << "| [dynamics], [chain], f, B finite; B non-singular | " << r.form_failures << " of " << o.samples
       << " samples fail | " << r.first_form_failure << " | " << (r.form_failures ? "FAIL" : "ok")
       << " |\n";
   auto row = [&](const PlantCheckRow& c) {

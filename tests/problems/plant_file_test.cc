@@ -302,6 +302,17 @@ TEST(PlantFiles, LeavingTheFailureRegionEndsTheRunWithTheStateLimitAndTime) {
   EXPECT_EQ(test::RunCliCaptured({"check-plant", path}).code, 0);
 }
 
+// A division by zero in [dynamics] is named as such (it was reported as "f, B finite"): the
+// section, the expression's state and its value.
+TEST(CheckPlant, NamesTheSectionThatIsNotFinite) {
+  const std::string text = Replace(kSpring, "v = (F - c*v - k*x)/(m*m_scale)",
+                                   "v = (F - c*v - k*x)/(m*m_scale*(x < 0.5))");
+  const auto r = test::RunCliCaptured({"check-plant", WritePlant("spring_div0", text)});
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("| [dynamics], [chain], f, B finite; B non-singular | "));
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("dynamics\\.v = -?(inf|nan) at t = "));
+}
+
 // A chain form that does not match the truth model is found (exit 1) and located.
 TEST(CheckPlant, FindsAChainFormThatDisagreesWithTheDynamics) {
   const std::string wrong_f = Replace(kSpring, "f.x = -(c*v + k*x)/m", "f.x = -(k*x)/m");
