@@ -138,6 +138,16 @@ RunConfig Loader::Load() {
   } catch (const ConfigError& e) {
     throw ConfigError(source_ + ": " + e.what());
   }
+  // The output grid must fit in memory (else std::bad_alloc inside the run).
+  const Violations memory = FindMemoryViolations(*run.plants.truth, *run.controller,
+                                                 run.scenario.horizon_s, run.simulation);
+  if (!memory.empty()) {
+    // The source named is that of the key given by --set, if one of the two was.
+    const std::string key = Where("simulation.output_interval_s") == "--set"
+                                ? "simulation.output_interval_s"
+                                : "scenario.horizon_s";
+    throw ConfigError(Where(key) + ": " + memory.messages().front());
+  }
 
   // The effective configuration: every key with its final value.
   run.effective = Effective();

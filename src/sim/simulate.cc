@@ -16,6 +16,8 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -443,6 +445,38 @@ SimulationResult Run::Execute() {
 }
 
 }  // namespace
+
+double TrajectoryBytes(const Plant& plant, const Controller& controller, double horizon_s,
+                       const SimulationOptions& options) {
+  const double samples = std::floor(horizon_s / options.output_interval_s) + 1;
+  const int channels = plant.num_channels(), n = plant.chain_order();
+  const double columns = 1 + plant.num_states() + channels * controller.num_internal_states() +
+                         channels + channels * n + 2 * plant.num_inputs() + channels;
+  return samples * columns * sizeof(double);
+}
+
+double MemoryLimitBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? 0.5 * static_cast<double>(pages) * static_cast<double>(page)
+                               : 4.0 * 1024 * 1024 * 1024;  // unknown: 4 GiB
+}
+
+Violations FindMemoryViolations(const Plant& plant, const Controller& controller,
+                                double horizon_s, const SimulationOptions& options) {
+  Violations v;
+  const double bytes = TrajectoryBytes(plant, controller, horizon_s, options);
+  const double limit = MemoryLimitBytes();
+  if (!(bytes <= limit)) {
+    const double gib = 1024.0 * 1024 * 1024;
+    v.AddMessage("scenario.horizon_s = " + FormatNumber(horizon_s) +
+                 " with simulation.output_interval_s = " + FormatNumber(options.output_interval_s) +
+                 " violates: the trajectory would need " + FormatSignificant(bytes / gib, 3) +
+                 " GiB, more than the limit of " + FormatSignificant(limit / gib, 3) +
+                 " GiB (half of this machine's memory); shorten the horizon or raise "
+                 "simulation.output_interval_s");
+  }
+  return v;
+}
 
 std::string_view ToString(SimulationStatus status) {
   switch (status) {

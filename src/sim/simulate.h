@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "smctune/model/controller.h"
+#include "smctune/core/violations.h"
 #include "smctune/model/plant.h"
 #include "smctune/model/scenario.h"
 #include "smctune/sim/simulation_options.h"
@@ -70,6 +71,17 @@ struct SimulationResult {
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
                           const Gains& gains, const Scenario& scenario,
                           const SimulationOptions& options);
+
+// Bytes of the trajectory Simulate stores over [0, horizon_s]: every output sample of every
+// signal (time, plant and controller states, reference, errors, input, command, sliding).
+double TrajectoryBytes(const Plant& plant, const Controller& controller, double horizon_s,
+                       const SimulationOptions& options);
+// The most one run may store: half of this machine's physical memory (sysconf).
+double MemoryLimitBytes();
+// Violations (keys "scenario.horizon_s" and "simulation.output_interval_s") if the trajectory
+// would exceed MemoryLimitBytes(): a refusal before the run instead of std::bad_alloc in it.
+Violations FindMemoryViolations(const Plant& plant, const Controller& controller,
+                                double horizon_s, const SimulationOptions& options);
 
 // "CVODE 6.4.1" (for result files).
 std::string SundialsVersion();

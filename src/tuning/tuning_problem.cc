@@ -5,6 +5,7 @@
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
+#include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 
@@ -46,6 +47,17 @@ ConstraintScope ParseConstraintScope(std::string_view text, const std::string& k
 void ValidateTuningProblem(const TuningProblem& c) {
   Violations v;
   BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
+  if (!c.controllers.empty()) {  // the output grid of one run must fit in memory
+    const auto controller = MakeTuningController(c, c.controllers.front());
+    for (const auto& m : BuildTuningSet(c)) {
+      const Violations memory =
+          FindMemoryViolations(*m.plants.truth, *controller, m.scenario.horizon_s, c.simulation);
+      if (!memory.empty()) {
+        v.AddMessage(m.label + ": " + memory.messages().front());
+        break;
+      }
+    }
+  }
   if (c.plant->FindPreset("intsmc", "paper") == nullptr && (c.normalise || HasPublishedLimits(c))) {
     v.AddMessage(c.plant->name +
                  " has no published intsmc preset, which tune.normalisation = published and the "

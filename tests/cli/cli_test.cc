@@ -167,6 +167,12 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--set: simulation.max_num_steps = 2.5 violates: a whole number in [1, "}},
         BadInput{"nan_whole_number", std::string(kRobot) + "[simulation]\nmax_num_steps = nan\n", {},
                  {"simulation.max_num_steps = nan violates: a whole number in [1, "}},
+        BadInput{"horizon_beyond_memory", std::string(kRobot) + "[scenario]\nhorizon_s = 1e9\n", {},
+                 {"scenario.horizon_s = 1000000000 with simulation.output_interval_s = 0.001 "
+                  "violates: the trajectory would need", "GiB, more than the limit of"}},
+        BadInput{"output_interval_beyond_memory", kRobot,
+                 {"--set", "simulation.output_interval_s=1e-12"},
+                 {"--set: scenario.horizon_s = 20 with simulation.output_interval_s = 1e-12 violates"}},
         BadInput{"zero_output_interval", std::string(kRobot) + "[simulation]\noutput_interval_s = 0\n",
                  {}, {"simulation.output_interval_s = 0 violates"}},
         BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),

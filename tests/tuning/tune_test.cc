@@ -106,6 +106,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "held_out.m2_scale = -1 violates: 0.1 <= held_out.m2_scale <= 10"},
         BadTune{"meaningless_scale", "uncertainty.m2_scale=1e-300 1",
                 "uncertainty.m2_scale = 1e-300 violates: 0.1 <= uncertainty.m2_scale <= 10"},
+        BadTune{"output_grid_beyond_memory", "simulation.output_interval_s=1e-12",
+                "with simulation.output_interval_s = 1e-12 violates: the trajectory would need"},
         BadTune{"held_out_text", "held_out.tracking.q1_0=abc",
                 "held_out.tracking.q1_0 = abc violates: one number, or two (lower upper)"},
         BadTune{"settling_without_band", "requirements.tracking.settling_time_s=2",
