@@ -9,6 +9,7 @@
 // section) and reads typed values, reporting all violations at once.
 
 #include <set>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -100,6 +101,18 @@ class KeyReader {
  protected:
   std::string Where(const std::string& key) const {
     return from_cli_.count(key) ? "--set" : source_;
+  }
+  // A message of rules checked after loading (one per line, each starting with the key whose
+  // value broke it: "scenario.x0_position = 1.5 violates ..."), each line prefixed with the
+  // source of that key: a value given by --set is named as such, not as the config file.
+  std::string Sourced(const std::string& message) const {
+    std::string out, line;
+    std::istringstream in(message);
+    while (std::getline(in, line)) {
+      const std::string key = line.substr(0, line.find(' '));
+      out += (out.empty() ? "" : "\n") + Where(key) + ": " + line;
+    }
+    return out;
   }
   std::string Text(const std::string& key) const {
     const KeyDecl* decl = table_.Find(key);

@@ -136,7 +136,7 @@ RunConfig Loader::Load() {
     run.plants = MakePlantPair(plant, run.plant_params, run.truth);
     run.scenario = plant.make_scenario(run.scenario_name, run.scenario_values, *run.plants.truth);
   } catch (const ConfigError& e) {
-    throw ConfigError(source_ + ": " + e.what());
+    throw ConfigError(Sourced(e.what()));
   }
   // The output grid must fit in memory (else std::bad_alloc inside the run).
   const Violations memory = FindMemoryViolations(*run.plants.truth, *run.controller,

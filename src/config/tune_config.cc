@@ -511,7 +511,7 @@ TuneConfig TuneLoader::Load() {
   try {
     ValidateTuningProblem(config.problem);
   } catch (const ConfigError& e) {
-    throw ConfigError(source_ + ": " + e.what());
+    throw ConfigError(Sourced(e.what()));
   }
   return config;
 }

@@ -157,6 +157,11 @@ INSTANTIATE_TEST_SUITE_P(
                  std::string(kHydraulic) + "[scenario]\nx0_pressure_offset = -3e6\n", {},
                  {"scenario.x0_pressure_offset = -3000000 violates: must keep p1(0) = ",
                   "strictly between the tank pressure 900000 Pa and the supply pressure"}},
+        BadInput{"multi_key_rule_names_the_set", kHydraulic, {"--set", "scenario.x0_position=1.5"},
+                 {"--set: scenario.x0_position = 1.5 violates: 0 <= scenario.x0_position <= 1"}},
+        BadInput{"pressure_order_by_set", kHydraulic, {"--set", "plant.tank_pressure=2e7"},
+                 {"--set: plant.tank_pressure = 20000000 violates: plant.tank_pressure < "
+                  "plant.supply_pressure"}},
         BadInput{"pressure_order", std::string(kHydraulic) + "[plant]\ntank_pressure = 2e7\n", {},
                  {"plant.tank_pressure = 20000000 violates: plant.tank_pressure < plant.supply_pressure"}},
         BadInput{"set_without_equals", kRobot, {"--set", "simulation.rel_tol"},

@@ -80,6 +80,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadTune{"inverted_bounds", "bounds.intsmc.lambda=30 1",
                 "bounds.intsmc.lambda = 30 1 violates: lower <= upper"},
+        BadTune{"equal_bounds_named_as_set", "bounds.intsmc.lambda=3 3",
+                "--set: bounds.intsmc.lambda = 3 3 violates: lower < upper"},
         BadTune{"bound_outside_admissible", "bounds.intsmc.alpha1=1.0001 1.5",
                 "bounds.intsmc.alpha1 = 1.0001 1.5 violates: both ends inside the admissible range"},
         BadTune{"unknown_algorithm", "global.algorithm=GN_MAGIC",
