@@ -41,7 +41,7 @@ int CheckPlantCommand(const std::vector<std::string>& args, std::ostream& out, s
   options.add_options()("help,h", "show this help")("file", po::value<std::string>(), "plant file")(
       "samples", po::value<int>()->default_value(defaults.samples), "random states")(
       "seed", po::value<unsigned>()->default_value(defaults.seed), "random seed")(
-      "tolerance", po::value<double>()->default_value(defaults.tolerance),
+      "tolerance", po::value<double>()->default_value(defaults.tolerance, FormatSignificant(defaults.tolerance, 3)),
       "largest relative mismatch accepted");
   po::positional_options_description positional;
   positional.add("file", 1);

@@ -114,6 +114,15 @@ std::string Positional(const CommandLine& cl, const std::string& key, const std:
 
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   try {
+    // `smctune help COMMAND` is `smctune COMMAND --help`.
+    if (args.size() == 2 && args[0] == "help") {
+      for (const auto& command : kCommands) {
+        if (args[1] == command.name) return command.run({"--help"}, out, err);
+      }
+      err << "smctune help: unknown command '" << args[1]
+          << "'; valid commands are: simulate, validate, tune, report, check-plant, list\n";
+      return kExitUsage;
+    }
     if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
       (args.empty() ? err : out) << kUsage;
       return args.empty() ? kExitUsage : kExitOk;

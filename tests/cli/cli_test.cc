@@ -208,6 +208,15 @@ TEST(Cli, TheOutputFolderIsCheckedBeforeAnyWork) {
   EXPECT_EQ(fs::directory_iterator(file)->path().filename(), "a_file");  // nothing else written
 }
 
+// `smctune help COMMAND` shows that command's usage; defaults print as written (1e-06).
+TEST(Cli, HelpForACommandShowsItsUsage) {
+  const auto tune = test::RunCliCaptured({"help", "tune"});
+  EXPECT_EQ(tune.code, 0);
+  EXPECT_THAT(tune.out, HasSubstr("smctune tune [CONFIG]..."));
+  EXPECT_EQ(test::RunCliCaptured({"help", "bogus"}).code, 2);
+  EXPECT_THAT(test::RunCliCaptured({"check-plant", "--help"}).out, HasSubstr("(=1e-06)"));
+}
+
 // A config saved with a UTF-8 byte-order mark reads like one without.
 TEST(Cli, AByteOrderMarkIsIgnored) {
   const std::string config = WriteConfig("bom", std::string("\xEF\xBB\xBF") + kRobot +
