@@ -29,12 +29,13 @@ CheckedRun SimulateChecked(const RunConfig& run) {
                                      run.gains, run.scenario, tight)};
 }
 
-// RMSE of one error signal over a window, at the run's tolerances and at the tight ones.
-std::pair<double, double> Rmse(const CheckedRun& c, const Plant& truth, const TimeWindow& window,
-                               const std::string& signal) {
-  const auto column = static_cast<std::size_t>(ErrorColumn(truth, signal));
-  return {ComputeMetrics(c.result.trajectory, truth, window).error_rmse[column],
-          ComputeMetrics(c.tight.trajectory, truth, window).error_rmse[column]};
+// RMSE of one error signal over a window, at the run's tolerances and at the tight ones (only
+// that column: metrics.h's Rmse, not every metric of both trajectories).
+std::pair<double, double> RmsePair(const CheckedRun& c, const Plant& truth,
+                                   const TimeWindow& window, const std::string& signal) {
+  const int column = ErrorColumn(truth, signal);
+  const auto rmse = [&](const Trajectory& t) { return Rmse(t.time, t.errors.col(column), window); };
+  return {rmse(c.result.trajectory), rmse(c.tight.trajectory)};
 }
 
 double RelativeChange(double value, double reference) {
@@ -72,7 +73,7 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants) {
     }
     for (const auto& window : c.windows) {
       for (const auto& [signal, paper] : c.paper) {
-        const auto [rmse, tight] = Rmse(checked, *run.plants.truth, window, signal);
+        const auto [rmse, tight] = RmsePair(checked, *run.plants.truth, window, signal);
         ValidationRow row{c.plant, c.controller, c.scenario, window, signal,
                           ErrorSignalOfColumn(*run.plants.truth, ErrorColumn(*run.plants.truth,
                                                                              signal)).unit,
@@ -90,7 +91,7 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants) {
     }
     for (const auto& signal : sweep_cases[i].signals) {
       const auto [rmse, tight] =
-          Rmse(checked, *sweep_runs[i].plants.truth, sweep_cases[i].window, signal);
+          RmsePair(checked, *sweep_runs[i].plants.truth, sweep_cases[i].window, signal);
       row.rmse.push_back(rmse);
       row.tight_change = std::max(row.tight_change, RelativeChange(rmse, tight));
     }
