@@ -3,8 +3,24 @@ project(smctune VERSION 0.1.0 LANGUAGES CXX)
 
 option(SMCTUNE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(SMCTUNE_BUILD_BENCHMARKS "Build the smctune_bench target (needs libbenchmark-dev)" ON)
+option(SMCTUNE_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+set(SMCTUNE_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined or thread (see tests/sanitize/run)")
 include(CTest)
 include(GNUInstallDirs)
+
+# Sanitizer and fuzzer builds instrument every target alike (tests/sanitize/run, tests/fuzz/run).
+if(SMCTUNE_SANITIZE)
+  add_compile_options(-fsanitize=${SMCTUNE_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SMCTUNE_SANITIZE})
+endif()
+if(SMCTUNE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SMCTUNE_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -76,3 +76,25 @@ add_test(NAME consumer_test
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/output/consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_test PROPERTIES TIMEOUT 600 LABELS install)
+
+# Fuzz targets (tests/fuzz). Every build replays each target's seed corpus and the inputs of past
+# findings (tests/fuzz/regressions/) without libFuzzer; SMCTUNE_FUZZ=ON (clang) also builds the
+# fuzzers themselves, run by tests/fuzz/run.
+foreach(target config plant_file gains_json)
+  add_executable(fuzz_replay_${target} fuzz/replay_main.cc fuzz/${target}_fuzzer.cc)
+  target_include_directories(fuzz_replay_${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fuzz_replay_${target} PRIVATE smctune_config)
+  target_compile_definitions(fuzz_replay_${target} PRIVATE SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  smctune_set_warnings(fuzz_replay_${target})
+  add_test(NAME fuzz_replay_${target}
+           COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${target})
+  set_tests_properties(fuzz_replay_${target} PROPERTIES TIMEOUT 300)
+  if(SMCTUNE_FUZZ)
+    add_executable(fuzz_${target} fuzz/${target}_fuzzer.cc)
+    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(fuzz_${target} PRIVATE smctune_config)
+    target_compile_definitions(fuzz_${target} PRIVATE SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()

@@ -75,7 +75,7 @@ void ValidateTuningProblem(const TuningProblem& c) {
       ParamValues point = nominal;
       for (const auto& [name, value] : m.truth) {
         const auto spec = std::find_if(c.plant->truth.begin(), c.plant->truth.end(),
-                                       [&](const ParamSpec& t) { return t.name == name; });
+                                       [&, &n = name](const ParamSpec& t) { return t.name == n; });
         if (spec == c.plant->truth.end()) {
           std::vector<std::string> names;
           for (const auto& t : c.plant->truth) names.push_back(t.name);
