@@ -107,7 +107,8 @@ class PlantFileParser {
     }
     return s;
   }
-  // "value [unit] [positive|nonnegative] [nominal v] [uncertainty lo hi] [held_out lo hi]".
+  // "value [unit] [positive|nonnegative] [range lo hi] [nominal v] [uncertainty lo hi]
+  // [held_out lo hi]".
   ParamSpec Spec(const std::string& key, const std::string& name, bool truth);
   int Line(const std::string& key) const {
     auto it = ini_.lines.find(key);
@@ -155,8 +156,8 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
   const auto words = Words(Text(key));
   auto bad = [&](const std::string& why) {
     Fail(key, "= " + Text(key) + " violates: " + why +
-                  " (form: value [unit] [positive|nonnegative] [nominal v] [uncertainty lo hi] "
-                  "[held_out lo hi])");
+                  " (form: value [unit] [positive|nonnegative] [range lo hi] [nominal v] "
+                  "[uncertainty lo hi] [held_out lo hi])");
   };
   if (!IsIdentifier(name)) bad("the name must be an identifier [A-Za-z_][A-Za-z0-9_]*");
   if (words.empty() || !ParseDouble(words[0], &s.default_value) ||
@@ -166,9 +167,10 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
   }
   std::size_t i = 1;
   s.unit = "1";
-  static const std::set<std::string> kKeywords = {"positive", "nonnegative", "nominal",
+  static const std::set<std::string> kKeywords = {"positive", "nonnegative", "range", "nominal",
                                                   "uncertainty", "held_out"};
   if (i < words.size() && kKeywords.count(words[i]) == 0) s.unit = words[i++];
+  bool has_range = false;
   auto number = [&](double* v) {
     if (i >= words.size() || !ParseDouble(words[i], v)) return false;
     ++i;
@@ -177,10 +179,20 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
   while (i < words.size()) {
     const std::string& w = words[i++];
     if (w == "positive") {
-      s.lower = 0;
-      s.lower_open = true;
+      if (s.lower <= 0) s.lower = 0, s.lower_open = true;
     } else if (w == "nonnegative") {
-      s.lower = 0;
+      if (s.lower < 0) s.lower = 0, s.lower_open = false;
+    } else if (w == "range") {
+      double lo = 0, hi = 0;
+      if (!number(&lo) || !number(&hi) || !(lo < hi)) {
+        return bad("range needs two numbers lo < hi"), s;
+      }
+      if (lo > s.lower || (lo == s.lower && !s.lower_open)) {
+        s.lower = lo;
+        s.lower_open = false;
+      }
+      s.upper = hi;
+      has_range = true;
     } else if (w == "nominal" && truth) {
       if (!number(&s.nominal_value)) return bad("nominal needs a number"), s;
     } else if (w == "uncertainty" && truth) {
@@ -198,8 +210,37 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
     }
   }
   if (truth && std::isnan(s.nominal_value)) s.nominal_value = s.default_value;
+  // A dimensionless positive truth deviation at nominal 1 is a scale factor of a physical
+  // quantity (a mass, a time constant): without its own `range`, it is admissible in
+  // [1/kMaxScale, kMaxScale] (the built-in plants' rule), so that a scale such as 1e-300 is
+  // refused with the rule instead of ending in a solver failure.
+  constexpr double kMaxScale = 10;
+  const bool scale_factor = truth && s.unit == "1" && s.lower == 0 && s.lower_open &&
+                            s.nominal_value == 1;
+  if (scale_factor && !has_range) {
+    s.lower = 1 / kMaxScale;
+    s.lower_open = false;
+    s.upper = kMaxScale;
+  }
   Violations v;
-  v.RequireInRange(key, s.default_value, s.lower, s.upper, s.lower_open, s.upper_open);
+  auto check = [&](const std::string& what, double value) {
+    if (std::isnan(value)) return;
+    Violations one;
+    one.RequireInRange(what, value, s.lower, s.upper, s.lower_open, s.upper_open);
+    for (auto m : one.messages()) {
+      if (scale_factor && !has_range) {
+        m += " (a dimensionless positive deviation with nominal 1 is a scale factor, admissible "
+             "in [0.1, 10] unless the line gives its own range lo hi)";
+      }
+      v.AddMessage(m);
+    }
+  };
+  check(key, s.default_value);
+  if (truth) check("nominal", s.nominal_value);
+  check("uncertainty lo", s.uncertainty_lower);
+  check("uncertainty hi", s.uncertainty_upper);
+  check("held_out lo", s.held_out_lower);
+  check("held_out hi", s.held_out_upper);
   for (const auto& m : v.messages()) errors_.push_back(Where(key) + ": " + m);
   return s;
 }

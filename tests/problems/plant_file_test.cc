@@ -264,9 +264,42 @@ INSTANTIATE_TEST_SUITE_P(
         BadPlant{"scenario_set_missing_member", "[preset.intsmc]",
                  "[scenario_set]\nmembers = heavy\n[preset.intsmc]",
                  {"scenario_set.heavy is missing (scenario_set.members lists heavy)"}},
+        BadPlant{"scale_uncertainty_meaningless", "m_scale = 1 1 positive nominal 1 uncertainty 0.9 1.1",
+                 "m_scale = 1 1 positive nominal 1 uncertainty 1e-300 1.1",
+                 {"truth.m_scale: uncertainty lo = 1e-300 violates: 0.1 <= uncertainty lo <= 10 (a "
+                  "dimensionless positive deviation with nominal 1 is a scale factor"}},
+        BadPlant{"range_outside", "m_scale = 1 1 positive nominal 1 uncertainty 0.9 1.1",
+                 "m_scale = 1 1 positive range 0.5 2 nominal 1 uncertainty 0.9 1.1 held_out 0.4 1.1",
+                 {"truth.m_scale: held_out lo = 0.4 violates: 0.5 <= held_out lo <= 2"}},
+        BadPlant{"range_reversed", "k = 2 N/m", "k = 2 N/m range 3 1",
+                 {"parameters.k = 2 N/m range 3 1 violates: range needs two numbers lo < hi"}},
         BadPlant{"no_scenario", "[scenario.step]\nhorizon_s = 5 s\nx_0 = 0.1 m", "",
                  {"no scenario: declare at least one [scenario.NAME] section"}}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// A scale factor set to a meaningless value in a config is refused with the rule before any run
+// (it used to end in a solver failure at t ~ 1e-22 s); a plant-file range widens the rule.
+TEST(PlantFiles, MeaninglessScaleFactorsAreRefusedWithTheRule) {
+  const std::string path = WritePlant("scale_rule", kSpring);
+  const std::string config = path + ".simulate.ini";
+  std::ofstream(config) << "[plant]\nfile = scale_rule.plant.ini\n[controller]\nname = intsmc\n";
+  const std::string out = test::FreshOutputDir("plant_files_out/scale_rule");
+  for (const char* value : {"1e-300", "0.05", "11", "1e+300"}) {
+    const auto r = test::RunCliCaptured(
+        {"simulate", config, "--set", std::string("scenario.m_scale=") + value, "--out", out});
+    EXPECT_EQ(r.code, 2) << value << r.err;
+    EXPECT_THAT(r.err, HasSubstr(std::string("--set: scenario.m_scale = ") + value +
+                                 " violates: 0.1 <= scenario.m_scale <= 10"));
+    EXPECT_FALSE(fs::exists(out));
+  }
+  const std::string wide = WritePlant(
+      "scale_wide", Replace(kSpring, "m_scale = 1 1 positive", "m_scale = 1 1 positive range 0.01 100"));
+  const std::string wide_config = wide + ".simulate.ini";
+  std::ofstream(wide_config) << "[plant]\nfile = scale_wide.plant.ini\n[controller]\nname = intsmc\n";
+  const auto ok = test::RunCliCaptured(
+      {"simulate", wide_config, "--set", "scenario.m_scale=0.05", "--out", out, "--quiet"});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
 
 // [limits]: a run fails when a state leaves its failure region, with one message naming the
 // state, the value, the limits and the time: the first output-grid point outside, within one
