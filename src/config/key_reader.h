@@ -102,15 +102,22 @@ class KeyReader {
   std::string Where(const std::string& key) const {
     return from_cli_.count(key) ? "--set" : source_;
   }
-  // A message of rules checked after loading (one per line, each starting with the key whose
-  // value broke it: "scenario.x0_position = 1.5 violates ..."), each line prefixed with the
-  // source of that key: a value given by --set is named as such, not as the config file.
+  // A message of rules checked after loading (one per line, naming the keys whose values broke
+  // it: "scenario.x0_position = 1.5 violates ..."), each line prefixed with the source of those
+  // keys: "--set" when any key the line names was given by --set, else the config file.
   std::string Sourced(const std::string& message) const {
     std::string out, line;
     std::istringstream in(message);
     while (std::getline(in, line)) {
-      const std::string key = line.substr(0, line.find(' '));
-      out += (out.empty() ? "" : "\n") + Where(key) + ": " + line;
+      std::string where = source_;
+      std::istringstream words(line);
+      for (std::string word; words >> word;) {
+        while (!word.empty() && (word.back() == ',' || word.back() == ':' || word.back() == ')')) {
+          word.pop_back();
+        }
+        if (from_cli_.count(word) != 0) where = "--set";
+      }
+      out += (out.empty() ? "" : "\n") + where + ": " + line;
     }
     return out;
   }

@@ -509,7 +509,7 @@ TuneConfig TuneLoader::Load() {
   violations_.ThrowIfAny();
   config.effective = Effective();
   try {
-    ValidateTuningProblem(config.problem);
+    ValidateTuningProblem(config.problem, config.options.threads);
   } catch (const ConfigError& e) {
     throw ConfigError(Sourced(e.what()));
   }

@@ -462,16 +462,22 @@ double MemoryLimitBytes() {
 }
 
 Violations FindMemoryViolations(const Plant& plant, const Controller& controller,
-                                double horizon_s, const SimulationOptions& options) {
+                                double horizon_s, const SimulationOptions& options, int copies,
+                                const std::string& copies_why) {
   Violations v;
-  const double bytes = TrajectoryBytes(plant, controller, horizon_s, options);
+  const double one = TrajectoryBytes(plant, controller, horizon_s, options);
+  const double bytes = one * copies;
   const double limit = MemoryLimitBytes();
   if (!(bytes <= limit)) {
     const double gib = 1024.0 * 1024 * 1024;
+    const std::string what =
+        copies == 1 ? "the trajectory would need " + FormatSignificant(bytes / gib, 3) + " GiB"
+                    : std::to_string(copies) + " trajectories held at once (" + copies_why +
+                          ") would need " + FormatSignificant(bytes / gib, 3) + " GiB (" +
+                          FormatSignificant(one / gib, 3) + " GiB each)";
     v.AddMessage("scenario.horizon_s = " + FormatNumber(horizon_s) +
                  " with simulation.output_interval_s = " + FormatNumber(options.output_interval_s) +
-                 " violates: the trajectory would need " + FormatSignificant(bytes / gib, 3) +
-                 " GiB, more than the limit of " + FormatSignificant(limit / gib, 3) +
+                 " violates: " + what + ", more than the limit of " + FormatSignificant(limit / gib, 3) +
                  " GiB (half of this machine's memory); shorten the horizon or raise "
                  "simulation.output_interval_s");
   }

@@ -78,10 +78,13 @@ double TrajectoryBytes(const Plant& plant, const Controller& controller, double 
                        const SimulationOptions& options);
 // The most one run may store: half of this machine's physical memory (sysconf).
 double MemoryLimitBytes();
-// Violations (keys "scenario.horizon_s" and "simulation.output_interval_s") if the trajectory
-// would exceed MemoryLimitBytes(): a refusal before the run instead of std::bad_alloc in it.
+// Violations (keys "scenario.horizon_s" and "simulation.output_interval_s") if `copies`
+// trajectories held at once (one per thread of a tuning, plus the report's) would exceed
+// MemoryLimitBytes(): a refusal before the run instead of std::bad_alloc in it. `copies_why`
+// says where the copies come from (e.g. "tune.threads = 2, plus 3 for the report").
 Violations FindMemoryViolations(const Plant& plant, const Controller& controller,
-                                double horizon_s, const SimulationOptions& options);
+                                double horizon_s, const SimulationOptions& options,
+                                int copies = 1, const std::string& copies_why = "");
 
 // "CVODE 6.4.1" (for result files).
 std::string SundialsVersion();

@@ -302,7 +302,7 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
                   TuningObserver* observer, const std::atomic<bool>* stop) {
   const auto start = Clock::now();
-  ValidateTuningProblem(problem);
+  ValidateTuningProblem(problem, options.threads);
   ScenarioSet set = BuildNormalisedScenarioSet(problem, options.threads);
   TuningResult result = DescribeSignals(problem, options, set);
   RobustObjectiveOptions objective_options = problem.objective;

@@ -44,14 +44,59 @@ ConstraintScope ParseConstraintScope(std::string_view text, const std::string& k
   return ParseEnum(text, key, kScopes);
 }
 
-void ValidateTuningProblem(const TuningProblem& c) {
+double TuningSetSize(const TuningProblem& c) {
+  int d = 0;
+  for (const auto& [name, range] : c.uncertainty) d += range.first < range.second ? 1 : 0;
+  switch (c.sampling) {
+    case Sampling::kCorners: return 1 + std::pow(2.0, d);
+    case Sampling::kGrid: return 1 + std::pow(static_cast<double>(c.grid_points), d);
+    case Sampling::kRandom: return 1 + static_cast<double>(c.random_samples);
+    case Sampling::kList: return 1 + static_cast<double>(c.listed.size());
+  }
+  return 1;
+}
+
+void ValidateTuningProblem(const TuningProblem& c, int threads) {
   Violations v;
+  // The scenario set's size first: building a set of 2^40 members is itself the failure.
+  if (const double size = TuningSetSize(c); !(size <= kMaxTuningMembers)) {
+    std::vector<std::string> dims;
+    for (const auto& [name, range] : c.uncertainty) {
+      if (range.first < range.second) dims.push_back("uncertainty." + name);
+    }
+    std::string how = "tune.sampling = " + std::string(ToString(c.sampling));
+    if (c.sampling == Sampling::kGrid) how += " with tune.grid_points = " + std::to_string(c.grid_points);
+    if (c.sampling == Sampling::kCorners || c.sampling == Sampling::kGrid) {
+      how += " over " + std::to_string(dims.size()) + " uncertain deviations (" + JoinNames(dims) + ")";
+    }
+    const char* advice = c.sampling == Sampling::kGrid
+                             ? "use fewer grid points, tune.sampling = random or fewer uncertain deviations"
+                         : c.sampling == Sampling::kCorners
+                             ? "use tune.sampling = random or fewer uncertain deviations"
+                         : c.sampling == Sampling::kRandom ? "lower tune.random_samples"
+                                                           : "list fewer members";
+    if (c.sampling == Sampling::kRandom) {
+      how += " with tune.random_samples = " + std::to_string(c.random_samples);
+    }
+    v.AddMessage(how + " violates: the tuning set would have " +
+                 (size < 1e15 ? FormatNumber(size) : FormatSignificant(size, 3)) +
+                 " members (the nominal one included), more than " +
+                 FormatNumber(kMaxTuningMembers) + " (every evaluation simulates each member); " +
+                 advice);
+    v.ThrowIfAny();
+  }
   BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
-  if (!c.controllers.empty()) {  // the output grid of one run must fit in memory
+  if (!c.controllers.empty()) {
+    // The trajectories held at once must fit in memory: one per thread while tuning, and the
+    // report's (every controller's and the published gains') at the end.
+    const int report = static_cast<int>(c.controllers.size()) + 1;
+    const int copies = std::max(threads, 1) + report;
+    const std::string why = "tune.threads = " + std::to_string(threads) + ", plus " +
+                            std::to_string(report) + " for the report";
     const auto controller = MakeTuningController(c, c.controllers.front());
     for (const auto& m : BuildTuningSet(c)) {
-      const Violations memory =
-          FindMemoryViolations(*m.plants.truth, *controller, m.scenario.horizon_s, c.simulation);
+      const Violations memory = FindMemoryViolations(*m.plants.truth, *controller,
+                                                     m.scenario.horizon_s, c.simulation, copies, why);
       if (!memory.empty()) {
         v.AddMessage(m.label + ": " + memory.messages().front());
         break;

@@ -140,6 +140,14 @@ struct TuningOptions {
 // for the plant's chain order, bounds inside the admissible ranges, scenario values the plant
 // accepts (tuning and held-out sets), a held-out set disjoint from the tuning set. Throws
 // ConfigError with one line per violated rule.
-void ValidateTuningProblem(const TuningProblem& problem);
+// `threads`: members simulated at once (TuningOptions::threads), for the memory estimate.
+void ValidateTuningProblem(const TuningProblem& problem, int threads = 1);
+
+// The most members a tuning set may have: every objective evaluation simulates each of them.
+inline constexpr double kMaxTuningMembers = 10000;
+// The number of members the sampling gives (the nominal one included), from the problem alone:
+// 1 + 2^d corners, 1 + g^d grid points, 1 + random_samples, 1 + listed members (an upper bound
+// where points coincide). A double, as 2^d and g^d overflow integers.
+double TuningSetSize(const TuningProblem& problem);
 
 }  // namespace smctune

@@ -109,7 +109,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"meaningless_scale", "uncertainty.m2_scale=1e-300 1",
                 "uncertainty.m2_scale = 1e-300 violates: 0.1 <= uncertainty.m2_scale <= 10"},
         BadTune{"output_grid_beyond_memory", "simulation.output_interval_s=1e-12",
-                "with simulation.output_interval_s = 1e-12 violates: the trajectory would need"},
+                "--set: tracking, disturbance_amplitude = 10, m2_scale = 1: scenario.horizon_s = 20 "
+                "with simulation.output_interval_s = 1e-12 violates: 5 trajectories held at once "
+                "(tune.threads = 2, plus 3 for the report) would need"},
         BadTune{"held_out_text", "held_out.tracking.q1_0=abc",
                 "held_out.tracking.q1_0 = abc violates: one number, or two (lower upper)"},
         BadTune{"settling_without_band", "requirements.tracking.settling_time_s=2",
@@ -120,6 +122,63 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"held_out_unknown", "held_out.delta=0 60",
                 "unknown key held_out.delta; valid keys in [held_out]"}),
     [](const auto& param_info) { return param_info.param.name; });
+
+// Resource rules from the config alone, before any member is built: the tuning set's size
+// (2^d corners, g^d grid points overflow long before memory does) and the trajectories held at
+// once (one per thread, plus the report's).
+TEST(Resources, TuningSetsTooLargeAreRefusedBeforeTheyAreBuilt) {
+  const struct {
+    std::vector<std::string> set;
+    std::string expected;
+  } cases[] = {
+      {{"tune.sampling=grid", "tune.grid_points=30", "uncertainty.l1_scale=0.9 1.1",
+        "uncertainty.l2_scale=0.9 1.1"},
+       "--set: tune.sampling = grid with tune.grid_points = 30 over 4 uncertain deviations "
+       "(uncertainty.disturbance_amplitude, uncertainty.l1_scale, uncertainty.l2_scale, "
+       "uncertainty.m2_scale) violates: the tuning set would have 810001 members (the nominal one "
+       "included), more than 10000"},
+      {{"tune.sampling=random", "tune.random_samples=10000"},
+       "tune.random_samples = 10000 violates: the tuning set would have 10001 members"},
+  };
+  for (const auto& c : cases) {
+    const std::string out = test::FreshOutputDir("tune_resources");
+    std::vector<std::string> args = {"tune", RobotConfig(), "--out", out};
+    for (const auto& kv : c.set) args.insert(args.end(), {"--set", kv});
+    const auto r = test::RunCliCaptured(args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.expected));
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // Just inside: 1 + 9999 members load (nothing is simulated while loading).
+  EXPECT_NO_THROW(LoadTuneConfig(RobotConfig(), {"tune.sampling=random", "tune.random_samples=9999"}));
+  // 2^d corners for many deviations: the size is computed, never 1 << d.
+  TuneConfig many = LoadTuneConfig(RobotConfig(), {});
+  for (int i = 0; i < 70; ++i) many.problem.uncertainty["x" + std::to_string(i)] = {0.0, 1.0};
+  EXPECT_GT(TuningSetSize(many.problem), 1e21);
+}
+
+TEST(Resources, TheMemoryEstimateCountsATrajectoryPerThreadAndTheReports) {
+  // An output interval at which one trajectory takes 15 % of the limit: 1 thread + 3 report
+  // copies fit (60 %), 4 threads + 3 do not (105 %).
+  const TuneConfig base = LoadTuneConfig(RobotConfig(), {"tune.threads=1"});
+  const auto set = BuildTuningSet(base.problem);
+  const auto& member = set.front();
+  const auto controller = MakeTuningController(base.problem, "intsmc");
+  const double coarse = base.problem.simulation.output_interval_s;
+  const double per_sample = TrajectoryBytes(*member.plants.truth, *controller,
+                                            member.scenario.horizon_s, base.problem.simulation) /
+                            (std::floor(member.scenario.horizon_s / coarse) + 1);
+  const double interval = member.scenario.horizon_s * per_sample / (0.15 * MemoryLimitBytes());
+  const std::string grid = "simulation.output_interval_s=" + FormatSignificant(interval, 17);
+  EXPECT_NO_THROW(LoadTuneConfig(RobotConfig(), {"tune.threads=1", grid}));
+  try {
+    LoadTuneConfig(RobotConfig(), {"tune.threads=4", grid});
+    ADD_FAILURE() << "4 threads accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("violates: 7 trajectories held at once (tune.threads = 4, "
+                                    "plus 3 for the report)"));
+  }
+}
 
 // ---- Held-out set ----------------------------------------------------------------------------
 
