@@ -67,6 +67,8 @@ smctune_add_test(gnuplot_test report/gnuplot_test.cc)
 smctune_add_test(json_io_test report/json_io_test.cc)
 smctune_add_test(report_test report/report_test.cc LINK smctune_test_cli)
 smctune_add_test(cli_test cli/cli_test.cc LINK smctune_test_cli)
+smctune_add_test(kill_test cli/kill_test.cc)
+add_dependencies(kill_test smctune)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc LINK smctune_test_cli
                  LABELS slow)
 

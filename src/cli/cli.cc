@@ -102,6 +102,17 @@ void CheckOutputFolder(const std::string& dir, const std::string& option) {
   fs::remove(probe, ec);
 }
 
+FolderLock LockOutputFolder(const std::string& dir, const std::string& option) {
+  FolderLock lock(dir);
+  if (!lock.held()) {
+    throw ConfigError(option + " = " + dir + " violates: another smctune run is writing into "
+                      "this folder (it holds the folder's lock); wait for it to end or choose "
+                      "another folder");
+  }
+  lock.RemoveStaleTemporaries();
+  return lock;
+}
+
 std::string Positional(const CommandLine& cl, const std::string& key, const std::string& command,
                        const std::string& name, const po::options_description& options) {
   if (!cl.vm.count(key)) {

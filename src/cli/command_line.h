@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "smctune/cli/cli.h"
+#include "smctune/core/atomic_file.h"
 
 namespace smctune {
 
@@ -38,6 +39,12 @@ std::string Positional(const CommandLine& cl, const std::string& key, const std:
 // folder: not empty, not an existing file, and its nearest existing ancestor a writable folder
 // (tried with a probe file that is removed at once; nothing else is created). Throws ConfigError naming the option, the value and the rule.
 void CheckOutputFolder(const std::string& dir, const std::string& option);
+
+// Locks output folder `dir` (creating it) for the rest of the command, after every input was
+// validated and before the work, and removes the temporary files a killed run left there. Throws
+// ConfigError naming the option when another smctune run holds the folder: two runs into one
+// folder are refused rather than interleaved.
+FolderLock LockOutputFolder(const std::string& dir, const std::string& option);
 
 // The subcommands: args exclude the command name; they throw ConfigError for bad input.
 int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);

@@ -5,7 +5,9 @@
 // effective config stored in gains.json, so the report needs nothing else. Without gnuplot the
 // report is still written, with its tables, and says which figures were skipped.
 
+#include <filesystem>
 #include <fstream>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -56,8 +58,11 @@ int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::
   positional.add("dir", 1);
   const CommandLine cl = ParseCommand("report", args, options, positional);
   if (ShowHelp(cl, options, out)) return kExitOk;
-  return ReportDirectory(Positional(cl, "dir", "report", "DIR", options), cl.vm.count("quiet") > 0,
-                         out, err);
+  const std::string dir = Positional(cl, "dir", "report", "DIR", options);
+  // A folder that does not exist is not created: ReportDirectory says gains.json is missing.
+  std::optional<FolderLock> lock;
+  if (std::filesystem::is_directory(dir)) lock.emplace(LockOutputFolder(dir, "DIR"));
+  return ReportDirectory(dir, cl.vm.count("quiet") > 0, out, err);
 }
 
 }  // namespace smctune

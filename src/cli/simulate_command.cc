@@ -82,6 +82,7 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
   }
   CheckOutputFolder(dir, "--out");
   RunConfig run = LoadRunConfig(config, sets);
+  const FolderLock lock = LockOutputFolder(dir, "--out");
   return WriteRun(run, dir, cl.Has("quiet"), out, err);
 }
 

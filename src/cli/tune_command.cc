@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/core/config_error.h"
 #include "smctune/cli/progress.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/atomic_file.h"
@@ -140,6 +141,20 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   // Every output folder is checked before the first simulation (not after minutes of tuning).
   if (cl.vm.count("out")) CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
   for (const auto& config : loaded) CheckOutputFolder(folder(config), "the output folder");
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (folder(loaded[i]) == folder(loaded[j])) {
+        throw ConfigError(configs[j] + " and " + configs[i] + " violate: both would write " +
+                          folder(loaded[i]) + " (the same plant); tune them in separate runs "
+                          "with different --out folders");
+      }
+    }
+  }
+  // Every output folder locked before the first simulation, held until the last report.
+  std::vector<FolderLock> locks;
+  for (const auto& config : loaded) {
+    locks.push_back(LockOutputFolder(folder(config), cl.vm.count("out") ? "--out" : "the output folder"));
+  }
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;

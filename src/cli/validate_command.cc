@@ -45,6 +45,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
     } catch (const ConfigError& e) {
       throw ConfigError("--plant-file = " + path + ": " + e.what());
     }
+    const FolderLock lock = LockOutputFolder(cl.vm["out"].as<std::string>(), "--out");
     return Write(ValidatePlantFile(path), cl.vm["out"].as<std::string>(), out, err);
   }
   std::vector<std::string> plants = PlantNames();
@@ -53,6 +54,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
     FindPlant(name, "--plant");
     plants = {name};
   }
+  const FolderLock lock = LockOutputFolder(cl.vm["out"].as<std::string>(), "--out");
   return Write(ValidatePaperCases(plants), cl.vm["out"].as<std::string>(), out, err);
 }
 

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include "smctune/core/atomic_file.h"
 #include "smctune/core/config_error.h"
 
@@ -131,7 +133,9 @@ RenderResult RenderFigure(const std::string& dir, const Figure& f, const std::st
     result.message = "gnuplot is not available";
     return result;
   }
-  const std::string part = f.name + ".png.part";
+  // Named like WriteFileAtomically's temporaries, so that the next run into a folder removes
+  // one a killed run left behind (FolderLock::RemoveStaleTemporaries).
+  const std::string part = "." + f.name + ".png.tmp." + std::to_string(::getpid());
   std::string output;
   const int status = Run("cd " + ShellQuoted(dir) + " && " + ShellQuoted(gnuplot) + " -e " +
                              ShellQuoted("outfile='" + part + "'") + " " +

@@ -1,0 +1,219 @@
+// Nothing half-written, ever: `simulate`, `tune` and `report` killed with SIGKILL at random
+// moments leave only complete, valid files (atomic writes); the next run into the same folder
+// succeeds and removes the temporaries the killed one left; and two runs into one folder are
+// refused (the folder lock) rather than interleaved.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "smctune/core/atomic_file.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using ::testing::HasSubstr;
+
+// Starts the smctune binary with `args`, output to `log` (stdout and stderr). `write_pause_s`:
+// every output file is written in two halves this far apart (SMCTUNE_TEST_WRITE_PAUSE_S), so a
+// kill often lands mid-write: with non-atomic writes (tried) each of the three cases fails.
+pid_t Spawn(const std::vector<std::string>& args, const std::string& log = "/dev/null",
+            double write_pause_s = 0) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (write_pause_s > 0) setenv("SMCTUNE_TEST_WRITE_PAUSE_S", std::to_string(write_pause_s).c_str(), 1);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    std::vector<char*> argv = {const_cast<char*>(SMCTUNE_BINARY)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits for `pid`; its exit code, or 128 + signal.
+int Wait(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Why the file is not a complete file of its kind ("" if it is).
+std::string Incomplete(const fs::path& path) {
+  const std::string text = ReadAll(path);
+  const std::string ext = path.extension().string();
+  if (text.empty()) return "empty";
+  if (ext == ".json") {
+    return nlohmann::json::accept(text) ? "" : "not valid JSON";
+  }
+  if (ext == ".png") {
+    static const std::string kSignature = "\x89PNG\r\n\x1a\n";
+    static const std::string kEnd("\0\0\0\0IEND\xae\x42\x60\x82", 12);
+    const bool ok = text.compare(0, kSignature.size(), kSignature) == 0 && text.size() >= 20 &&
+                    text.compare(text.size() - kEnd.size(), kEnd.size(), kEnd) == 0;
+    return ok ? "" : "PNG without its signature or IEND chunk";
+  }
+  if (text.back() != '\n') return "does not end with a newline";
+  if (ext == ".csv") {  // every row as many fields as the header
+    std::istringstream in(text);
+    std::string line;
+    std::getline(in, line);
+    const auto fields = std::count(line.begin(), line.end(), ',');
+    for (int row = 2; std::getline(in, line); ++row) {
+      if (std::count(line.begin(), line.end(), ',') != fields) {
+        return "row " + std::to_string(row) + " has another number of fields than the header";
+      }
+    }
+    return "";
+  }
+  if (ext == ".md" || ext == ".gp") return "";
+  return "an unexpected file";
+}
+
+// Every file below `dir` complete; returns the number of temporaries (left by a killed run).
+int ExpectOnlyCompleteFiles(const std::string& dir, const std::string& context) {
+  int temporaries = 0;
+  if (!fs::exists(dir)) return 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string name = e.path().filename().string();
+    if (IsTemporaryFileName(name)) {
+      ++temporaries;
+      continue;
+    }
+    EXPECT_EQ(Incomplete(e.path()), "") << context << ": " << e.path();
+  }
+  return temporaries;
+}
+
+struct KillCase {
+  std::string name;
+  std::vector<std::string> args;  // without --out
+  bool needs_gains = false;       // report: DIR/gains.json first
+};
+void PrintTo(const KillCase& c, std::ostream* os) { *os << c.name; }
+
+// A tune of a few seconds (3 global evaluations of the INTSMC, no adversarial or accuracy check).
+std::vector<std::string> SmallTune() {
+  return {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--quiet",
+          "--set", "global.max_evaluations=3", "--set", "local.max_iterations=1",
+          "--set", "tune.controllers=intsmc", "--set", "adversarial.mode=off",
+          "--set", "tune.accuracy_check=false"};
+}
+
+// A gains.json of the small tune, made once.
+const std::string& GainsJson() {
+  static const std::string text = [] {
+    const std::string dir = test::FreshOutputDir("kill/gains_source");
+    auto args = SmallTune();
+    args.insert(args.end(), {"--no-report", "--out", dir});
+    EXPECT_EQ(Wait(Spawn(args)), 0);
+    return ReadAll(dir + "/gains.json");
+  }();
+  return text;
+}
+
+class KilledRuns : public ::testing::TestWithParam<KillCase> {};
+
+TEST_P(KilledRuns, LeaveOnlyCompleteFilesAndTheNextRunSucceeds) {
+  const auto& c = GetParam();
+  const std::string dir = test::FreshOutputDir("kill/" + c.name);
+  auto args = c.args;
+  if (c.needs_gains) {
+    args.push_back(dir);
+    fs::create_directories(dir);
+    std::ofstream(dir + "/gains.json") << GainsJson();
+  } else {
+    args.insert(args.end(), {"--out", dir});
+  }
+  // One complete run gives the duration the kill moments are drawn from.
+  constexpr double kPause = 0.05;
+  const auto start = Clock::now();
+  ASSERT_EQ(Wait(Spawn(args, "/dev/null", kPause)), 0);
+  const double duration = std::chrono::duration<double>(Clock::now() - start).count();
+  // Kill moments uniform over the run (fixed seed), into the folder the earlier runs left.
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> moment(0.0, duration);
+  constexpr int kKills = 6;
+  int killed_mid_run = 0, temporaries = 0;
+  for (int k = 0; k < kKills; ++k) {
+    const double at = moment(rng);
+    const pid_t pid = Spawn(args, "/dev/null", kPause);
+    std::this_thread::sleep_for(std::chrono::duration<double>(at));
+    kill(pid, SIGKILL);
+    killed_mid_run += Wait(pid) == 128 + SIGKILL ? 1 : 0;
+    temporaries += ExpectOnlyCompleteFiles(dir, c.name + " killed at " + std::to_string(at) + " s");
+  }
+  EXPECT_GE(killed_mid_run, kKills / 2) << "most kills land before the run ends";
+  // The next run into the same folder succeeds, leaves only complete files and no temporaries.
+  ASSERT_EQ(Wait(Spawn(args)), 0);
+  EXPECT_EQ(ExpectOnlyCompleteFiles(dir, c.name + " after the kills"), 0);
+  RecordProperty("temporaries_left_by_kills", temporaries);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cli, KilledRuns,
+    ::testing::Values(
+        KillCase{"simulate",
+                 {"simulate", test::ConfigPath("hydraulic_axis_intsmc_tracking.ini"), "--quiet"}},
+        KillCase{"tune", [] {  // the report's files: the report case
+                   auto args = SmallTune();
+                   args.push_back("--no-report");
+                   return args;
+                 }()},
+        KillCase{"report", {"report", "--quiet"}, true}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+// Two runs into one folder: the second is refused with exit 2 while the first holds the lock;
+// once the first is killed (the kernel drops its lock), a run into the folder succeeds.
+TEST(FolderLock, ASecondRunIntoTheSameFolderIsRefusedUntilTheFirstEnds) {
+  const std::string dir = test::FreshOutputDir("kill/lock");
+  auto tune = SmallTune();
+  tune.insert(tune.end(), {"--set", "global.max_evaluations=100000", "--set",
+                           "global.max_time_s=120", "--no-report", "--out", dir});
+  const pid_t first = Spawn(tune);
+  // Wait until the first run holds the lock (it creates the folder when it takes it).
+  for (int i = 0; i < 200 && !fs::exists(dir); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const std::string log = test::FreshOutputDir("kill/lock_log") + ".txt";
+  const std::vector<std::string> simulate = {
+      "simulate", test::ConfigPath("robot_2dof_intsmc_tracking.ini"), "--quiet", "--out", dir};
+  EXPECT_EQ(Wait(Spawn(simulate, log)), 2);
+  EXPECT_THAT(ReadAll(log), HasSubstr("--out = " + dir + " violates: another smctune run is "
+                                      "writing into this folder"));
+  EXPECT_FALSE(fs::exists(dir + "/trajectory.csv"));
+  kill(first, SIGKILL);
+  Wait(first);
+  EXPECT_EQ(Wait(Spawn(simulate, log)), 0) << ReadAll(log);
+  EXPECT_TRUE(fs::exists(dir + "/trajectory.csv"));
+}
+
+}  // namespace
+}  // namespace smctune
