@@ -15,8 +15,10 @@
 namespace smctune {
 namespace {
 
+// [A-Za-z_][A-Za-z0-9_]*, at most ExpressionProgram::kMaxNameLength characters.
 bool IsIdentifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  if (s.size() > static_cast<std::size_t>(ExpressionProgram::kMaxNameLength)) return false;
   return std::all_of(s.begin(), s.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
   });
@@ -159,7 +161,7 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
                   " (form: value [unit] [positive|nonnegative] [range lo hi] [nominal v] "
                   "[uncertainty lo hi] [held_out lo hi])");
   };
-  if (!IsIdentifier(name)) bad("the name must be an identifier [A-Za-z_][A-Za-z0-9_]*");
+  if (!IsIdentifier(name)) bad("the name must be an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
   if (words.empty() || !ParseDouble(words[0], &s.default_value) ||
       !std::isfinite(s.default_value)) {
     bad("a finite value first");
@@ -288,7 +290,7 @@ void PlantFileParser::CheckSymbols(const std::vector<std::string>& names, const 
   for (const auto& n : names) {
     if (!IsIdentifier(n)) {
       errors_.push_back(ini_.path + ": " + group + ": '" + n +
-                        "' is not an identifier [A-Za-z_][A-Za-z0-9_]*");
+                        "' is not an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
     } else if (n == "t" || std::find(reserved.begin(), reserved.end(), n) != reserved.end()) {
       errors_.push_back(ini_.path + ": " + group + ": '" + n +
                         "' is reserved (t, pi and the function names)");
@@ -323,7 +325,7 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
   m->source = ini_.path;
   m->name = Required("plant.name");
   if (!m->name.empty() && !IsIdentifier(m->name)) {
-    Fail("plant.name", "= " + m->name + " violates: an identifier [A-Za-z_][A-Za-z0-9_]*");
+    Fail("plant.name", "= " + m->name + " violates: an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
   }
   used_.insert("plant.summary");
   m->summary = Has("plant.summary") ? Text("plant.summary") : m->name + " (plant file)";

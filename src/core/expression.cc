@@ -13,11 +13,23 @@ constexpr double kPi = 3.14159265358979323846;
 
 double Atan2(double y, double x) { return std::atan2(y, x); }
 
-// A muparser parser with smctune's functions and constants, variables bound to `values`.
+static_assert(ExpressionProgram::kMaxNameLength == mu::MaxLenIdentifier);
+
+// A muparser parser with smctune's functions and constants, variables bound to `values`. A name
+// muparser refuses (callers check names first) is an ExpressionError, never a mu::ParserError
+// escaping to the caller.
 void Configure(mu::Parser* p, const std::vector<std::string>& names, double* values) {
   p->DefineConst("pi", kPi);
   p->DefineFun("atan2", Atan2);
-  for (std::size_t i = 0; i < names.size(); ++i) p->DefineVar(names[i], values + i);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    try {
+      p->DefineVar(names[i], values + i);
+    } catch (const mu::Parser::exception_type& e) {
+      throw ExpressionError(ExpressionError::Kind::kSyntax,
+                            "the symbol name '" + names[i] + "' is not accepted: " + e.GetMsg(),
+                            -1, names[i]);
+    }
+  }
 }
 
 // Compiles `text` on `p` (muparser compiles to bytecode on the first Eval) and translates its

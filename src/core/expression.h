@@ -37,6 +37,8 @@ class ExpressionProgram {
 
   // Names a variable may not take (functions and constants of the syntax).
   static const std::vector<std::string>& ReservedNames();
+  // The longest variable name the syntax accepts (muparser's limit).
+  static constexpr int kMaxNameLength = 100;
 
   const std::vector<std::string>& variables() const { return variables_; }
   int num_variables() const { return static_cast<int>(variables_.size()); }

@@ -45,6 +45,22 @@ TEST(ExpressionProgram, ReportsSyntaxErrorsAndUnknownSymbolsWithTheirPosition) {
   EXPECT_EQ(p.num_expressions(), 0);
 }
 
+// Found by the plant-file fuzzer: a name muparser refuses (here longer than its 100 characters)
+// escaped as mu::ParserError and terminated the process; it is an ExpressionError.
+TEST(ExpressionProgram, ANameTheSyntaxRefusesIsAnExpressionError) {
+  const std::string name(ExpressionProgram::kMaxNameLength + 1, 'a');
+  ExpressionProgram program({"x", name});
+  try {
+    program.Add("x + 1");
+    ADD_FAILURE() << "accepted";
+  } catch (const ExpressionError& e) {
+    EXPECT_EQ(e.kind, ExpressionError::Kind::kSyntax);
+    EXPECT_EQ(e.token, name);
+  }
+  ExpressionProgram longest({std::string(ExpressionProgram::kMaxNameLength, 'a')});
+  EXPECT_NO_THROW(longest.Add("2 * " + std::string(ExpressionProgram::kMaxNameLength, 'a')));
+}
+
 TEST(ExpressionProgram, RestrictsSymbolsToTheAllowedOnes) {
   ExpressionProgram p({"x", "u"});
   EXPECT_EQ(p.Add("2*x", {"x"}), 0);

@@ -273,6 +273,9 @@ INSTANTIATE_TEST_SUITE_P(
                  {"truth.m_scale: held_out lo = 0.4 violates: 0.5 <= held_out lo <= 2"}},
         BadPlant{"range_reversed", "k = 2 N/m", "k = 2 N/m range 3 1",
                  {"parameters.k = 2 N/m range 3 1 violates: range needs two numbers lo < hi"}},
+        BadPlant{"name_too_long", "k = 2 N/m", "k" + std::string(100, 'k') + " = 2 N/m",
+                 {"violates: the name must be an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 "
+                  "characters"}},
         BadPlant{"no_scenario", "[scenario.step]\nhorizon_s = 5 s\nx_0 = 0.1 m", "",
                  {"no scenario: declare at least one [scenario.NAME] section"}}),
     [](const auto& param_info) { return param_info.param.name; });
