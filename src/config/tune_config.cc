@@ -188,6 +188,8 @@ void TuneLoader::DeclareStages() {
   table_.Add({"global.population", std::to_string(global.population)});
   const LocalRefineOptions local;
   table_.Add({"local.enabled", options.local_enabled ? "true" : "false", false, {"true", "false"}});
+  table_.Add({"local.starts", std::to_string(global.candidates)});
+  table_.Add({"local.start_separation", FormatNumber(global.candidate_separation)});
   table_.Add({"local.max_iterations", std::to_string(local.max_iterations)});
   table_.Add({"local.function_tolerance", FormatNumber(local.function_tolerance)});
   table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
@@ -422,12 +424,17 @@ void TuneLoader::ReadStages() {
   config.options.global.max_time_s = Number("global.max_time_s");
   config.options.global.xtol_rel = Number("global.xtol_rel");
   config.options.global.population = Whole("global.population", 0, 100000, global.population);
+  config.options.global.candidates = static_cast<int>(Whole("local.starts", 1, 100, global.candidates));
+  config.options.global.candidate_separation = Number("local.start_separation");
   {
     Violations v = FindViolations(config.options.global, "global");
-    Violations kept;  // the algorithm name was checked with the key table
+    Violations kept;  // the algorithm name was checked with the key table, the candidates are
+                      // the local.starts keys (checked here)
     for (const auto& m : v.messages()) {
-      if (m.rfind("global.algorithm", 0) != 0) kept.AddMessage(m);
+      if (m.rfind("global.algorithm", 0) != 0 && m.rfind("global.candidate", 0) != 0) kept.AddMessage(m);
     }
+    kept.RequireInRange("local.start_separation", config.options.global.candidate_separation, 0.0,
+                        1.0, true, false);
     AddSourced(kept);
   }
   config.options.local_enabled = Text("local.enabled") == "true";

@@ -32,6 +32,7 @@ struct CallbackData {
   long max_evaluations = 0;
   double best = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x;
+  std::vector<SearchCandidate> evaluated;  // every point, for the candidates
   SearchTrace* trace;
   std::exception_ptr error;
   bool interrupted = false;
@@ -56,6 +57,7 @@ double Trampoline(unsigned n, const double* x, double* gradient, void* data_ptr)
     const Eigen::VectorXd point = Eigen::Map<const Eigen::VectorXd>(x, n);
     const double cost = data->objective->Cost(point);
     ++data->evaluations;
+    data->evaluated.push_back({point, cost});
     if (cost < data->best) {
       data->best = cost;
       data->best_x = point;
@@ -89,6 +91,23 @@ std::string ResultName(nlopt::result r) {
   }
 }
 
+// The best points of `evaluated` that are pairwise `separation` apart in box-normalised
+// max-norm, best first (ties: the earlier evaluation), at most `count`.
+std::vector<SearchCandidate> DistinctBest(std::vector<SearchCandidate> evaluated, int count,
+                                          double separation, const Eigen::VectorXd& width) {
+  std::stable_sort(evaluated.begin(), evaluated.end(),
+                   [](const SearchCandidate& a, const SearchCandidate& b) { return a.cost < b.cost; });
+  std::vector<SearchCandidate> chosen;
+  for (auto& c : evaluated) {
+    if (static_cast<int>(chosen.size()) >= count) break;
+    const bool distinct = std::all_of(chosen.begin(), chosen.end(), [&](const SearchCandidate& o) {
+      return ((c.x - o.x).array().abs() / width.array()).maxCoeff() >= separation;
+    });
+    if (distinct) chosen.push_back(std::move(c));
+  }
+  return chosen;
+}
+
 }  // namespace
 
 std::vector<std::string> GlobalAlgorithmNames() {
@@ -118,6 +137,10 @@ Violations FindViolations(const GlobalSearchOptions& o, const std::string& secti
   if (o.population < 0) {
     v.Add(section + ".population", static_cast<double>(o.population), section + ".population >= 0");
   }
+  if (o.candidates < 1) {
+    v.Add(section + ".candidates", static_cast<double>(o.candidates), section + ".candidates >= 1");
+  }
+  v.RequireInRange(section + ".candidate_separation", o.candidate_separation, 0.0, 1.0, true, false);
   return v;
 }
 
@@ -163,6 +186,8 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   if (data.best_x.size() == n) {
     result.x = data.best_x;
     result.cost = data.best;
+    result.candidates = DistinctBest(std::move(data.evaluated), options.candidates,
+                                     options.candidate_separation, upper - lower);
   } else {  // interrupted before the first evaluation
     result.x = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
     result.cost = std::numeric_limits<double>::infinity();

@@ -25,6 +25,11 @@ struct GlobalSearchOptions {
   double xtol_rel = 0;
   unsigned seed = 1;           // nlopt::srand before the run (the RNG is process-global)
   long population = 0;         // 0: NLopt's default population for CRS2/ISRES/ESCH
+  // GlobalSearchResult::candidates: the best `candidates` (>= 1) evaluated points that are
+  // pairwise at least `candidate_separation` apart (max-norm of the difference divided by the
+  // box's widths, in (0, 1]): starts for local refinement in different basins.
+  int candidates = 1;
+  double candidate_separation = 0.1;
 };
 
 Violations FindViolations(const GlobalSearchOptions& options, const std::string& section);
@@ -36,9 +41,17 @@ struct SearchTrace {
   std::vector<double> best_cost;  // best cost after each evaluation
 };
 
+struct SearchCandidate {
+  Eigen::VectorXd x;
+  double cost = 0;
+};
+
 struct GlobalSearchResult {
   Eigen::VectorXd x;       // best point found
   double cost = 0;         // Cost(x)
+  // The best distinct points evaluated (GlobalSearchOptions::candidates), best first; the first
+  // is (x, cost). Empty if nothing was evaluated.
+  std::vector<SearchCandidate> candidates;
   long evaluations = 0;
   std::string status;      // NLopt's result name, or "interrupted"
   bool interrupted = false;

@@ -261,6 +261,16 @@ std::string TuningResultJson(const TuningResult& r) {
                         {"evaluations", g.local.evaluations},
                         {"message", g.local.message},
                         {"cost_trace", LocalTraceJson(g.local.trace)}};
+        if (g.local_starts.size() > 1) {  // local.starts > 1: every start, best candidate first
+          ordered_json starts = ordered_json::array();
+          for (const auto& st : g.local_starts) {
+            starts.push_back({{"start_cost", Number(st.start_cost)},
+                              {"final_cost", Number(st.final_cost)},
+                              {"evaluations", st.evaluations},
+                              {"accepted", st.accepted}});
+          }
+          set["local"]["starts"] = starts;
+        }
       }
       if (g.sensitivity_run) {
         const auto& s = g.sensitivity;
@@ -438,6 +448,10 @@ GainSetResult ReadGainSet(const ordered_json& j) {
     g.local.message = local.at("message").get<std::string>();
     for (const auto& point : local.value("cost_trace", ordered_json::array())) {
       g.local.trace.emplace_back(point.at(0).get<long>(), ReadNumber(point.at(1)));
+    }
+    for (const auto& st : local.value("starts", ordered_json::array())) {
+      g.local_starts.push_back({ReadNumber(st.at("start_cost")), ReadNumber(st.at("final_cost")),
+                                st.at("evaluations").get<long>(), st.at("accepted").get<bool>()});
     }
   }
   if (j.contains("sensitivity")) {

@@ -77,6 +77,32 @@ void Observe(RobustObjective& objective, TuningObserver* observer) {
   }
 }
 
+// The local stage from one start point: Ceres, and where failed simulations around the start
+// leave it without a Jacobian, the derivative-free fallback with the same budget.
+LocalRefineResult RefineFrom(RobustObjective& objective, const Eigen::VectorXd& start,
+                             const TuningOptions& options) {
+  LocalRefineResult local = RunLocalRefine(objective, start, options.local);
+  if (local.evaluation_failed && options.local_fallback != "none" && !objective.StopRequested()) {
+    const long budget = (2L * objective.num_parameters() + 1) * options.local.max_iterations;
+    const GlobalSearchResult fallback =
+        RunDerivativeFreeLocal(objective, start, options.local_fallback, budget);
+    local.fallback = options.local_fallback;
+    local.evaluations += fallback.evaluations;
+    local.message += "; then " + options.local_fallback + " from the same start: " + fallback.status;
+    // A lower failure penalty is no improvement: accept only a point whose runs all succeed.
+    Eigen::VectorXd residuals;
+    const bool better = fallback.cost < local.start_cost;
+    const bool evaluable = better && objective.Residuals(fallback.x, &residuals);
+    local.evaluations += better;
+    if (evaluable) {
+      local.x = fallback.x;
+      local.final_cost = fallback.cost;
+      local.accepted = true;
+    }
+  }
+  return local;
+}
+
 // One controller: global stage from `start`, local stage, final evaluation, sensitivity.
 // Sets *interrupted if a stop was requested.
 GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& options,
@@ -97,39 +123,39 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   Eigen::VectorXd best = global.x;
   *interrupted = global.interrupted;
   LocalRefineResult local;
+  std::vector<LocalStart> starts;
   bool local_run = false;
   if (options.local_enabled && !*interrupted) {
     objective.set_simulation(tight);
-    const long before = objective.evaluations();
+    const long per_start = (2L * objective.num_parameters() + 1) * options.local.max_iterations;
+    const auto& candidates = global.candidates;
     watch.OnStageStart(name, TuningStage::kLocal, "Ceres",
-                       before + (2L * objective.num_parameters() + 1) * options.local.max_iterations);
-    local = RunLocalRefine(objective, best, options.local);
-    if (local.evaluation_failed && options.local_fallback != "none" &&
-        !objective.StopRequested()) {
-      // Failed simulations around the start point leave Ceres without a Jacobian: search the
-      // neighbourhood derivative-free on the true objective with the stage's budget instead.
-      const long budget = (2L * objective.num_parameters() + 1) * options.local.max_iterations;
-      const GlobalSearchResult fallback =
-          RunDerivativeFreeLocal(objective, best, options.local_fallback, budget);
-      local.fallback = options.local_fallback;
-      local.evaluations += fallback.evaluations;
-      local.message += "; then " + options.local_fallback + " from the same start: " +
-                       fallback.status;
-      // A lower failure penalty is no improvement: accept only a point whose runs all succeed.
-      Eigen::VectorXd residuals;
-      const bool better = fallback.cost < local.start_cost;
-      const bool evaluable = better && objective.Residuals(fallback.x, &residuals);
-      local.evaluations += better;
-      if (evaluable) {
-        local.x = fallback.x;
-        local.final_cost = fallback.cost;
-        local.accepted = true;
+                       objective.evaluations() +
+                           per_start * static_cast<long>(std::max<std::size_t>(candidates.size(), 1)));
+    // From each distinct global candidate (the best first), all costs at the local stage's
+    // tolerances: the lowest cost reached wins, a tie keeps the earlier start, so that one
+    // candidate is exactly the single-start stage.
+    std::vector<Eigen::VectorXd> points;
+    for (const auto& c : candidates) points.push_back(c.x);
+    if (points.empty()) points.push_back(best);
+    double lowest = 0;
+    Eigen::VectorXd chosen = best;
+    for (std::size_t k = 0; k < points.size() && !objective.StopRequested(); ++k) {
+      LocalRefineResult one = RefineFrom(objective, points[k], options);
+      const double reached = one.accepted ? one.final_cost : one.start_cost;
+      starts.push_back({one.start_cost, reached, one.evaluations, one.accepted});
+      const long evaluations = local.evaluations + one.evaluations;
+      if (k == 0 || reached < lowest) {
+        lowest = reached;
+        chosen = one.accepted ? one.x : points[k];
+        local = std::move(one);
       }
+      local.evaluations = evaluations;
     }
     watch.OnStageEnd();
     local_run = true;
     *interrupted = objective.StopRequested();
-    if (local.accepted) best = local.x;
+    best = chosen;
     objective.set_simulation(problem.simulation);
   }
   const Gains gains = objective.Decode(best);
@@ -137,6 +163,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   r.tuned = true;
   r.global = std::move(global);
   r.local = std::move(local);
+  r.local_starts = std::move(starts);
   r.local_run = local_run;
   r.evaluations = objective.evaluations();
   if (!*interrupted) {

@@ -39,6 +39,14 @@ struct AccuracyCheck {
 };
 
 // One gain set and its evaluation on the tuning set (published or tuned).
+// One start of the local stage (TuningOptions::local_starts).
+struct LocalStart {
+  double start_cost = 0;  // Cost at the global candidate (the local stage's tolerances)
+  double final_cost = 0;  // after refinement (= start_cost when not accepted)
+  long evaluations = 0;
+  bool accepted = false;
+};
+
 struct GainSetResult {
   std::string name;        // published_intsmc, tuned_ntsmc, ...
   std::string controller;
@@ -48,7 +56,8 @@ struct GainSetResult {
   GainEvaluation evaluation;  // at the problem's simulation settings
   bool tuned = false;
   GlobalSearchResult global;
-  LocalRefineResult local;
+  LocalRefineResult local;   // the start that reached the lowest cost (evaluations: all starts)
+  std::vector<LocalStart> local_starts;  // every start, the best global candidate first
   bool local_run = false;
   SensitivityResult sensitivity;  // at the tuned gains (local-stage tolerances)
   bool sensitivity_run = false;

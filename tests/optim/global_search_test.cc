@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "tests/optim/test_objectives.h"
 
 namespace smctune {
@@ -40,6 +43,55 @@ TEST(GlobalSearch, SeededRunsAreReproducible) {
   o.seed = 2;
   const auto rc = RunGlobalSearch(c, Eigen::Vector2d(0, 0), o);
   EXPECT_NE(ra.trace.best_cost, rc.trace.best_cost);
+}
+
+// Rosenbrock that records every point it is asked for, with its cost.
+class RecordingRosenbrock : public test::Rosenbrock {
+ public:
+  double Cost(const Eigen::VectorXd& x) override {
+    const double c = Rosenbrock::Cost(x);
+    seen.push_back({x, c});
+    return c;
+  }
+  std::vector<SearchCandidate> seen;
+};
+
+// The local stage's starts: the best evaluated points that are pairwise `separation` apart, best
+// first, and no evaluated point better than the last one left out unless it is near a better
+// chosen one (the greedy selection is maximal).
+TEST(GlobalSearch, CandidatesAreTheBestPairwiseSeparatedPointsBestFirst) {
+  RecordingRosenbrock f;
+  GlobalSearchOptions o;
+  o.max_evaluations = 300;
+  o.candidates = 5;
+  o.candidate_separation = 0.1;
+  const auto r = RunGlobalSearch(f, Eigen::Vector2d(-1.2, 1), o);
+  ASSERT_EQ(r.candidates.size(), 5u);
+  EXPECT_EQ(r.candidates.front().x, r.x);
+  EXPECT_EQ(r.candidates.front().cost, r.cost);
+  const Eigen::Array2d width(4, 4);
+  auto distance = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return ((a - b).array().abs() / width).maxCoeff();
+  };
+  for (std::size_t i = 1; i < r.candidates.size(); ++i) {
+    EXPECT_LE(r.candidates[i - 1].cost, r.candidates[i].cost);
+    for (std::size_t j = 0; j < i; ++j) {
+      EXPECT_GE(distance(r.candidates[i].x, r.candidates[j].x), 0.1);
+    }
+  }
+  for (const auto& p : f.seen) {
+    if (p.cost >= r.candidates.back().cost) continue;
+    const bool covered = std::any_of(r.candidates.begin(), r.candidates.end(), [&](const auto& c) {
+      return c.cost <= p.cost && distance(c.x, p.x) < 0.1 + 1e-12;
+    });
+    EXPECT_TRUE(covered) << p.x.transpose() << " cost " << p.cost;
+  }
+  // One candidate by default: the best point.
+  test::Rosenbrock g;
+  o.candidates = 1;
+  const auto one = RunGlobalSearch(g, Eigen::Vector2d(-1.2, 1), o);
+  ASSERT_EQ(one.candidates.size(), 1u);
+  EXPECT_EQ(one.candidates.front().x, one.x);
 }
 
 TEST(GlobalSearch, AnExceptionKeepsItsMessage) {

@@ -265,6 +265,37 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   EXPECT_EQ(docs[1], docs[2]) << "same seed twice";
 }
 
+// local.starts = 3 refines from the three best distinct global points: its first start is the
+// single-start stage exactly, so the result can only be as good or better.
+TEST(Tune, SeveralLocalStartsBeginWithTheSingleStartAndKeepTheBest) {
+  std::map<std::string, nlohmann::json> tuned;
+  for (const char* starts : {"1", "3"}) {
+    const std::string out = test::FreshOutputDir(std::string("tune_starts_") + starts);
+    const auto r = test::RunCliCaptured(Small(out, {"tune.controllers=intsmc",
+                                                    "adversarial.mode=off", "tune.accuracy_check=false",
+                                                    std::string("local.starts=") + starts}));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = ReadJson(out + "/gains.json");
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") tuned[starts] = g;
+    }
+  }
+  const auto& one = tuned.at("1");
+  const auto& three = tuned.at("3");
+  EXPECT_FALSE(one["local"].contains("starts"));
+  ASSERT_EQ(three["local"]["starts"].size(), 3u);
+  const auto& first = three["local"]["starts"][0];
+  EXPECT_EQ(first["start_cost"], one["local"]["start_cost"]);
+  EXPECT_EQ(first["final_cost"], one["local"]["accepted"].get<bool>() ? one["local"]["final_cost"]
+                                                                      : one["local"]["start_cost"]);
+  double lowest = first["final_cost"];
+  for (const auto& st : three["local"]["starts"]) lowest = std::min(lowest, st["final_cost"].get<double>());
+  EXPECT_EQ(three["local"]["accepted"].get<bool>() ? three["local"]["final_cost"].get<double>()
+                                                   : three["local"]["start_cost"].get<double>(),
+            lowest);
+  EXPECT_LE(three["robust_objective"].get<double>(), one["robust_objective"].get<double>() * (1 + 1e-9));
+}
+
 TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
   const std::string out = test::FreshOutputDir("tune_small");
   const auto r = test::RunCliCaptured(Small(out, {}, /*report=*/true));
