@@ -14,6 +14,7 @@
 #include "smctune/cli/command_line.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
+#include "smctune/core/ini_file.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/markdown.h"
 
@@ -21,11 +22,11 @@ namespace smctune {
 
 int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err) {
   const std::string path = dir + "/gains.json";
-  std::ifstream in(path);
-  if (!in) throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
-  std::stringstream text;
-  text << in.rdbuf();
-  const TuningResult result = ParseTuningResult(text.str(), path);
+  if (!std::filesystem::exists(path)) {
+    throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
+  }
+  const TuningResult result =
+      ParseTuningResult(ReadInputFile(path, "gains.json", std::size_t{256} << 20), path);
   const TuneConfig config = LoadStoredTuneConfig(result, path);
   const ReportData data = BuildReport(config.problem, result, config.options.threads);
   const RenderedFigures rendered = WriteReport(data, dir);

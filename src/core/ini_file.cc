@@ -41,16 +41,28 @@ bool ParseNumber(const std::string& text, double* value) {
   return end == text.c_str() + text.size() && errno != ERANGE;
 }
 
-IniText ReadIniText(const std::string& path) {
+std::string ReadInputFile(const std::string& path, const std::string& what, std::size_t max_bytes) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw ConfigError("cannot read config file '" + path + "': it is a folder");
+  const auto status = fs::status(path, ec);
+  if (fs::is_directory(status)) throw ConfigError("cannot read " + what + " '" + path + "': it is a folder");
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    throw ConfigError("cannot read " + what + " '" + path +
+                      "': it is not a regular file (a device, pipe or socket)");
   }
   std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    throw ConfigError("cannot read config file '" + path + "': " + std::strerror(errno));
+  if (!file) throw ConfigError("cannot read " + what + " '" + path + "': " + std::strerror(errno));
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > max_bytes) {
+    throw ConfigError("cannot read " + what + " '" + path + "': it has " + std::to_string(size) +
+                      " bytes, more than the " + std::to_string(max_bytes >> 20) +
+                      " MiB an input file may have");
   }
-  std::string content((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+}
+
+IniText ReadIniText(const std::string& path) {
+  std::string content = ReadInputFile(path, "config file");
   // A UTF-8 byte-order mark (editors on Windows write one) is not part of the first line.
   if (content.compare(0, 3, "\xEF\xBB\xBF") == 0) content.erase(0, 3);
   IniText ini;

@@ -8,6 +8,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -239,6 +241,38 @@ TEST(Cli, AFolderIsNotAConfigFile) {
   const auto r = test::RunCliCaptured({"simulate", dir, "--out", dir + "/out"});
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("cannot read config file '" + dir + "': it is a folder"));
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+// A device or a pipe as an input file used to hang (reading never ends); an oversized file is
+// refused before it is read. Configs, plant files (directly and as plant.file) and gains.json.
+TEST(Cli, DevicesPipesAndHugeFilesAreNotInputFiles) {
+  const std::string dir = test::FreshOutputDir("cli_special_inputs");
+  fs::create_directories(dir + "/report");
+  const std::string fifo = dir + "/pipe.ini";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  ASSERT_EQ(mkfifo((dir + "/report/gains.json").c_str(), 0600), 0);
+  std::ofstream(dir + "/zero.ini") << "[plant]\nfile = /dev/zero\n[controller]\nname = intsmc\n";
+  std::ofstream(dir + "/huge.ini") << std::string((std::size_t{16} << 20) + 1, '#');
+  const std::string special = "': it is not a regular file (a device, pipe or socket)";
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"simulate", "/dev/zero", "--out", dir + "/out"}, "cannot read config file '/dev/zero" + special},
+      {{"simulate", fifo, "--out", dir + "/out"}, "cannot read config file '" + fifo + special},
+      {{"simulate", dir + "/zero.ini", "--out", dir + "/out"},
+       "plant.file = /dev/zero: cannot read config file '/dev/zero" + special},
+      {{"check-plant", "/dev/urandom"}, "cannot read config file '/dev/urandom" + special},
+      {{"report", dir + "/report"}, "cannot read gains.json '" + dir + "/report/gains.json" + special},
+      {{"simulate", dir + "/huge.ini", "--out", dir + "/out"},
+       "it has 16777217 bytes, more than the 16 MiB an input file may have"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::RunCliCaptured(c.args);
+    EXPECT_EQ(r.code, 2) << c.args[1] << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.expected));
+  }
   EXPECT_FALSE(fs::exists(dir + "/out"));
 }
 
