@@ -19,6 +19,13 @@ add_library(smctune_test_cli STATIC cli_util.cc)
 target_link_libraries(smctune_test_cli PUBLIC smctune_test_util smctune_cli)
 smctune_set_warnings(smctune_test_cli)
 
+# Per-test timeout: instrumented builds (tests/sanitize/run) run 2-10x slower.
+if(SMCTUNE_SANITIZE)
+  set(SMCTUNE_TEST_TIMEOUT 3000)
+else()
+  set(SMCTUNE_TEST_TIMEOUT 300)
+endif()
+
 # One executable per unit test file: smctune_add_test(NAME SOURCE [LINK target...] [LABELS l...]).
 # LINK defaults to smctune_test_util; tests labelled "slow" are skipped by `ctest -LE slow`.
 function(smctune_add_test name source)
@@ -31,7 +38,8 @@ function(smctune_add_test name source)
   target_compile_definitions(${name} PRIVATE ${SMCTUNE_TEST_DEFINITIONS})
   target_link_libraries(${name} PRIVATE ${arg_LINK} GTest::gtest GTest::gmock GTest::gtest_main)
   smctune_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${arg_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${SMCTUNE_TEST_TIMEOUT}
+                       LABELS "${arg_LABELS}")
 endfunction()
 
 smctune_add_test(violations_test core/violations_test.cc LINK smctune_core)
@@ -91,7 +99,7 @@ foreach(target config plant_file gains_json)
   add_test(NAME fuzz_replay_${target}
            COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}
                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${target})
-  set_tests_properties(fuzz_replay_${target} PROPERTIES TIMEOUT 300)
+  set_tests_properties(fuzz_replay_${target} PROPERTIES TIMEOUT ${SMCTUNE_TEST_TIMEOUT})
   if(SMCTUNE_FUZZ)
     add_executable(fuzz_${target} fuzz/${target}_fuzzer.cc)
     target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})
