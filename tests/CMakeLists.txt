@@ -80,12 +80,16 @@ add_dependencies(kill_test smctune)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc LINK smctune_test_cli
                  LABELS slow)
 
-# The installed package, used by a separate project (find_package(smctune)).
-add_test(NAME consumer_test
-         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/output/consumer
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-set_tests_properties(consumer_test PROPERTIES TIMEOUT 600 LABELS install)
+# The installed package, used by a separate project (find_package(smctune)). Not in sanitizer
+# or fuzzer builds: their static libraries need the instrumentation's runtime, which a plain
+# consumer does not link.
+if(NOT SMCTUNE_SANITIZE AND NOT SMCTUNE_FUZZ)
+  add_test(NAME consumer_test
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/output/consumer
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(consumer_test PROPERTIES TIMEOUT 600 LABELS install)
+endif()
 
 # Fuzz targets (tests/fuzz). Every build replays each target's seed corpus and the inputs of past
 # findings (tests/fuzz/regressions/) without libFuzzer; SMCTUNE_FUZZ=ON (clang) also builds the
