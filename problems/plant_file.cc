@@ -15,6 +15,13 @@
 namespace smctune {
 namespace {
 
+// The identifier rule as messages state it.
+const std::string& IdentifierRule() {
+  static const std::string rule = "an identifier [A-Za-z_][A-Za-z0-9_]* of at most " +
+                                  std::to_string(ExpressionProgram::kMaxNameLength) + " characters";
+  return rule;
+}
+
 // [A-Za-z_][A-Za-z0-9_]*, at most ExpressionProgram::kMaxNameLength characters.
 bool IsIdentifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
@@ -161,7 +168,7 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
                   " (form: value [unit] [positive|nonnegative] [range lo hi] [nominal v] "
                   "[uncertainty lo hi] [held_out lo hi])");
   };
-  if (!IsIdentifier(name)) bad("the name must be an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
+  if (!IsIdentifier(name)) bad("the name must be " + IdentifierRule());
   if (words.empty() || !ParseDouble(words[0], &s.default_value) ||
       !std::isfinite(s.default_value)) {
     bad("a finite value first");
@@ -232,7 +239,8 @@ ParamSpec PlantFileParser::Spec(const std::string& key, const std::string& name,
     for (auto m : one.messages()) {
       if (scale_factor && !has_range) {
         m += " (a dimensionless positive deviation with nominal 1 is a scale factor, admissible "
-             "in [0.1, 10] unless the line gives its own range lo hi)";
+             "in [" + FormatNumber(1 / kMaxScale) + ", " + FormatNumber(kMaxScale) +
+             "] unless the line gives its own range lo hi)";
       }
       v.AddMessage(m);
     }
@@ -290,7 +298,7 @@ void PlantFileParser::CheckSymbols(const std::vector<std::string>& names, const 
   for (const auto& n : names) {
     if (!IsIdentifier(n)) {
       errors_.push_back(ini_.path + ": " + group + ": '" + n +
-                        "' is not an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
+                        "' is not " + IdentifierRule());
     } else if (n == "t" || std::find(reserved.begin(), reserved.end(), n) != reserved.end()) {
       errors_.push_back(ini_.path + ": " + group + ": '" + n +
                         "' is reserved (t, pi and the function names)");
@@ -325,7 +333,7 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
   m->source = ini_.path;
   m->name = Required("plant.name");
   if (!m->name.empty() && !IsIdentifier(m->name)) {
-    Fail("plant.name", "= " + m->name + " violates: an identifier [A-Za-z_][A-Za-z0-9_]* of at most 100 characters");
+    Fail("plant.name", "= " + m->name + " violates: " + IdentifierRule());
   }
   used_.insert("plant.summary");
   m->summary = Has("plant.summary") ? Text("plant.summary") : m->name + " (plant file)";
