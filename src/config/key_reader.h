@@ -199,6 +199,7 @@ class KeyReader {
          std::vector<std::pair<std::string, double>>{
              {"rel_tol", defaults.rel_tol},
              {"abs_tol", defaults.abs_tol},
+             {"newton_coef", defaults.newton_coef},
              {"max_step_s", defaults.max_step_s},
              {"max_num_steps", static_cast<double>(defaults.max_num_steps)},
              {"control_period_s", defaults.control_period_s},
@@ -212,6 +213,7 @@ class KeyReader {
     o.method = Choice("simulation.method", o.method, &ParseIntegrationMethod);
     o.rel_tol = Number("simulation.rel_tol");
     o.abs_tol = Number("simulation.abs_tol");
+    o.newton_coef = Number("simulation.newton_coef");
     o.max_step_s = Number("simulation.max_step_s");
     o.max_num_steps = Whole("simulation.max_num_steps", 1, 1L << 50, o.max_num_steps);
     o.control_period_s = Number("simulation.control_period_s");

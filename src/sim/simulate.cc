@@ -326,6 +326,7 @@ bool Run::Setup() {
     matrix_.reset(SUNDenseMatrix(n, n, context_.get()));
     linear_solver_.reset(SUNLinSol_Dense(y_.get(), matrix_.get(), context_.get()));
     flag = CVodeSetLinearSolver(mem, linear_solver_.get(), matrix_.get());
+    if (flag == CV_SUCCESS) flag = CVodeSetNonlinConvCoef(mem, options_.newton_coef);
   } else if (flag == CV_SUCCESS) {
     nonlinear_solver_.reset(SUNNonlinSol_FixedPoint(y_.get(), 0, context_.get()));
     flag = CVodeSetNonlinearSolver(mem, nonlinear_solver_.get());

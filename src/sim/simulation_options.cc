@@ -9,6 +9,7 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
   Violations v;
   v.RequireInRange(section + ".rel_tol", o.rel_tol, 0.0, 1.0, true, true);
   v.RequirePositive(section + ".abs_tol", o.abs_tol);
+  v.RequireInRange(section + ".newton_coef", o.newton_coef, 0.0, 1.0, true, false);
   v.RequireNonNegative(section + ".max_step_s", o.max_step_s);
   if (o.max_num_steps < 1) {
     v.Add(section + ".max_num_steps", static_cast<double>(o.max_num_steps),

@@ -24,6 +24,15 @@ struct SimulationOptions {
   // Absolute tolerance of state i is abs_tol * state_scale_i (the plant's typical magnitude:
   // 1 rad, 1 m, 1 m/s, Ps for pressures; 1 for controller states). Must be > 0.
   double abs_tol = 1e-8;
+  // BDF only: CVODE's nonlinear convergence coefficient (CVodeSetNonlinConvCoef), the bound on
+  // the Newton iteration's error as a fraction of the local error test's; 0 < newton_coef <= 1.
+  // CVODE's default 0.1 lets Newton stop early where the |x|^(alpha-1) terms of the laws make
+  // the difference-quotient Jacobian poor (spec §9). Measured on the hydraulic tracking case
+  // with continuous control and c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8, x RMSE
+  // against Adams at 1e-10: at rel_tol 1e-6 the error is 4.2 % with 0.1, 7e-6 with 1e-3 and
+  // < 1e-6 with 1e-4; at rel_tol 1e-5, 6 % with 1e-3 and 1.5e-5 with 1e-4 (the Newton error,
+  // not the truncation error, dominates). 1e-4 costs 1.9x the right-hand sides of 0.1 there.
+  double newton_coef = 1e-4;
   // Largest CVODE step in s; 0 = no limit. Must be >= 0.
   double max_step_s = 0;
   // Total CVODE steps allowed over the whole run (summed over restarts); beyond it the run ends

@@ -639,15 +639,23 @@ TEST(ScenarioList, MembersAreTheNominalPointThenTheListAsGiven) {
 
 // The accuracy guard on the case where BDF is silently wrong (spec §9: |x|^(alpha-1) with alpha
 // near 1 breaks difference-quotient Jacobians): hydraulic tracking, continuous control, gains
-// c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8. BDF at the default tolerances is off by
-// about 4 % in the x RMSE and the guard flags it; Adams at the same tolerances passes.
-TEST(AccuracyGuard, FlagsBdfOnTheHydraulicCaseAndPassesAdams) {
-  for (const char* method : {"bdf", "adams"}) {
-    SCOPED_TRACE(method);
+// c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8. With CVODE's default Newton coefficient
+// (0.1) BDF at the default tolerances is off by about 4 % in the x RMSE and the guard flags it;
+// with smctune's default (simulation.newton_coef = 1e-4) BDF passes, and so does Adams.
+TEST(AccuracyGuard, FlagsBdfWithCvodesNewtonDefaultAndPassesTheDefaults) {
+  struct Case {
+    const char* method;
+    const char* newton_coef;
+    bool flagged;
+  };
+  for (const Case& c : {Case{"bdf", "0.1", true}, Case{"bdf", "1e-4", false},
+                        Case{"adams", "0.1", false}}) {
+    SCOPED_TRACE(std::string(c.method) + ", newton_coef " + c.newton_coef);
     const TuneConfig config = LoadTuneConfig(
         test::ConfigPath("hydraulic_axis.tune.ini"),
         {"scenario.names=tracking", "uncertainty.delta=60", "tune.controllers=intsmc",
-         std::string("simulation.method=") + method, "simulation.control_period_s=0"});
+         std::string("simulation.method=") + c.method, "simulation.control_period_s=0",
+         std::string("simulation.newton_coef=") + c.newton_coef});
     const auto members = BuildTuningSet(config.problem);
     ASSERT_EQ(members.size(), 1u);
     const auto controller = MakeTuningController(config.problem, "intsmc");
@@ -663,12 +671,11 @@ TEST(AccuracyGuard, FlagsBdfOnTheHydraulicCaseAndPassesAdams) {
     ASSERT_TRUE(set.evaluation.ok);
     const AccuracyCheck check = CheckAccuracy(config.problem, config.options, members, set);
     ASSERT_TRUE(check.run);
-    if (std::string(method) == "bdf") {
-      EXPECT_TRUE(check.flagged);
+    EXPECT_EQ(check.flagged, c.flagged) << check.note;
+    if (c.flagged) {
       EXPECT_GT(check.max_relative_difference, 0.02);  // measured 0.042
       EXPECT_THAT(check.note, HasSubstr("differs by"));
     } else {
-      EXPECT_FALSE(check.flagged) << check.note;
       EXPECT_LT(check.max_relative_difference, config.options.accuracy_bound);
     }
   }
