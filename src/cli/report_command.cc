@@ -28,7 +28,7 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   const TuningResult result =
       ParseTuningResult(ReadInputFile(path, "gains.json", std::size_t{256} << 20), path);
   const TuneConfig config = LoadStoredTuneConfig(result, path);
-  const ReportData data = BuildReport(config.problem, result, config.options.threads);
+  const ReportData data = BuildReport(config.problem, config.options, result);
   const RenderedFigures rendered = WriteReport(data, dir);
   const auto& skipped = rendered.skipped;
   if (!skipped.empty()) {

@@ -1,5 +1,7 @@
 #include "smctune/report/findings.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "smctune/core/violations.h"
@@ -115,29 +117,57 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
   return lines;
 }
 
-std::vector<std::string> AccuracyFindings(const TuningResult& result) {
-  std::vector<std::string> lines;
-  double largest = -1, bound = 0;
-  std::string where, reference;
+std::vector<GuardedNumbers> TuningGuards(const TuningResult& result) {
+  std::vector<GuardedNumbers> groups;
   for (const auto& g : result.gain_sets) {
-    const AccuracyCheck& a = g.accuracy;
-    if (!a.run) continue;
-    bound = a.bound;
-    if (a.flagged) {
-      lines.push_back("**Accuracy guard: " + g.name + "'s numbers are not confirmed**: " + a.note +
-                      " (bound " + Sig(a.bound) + "); tighten simulation.rel_tol or change "
-                      "simulation.method.");
+    if (g.accuracy.run) groups.push_back({g.name, "RMSEs on the tuning set", g.accuracy});
+    AccuracyCheck worst_cases;
+    for (const auto& round : result.adversarial) {
+      for (const auto& f : round.findings) {
+        if (f.gain_set == g.name) MergeAccuracyCheck(f.accuracy, &worst_cases);
+      }
     }
-    if (a.max_relative_difference > largest) {
-      largest = a.max_relative_difference;
-      reference = a.reference;
-      where = g.name;
+    if (worst_cases.run) groups.push_back({g.name, "adversarial worst cases", worst_cases});
+  }
+  return groups;
+}
+
+std::vector<std::string> AccuracyFindings(const std::vector<GuardedNumbers>& groups,
+                                          const std::vector<std::string>& references) {
+  std::vector<std::string> lines;
+  const GuardedNumbers* largest = nullptr;
+  std::vector<std::string> kinds;
+  int compared = 0;
+  const auto add = [](std::vector<std::string>* list, const std::string& item) {
+    if (std::find(list->begin(), list->end(), item) == list->end()) list->push_back(item);
+  };
+  for (const auto& group : groups) {
+    const AccuracyCheck& a = group.check;
+    if (!a.run) continue;
+    compared += a.compared;
+    add(&kinds, group.what);
+    if (a.flagged) {
+      lines.push_back("**Accuracy guard: " + group.gain_set + "'s " + group.what +
+                      " are not confirmed**: " + a.note + " (bound " + Sig(a.bound) +
+                      "); tighten simulation.rel_tol or change simulation.method.");
+    }
+    if (largest == nullptr || a.max_relative_difference > largest->check.max_relative_difference) {
+      largest = &group;
     }
   }
-  if (lines.empty() && largest >= 0) {
-    lines.push_back("Accuracy guard: every gain set's RMSE on every tuning member was simulated "
-                    "again (" + reference + "); the largest relative difference is " +
-                    Sig(largest, 2) + " (" + where + "), within the bound " + Sig(bound) + ".");
+  if (lines.empty() && largest != nullptr) {
+    std::string covered;
+    for (std::size_t k = 0; k < kinds.size(); ++k) {
+      covered += (k == 0 ? "" : k + 1 == kinds.size() ? " and " : ", ") + kinds[k];
+    }
+    std::string against;
+    for (std::size_t k = 0; k < references.size(); ++k) against += (k ? "; " : "") + references[k];
+    const AccuracyCheck& a = largest->check;
+    lines.push_back("Accuracy guard: " + std::to_string(compared) + " reported numbers (every "
+                    "gain set's " + covered + ") were simulated again (" + against +
+                    "); the largest relative difference is " + Sig(a.max_relative_difference, 2) +
+                    " (" + a.where + ", " + largest->gain_set + "), within the bound " +
+                    Sig(a.bound) + ".");
   }
   return lines;
 }

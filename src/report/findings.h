@@ -19,9 +19,21 @@ std::vector<std::string> LimitFindings(const TuningResult& result);
 
 // The last adversarial round: per gain set, the flagged worst cases (or that none was found).
 std::vector<std::string> AdversarialFindings(const TuningResult& result);
-// The accuracy guard: a bold line per flagged gain set, or one line stating the largest
-// difference found when none is flagged (nothing if the check did not run).
-std::vector<std::string> AccuracyFindings(const TuningResult& result);
+// One group of reported numbers the accuracy guard checked, e.g. what = "tuned_intsmc's
+// held-out RMSEs".
+struct GuardedNumbers {
+  std::string gain_set;
+  std::string what;
+  AccuracyCheck check;
+};
+// The accuracy guard: a bold line per flagged group, or one line stating what was checked
+// against which `references` (AccuracyReferences' labels) and the largest difference found when
+// none is flagged (nothing if no check ran).
+std::vector<std::string> AccuracyFindings(const std::vector<GuardedNumbers>& groups,
+                                          const std::vector<std::string>& references);
+// The groups of a result: per gain set its tuning-set RMSEs and its adversarial worst cases
+// (merged over rounds and scenarios).
+std::vector<GuardedNumbers> TuningGuards(const TuningResult& result);
 
 // A tuned gain within `fraction` of its search range (in search coordinates: ln g for
 // log-scaled gains) of a bound: "widening the bound may improve the result".

@@ -133,6 +133,18 @@ ordered_json BreaksJson(const std::vector<LimitBreak>& breaks) {
   return a;
 }
 
+ordered_json AccuracyJson(const AccuracyCheck& a) {
+  return {{"compared", a.compared},
+          {"max_relative_difference", Number(a.max_relative_difference)},
+          {"member", a.member},
+          {"channel", a.channel},
+          {"where", a.where},
+          {"reference", a.reference},
+          {"bound", Number(a.bound)},
+          {"flagged", a.flagged},
+          {"note", a.note}};
+}
+
 ordered_json AdversarialJson(const std::vector<AdversarialRound>& rounds) {
   ordered_json a = ordered_json::array();
   for (const auto& r : rounds) {
@@ -153,6 +165,7 @@ ordered_json AdversarialJson(const std::vector<AdversarialRound>& rounds) {
                         {"algorithm_status", f.status},
                         {"flagged", f.flagged}};
       if (!f.failure.empty()) j["failure"] = f.failure;
+      if (f.accuracy.run) j["accuracy"] = AccuracyJson(f.accuracy);
       findings.push_back(j);
     }
     ordered_json retuned = ordered_json::array();
@@ -235,16 +248,7 @@ std::string TuningResultJson(const TuningResult& r) {
     for (const auto& per_channel : e.measure) measure.push_back(Vector(per_channel));
     set["scenario_measure"] = measure;
     set["failures"] = e.failures;
-    if (g.accuracy.run) {
-      const AccuracyCheck& a = g.accuracy;
-      set["accuracy"] = {{"max_relative_difference", Number(a.max_relative_difference)},
-                         {"member", a.member},
-                         {"channel", a.channel},
-                         {"reference", a.reference},
-                         {"bound", Number(a.bound)},
-                         {"flagged", a.flagged},
-                         {"note", a.note}};
-    }
+    if (g.accuracy.run) set["accuracy"] = AccuracyJson(g.accuracy);
     if (g.tuned) {
       set["evaluations"] = g.evaluations;
       set["global"] = {{"algorithm_status", g.global.status},
@@ -355,6 +359,23 @@ std::vector<LimitBreak> ReadBreaks(const ordered_json& j) {
   return breaks;
 }
 
+// gains.json written before the guard counted and placed its comparisons has no "compared" and
+// "where": they read as 0 and "".
+AccuracyCheck ReadAccuracy(const ordered_json& a) {
+  AccuracyCheck c;
+  c.run = true;
+  c.compared = a.value("compared", 0);
+  c.max_relative_difference = ReadNumber(a.at("max_relative_difference"));
+  c.member = a.at("member").get<int>();
+  c.channel = a.at("channel").get<int>();
+  c.where = a.value("where", "");
+  c.reference = a.at("reference").get<std::string>();
+  c.bound = ReadNumber(a.at("bound"));
+  c.flagged = a.at("flagged").get<bool>();
+  c.note = a.at("note").get<std::string>();
+  return c;
+}
+
 std::vector<AdversarialRound> ReadAdversarial(const ordered_json& j) {
   std::vector<AdversarialRound> rounds;
   for (const auto& r : j) {
@@ -378,6 +399,7 @@ std::vector<AdversarialRound> ReadAdversarial(const ordered_json& j) {
       a.status = f.at("algorithm_status").get<std::string>();
       a.flagged = f.at("flagged").get<bool>();
       a.failure = f.value("failure", "");
+      if (f.contains("accuracy")) a.accuracy = ReadAccuracy(f.at("accuracy"));
       round.findings.push_back(std::move(a));
     }
     round.added_members = r.at("added_members").get<std::vector<std::string>>();
@@ -418,17 +440,7 @@ GainSetResult ReadGainSet(const ordered_json& j) {
   e.requirement_breaks = ReadBreaks(j.at("requirement_breaks"));
   for (const auto& per_channel : j.at("scenario_measure")) e.measure.push_back(ReadVector(per_channel));
   e.failures = j.at("failures").get<std::vector<std::string>>();
-  if (j.contains("accuracy")) {
-    const auto& a = j.at("accuracy");
-    g.accuracy.run = true;
-    g.accuracy.max_relative_difference = ReadNumber(a.at("max_relative_difference"));
-    g.accuracy.member = a.at("member").get<int>();
-    g.accuracy.channel = a.at("channel").get<int>();
-    g.accuracy.reference = a.at("reference").get<std::string>();
-    g.accuracy.bound = ReadNumber(a.at("bound"));
-    g.accuracy.flagged = a.at("flagged").get<bool>();
-    g.accuracy.note = a.at("note").get<std::string>();
-  }
+  if (j.contains("accuracy")) g.accuracy = ReadAccuracy(j.at("accuracy"));
   if (!j.contains("global")) return g;
   g.tuned = true;
   g.evaluations = j.at("evaluations").get<long>();

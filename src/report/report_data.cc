@@ -73,10 +73,50 @@ std::vector<NominalRuns> RunNominal(const TuningProblem& problem,
   return nominal;
 }
 
+// The accuracy guard of the nominal tables: every gain set's run on each nominal member again at
+// the reference settings, every number of its tables compared.
+void CheckNominal(const TuningProblem& problem, const TuningOptions& options,
+                  const std::vector<ReportGainSet>& sets, std::vector<NominalRuns>* nominal) {
+  const auto references = AccuracyReferences(problem.simulation, options.accuracy_factor);
+  for (auto& r : *nominal) r.accuracy.assign(sets.size(), AccuracyCheck{});
+  ParallelFor(static_cast<int>(nominal->size() * sets.size()), options.threads, [&](int job) {
+    auto& r = (*nominal)[static_cast<std::size_t>(job) / sets.size()];
+    const auto g = static_cast<std::size_t>(job) % sets.size();
+    const TuningScenario& m = *r.member;
+    const Plant& plant = *m.plants.truth;
+    AccuracyCheck& check = r.accuracy[g];
+    check.bound = options.accuracy_bound;
+    const std::string on = " on " + m.label;
+    for (const auto& [label, simulation] : references) {
+      const SimulationResult run = Simulate(plant, *m.plants.nominal, *sets[g].controller,
+                                            sets[g].result->gains, m.scenario, simulation);
+      CompareOutcome(r.results[g].ok(), run.ok(), "the run" + on, label, &check);
+      if (!r.results[g].ok() || !run.ok()) continue;
+      const TrackingMetrics reference = ComputeMetrics(run.trajectory, plant, m.window);
+      const TrackingMetrics& metrics = r.metrics[g];
+      for (std::size_t k = 0; k < metrics.error_rmse.size(); ++k) {
+        CompareNumber(metrics.error_rmse[k], reference.error_rmse[k],
+                      "RMSE of " + ErrorSignalOfColumn(plant, static_cast<int>(k)).name + on,
+                      label, &check);
+      }
+      const auto& inputs = plant.shape().inputs;
+      for (std::size_t j = 0; j < metrics.effort.size(); ++j) {
+        const InputEffort &e = metrics.effort[j], &f = reference.effort[j];
+        const std::string& u = inputs[j].name;
+        CompareNumber(e.max_abs, f.max_abs, "max |" + u + "|" + on, label, &check);
+        CompareNumber(e.rms, f.rms, "RMS " + u + on, label, &check);
+        CompareNumber(e.total_variation_per_s, f.total_variation_per_s, "TV/s of " + u + on, label,
+                      &check);
+      }
+    }
+    FinishAccuracyCheck(&check);
+  });
+}
+
 // The held-out set, normalised by the published INTSMC RMSE of each scenario's nominal member,
 // and every gain set's evaluation on it (no effort limits: scores only).
-HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningResult& tuned,
-                              const std::vector<ReportGainSet>& sets, int threads) {
+HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions& tuning_options,
+                              const TuningResult& tuned, const std::vector<ReportGainSet>& sets) {
   std::map<std::string, std::vector<double>> normalisation;
   for (const auto& m : tuned.members) {
     if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
@@ -84,11 +124,16 @@ HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningResult& 
   HeldOutResult held_out;
   held_out.members = BuildHeldOutSet(problem, normalisation);
   RobustObjectiveOptions options = problem.objective;
-  options.threads = threads;
+  options.threads = tuning_options.threads;
   for (const auto& g : sets) {
     RobustObjective objective(*g.controller, held_out.members, g.space, problem.simulation,
                               options);
     held_out.evaluations.push_back(objective.Evaluate(g.result->gains));
+    if (tuning_options.accuracy_check) {
+      held_out.accuracy.push_back(CheckEvaluationAccuracy(problem, tuning_options, *g.controller,
+                                                          held_out.members, g.result->gains,
+                                                          held_out.evaluations.back()));
+    }
   }
   return held_out;
 }
@@ -187,15 +232,39 @@ bool ReportData::all_nominal_ok() const {
   return true;
 }
 
-ReportData BuildReport(const TuningProblem& problem, const TuningResult& result, int threads) {
+std::vector<GuardedNumbers> ReportGuards(const ReportData& data) {
+  std::vector<GuardedNumbers> groups = TuningGuards(*data.tuning);
+  for (std::size_t g = 0; g < data.sets.size(); ++g) {
+    const std::string& name = data.sets[g].result->name;
+    AccuracyCheck tables;
+    for (const auto& r : data.nominal) {
+      if (g < r.accuracy.size()) MergeAccuracyCheck(r.accuracy[g], &tables);
+    }
+    if (tables.run) groups.push_back({name, "nominal tables", tables});
+    if (g < data.held_out.accuracy.size()) {
+      groups.push_back({name, "held-out RMSEs", data.held_out.accuracy[g]});
+    }
+  }
+  return groups;
+}
+
+ReportData BuildReport(const TuningProblem& problem, const TuningOptions& options,
+                       const TuningResult& result) {
   ReportData data;
   data.problem = &problem;
   data.tuning = &result;
   data.sets = RebuildGainSets(problem, result);
-  threads = std::max(1, threads);
+  TuningOptions o = options;
+  o.threads = std::max(1, o.threads);
   data.tuning_set = BuildTuningSet(problem);
-  data.nominal = RunNominal(problem, data.tuning_set, data.sets, threads);
-  data.held_out = EvaluateHeldOut(problem, result, data.sets, threads);
+  data.nominal = RunNominal(problem, data.tuning_set, data.sets, o.threads);
+  if (o.accuracy_check) {
+    CheckNominal(problem, o, data.sets, &data.nominal);
+    for (const auto& r : AccuracyReferences(problem.simulation, o.accuracy_factor)) {
+      data.accuracy_references.push_back(r.first);
+    }
+  }
+  data.held_out = EvaluateHeldOut(problem, o, result, data.sets);
   data.flags = WorseThanPublished(data.held_out, data.sets);
   for (const auto& r : data.nominal) {
     for (auto& f : ScenarioFigures(result.plant, r, data.sets)) data.figures.push_back(std::move(f));

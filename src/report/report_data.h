@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "smctune/objective/metrics.h"
+#include "smctune/report/findings.h"
 #include "smctune/report/gnuplot.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
@@ -30,11 +31,15 @@ struct NominalRuns {
   const TuningScenario* member = nullptr;  // into ReportData::tuning_set
   std::vector<SimulationResult> results;   // per gain set
   std::vector<TrackingMetrics> metrics;
+  // The accuracy guard of the tables' numbers (every error state's RMSE, max |u|, RMS u and
+  // TV/s of every input), per gain set; empty if TuningOptions::accuracy_check is off.
+  std::vector<AccuracyCheck> accuracy;
 };
 
 struct HeldOutResult {
   std::vector<TuningScenario> members;
   std::vector<GainEvaluation> evaluations;  // per gain set
+  std::vector<AccuracyCheck> accuracy;      // per gain set (empty: TuningOptions::accuracy_check off)
 };
 
 // Mean, 95th percentile (type 7) and worst of the finite values, and how many were not.
@@ -55,6 +60,8 @@ struct ReportData {
   std::vector<TuningScenario> tuning_set;
   std::vector<NominalRuns> nominal;  // per problem scenario
   HeldOutResult held_out;
+  // The accuracy guard's reference settings (AccuracyReferences' labels; empty if it is off).
+  std::vector<std::string> accuracy_references;
   // "**tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases** (...)".
   std::vector<std::string> flags;
   std::vector<Figure> figures;
@@ -62,9 +69,15 @@ struct ReportData {
   bool all_nominal_ok() const;
 };
 
-// Re-simulates and evaluates everything (members in parallel on `threads` threads). The problem
-// and the result must outlive the data. Throws ConfigError if a gain set of the result does not
-// list its controller's gains in their order.
-ReportData BuildReport(const TuningProblem& problem, const TuningResult& result, int threads);
+// The accuracy guard's groups of the report: the tuning result's (TuningGuards), then per gain
+// set its nominal tables (merged over the scenarios) and its held-out RMSEs.
+std::vector<GuardedNumbers> ReportGuards(const ReportData& data);
+
+// Re-simulates and evaluates everything (members in parallel on options.threads threads), and
+// with options.accuracy_check the accuracy guard of the nominal tables and the held-out set. The
+// problem and the result must outlive the data. Throws ConfigError if a gain set of the result
+// does not list its controller's gains in their order.
+ReportData BuildReport(const TuningProblem& problem, const TuningOptions& options,
+                       const TuningResult& result);
 
 }  // namespace smctune

@@ -30,6 +30,7 @@
 #include "smctune/model/controller.h"
 #include "smctune/objective/robust_objective.h"
 #include "smctune/optim/global_search.h"
+#include "smctune/tuning/accuracy_guard.h"
 
 namespace smctune {
 
@@ -85,6 +86,8 @@ struct AdversaryFinding {
   long evaluations = 0;
   std::string status;                      // NLopt's
   bool flagged = false;
+  // The accuracy guard of `rmse` and the outcome (set by Tune if TuningOptions::accuracy_check).
+  AccuracyCheck accuracy;
 };
 
 // One round: the checks of every gain set on every named scenario; in refine mode, the members

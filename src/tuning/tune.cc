@@ -182,6 +182,41 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   return r;
 }
 
+// The accuracy guard on the worst cases found: each one's RMSEs (or failure) simulated again at
+// the reference settings.
+void CheckFindings(const TuningProblem& problem, const TuningOptions& options,
+                   const std::vector<TuningScenario>& members, const std::vector<AdversaryJob>& jobs,
+                   int round, std::vector<AdversaryFinding>* findings) {
+  const std::size_t per_set = problem.scenario_names.size();
+  RobustObjectiveOptions objective_options = problem.objective;
+  objective_options.threads = 1;
+  const auto references = AccuracyReferences(problem.simulation, options.accuracy_factor);
+  ParallelFor(static_cast<int>(findings->size()), options.threads, [&](int f) {
+    AdversaryFinding& finding = (*findings)[static_cast<std::size_t>(f)];
+    const AdversaryJob& job = jobs[static_cast<std::size_t>(f) / per_set];
+    std::vector<TuningScenario> one;
+    one.push_back(AdversarialMember(problem, members, finding, round));
+    const auto& outputs = one.front().plants.truth->shape().outputs;
+    const std::string where = "the worst case of " + finding.gain_set + " on " + finding.scenario;
+    const bool ok = finding.failure.empty();
+    AccuracyCheck check;
+    check.bound = options.accuracy_bound;
+    for (const auto& [label, simulation] : references) {
+      RobustObjective objective(*job.controller, one, SearchSpace(*job.controller, problem),
+                                simulation, objective_options);
+      const GainEvaluation reference = objective.Evaluate(job.gains);
+      const bool reference_ok = !reference.effort.front().empty();
+      CompareOutcome(ok, reference_ok, where, label, &check);
+      for (std::size_t c = 0; ok && reference_ok && c < finding.rmse.size(); ++c) {
+        CompareNumber(finding.rmse[c], reference.rmse.front()[c],
+                      "RMSE of " + outputs[c].name + " at " + where, label, &check);
+      }
+    }
+    FinishAccuracyCheck(&check);
+    finding.accuracy = std::move(check);
+  });
+}
+
 // The robust loop after tuning (options.adversarial): check every gain set's worst case in the
 // box; in refine mode, add the tuned sets' flagged worst cases to the tuning set, re-evaluate
 // the published sets on it and re-tune the tuned ones from their gains, until nothing is
@@ -208,6 +243,9 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
     record.round = round;
     record.tolerance = a.tolerance;
     record.findings = FindWorstCases(problem, a, *members, jobs, options.threads, stop);
+    if (options.accuracy_check && !(stop != nullptr && stop->load())) {
+      CheckFindings(problem, options, *members, jobs, round, &record.findings);
+    }
     const bool last = a.mode != AdversarialMode::kRefine || round > a.max_rounds;
     std::vector<TuningScenario> added;
     for (std::size_t f = 0; !last && f < record.findings.size(); ++f) {
@@ -262,68 +300,12 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
   }
 }
 
-// The largest relative RMSE difference between two evaluations of one gain set (accumulated into
-// `check`); a member that succeeds in one and fails in the other is flagged.
-void Compare(const GainEvaluation& e, const GainEvaluation& reference, const std::string& label,
-             const std::vector<TuningScenario>& members, AccuracyCheck* check) {
-  for (std::size_t s = 0; s < e.rmse.size() && s < reference.rmse.size(); ++s) {
-    const bool ok = !e.effort[s].empty(), reference_ok = !reference.effort[s].empty();
-    if (ok != reference_ok) {
-      check->flagged = true;
-      check->note += (check->note.empty() ? "" : "; ") + members[s].label + " " +
-                     (ok ? "fails" : "succeeds") + " with " + label;
-      continue;
-    }
-    for (std::size_t c = 0; ok && c < e.rmse[s].size(); ++c) {
-      const double d = std::abs(e.rmse[s][c] - reference.rmse[s][c]) / std::abs(reference.rmse[s][c]);
-      if (d > check->max_relative_difference || check->member < 0) {
-        check->max_relative_difference = d;
-        check->member = static_cast<int>(s);
-        check->channel = static_cast<int>(c);
-        check->reference = label;
-      }
-    }
-  }
-}
-
 }  // namespace
 
 AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
                             const std::vector<TuningScenario>& members, const GainSetResult& g) {
-  RobustObjectiveOptions objective_options = problem.objective;
-  objective_options.threads = options.threads;
-  std::vector<std::pair<std::string, SimulationOptions>> references;
-  SimulationOptions tight = problem.simulation;
-  tight.rel_tol *= options.accuracy_factor;
-  tight.abs_tol *= options.accuracy_factor;
-  const auto label = [](const SimulationOptions& o) {
-    return std::string(ToString(o.method)) + ", rel_tol " + FormatNumber(o.rel_tol) +
-           ", abs_tol " + FormatNumber(o.abs_tol);
-  };
-  references.emplace_back(label(tight), tight);
-  if (tight.method == IntegrationMethod::kBdf) {  // a second method: BDF's difference-quotient
-    SimulationOptions adams = tight;               // Jacobian is the suspect (spec §9)
-    adams.method = IntegrationMethod::kAdams;
-    references.emplace_back(label(adams), adams);
-  }
   const auto controller = MakeTuningController(problem, g.controller);
-  AccuracyCheck check;
-  check.run = true;
-  check.bound = options.accuracy_bound;
-  for (const auto& [name, simulation] : references) {
-    RobustObjective objective(*controller, members, SearchSpace(*controller, problem), simulation,
-                              objective_options);
-    Compare(g.evaluation, objective.Evaluate(g.gains), name, members, &check);
-  }
-  if (check.max_relative_difference > check.bound) {
-    check.flagged = true;
-    check.note = (check.note.empty() ? "" : check.note + "; ") + "RMSE of channel " +
-                 std::to_string(check.channel) + " on " +
-                 members[static_cast<std::size_t>(check.member)].label + " differs by " +
-                 FormatSignificant(check.max_relative_difference, 3) + " (relative) from " +
-                 check.reference;
-  }
-  return check;
+  return CheckEvaluationAccuracy(problem, options, *controller, members, g.gains, g.evaluation);
 }
 
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,

@@ -19,24 +19,11 @@
 
 #include "smctune/core/config_entry.h"
 #include "smctune/optim/sensitivity.h"
+#include "smctune/tuning/accuracy_guard.h"
 #include "smctune/tuning/adversary.h"
 #include "smctune/tuning/tuning_problem.h"
 
 namespace smctune {
-
-// The accuracy guard of one gain set (spec §9): its evaluation on the tuning set simulated
-// again at TuningOptions::accuracy_factor times the tolerances (and, where the problem
-// integrates with BDF, with Adams as well), compared RMSE by RMSE.
-struct AccuracyCheck {
-  bool run = false;
-  double max_relative_difference = 0;  // over every member and channel
-  int member = -1, channel = -1;       // where it is largest (-1: none)
-  std::string reference;               // the settings compared with, e.g. "adams, rel_tol 1e-08"
-  double bound = 0;                    // TuningOptions::accuracy_bound
-  // Above the bound, or a member that succeeds at one setting and fails at the other.
-  bool flagged = false;
-  std::string note;                    // what was flagged ("" if nothing)
-};
 
 // One gain set and its evaluation on the tuning set (published or tuned).
 // One start of the local stage (TuningOptions::local_starts).

@@ -17,6 +17,7 @@
 #include "smctune/config/tune_config.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
+#include "smctune/report/findings.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/markdown.h"
 #include "smctune/report/report_data.h"
@@ -131,6 +132,36 @@ TEST_F(ReportOnFixture, ReportLeadsWithTheSummaryThenTablesThenFigures) {
   EXPECT_THAT(md, HasSubstr("| e_q1 (rad) | de_q1 (rad/s) | e_q2 (rad) | de_q2 (rad/s) |"));
   EXPECT_THAT(md, HasSubstr("condition number"));
   EXPECT_THAT(md, Not(HasSubstr("nan")));
+}
+
+// The accuracy guard of the report's own numbers: the fixture (BDF) has every gain set's nominal
+// tables and held-out RMSEs simulated again at 100x tighter tolerances, with Adams beside BDF.
+TEST_F(ReportOnFixture, AccuracyGuardCoversTheNominalTablesAndTheHeldOutSet) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string md = test::ReadFile(*dir_ + "/report.md");
+  EXPECT_THAT(md, HasSubstr("reported numbers (every gain set's nominal tables and held-out RMSEs) "
+                            "were simulated again (bdf, rel_tol 1e-08, abs_tol 1e-10; adams, "
+                            "rel_tol 1e-08, abs_tol 1e-10)"));
+  EXPECT_THAT(md, HasSubstr("within the bound 0.001"));
+}
+
+TEST(AccuracyFindings, AFlaggedGroupIsABoldLineNamingTheSetTheNumbersAndTheNote) {
+  AccuracyCheck ok, flagged;
+  ok.bound = flagged.bound = 1e-3;
+  CompareNumber(1.0, 1.0, "RMSE of x on nominal", "ref", &ok);
+  CompareNumber(1.05, 1.0, "RMSE of x on heavy", "ref", &flagged);
+  FinishAccuracyCheck(&ok);
+  FinishAccuracyCheck(&flagged);
+  const auto lines = AccuracyFindings(
+      {{"tuned_intsmc", "RMSEs on the tuning set", ok}, {"tuned_intsmc", "held-out RMSEs", flagged}},
+      {"ref"});
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_THAT(lines[0], HasSubstr("**Accuracy guard: tuned_intsmc's held-out RMSEs are not "
+                                  "confirmed**: RMSE of x on heavy differs by 0.05"));
+  const auto quiet = AccuracyFindings({{"tuned_intsmc", "RMSEs on the tuning set", ok}}, {"ref"});
+  ASSERT_EQ(quiet.size(), 1u);
+  EXPECT_THAT(quiet[0], HasSubstr("Accuracy guard: 1 reported numbers (every gain set's RMSEs on "
+                                  "the tuning set) were simulated again (ref)"));
 }
 
 // The data beside a figure is the trajectory it plots: the same samples to the CSV's 8

@@ -146,6 +146,12 @@ TEST_F(PlantedBadPoint, CheckFindsTheBumpThatTheCornersMiss) {
     EXPECT_NEAR(f.truth.at("p"), 0.3, 0.1);  // inside the bump
     EXPECT_GT(f.score, 1.5 * f.tuning_worst);
     EXPECT_LE(f.evaluations, config.options.adversarial.search.max_evaluations + 3);
+    // The accuracy guard re-simulated the worst case's RMSE at 100x tighter tolerances.
+    EXPECT_TRUE(f.accuracy.run);
+    EXPECT_EQ(f.accuracy.compared, 1);  // one channel, one reference (Adams)
+    EXPECT_FALSE(f.accuracy.flagged) << f.accuracy.note;
+    EXPECT_LT(f.accuracy.max_relative_difference, config.options.accuracy_bound);
+    EXPECT_THAT(f.accuracy.where, ::testing::HasSubstr("RMSE of x at the worst case of"));
   }
 }
 
