@@ -131,7 +131,7 @@ std::vector<PlantEntry> BuildTable() {
          {{"beta", 10}, {"p_over_q", 1.001}, {"K", 50}}},
     };
     // Not stiff: Adams (spec §9), control evaluated continuously.
-    e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0"}};
+    e.recommended = {{"simulation.method", "auto"}, {"simulation.control_period_s", "0"}};
     e.paper_figures = {{"tracking_outputs", "paper Fig. 2"},
                        {"tracking_errors", "paper Fig. 3"},
                        {"tracking_inputs", "paper Fig. 4"},
@@ -166,7 +166,7 @@ std::vector<PlantEntry> BuildTable() {
     // the step so that |h lambda| stays small: Adams is then faster than BDF at equal accuracy
     // (measured: tests/sim/convergence_test.cc, tests/bench). BDF remains selectable and every
     // plant x controller is cross-checked BDF vs Adams vs fixed-step RK4 (spec §9).
-    e.recommended = {{"simulation.method", "adams"}, {"simulation.control_period_s", "0.001"}};
+    e.recommended = {{"simulation.method", "auto"}, {"simulation.control_period_s", "0.001"}};
     e.paper_figures = {{"regulation_states", "paper Figs. 7 and 9"},
                        {"regulation_inputs", "paper Fig. 8"},
                        {"tracking_outputs", "paper Fig. 10"},

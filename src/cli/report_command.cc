@@ -27,7 +27,11 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   }
   const TuningResult result =
       ParseTuningResult(ReadInputFile(path, "gains.json", std::size_t{256} << 20), path);
-  const TuneConfig config = LoadStoredTuneConfig(result, path);
+  TuneConfig config = LoadStoredTuneConfig(result, path);
+  // simulation.method = auto: the report integrates with the tuning's choice.
+  if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+    config.problem.simulation.method = result.simulation_method;
+  }
   const ReportData data = BuildReport(config.problem, config.options, result);
   const RenderedFigures rendered = WriteReport(data, dir);
   const auto& skipped = rendered.skipped;

@@ -74,6 +74,8 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
   m["effort"] = effort;
   doc["metrics"] = m;
 
+  doc["integrator"] = {{"method", std::string(ToString(result.method))},
+                       {"choice", result.method_choice}};
   const auto& st = result.stats;
   doc["statistics"] = {{"steps", st.steps},
                        {"rhs_evals", st.rhs_evals},
@@ -195,6 +197,8 @@ std::string TuningResultJson(const TuningResult& r) {
   doc["config_source"] = r.config_source;
   doc["status"] = r.interrupted ? "interrupted" : "complete";
   doc["seed"] = r.seed;
+  doc["integrator"] = {{"method", std::string(ToString(r.simulation_method))},
+                       {"choice", r.method_choice}};
   ordered_json scenarios = ordered_json::array();
   for (const auto& m : r.members) {
     scenarios.push_back({{"label", m.label},
@@ -533,6 +537,16 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
         r.effective_config.push_back({key, value.get<std::string>(), false});
       }
     }
+    // "integrator" is absent before simulation.method = auto: the configured method then.
+    std::string method;
+    for (const auto& e : r.effective_config) {
+      if (e.key == "simulation.method") method = e.value;
+    }
+    if (doc.contains("integrator")) {
+      method = doc.at("integrator").at("method").get<std::string>();
+      r.method_choice = doc.at("integrator").at("choice").get<std::string>();
+    }
+    if (!method.empty()) r.simulation_method = ParseIntegrationMethod(method, "integrator.method");
     const auto& timing = doc.at("timing");
     r.wall_time_s = timing.value("total_wall_time_s", 0.0);
     for (auto& g : r.gain_sets) g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);

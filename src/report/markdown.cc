@@ -123,7 +123,13 @@ void Summary(const ReportData& data, std::ostringstream& md) {
      << " (`constraints.on = " << ToString(problem.constraints_on)
      << "`); breaks are checked on every member. Per member: gains.json.\n";
   for (const auto& line : AdversarialFindings(tuned)) md << "- " << line << "\n";
-  for (const auto& line : AccuracyFindings(ReportGuards(data), data.accuracy_references)) md << "- " << line << "\n";
+  if (!tuned.method_choice.empty()) {
+    md << "- Integrator of every simulation of the tuning and of this report: "
+       << tuned.method_choice << ".\n";
+  }
+  for (const auto& line : AccuracyFindings(ReportGuards(data), data.accuracy_references)) {
+    md << "- " << line << "\n";
+  }
   for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {

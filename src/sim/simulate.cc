@@ -506,8 +506,44 @@ SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Contro
   SMCTUNE_CHECK(scenario.reference != nullptr && scenario.horizon_s > 0);
   SMCTUNE_CHECK(scenario.x0.size() == truth.num_states());
   SMCTUNE_CHECK(truth.name() == nominal.name());
-  Run run(truth, nominal, controller, gains, scenario, options);
-  return run.Execute();
+  if (options.method != IntegrationMethod::kAuto) {
+    SimulationResult result = Run(truth, nominal, controller, gains, scenario, options).Execute();
+    result.method = options.method;
+    return result;
+  }
+  SimulationOptions with = options;
+  with.method = IntegrationMethod::kAdams;
+  SimulationResult adams = Simulate(truth, nominal, controller, gains, scenario, with);
+  with.method = IntegrationMethod::kBdf;
+  SimulationResult bdf = Simulate(truth, nominal, controller, gains, scenario, with);
+  const MethodChoice choice = ChooseMethod(adams, bdf);
+  SimulationResult& chosen = choice.method == IntegrationMethod::kAdams ? adams : bdf;
+  chosen.method_choice = choice.reason;
+  return std::move(chosen);
+}
+
+MethodChoice ChooseMethod(const SimulationResult& adams, const SimulationResult& bdf) {
+  MethodChoice c;
+  c.adams_rhs = adams.stats.total_rhs_evals();
+  c.bdf_rhs = bdf.stats.total_rhs_evals();
+  const auto outcome = [](const SimulationResult& r, long rhs) {
+    return r.ok() ? std::to_string(rhs) + " right-hand sides" : std::string(ToString(r.status));
+  };
+  std::string why;
+  if (!adams.ok() && bdf.ok()) {
+    c.method = IntegrationMethod::kBdf;
+    why = "Adams fails";
+  } else if (adams.ok() && bdf.ok() && kStiffnessRatio * static_cast<double>(c.bdf_rhs) <
+                                           static_cast<double>(c.adams_rhs)) {
+    c.method = IntegrationMethod::kBdf;
+    why = "stiff: BDF needs less than 1/" + FormatNumber(kStiffnessRatio) + " of Adams' work";
+  } else {
+    c.method = IntegrationMethod::kAdams;
+    why = adams.ok() ? "not stiff" : "both fail";
+  }
+  c.reason = std::string(ToString(c.method)) + " (simulation.method = auto, " + why + ": Adams " +
+             outcome(adams, c.adams_rhs) + ", BDF " + outcome(bdf, c.bdf_rhs) + ")";
+  return c;
 }
 
 std::string SundialsVersion() {

@@ -62,10 +62,27 @@ struct SimulationResult {
   std::string cvode_flag;   // CVODE's flag name on kSolverFailure/kTooMuchWork
   SimulationStats stats;
   Trajectory trajectory;    // up to t_reached
+  IntegrationMethod method = IntegrationMethod::kAdams;  // the method that integrated it
+  std::string method_choice;  // SimulationOptions::method = auto: MethodChoice::reason
   bool ok() const { return status == SimulationStatus::kOk; }
 };
 
-// Simulates [0, scenario.horizon_s]. Preconditions (checked, internal invariants): the plants are
+// The rule of simulation.method = auto, from one run with each method at the same tolerances:
+// Adams, unless it fails where BDF succeeds or BDF needs fewer than 1 / kStiffnessRatio of its
+// right-hand sides (difference-quotient Jacobians included): the plant is stiff. Adams is
+// preferred at equal cost because BDF's Newton iteration relies on difference-quotient
+// Jacobians, which the |x|^(alpha-1) terms of the laws can spoil (spec §9); the accuracy guard
+// cross-checks BDF with Adams.
+inline constexpr double kStiffnessRatio = 3;
+struct MethodChoice {
+  IntegrationMethod method = IntegrationMethod::kAdams;
+  long adams_rhs = 0, bdf_rhs = 0;  // total right-hand sides of each run
+  std::string reason;  // "adams (auto: 3136 right-hand sides with Adams, 5120 with BDF)"
+};
+MethodChoice ChooseMethod(const SimulationResult& adams, const SimulationResult& bdf);
+
+// Simulates [0, scenario.horizon_s] (with method = auto: with both methods, returning the run
+// ChooseMethod picks). Preconditions (checked, internal invariants): the plants are
 // two instances of one plant type, the controller's order equals the chain order, gains have the
 // controller's size (their admissibility is the caller's job), options are valid.
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,

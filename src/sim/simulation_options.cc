@@ -22,12 +22,18 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
 }
 
 std::string_view ToString(IntegrationMethod method) {
-  return method == IntegrationMethod::kBdf ? "bdf" : "adams";
+  switch (method) {
+    case IntegrationMethod::kBdf: return "bdf";
+    case IntegrationMethod::kAdams: return "adams";
+    case IntegrationMethod::kAuto: return "auto";
+  }
+  return "unknown";
 }
 
-std::vector<std::string> IntegrationMethodNames() { return {"adams", "bdf"}; }
+std::vector<std::string> IntegrationMethodNames() { return {"auto", "adams", "bdf"}; }
 
 IntegrationMethod ParseIntegrationMethod(std::string_view text, const std::string& key) {
+  if (text == "auto") return IntegrationMethod::kAuto;
   if (text == "bdf") return IntegrationMethod::kBdf;
   if (text == "adams") return IntegrationMethod::kAdams;
   throw ConfigError(key + " = " + std::string(text) +

@@ -10,13 +10,17 @@
 namespace smctune {
 
 enum class IntegrationMethod {
-  kBdf,    // CVODE BDF + Newton with a dense direct solver: the stiff hydraulic axis (spec §4.7)
-  kAdams,  // CVODE Adams-Moulton + fixed-point iteration: the non-stiff robot (spec §9)
+  kBdf,    // CVODE BDF + Newton with a dense direct solver: stiff plants
+  kAdams,  // CVODE Adams-Moulton + fixed-point iteration: non-stiff plants (spec §9)
+  // Adams unless the plant is stiff: both methods run and ChooseMethod (simulate.h) picks one.
+  // Simulate applies the rule to each run; Tune applies it once, on the first member of the
+  // tuning set with the first controller's start gains, and integrates everything with it.
+  kAuto,
 };
 
 struct SimulationOptions {
-  // Multistep family; config values "bdf", "adams". The plant table recommends one per plant.
-  IntegrationMethod method = IntegrationMethod::kBdf;
+  // Config values "auto", "adams", "bdf"; a plant may recommend one (its file's [simulation]).
+  IntegrationMethod method = IntegrationMethod::kAuto;
   // CVODE relative tolerance, 0 < rel_tol < 1. Against 100x tighter tolerances, 1e-6 changes
   // every RMSE and input peak of the seed cases by < 1e-5 (robot) and < 2e-3 (hydraulic axis
   // under its 1 kHz hold) relative (tests/sim/convergence_test.cc).

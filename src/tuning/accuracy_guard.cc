@@ -18,7 +18,7 @@ std::vector<std::pair<std::string, SimulationOptions>> AccuracyReferences(
   tight.rel_tol *= factor;
   tight.abs_tol *= factor;
   std::vector<std::pair<std::string, SimulationOptions>> references = {{label(tight), tight}};
-  if (tight.method == IntegrationMethod::kBdf) {
+  if (tight.method != IntegrationMethod::kAdams) {
     SimulationOptions adams = tight;
     adams.method = IntegrationMethod::kAdams;
     references.emplace_back(label(adams), adams);

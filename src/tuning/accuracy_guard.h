@@ -33,7 +33,7 @@ struct AccuracyCheck {
 };
 
 // The reference settings of `simulation` with their labels: its tolerances times `factor`, and
-// the same with Adams if it integrates with BDF.
+// the same with Adams unless it integrates with Adams.
 std::vector<std::pair<std::string, SimulationOptions>> AccuracyReferences(
     const SimulationOptions& simulation, double factor);
 

@@ -308,12 +308,54 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
   return CheckEvaluationAccuracy(problem, options, *controller, members, g.gains, g.evaluation);
 }
 
-TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
+namespace {
+
+// Where the tuning starts for a controller: its published gains, else the centre of the box.
+Gains StartGains(const TuningProblem& problem, const Controller& controller,
+                 const RobustObjective& objective) {
+  if (HasPresetGains(*problem.plant, controller)) return PresetGains(*problem.plant, controller);
+  return objective.Decode(0.5 * (objective.lower_bounds() + objective.upper_bounds()));
+}
+
+}  // namespace
+
+MethodChoice ChooseTuningMethod(const TuningProblem& problem) {
+  const std::vector<TuningScenario> members = BuildTuningSet(problem);
+  const auto controller = MakeTuningController(problem, problem.controllers.front());
+  const RobustObjective objective(*controller, members, SearchSpace(*controller, problem),
+                                  problem.simulation, problem.objective);
+  const Gains gains = StartGains(problem, *controller, objective);
+  const TuningScenario& m = members.front();
+  SimulationOptions with = problem.simulation;
+  with.method = IntegrationMethod::kAdams;
+  const SimulationResult adams =
+      Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains, m.scenario, with);
+  with.method = IntegrationMethod::kBdf;
+  const SimulationResult bdf =
+      Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains, m.scenario, with);
+  MethodChoice choice = ChooseMethod(adams, bdf);
+  choice.reason += " on " + m.label + " with the " + std::string(controller->name()) +
+                   " start gains";
+  return choice;
+}
+
+TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
                   TuningObserver* observer, const std::atomic<bool>* stop) {
   const auto start = Clock::now();
-  ValidateTuningProblem(problem, options.threads);
+  ValidateTuningProblem(given, options.threads);
+  // simulation.method = auto: one choice for the whole tuning (a method switching between
+  // evaluations would make the objective jump).
+  TuningProblem problem = given;
+  std::string method_choice;
+  if (problem.simulation.method == IntegrationMethod::kAuto) {
+    const MethodChoice choice = ChooseTuningMethod(problem);
+    problem.simulation.method = choice.method;
+    method_choice = choice.reason;
+  }
   ScenarioSet set = BuildNormalisedScenarioSet(problem, options.threads);
   TuningResult result = DescribeSignals(problem, options, set);
+  result.simulation_method = problem.simulation.method;
+  result.method_choice = method_choice;
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = options.threads;
 
@@ -323,14 +365,10 @@ TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
     RobustObjective objective(*controller, set.members, SearchSpace(*controller, problem),
                               problem.simulation, objective_options);
     objective.set_stop_flag(stop);
-    Gains start_gains;
+    const Gains start_gains = StartGains(problem, *controller, objective);
     if (HasPresetGains(*problem.plant, *controller)) {
-      start_gains = PresetGains(*problem.plant, *controller);
       published.push_back(Describe("published_" + name, *controller, start_gains,
                                    objective.Evaluate(start_gains)));
-    } else {
-      const Eigen::VectorXd mid = 0.5 * (objective.lower_bounds() + objective.upper_bounds());
-      start_gains = objective.Decode(mid);
     }
     bool interrupted = false;
     tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,

@@ -79,6 +79,10 @@ struct TuningResult {
   // The adversarial checks (tune.adversarial != off): one round per check, refinements between.
   std::vector<AdversarialRound> adversarial;
   std::vector<ConfigEntry> effective_config;  // set by the caller (the config layer's)
+  // The integrator of every simulation of the tuning (TuningProblem::simulation.method, or the
+  // choice of simulation.method = auto, whose reason is method_choice; "" otherwise).
+  IntegrationMethod simulation_method = IntegrationMethod::kAdams;
+  std::string method_choice;
   unsigned seed = 0;
   double wall_time_s = 0;
 };
@@ -102,6 +106,10 @@ class TuningObserver {
 // AccuracyCheck and TuningOptions::accuracy_*.
 AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
                             const std::vector<TuningScenario>& members, const GainSetResult& set);
+
+// simulation.method = auto for a tuning: ChooseMethod on the first member of the tuning set with
+// the first controller's start gains (its published gains, else the centre of the box).
+MethodChoice ChooseTuningMethod(const TuningProblem& problem);
 
 // Validates the problem (ValidateTuningProblem) and tunes it. `stop` (may be null) is polled
 // between simulations. Throws ConfigError for an invalid problem and std::runtime_error if the

@@ -5,10 +5,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <cmath>
 #include <stdexcept>
 
+#include "smctune/config/run_config.h"
 #include "smctune/objective/metrics.h"
 #include "tests/test_util.h"
 
@@ -125,6 +131,118 @@ TEST(Simulate, MatchesTheClosedFormSolutionForBothMethods) {
     EXPECT_LE(MaxError(b), 1e3 * (tight.rel_tol + tight.abs_tol)) << ToString(method);
     EXPECT_LT(MaxError(b), MaxError(a));
   }
+}
+
+// simulation.method = auto, the rule alone: Adams unless it fails where BDF succeeds or BDF
+// needs fewer than 1 / kStiffnessRatio of its right-hand sides.
+TEST(ChooseMethod, AdamsUnlessItFailsOrBdfIsMuchCheaper) {
+  const auto run = [](SimulationStatus status, long rhs, long jacobian_rhs) {
+    SimulationResult r;
+    r.status = status;
+    r.stats.rhs_evals = rhs;
+    r.stats.jacobian_rhs_evals = jacobian_rhs;
+    return r;
+  };
+  const auto ok = SimulationStatus::kOk, failed = SimulationStatus::kTooMuchWork;
+  EXPECT_EQ(ChooseMethod(run(ok, 3000, 0), run(ok, 900, 100)).method, IntegrationMethod::kAdams);
+  EXPECT_EQ(ChooseMethod(run(ok, 3001, 0), run(ok, 900, 100)).method, IntegrationMethod::kBdf);
+  EXPECT_EQ(ChooseMethod(run(failed, 10, 0), run(ok, 900, 100)).method, IntegrationMethod::kBdf);
+  EXPECT_EQ(ChooseMethod(run(ok, 1e6, 0), run(failed, 9, 1)).method, IntegrationMethod::kAdams);
+  EXPECT_EQ(ChooseMethod(run(failed, 1, 0), run(failed, 1, 0)).method, IntegrationMethod::kAdams);
+  const MethodChoice c = ChooseMethod(run(ok, 30000, 0), run(ok, 900, 100));
+  EXPECT_EQ(c.adams_rhs, 30000);
+  EXPECT_EQ(c.bdf_rhs, 1000);
+  EXPECT_THAT(c.reason, HasSubstr("bdf (simulation.method = auto, stiff"));
+  EXPECT_THAT(c.reason, HasSubstr("Adams 30000 right-hand sides, BDF 1000 right-hand sides"));
+}
+
+// A stiff 3rd-order plant file: a triple integrator behind an unmodelled 0.1 ms actuator lag
+// (eigenvalue -1e4 1/s, five decades faster than the loop), under continuous control. Adams
+// must keep its step near the lag's stability limit; BDF need not. Auto picks BDF, and its
+// RMSEs agree with Adams at 100x tighter tolerances within the accuracy guard's bound 1e-3
+// (the default TuningOptions::accuracy_bound). On the robot auto picks Adams.
+constexpr const char* kStiffPlant = R"(
+[plant]
+name = lagged_triple_integrator
+summary = triple integrator behind a 0.1 ms actuator lag (stiff test plant)
+order = 3
+[states]
+names = x v a w
+units = m m/s m/s^2 m/s^3
+scales = 1 1 1 1
+lower = -1 -1 -1 -10
+upper = 1 1 1 10
+[inputs]
+names = u
+units = m/s^3
+[outputs]
+names = x
+units = m
+[parameters]
+tau = 1e-4 s positive
+[dynamics]
+x = v
+v = a
+a = w
+w = (u - w)/tau
+[chain]
+x.0 = x
+x.1 = v
+x.2 = a
+[control]
+f.x = 0
+b.x.u = 1
+[scenario.tracking]
+horizon_s = 5 s positive
+[reference]
+x.0 = 0.2*sin(t)
+x.1 = 0.2*cos(t)
+x.2 = -0.2*sin(t)
+x.3 = -0.2*cos(t)
+[initial]
+x = 0.1
+v = 0
+a = 0
+w = 0
+[preset.intsmc]
+c1 = 2
+c2 = 4
+c3 = 1.5
+alpha1 = 1.001
+lambda = 3
+K = 5
+)";
+
+TEST(Simulate, AutoPicksBdfOnAStiffPlantFileAndAdamsOnTheRobot) {
+  const std::string dir = test::FreshOutputDir("stiff_plant_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/stiff.plant.ini") << kStiffPlant;
+  std::ofstream(dir + "/stiff.ini") << "[plant]\nfile = stiff.plant.ini\n[controller]\n"
+                                       "name = intsmc\n[scenario]\nname = tracking\n"
+                                       "[simulation]\ncontrol_period_s = 0\n";
+  const RunConfig stiff = LoadRunConfig(dir + "/stiff.ini", {"simulation.method=auto"});
+  const SimulationResult chosen = test::SimulateRun(stiff);
+  ASSERT_TRUE(chosen.ok()) << chosen.message;
+  EXPECT_EQ(chosen.method, IntegrationMethod::kBdf) << chosen.method_choice;
+  EXPECT_THAT(chosen.method_choice, HasSubstr("stiff"));
+  const RunConfig reference = LoadRunConfig(
+      dir + "/stiff.ini", {"simulation.method=adams", "simulation.rel_tol=1e-8",
+                           "simulation.abs_tol=1e-10"});
+  const SimulationResult tight = test::SimulateRun(reference);
+  ASSERT_TRUE(tight.ok()) << tight.message;
+  EXPECT_GT(tight.stats.total_rhs_evals(), 10 * chosen.stats.total_rhs_evals());
+  for (const char* signal : {"e_x", "de_x", "dde_x"}) {
+    const double a = test::ErrorRmse(stiff, chosen, signal, 0, 5);
+    const double b = test::ErrorRmse(reference, tight, signal, 0, 5);
+    EXPECT_LT(std::abs(a - b) / b, 1e-3) << signal << ": " << a << " vs " << b;
+  }
+
+  const RunConfig robot = test::PaperRun("robot_2dof", "intsmc", "tracking",
+                                         {"simulation.method=auto"});
+  const SimulationResult r = test::SimulateRun(robot);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.method, IntegrationMethod::kAdams) << r.method_choice;
+  EXPECT_THAT(r.method_choice, HasSubstr("not stiff"));
 }
 
 TEST(Simulate, UniformOutputGridAndStatistics) {
