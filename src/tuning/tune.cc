@@ -327,15 +327,13 @@ MethodChoice ChooseTuningMethod(const TuningProblem& problem) {
   const Gains gains = StartGains(problem, *controller, objective);
   const TuningScenario& m = members.front();
   SimulationOptions with = problem.simulation;
-  with.method = IntegrationMethod::kAdams;
-  const SimulationResult adams =
+  with.method = IntegrationMethod::kAuto;
+  const SimulationResult run =
       Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains, m.scenario, with);
-  with.method = IntegrationMethod::kBdf;
-  const SimulationResult bdf =
-      Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains, m.scenario, with);
-  MethodChoice choice = ChooseMethod(adams, bdf);
-  choice.reason += " on " + m.label + " with the " + std::string(controller->name()) +
-                   " start gains";
+  MethodChoice choice;
+  choice.method = run.method;
+  choice.reason = run.method_choice + " on " + m.label + " with the " +
+                  std::string(controller->name()) + " start gains";
   return choice;
 }
 

@@ -108,7 +108,8 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
                             const std::vector<TuningScenario>& members, const GainSetResult& set);
 
 // simulation.method = auto for a tuning: ChooseMethod on the first member of the tuning set with
-// the first controller's start gains (its published gains, else the centre of the box).
+// the first controller's start gains (its published gains, else the centre of the box). Only
+// `method` and `reason` are set (the right-hand side counts are in the reason).
 MethodChoice ChooseTuningMethod(const TuningProblem& problem);
 
 // Validates the problem (ValidateTuningProblem) and tunes it. `stop` (may be null) is polled

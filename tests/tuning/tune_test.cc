@@ -23,6 +23,7 @@
 #include "smctune/config/tune_config.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
+#include "smctune/report/json_io.h"
 #include "smctune/tuning/tune.h"
 #include "smctune/objective/robust_objective.h"
 #include "smctune/core/config_error.h"
@@ -263,6 +264,24 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   }
   EXPECT_EQ(docs[0], docs[1]) << "1 vs 2 threads";
   EXPECT_EQ(docs[1], docs[2]) << "same seed twice";
+}
+
+// simulation.method = auto: Tune chooses once (the robot at the published INTSMC gains on the
+// first member is not stiff: Adams), integrates everything with it and records the choice.
+TEST(Tune, AutoChoosesTheIntegratorOnceAndRecordsIt) {
+  const TuneConfig config = LoadTuneConfig(
+      test::ConfigPath("robot_2dof.tune.ini"),
+      {"simulation.method=auto", "tune.controllers=intsmc", "global.max_evaluations=3",
+       "local.enabled=false", "adversarial.mode=off", "held_out.members=2"});
+  const TuningResult result = Tune(config.problem, config.options);
+  EXPECT_EQ(result.simulation_method, IntegrationMethod::kAdams);
+  EXPECT_THAT(result.method_choice, HasSubstr("adams (simulation.method = auto, not stiff"));
+  EXPECT_THAT(result.method_choice, HasSubstr("with the intsmc start gains"));
+  ASSERT_FALSE(result.gain_sets.empty());
+  EXPECT_THAT(result.gain_sets.front().accuracy.reference, HasSubstr("adams, rel_tol 1e-08"));
+  const TuningResult again = ParseTuningResult(TuningResultJson(result), "gains.json");
+  EXPECT_EQ(again.simulation_method, IntegrationMethod::kAdams);
+  EXPECT_EQ(again.method_choice, result.method_choice);
 }
 
 // local.starts = 3 refines from the three best distinct global points: its first start is the
