@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <ostream>
 
@@ -24,6 +25,7 @@ void Progress::OnEvaluation(long done, double best) {
   const auto now = Clock::now();
   if (now - last_ < (tty_ ? std::chrono::milliseconds(200) : std::chrono::seconds(10))) return;
   last_ = now;
+  budget_ = std::max(budget_, done);  // steps shrunk beside failed runs may pass the bound
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double eta = done > 0 && budget_ > done ? elapsed / done * (budget_ - done) : 0;
   char line[256];

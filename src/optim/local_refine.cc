@@ -139,6 +139,9 @@ Violations FindViolations(const LocalRefineOptions& o, const std::string& sectio
   return v;
 }
 
+// Ceres' line search: at most this many step sizes per iteration, plus its first trial point.
+constexpr int kLineSearchSteps = 8;
+
 bool ResidualJacobian(LeastSquaresObjective& objective, const Eigen::VectorXd& x,
                       double relative_step, Eigen::VectorXd* residuals, Eigen::MatrixXd* jacobian) {
   long evaluations = 0;
@@ -151,6 +154,11 @@ bool ResidualJacobian(LeastSquaresObjective& objective, const Eigen::VectorXd& x
   if (!cost.Evaluate(parameters, residuals->data(), jacobians)) return false;
   *jacobian = row_major;
   return true;
+}
+
+long LocalRefineEvaluationBound(int n, const LocalRefineOptions& options) {
+  const long jacobian = 2L * n + 1, per_iteration = jacobian + kLineSearchSteps + 1;
+  return 1 + jacobian + static_cast<long>(options.max_iterations) * per_iteration + 1;
 }
 
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
@@ -184,7 +192,7 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   // its default cubic interpolation asks for the gradient, i.e. a full finite-difference
   // Jacobian, at every trial step. Bisection needs only residual values.
   solver.line_search_interpolation_type = ceres::BISECTION;
-  solver.max_num_line_search_step_size_iterations = 8;
+  solver.max_num_line_search_step_size_iterations = kLineSearchSteps;
   IterationRecorder recorder(objective, &result);
   solver.callbacks.push_back(&recorder);
   ceres::Solver::Summary summary;

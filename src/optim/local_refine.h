@@ -43,6 +43,12 @@ struct LocalRefineResult {
 LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                                  const LocalRefineOptions& options);
 
+// The most objective evaluations RunLocalRefine makes on n parameters: the start (1), the
+// Jacobian there (2n + 1), per iteration a Jacobian (2n + 1) and a line search of at most 9
+// trial points, and the final cost (1). Only steps shrunk beside failed simulations (up to 3
+// per Jacobian column) come on top.
+long LocalRefineEvaluationBound(int n, const LocalRefineOptions& options);
+
 // Ceres' own log (glog, to stderr): silent by default, everything with verbose = true.
 void SetOptimiserLogging(bool verbose);
 

@@ -127,9 +127,14 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   bool local_run = false;
   if (options.local_enabled && !*interrupted) {
     objective.set_simulation(tight);
-    const long per_start = (2L * objective.num_parameters() + 1) * options.local.max_iterations;
+    // Per start: Ceres, or where it cannot start, its first evaluations and the fallback.
+    const int n = objective.num_parameters();
+    const long per_start =
+        std::max(LocalRefineEvaluationBound(n, options.local),
+                 2L * n + 2 + (2L * n + 1) * options.local.max_iterations + 1);
     const auto& candidates = global.candidates;
-    watch.OnStageStart(name, TuningStage::kLocal, "Ceres",
+    watch.OnStageStart(name, TuningStage::kLocal,
+                       "Ceres at rel_tol " + FormatNumber(options.local_rel_tol),
                        objective.evaluations() +
                            per_start * static_cast<long>(std::max<std::size_t>(candidates.size(), 1)));
     // From each distinct global candidate (the best first), all costs at the local stage's

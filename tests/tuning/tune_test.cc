@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cmath>
@@ -264,6 +265,31 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   }
   EXPECT_EQ(docs[0], docs[1]) << "1 vs 2 threads";
   EXPECT_EQ(docs[1], docs[2]) << "same seed twice";
+}
+
+// The progress of the local stage stays within the budget it announces (the counter used to run
+// past it: 168/128), and its line names the stage's tolerance, at which its best cost is taken.
+TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
+  struct Watch : TuningObserver {
+    TuningStage stage = TuningStage::kGlobal;
+    std::string method;
+    long budget = 0, most = 0;
+    void OnStageStart(const std::string&, TuningStage s, const std::string& m, long b) override {
+      stage = s;
+      if (s == TuningStage::kLocal) method = m, budget = b;
+    }
+    void OnEvaluation(long done, double) override {
+      if (stage == TuningStage::kLocal) most = std::max(most, done);
+    }
+  } watch;
+  const TuneConfig config = LoadTuneConfig(
+      RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=20", "local.starts=2",
+                      "local.max_iterations=3", "adversarial.mode=off",
+                      "tune.accuracy_check=false", "held_out.members=2"});
+  Tune(config.problem, config.options, &watch);
+  EXPECT_EQ(watch.method, "Ceres at rel_tol 1e-08");
+  EXPECT_GT(watch.most, 20);
+  EXPECT_LE(watch.most, watch.budget);
 }
 
 // simulation.method = auto: Tune chooses once (the robot at the published INTSMC gains on the
