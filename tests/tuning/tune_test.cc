@@ -293,11 +293,13 @@ TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
 }
 
 // simulation.method = auto: Tune chooses once (the robot at the published INTSMC gains on the
-// first member is not stiff: Adams), integrates everything with it and records the choice.
+// first member is not stiff: Adams 3254 right-hand sides, BDF 1408 with the default Newton
+// coefficient), integrates everything with it and records the choice.
 TEST(Tune, AutoChoosesTheIntegratorOnceAndRecordsIt) {
   const TuneConfig config = LoadTuneConfig(
       test::ConfigPath("robot_2dof.tune.ini"),
-      {"simulation.method=auto", "tune.controllers=intsmc", "global.max_evaluations=3",
+      {"simulation.method=auto", "simulation.newton_coef=1e-4", "tune.controllers=intsmc",
+       "global.max_evaluations=3",
        "local.enabled=false", "adversarial.mode=off", "held_out.members=2"});
   const TuningResult result = Tune(config.problem, config.options);
   EXPECT_EQ(result.simulation_method, IntegrationMethod::kAdams);
