@@ -123,7 +123,8 @@ smctune_layer(report src/report
   DEPENDS smctune_tuning
   PRIVATE nlohmann_json::nlohmann_json)
 smctune_layer(config src/config
-  SOURCES src/config/key_reader.cc src/config/run_config.cc src/config/tune_config.cc
+  SOURCES src/config/gain_set_run.cc src/config/key_reader.cc src/config/run_config.cc
+          src/config/tune_config.cc
           src/config/validation_runs.cc
   DEPENDS smctune_report)
 

@@ -66,6 +66,7 @@ smctune_add_test(local_refine_test optim/local_refine_test.cc LINK smctune_optim
 smctune_add_test(sensitivity_test optim/sensitivity_test.cc LINK smctune_optim)
 smctune_add_test(metrics_test objective/metrics_test.cc)
 smctune_add_test(robust_objective_test objective/robust_objective_test.cc)
+smctune_add_test(gain_set_run_test config/gain_set_run_test.cc LINK smctune_test_cli)
 smctune_add_test(accuracy_guard_test tuning/accuracy_guard_test.cc)
 smctune_add_test(adversary_test tuning/adversary_test.cc)
 smctune_add_test(tune_test tuning/tune_test.cc LINK smctune_test_cli)

@@ -3,7 +3,10 @@
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/config/gain_set_run.h"
 #include "smctune/config/run_config.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/ini_file.h"
 #include "smctune/core/atomic_file.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/trajectory_csv.h"
@@ -57,11 +60,17 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
 
 int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
-      "smctune simulate CONFIG [--set KEY=VALUE]... [--out DIR]\n\n"
+      "smctune simulate CONFIG [--gains FILE[:SET]] [--set KEY=VALUE]... [--out DIR]\n"
+      "smctune simulate --gains FILE[:SET] [--scenario NAME] [--set KEY=VALUE]... [--out DIR]\n\n"
       "Runs one closed loop and writes DIR/trajectory.csv and DIR/summary.json.\n"
-      "CONFIG is an INI file (see configs/); --set overrides any of its keys.\n\noptions");
+      "CONFIG is an INI file (see configs/); --set overrides any of its keys.\n"
+      "--gains takes the controller and gains of a gain set of a tune's gains.json (SET: its\n"
+      "name, default the winner); without CONFIG the whole run is the report's nominal case\n"
+      "of --scenario (default the first tuned scenario), which it reproduces exactly.\n\noptions");
   options.add_options()("help,h", "show this help")(
       "config", po::value<std::string>(), "INI config file")(
+      "gains", po::value<std::string>(), "FILE[:SET]: a gain set of a tune's gains.json")(
+      "scenario", po::value<std::string>(), "with --gains and no CONFIG: the tuned scenario")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a key, e.g. --set simulation.rel_tol=1e-8 (repeatable)")(
       "out", po::value<std::string>(), "output folder (default out/simulate/<config name>)")(
@@ -70,18 +79,48 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
   positional.add("config", 1);
   const CommandLine cl = ParseCommand("simulate", args, options, positional);
   if (ShowHelp(cl, options, out)) return kExitOk;
-  const std::string config = Positional(cl, "config", "simulate", "CONFIG", options);
+  const bool gains = cl.vm.count("gains") > 0;
+  const std::string config =
+      gains && cl.vm.count("config") == 0 ? std::string()
+                                          : Positional(cl, "config", "simulate", "CONFIG", options);
+  if (cl.vm.count("scenario") && !config.empty()) {
+    throw ConfigError("--scenario violates: it selects the tuned scenario of --gains without "
+                      "CONFIG; with CONFIG use --set scenario.name=...");
+  }
+  std::vector<std::string> keys;
+  std::string stem, gains_plant, gains_file;
+  if (gains) {
+    const auto [file, set_name] = SplitGainSetSpec(cl.vm["gains"].as<std::string>());
+    const TuningResult result = ParseTuningResult(
+        ReadInputFile(file, "--gains", std::size_t{256} << 20), file);
+    const GainSetResult& set = FindGainSet(result, set_name, file);
+    gains_plant = result.plant;
+    gains_file = file;
+    if (config.empty()) {
+      keys = NominalRunKeys(
+          result, cl.vm.count("scenario") ? cl.vm["scenario"].as<std::string>() : "", file);
+    }
+    for (auto& k : GainSetKeys(set)) keys.push_back(std::move(k));
+    stem = set.name;
+  }
   const auto sets = cl.Sets();
+  keys.insert(keys.end(), sets.begin(), sets.end());
   std::string dir;
   if (cl.vm.count("out")) {
     dir = cl.vm["out"].as<std::string>();
   } else {
-    std::string stem = config.substr(config.find_last_of('/') + 1);
-    stem = stem.substr(0, stem.rfind(".ini"));
+    if (!config.empty()) {
+      stem = config.substr(config.find_last_of('/') + 1);
+      stem = stem.substr(0, stem.rfind(".ini"));
+    }
     dir = "out/simulate/" + stem;
   }
   CheckOutputFolder(dir, "--out");
-  RunConfig run = LoadRunConfig(config, sets);
+  RunConfig run = LoadRunConfig(config, keys);
+  if (gains && run.plant->name != gains_plant) {
+    throw ConfigError("--gains " + gains_file + " violates: its gains were tuned for plant " +
+                      gains_plant + ", and " + config + " simulates plant " + run.plant->name);
+  }
   const FolderLock lock = LockOutputFolder(dir, "--out");
   return WriteRun(run, dir, cl.Has("quiet"), out, err);
 }

@@ -11,8 +11,8 @@ namespace smctune {
 std::vector<std::pair<std::string, SimulationOptions>> AccuracyReferences(
     const SimulationOptions& simulation, double factor) {
   const auto label = [](const SimulationOptions& o) {
-    return std::string(ToString(o.method)) + ", rel_tol " + FormatNumber(o.rel_tol) +
-           ", abs_tol " + FormatNumber(o.abs_tol);
+    return std::string(ToString(o.method)) + ", rel_tol " + FormatSignificant(o.rel_tol, 6) +
+           ", abs_tol " + FormatSignificant(o.abs_tol, 6);
   };
   SimulationOptions tight = simulation;
   tight.rel_tol *= factor;

@@ -376,6 +376,15 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     bool interrupted = false;
     tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,
                                    observer, &interrupted));
+    // A tuned set is never worse than the published one it started from: where the search found
+    // nothing better, its point is the start up to the rounding of the search coordinates
+    // (ln g), which may cost a few ulps more; the start gains are then kept exactly.
+    GainSetResult& t = tuned.back();
+    if (!published.empty() && published.back().controller == name &&
+        !(t.evaluation.cost < published.back().evaluation.cost)) {
+      t.gains = published.back().gains;
+      t.evaluation = published.back().evaluation;
+    }
     if (interrupted) {
       result.interrupted = true;
       break;

@@ -112,7 +112,9 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
 // `method` and `reason` are set (the right-hand side counts are in the reason).
 MethodChoice ChooseTuningMethod(const TuningProblem& problem);
 
-// Validates the problem (ValidateTuningProblem) and tunes it. `stop` (may be null) is polled
+// Validates the problem (ValidateTuningProblem) and tunes it. A tuned set is never worse than
+// the published set it started from: if the search ends no lower, the tuned set has its gains.
+// `stop` (may be null) is polled
 // between simulations. Throws ConfigError for an invalid problem and std::runtime_error if the
 // published INTSMC gains fail on the tuning set.
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,

@@ -702,6 +702,7 @@ TEST(AccuracyGuard, FlagsBdfWithCvodesNewtonDefaultAndPassesTheDefaults) {
         test::ConfigPath("hydraulic_axis.tune.ini"),
         {"scenario.names=tracking", "uncertainty.delta=60", "tune.controllers=intsmc",
          std::string("simulation.method=") + c.method, "simulation.control_period_s=0",
+         "simulation.rel_tol=1e-6", "simulation.abs_tol=1e-8",
          std::string("simulation.newton_coef=") + c.newton_coef});
     const auto members = BuildTuningSet(config.problem);
     ASSERT_EQ(members.size(), 1u);
