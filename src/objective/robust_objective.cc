@@ -356,23 +356,42 @@ void RobustObjective::Count(double cost) {
   if (progress_) progress_(evaluations_, best_cost_);
 }
 
+void RobustObjective::Track(const Eigen::VectorXd& x, const GainEvaluation& e) {
+  if (frozen_ && e.ok && e.cost < lowest_cost_) {
+    lowest_cost_ = e.cost;
+    lowest_x_ = x;
+  }
+}
+
 double RobustObjective::Cost(const Eigen::VectorXd& x) {
-  const double cost = Evaluate(Decode(x)).cost;
-  Count(cost);
-  return cost;
+  const GainEvaluation e = Evaluate(Decode(x));
+  Count(e.cost);
+  Track(x, e);
+  return e.cost;
 }
 
 double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
   const GainEvaluation e = Evaluate(Decode(x));
   Count(e.cost);
   if (e.ok) frozen_weights_ = e.weights;
+  frozen_ = true;
+  lowest_cost_ = HUGE_VAL;
+  Track(x, e);
   return e.cost;
+}
+
+bool RobustObjective::LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const {
+  if (!(lowest_cost_ < HUGE_VAL)) return false;
+  *x = lowest_x_;
+  *cost = lowest_cost_;
+  return true;
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   const auto runs = RunAll(Decode(x));
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
+  Track(x, e);
   if (!e.ok) return false;
   r->resize(num_residuals_);
   Eigen::Index at = 0;

@@ -155,6 +155,7 @@ class RobustObjective final : public LeastSquaresObjective {
   double Cost(const Eigen::VectorXd& x) override;
   bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override;
   double FreezeWeights(const Eigen::VectorXd& x) override;
+  bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override;
   bool StopRequested() const override;
 
   Gains Decode(const Eigen::VectorXd& x) const;
@@ -194,6 +195,11 @@ class RobustObjective final : public LeastSquaresObjective {
   std::vector<double> frozen_weights_;
   long evaluations_ = 0;
   double best_cost_ = HUGE_VAL;
+  // LowestSinceFreeze: successful evaluations since FreezeWeights (cost HUGE_VAL: none yet).
+  Eigen::VectorXd lowest_x_;
+  double lowest_cost_ = HUGE_VAL;
+  bool frozen_ = false;
+  void Track(const Eigen::VectorXd& x, const GainEvaluation& e);
   const std::atomic<bool>* stop_ = nullptr;
   std::function<void(long, double)> progress_;
 };

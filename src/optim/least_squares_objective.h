@@ -32,6 +32,12 @@ class LeastSquaresObjective {
   // evaluation for both); the default is a plain sum of squares with nothing to freeze.
   virtual double FreezeWeights(const Eigen::VectorXd& x) { return Cost(x); }
 
+  // The point of lowest Cost() among those evaluated since the last FreezeWeights (Residuals
+  // included: they evaluate the cost of record too), or false if the objective does not track it.
+  // The local stage keeps that point where it is lower than Ceres' end point: for a robust
+  // aggregate, the frozen-weight surrogate can descend past a point of lower true cost.
+  virtual bool LowestSinceFreeze(Eigen::VectorXd* /*x*/, double* /*cost*/) const { return false; }
+
   // Polled by the optimisers between evaluations: true ends the search cleanly (Ctrl-C).
   virtual bool StopRequested() const { return false; }
 };

@@ -213,6 +213,15 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
       result.accepted = true;
     }
   }
+  // A point evaluated on the way (a trial step, a difference neighbour) may be lower still.
+  Eigen::VectorXd lowest;
+  double lowest_cost = 0;
+  if (objective.LowestSinceFreeze(&lowest, &lowest_cost) && lowest_cost < result.final_cost) {
+    result.x = lowest;
+    result.final_cost = lowest_cost;
+    result.accepted = true;
+    result.message += "; kept the lowest point evaluated, below Ceres' end point";
+  }
   return result;
 }
 

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "smctune/config/run_config.h"
@@ -101,6 +102,34 @@ TEST(RobustObjective, ScoresAreNormalisedRmse) {
         std::sqrt(0.5 * (std::pow(e.rmse[s][0] / 0.5, 2) + std::pow(e.rmse[s][1] / 0.25, 2)));
     EXPECT_NEAR(e.scenario_score[s], expected, 1e-14 * expected);
   }
+}
+
+// LowestSinceFreeze: nothing before FreezeWeights, then the lowest successful evaluation since
+// (Cost and Residuals alike), reset by the next FreezeWeights.
+TEST(RobustObjective, TracksTheLowestPointSinceTheWeightsWereFrozen) {
+  Fixture f(Aggregation::kWorst, 2);
+  RobustObjective objective = f.Make();
+  const Eigen::VectorXd x0 = objective.Encode(f.gains);
+  Eigen::VectorXd x1 = x0, x2 = x0, lowest;
+  x1[0] += 0.05;
+  x2[0] -= 0.05;
+  double cost = 0;
+  objective.Cost(x1);
+  EXPECT_FALSE(objective.LowestSinceFreeze(&lowest, &cost));
+  const double c0 = objective.FreezeWeights(x0);
+  ASSERT_TRUE(objective.LowestSinceFreeze(&lowest, &cost));
+  EXPECT_EQ(lowest, x0);
+  EXPECT_EQ(cost, c0);
+  const double c1 = objective.Cost(x1);
+  Eigen::VectorXd r;
+  ASSERT_TRUE(objective.Residuals(x2, &r));
+  const double c2 = objective.Cost(x2);
+  ASSERT_TRUE(objective.LowestSinceFreeze(&lowest, &cost));
+  EXPECT_EQ(cost, std::min({c0, c1, c2}));
+  EXPECT_EQ(lowest, cost == c0 ? x0 : cost == c1 ? x1 : x2);
+  objective.FreezeWeights(x1);
+  ASSERT_TRUE(objective.LowestSinceFreeze(&lowest, &cost));
+  EXPECT_EQ(lowest, x1);
 }
 
 TEST(RobustObjective, ResultsDoNotDependOnTheThreadCount) {

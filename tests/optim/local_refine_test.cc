@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "tests/optim/test_objectives.h"
 
 namespace smctune {
@@ -37,6 +40,53 @@ TEST(LocalRefine, BoundsAreRespectedIncludingTheDifferenceSteps) {
   EXPECT_EQ(r.x[2], 0.0);
   EXPECT_NEAR(r.final_cost, 0.5 * (0.49 + 0.16), 0.5e-8);
   EXPECT_FALSE(f.outside) << "a residual was evaluated outside the bounds";
+}
+
+// The frozen-weight surrogate a robust aggregate gives the local stage can descend past points
+// of lower true cost. Here Ceres minimises Rosenbrock's residuals while the cost of record adds
+// 5 (x1 - 0.5)^2, whose minimum lies on the way from (-1.2, 1) to (1, 1): the stage keeps the
+// lowest point it evaluated, which is below where Ceres ends.
+class Surrogate : public test::Rosenbrock {
+ public:
+  double True(const Eigen::VectorXd& x) {
+    Eigen::VectorXd r;
+    Rosenbrock::Residuals(x, &r);
+    return 0.5 * r.squaredNorm() + 5 * (x[0] - 0.5) * (x[0] - 0.5);
+  }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    Track(x, True(x));
+    return Rosenbrock::Residuals(x, r);
+  }
+  double Cost(const Eigen::VectorXd& x) override {
+    const double c = True(x);
+    Track(x, c);
+    return c;
+  }
+  double FreezeWeights(const Eigen::VectorXd& x) override {
+    lowest_cost = HUGE_VAL;
+    return Cost(x);
+  }
+  bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override {
+    *x = lowest;
+    *cost = lowest_cost;
+    return lowest_cost < HUGE_VAL;
+  }
+  void Track(const Eigen::VectorXd& x, double c) {
+    if (c < lowest_cost) lowest_cost = c, lowest = x;
+  }
+  Eigen::VectorXd lowest;
+  double lowest_cost = HUGE_VAL;
+};
+
+TEST(LocalRefine, KeepsTheLowestPointEvaluatedWhereTheSurrogateEndsHigher) {
+  Surrogate f;
+  const Eigen::Vector2d start(-1.2, 1);
+  const auto r = RunLocalRefine(f, start, LocalRefineOptions{});
+  ASSERT_TRUE(r.accepted);
+  EXPECT_EQ(r.final_cost, f.lowest_cost);
+  EXPECT_EQ(r.x, f.lowest);
+  EXPECT_LT(r.final_cost, f.True(Eigen::Vector2d(1, 1)));  // Ceres converges to (1, 1): cost 1.25
+  EXPECT_NE(r.message.find("kept the lowest point evaluated"), std::string::npos) << r.message;
 }
 
 TEST(LocalRefine, NeverWorsensTheStartPoint) {
