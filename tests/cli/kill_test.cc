@@ -173,7 +173,8 @@ TEST_P(KilledRuns, LeaveOnlyCompleteFilesAndTheNextRunSucceeds) {
   }
   EXPECT_GE(killed_mid_run, kKills / 2) << "most kills land before the run ends";
   // The next run into the same folder succeeds, leaves only complete files and no temporaries.
-  ASSERT_EQ(Wait(Spawn(args)), 0);
+  const std::string log = dir + ".final.log";
+  ASSERT_EQ(Wait(Spawn(args, log)), 0) << ReadAll(log);
   EXPECT_EQ(ExpectOnlyCompleteFiles(dir, c.name + " after the kills"), 0);
   RecordProperty("temporaries_left_by_kills", temporaries);
 }

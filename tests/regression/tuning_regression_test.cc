@@ -69,9 +69,14 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
     const auto again = nlohmann::json::parse(in);
     const double stored = set["robust_objective"], reproduced =
                                                     GainSet(again, name)["robust_objective"];
-    // The objective is deterministic; a 1e-12 relative move of the gains and a different libm
-    // are all that may differ: 1e-6 relative.
-    EXPECT_NEAR(reproduced, stored, 1e-6 * stored) << name;
+    // The objective is deterministic, but a 1e-12 relative move of the gains can change the
+    // adaptive integrator's step sequence, and so the result by up to its error at the config's
+    // tolerances: the convergence study's bound on every RMSE (DefaultToleranceBound), twice
+    // for the cost 0.5 J^2. (Measured: 4.5e-6 relative on the robot's tuned INTSMC, a point the
+    // local stage kept as the lowest it evaluated; 1e-6 had been assumed.)
+    const double bound = 2 * test::DefaultToleranceBound(
+                                 GetParam(), doc["effective_config"]["simulation.method"]);
+    EXPECT_NEAR(reproduced, stored, bound * stored) << name;
   }
 }
 
