@@ -79,6 +79,9 @@ smctune_add_test(report_test report/report_test.cc LINK smctune_test_cli)
 smctune_add_test(cli_test cli/cli_test.cc LINK smctune_test_cli)
 smctune_add_test(kill_test cli/kill_test.cc)
 add_dependencies(kill_test smctune)
+smctune_add_test(resume_test cli/resume_test.cc)
+add_dependencies(resume_test smctune)
+smctune_add_test(journal_file_test report/journal_file_test.cc)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc LINK smctune_test_cli
                  LABELS slow)
 

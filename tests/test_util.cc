@@ -1,6 +1,11 @@
 #include "tests/test_util.h"
 
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -41,6 +46,31 @@ std::string ReadFile(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+int SpawnSmctune(const std::vector<std::string>& args, const std::string& log,
+                 double write_pause_s) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (write_pause_s > 0) {
+      setenv("SMCTUNE_TEST_WRITE_PAUSE_S", std::to_string(write_pause_s).c_str(), 1);
+    }
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    std::vector<char*> argv = {const_cast<char*>(SMCTUNE_BINARY)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int WaitExit(int pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 RunConfig PaperRun(const std::string& plant, const std::string& controller,

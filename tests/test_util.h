@@ -17,6 +17,14 @@ std::vector<std::string> ShippedPlantFiles();
 // The whole content of a file ("" if it cannot be read).
 std::string ReadFile(const std::string& path);
 
+// The smctune binary as a child process: started with `args`, stdout and stderr to `log`.
+// `write_pause_s` > 0: every output file is written in two halves this far apart
+// (SMCTUNE_TEST_WRITE_PAUSE_S), so that a kill often lands mid-write.
+int SpawnSmctune(const std::vector<std::string>& args, const std::string& log = "/dev/null",
+                 double write_pause_s = 0);
+// Waits for the child; its exit code, or 128 + the signal that ended it.
+int WaitExit(int pid);
+
 // A validated run of the paper's presets: "plant.name=...", "controller.name=..." plus extras.
 RunConfig PaperRun(const std::string& plant, const std::string& controller,
                    const std::string& scenario, std::vector<std::string> overrides = {});

@@ -1,9 +1,12 @@
 // `smctune tune [CONFIG]...`: robust NLopt -> Ceres tuning of every controller of each config,
-// DIR/gains.json, the comparison table, then `smctune report DIR`. Ctrl-C stops cleanly.
+// DIR/gains.json, the comparison table, then `smctune report DIR`. Ctrl-C stops cleanly; every
+// run keeps DIR/journal.jsonl, from which `smctune tune --resume DIR` continues.
 
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <filesystem>
+#include <memory>
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
@@ -12,6 +15,7 @@
 #include "smctune/config/tune_config.h"
 #include "smctune/core/atomic_file.h"
 #include "smctune/optim/local_refine.h"
+#include "smctune/report/journal_file.h"
 #include "smctune/report/json_io.h"
 
 namespace smctune {
@@ -84,18 +88,51 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
   }
 }
 
-// Tunes one config, writes DIR/gains.json and prints the comparison table. Returns 0, or 130 if
-// interrupted (best-so-far written, marked "interrupted").
-int TuneOne(const TuneConfig& config, const std::string& dir, bool quiet, std::ostream& out,
-            std::ostream& err) {
+// Tunes one config with its journal, writes DIR/gains.json and prints the comparison table.
+// Returns 0, or 130 if interrupted (best-so-far written, marked "interrupted").
+int TuneOne(const TuneConfig& config, const std::string& dir, JournalFile& journal, bool quiet,
+            std::ostream& out, std::ostream& err) {
   Progress progress(err, config.problem.plant->name, quiet);
-  TuningResult result = Tune(config.problem, config.options, &progress, &g_stop_requested);
+  TuningResult result =
+      Tune(config.problem, config.options, &progress, &g_stop_requested, &journal);
   result.config_source = config.source;
   result.effective_config = config.effective;
   WriteFileAtomically(dir + "/gains.json", TuningResultJson(result));
   if (!quiet) PrintTable(result, out);
+  if (journal.found_costs() + journal.found_local_starts() > 0) {
+    out << "resumed from " << dir << "/journal.jsonl: " << journal.found_costs()
+        << " evaluations and " << journal.found_local_starts()
+        << " local starts taken from it instead of simulated again\n";
+  }
   out << "wrote " << dir << "/gains.json\n";
   return result.interrupted ? kExitInterrupted : kExitOk;
+}
+
+// What `--resume DIR` continues: the config stored in DIR/journal.jsonl, with tune.threads from
+// --set if given (the result does not depend on it; CheckResumeOverrides refused the rest).
+void CheckResumeOverrides(const std::vector<std::string>& sets) {
+  for (const auto& set : sets) {
+    if (set.rfind("tune.threads=", 0) != 0) {
+      throw ConfigError("--set " + set + " violates: --resume continues the config stored in "
+                        "DIR/journal.jsonl; only tune.threads may change");
+    }
+  }
+}
+
+TuneConfig ResumedConfig(const JournalHeader& header, const std::string& path,
+                         const std::vector<std::string>& sets) {
+  std::vector<ConfigEntry> entries = header.effective_config;
+  for (const auto& set : sets) {
+    const std::string key = set.substr(0, set.find('='));
+    for (auto& e : entries) {
+      if (e.key == key) e.value = set.substr(set.find('=') + 1);
+    }
+  }
+  TuningResult stored;
+  stored.effective_config = entries;
+  TuneConfig config = LoadStoredTuneConfig(stored, path);
+  config.source = header.config_source;
+  return config;
 }
 
 }  // namespace
@@ -103,17 +140,24 @@ int TuneOne(const TuneConfig& config, const std::string& dir, bool quiet, std::o
 
 int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
-      "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet] [--verbose]\n\n"
+      "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet] [--verbose]\n"
+      "smctune tune --resume DIR... [--set tune.threads=N]\n\n"
       "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
       "DIR/gains.json. Without CONFIG: configs/robot_2dof.tune.ini and\n"
       "configs/hydraulic_axis.tune.ini into results/<plant>/ (run from the repository root).\n"
-      "Ctrl-C stops cleanly: the best gains so far are written, marked interrupted (exit 130).\n\noptions");
+      "Every evaluation goes to DIR/journal.jsonl as it is made. Ctrl-C stops cleanly: the best\n"
+      "gains so far are written, marked interrupted, and the report of what finished (exit 130;\n"
+      "Ctrl-C again ends the report). --resume DIR continues an interrupted (or killed) run\n"
+      "from its journal and ends with the gains.json an uninterrupted run writes.\n\noptions");
   options.add_options()("help,h", "show this help")(
       "config", po::value<std::vector<std::string>>(), "tune config files")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a key of every config, e.g. --set global.max_evaluations=50")(
       "out", po::value<std::string>(),
       "output folder (one config) or parent of <plant>/ folders (several); default results/")(
+      "resume", po::value<std::vector<std::string>>()->composing(),
+      "continue the interrupted run in DIR from DIR/journal.jsonl (its stored config; "
+      "--set tune.threads=N only); ends as an uninterrupted run would")(
       "quiet,q", "no progress and no table")(
       "verbose", "also Ceres' own log (glog) on stderr; silent by default")(
       "no-report", "skip `smctune report DIR` after each plant");
@@ -122,47 +166,89 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   const CommandLine cl = ParseCommand("tune", args, options, positional);
   const bool no_report = cl.vm.count("no-report") > 0;
   if (ShowHelp(cl, options, out)) return kExitOk;
-  std::vector<std::string> configs = cl.vm.count("config")
-                                         ? cl.vm["config"].as<std::vector<std::string>>()
-                                         : std::vector<std::string>{"configs/robot_2dof.tune.ini",
-                                                                    "configs/hydraulic_axis.tune.ini"};
   const auto sets = cl.Sets();
-  // Load and validate every config before the first simulation.
+  const bool resume = cl.vm.count("resume") > 0;
+  // What runs, into which folder: each CONFIG (fresh runs), or each DIR of --resume.
   std::vector<TuneConfig> loaded;
-  for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
-  const auto folder = [&](const TuneConfig& config) {
-    std::string dir = "results/" + config.problem.plant->name;
-    if (cl.vm.count("out")) {
-      dir = cl.vm["out"].as<std::string>();
-      if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
+  std::vector<std::string> dirs;
+  std::vector<std::string> configs;
+  std::vector<std::unique_ptr<JournalFile>> journals;
+  std::vector<FolderLock> locks;
+  if (resume) {
+    if (cl.vm.count("config") || cl.vm.count("out")) {
+      throw ConfigError("--resume violates: it continues the config and folder stored in "
+                        "DIR/journal.jsonl; give no CONFIG and no --out");
     }
-    return dir;
-  };
-  // Every output folder is checked before the first simulation (not after minutes of tuning).
-  if (cl.vm.count("out")) CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
-  for (const auto& config : loaded) CheckOutputFolder(folder(config), "the output folder");
-  for (std::size_t i = 0; i < loaded.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (folder(loaded[i]) == folder(loaded[j])) {
-        throw ConfigError(configs[j] + " and " + configs[i] + " violate: both would write " +
-                          folder(loaded[i]) + " (the same plant); tune them in separate runs "
-                          "with different --out folders");
+    CheckResumeOverrides(sets);
+    for (const auto& dir : cl.vm["resume"].as<std::vector<std::string>>()) {
+      const std::string path = dir + "/journal.jsonl";
+      if (!std::filesystem::exists(path)) {
+        throw ConfigError("--resume = " + dir + " violates: " + path + " does not exist (resume "
+                          "needs the journal a `smctune tune` run writes into its folder)");
+      }
+      for (const auto& earlier : dirs) {
+        if (earlier == dir) throw ConfigError("--resume = " + dir + " violates: given twice");
+      }
+      // The folder is locked before its journal is opened (Open truncates a partial last line).
+      locks.push_back(LockOutputFolder(dir, "--resume"));
+      journals.push_back(JournalFile::Open(path));
+      loaded.push_back(ResumedConfig(journals.back()->header(), path, sets));
+      dirs.push_back(dir);
+      configs.push_back(path);
+    }
+  } else {
+    configs = cl.vm.count("config") ? cl.vm["config"].as<std::vector<std::string>>()
+                                    : std::vector<std::string>{"configs/robot_2dof.tune.ini",
+                                                               "configs/hydraulic_axis.tune.ini"};
+    // Load and validate every config before the first simulation.
+    for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
+    for (const auto& config : loaded) {
+      std::string dir = "results/" + config.problem.plant->name;
+      if (cl.vm.count("out")) {
+        dir = cl.vm["out"].as<std::string>();
+        if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
+      }
+      dirs.push_back(dir);
+    }
+    // Every output folder is checked before the first simulation (not after minutes of tuning).
+    if (cl.vm.count("out")) CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
+    for (const auto& dir : dirs) CheckOutputFolder(dir, "the output folder");
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (dirs[i] == dirs[j]) {
+          throw ConfigError(configs[j] + " and " + configs[i] + " violate: both would write " +
+                            dirs[i] + " (the same plant); tune them in separate runs "
+                            "with different --out folders");
+        }
       }
     }
-  }
-  // Every output folder locked before the first simulation, held until the last report.
-  std::vector<FolderLock> locks;
-  for (const auto& config : loaded) {
-    locks.push_back(LockOutputFolder(folder(config), cl.vm.count("out") ? "--out" : "the output folder"));
+    // Every output folder locked before the first simulation, held until the last report.
+    for (const auto& dir : dirs) {
+      locks.push_back(LockOutputFolder(dir, cl.vm.count("out") ? "--out" : "the output folder"));
+    }
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+      journals.push_back(JournalFile::Create(
+          dirs[i] + "/journal.jsonl", {SmctuneVersion(), loaded[i].source, loaded[i].effective}));
+    }
   }
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;
   auto previous = std::signal(SIGINT, OnSigint);
   int code = kExitOk;
-  for (const auto& config : loaded) {
-    const std::string dir = folder(config);
-    code = TuneOne(config, dir, quiet, out, err);
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    const std::string& dir = dirs[i];
+    code = TuneOne(loaded[i], dir, *journals[i], quiet, out, err);
+    if (code == kExitInterrupted) {
+      // The report of what finished; a second Ctrl-C ends it at once (its files are atomic).
+      std::signal(SIGINT, SIG_DFL);
+      if (!no_report) {
+        err << "smctune tune: interrupted; writing the report of what finished (resume with "
+               "`smctune tune --resume " << dir << "`)\n";
+        ReportDirectory(dir, quiet, out, err);
+      }
+      break;
+    }
     if (code != kExitOk) break;
     if (no_report) continue;  // the next config still runs
     code = ReportDirectory(dir, quiet, out, err);

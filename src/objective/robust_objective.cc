@@ -356,17 +356,39 @@ void RobustObjective::Count(double cost) {
   if (progress_) progress_(evaluations_, best_cost_);
 }
 
-void RobustObjective::Track(const Eigen::VectorXd& x, const GainEvaluation& e) {
-  if (frozen_ && e.ok && e.cost < lowest_cost_) {
-    lowest_cost_ = e.cost;
+void RobustObjective::CountReplayed(long evaluations, double best_cost) {
+  evaluations_ += evaluations;
+  best_cost_ = std::min(best_cost_, best_cost);
+  if (progress_) progress_(evaluations_, best_cost_);
+}
+
+void RobustObjective::Track(const Eigen::VectorXd& x, bool ok, double cost) {
+  if (frozen_ && ok && cost < lowest_cost_) {
+    lowest_cost_ = cost;
     lowest_x_ = x;
   }
 }
 
+std::string RobustObjective::MemoContext() const {
+  // FormatNumber is the shortest exact decimal: two different settings never print alike.
+  return memo_context_ + ", " + std::string(ToString(simulation_.method)) + " rel_tol " +
+         FormatNumber(simulation_.rel_tol) + " abs_tol " + FormatNumber(simulation_.abs_tol) +
+         " newton_coef " + FormatNumber(simulation_.newton_coef);
+}
+
 double RobustObjective::Cost(const Eigen::VectorXd& x) {
+  if (memo_ != nullptr) {
+    MemoCost known;
+    if (memo_->FindCost(MemoContext(), x, &known)) {
+      Count(known.cost);
+      Track(x, known.ok, known.cost);
+      return known.cost;
+    }
+  }
   const GainEvaluation e = Evaluate(Decode(x));
+  if (memo_ != nullptr) memo_->RecordCost(MemoContext(), x, e);  // (a stop never cuts one short)
   Count(e.cost);
-  Track(x, e);
+  Track(x, e.ok, e.cost);
   return e.cost;
 }
 
@@ -376,7 +398,7 @@ double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
   if (e.ok) frozen_weights_ = e.weights;
   frozen_ = true;
   lowest_cost_ = HUGE_VAL;
-  Track(x, e);
+  Track(x, e.ok, e.cost);
   return e.cost;
 }
 
@@ -391,7 +413,7 @@ bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   const auto runs = RunAll(Decode(x));
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
-  Track(x, e);
+  Track(x, e.ok, e.cost);
   if (!e.ok) return false;
   r->resize(num_residuals_);
   Eigen::Index at = 0;

@@ -142,6 +142,22 @@ double CappedPenalty(double raw, double failure_penalty);
 // Per member: its run succeeded and it breaks no effort limit (the command range included).
 std::vector<bool> FeasibleMembers(const GainEvaluation& e);
 
+// A record of Cost() values, so that an interrupted tuning can resume (tuning/journal.h): a cost
+// found for exactly the same context and point (bit for bit) stands for the evaluation. The
+// context names everything else the cost depends on within one tuning (controller, tuning set,
+// integrator settings: RobustObjective::MemoContext).
+struct MemoCost {
+  double cost = 0;
+  bool ok = false;  // every run succeeded
+};
+class CostMemo {
+ public:
+  virtual ~CostMemo() = default;
+  virtual bool FindCost(const std::string& context, const Eigen::VectorXd& x, MemoCost* out) = 0;
+  virtual void RecordCost(const std::string& context, const Eigen::VectorXd& x,
+                          const GainEvaluation& e) = 0;
+};
+
 class RobustObjective final : public LeastSquaresObjective {
  public:
   RobustObjective(const Controller& controller, const std::vector<TuningScenario>& scenarios,
@@ -168,6 +184,16 @@ class RobustObjective final : public LeastSquaresObjective {
   void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
   // Called after every Cost() with (evaluations, best cost so far): progress reporting.
   void set_progress(std::function<void(long, double)> progress) { progress_ = std::move(progress); }
+  // Cost() looks every point up in `memo` first and records what it evaluates (null: off).
+  // `context` names the controller and the tuning set; MemoContext adds the integrator settings.
+  void set_memo(CostMemo* memo, std::string context) {
+    memo_ = memo;
+    memo_context_ = std::move(context);
+  }
+  std::string MemoContext() const;
+  // Counts evaluations made elsewhere (a local start replayed from a journal) as if made here.
+  void CountReplayed(long evaluations, double best_cost);
+  double best_cost() const { return best_cost_; }
 
  private:
   // Simulates every scenario (in parallel); fills per-scenario errors and metrics.
@@ -199,8 +225,10 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd lowest_x_;
   double lowest_cost_ = HUGE_VAL;
   bool frozen_ = false;
-  void Track(const Eigen::VectorXd& x, const GainEvaluation& e);
+  void Track(const Eigen::VectorXd& x, bool ok, double cost);
   const std::atomic<bool>* stop_ = nullptr;
+  CostMemo* memo_ = nullptr;
+  std::string memo_context_;
   std::function<void(long, double)> progress_;
 };
 

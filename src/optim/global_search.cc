@@ -181,6 +181,9 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
     if (!data.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
   }
   if (data.error) std::rethrow_exception(data.error);
+  // NLopt may still end with its own status after a forced stop (CRS2 counts the calls that
+  // threw towards maxeval, and returns MAXEVAL_REACHED): an interruption is one whatever it says.
+  if (data.interrupted) result.status = "interrupted";
   result.interrupted = data.interrupted;
   result.evaluations = data.evaluations;
   if (data.best_x.size() == n) {

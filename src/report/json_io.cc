@@ -556,4 +556,125 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
   return r;
 }
 
+// ---- The tuning journal (journal_file.h) ----------------------------------------------------
+
+namespace {
+
+ordered_json PointJson(const Eigen::VectorXd& x) {
+  ordered_json a = ordered_json::array();
+  for (Eigen::Index i = 0; i < x.size(); ++i) a.push_back(x[i]);
+  return a;
+}
+
+Eigen::VectorXd ReadPoint(const ordered_json& j) {
+  Eigen::VectorXd x(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t i = 0; i < j.size(); ++i) x[static_cast<Eigen::Index>(i)] = j.at(i).get<double>();
+  return x;
+}
+
+constexpr const char* kJournalTypes[] = {"header", "cost", "local_start", "stage"};
+
+}  // namespace
+
+std::string JournalLineJson(const JournalLine& line) {
+  ordered_json j;
+  j["type"] = kJournalTypes[static_cast<int>(line.type)];
+  switch (line.type) {
+    case JournalLine::Type::kHeader: {
+      j["smctune"] = line.header.version;
+      j["config_source"] = line.header.config_source;
+      ordered_json entries = ordered_json::array();  // exactly as read: [key, value, numeric]
+      for (const auto& e : line.header.effective_config) entries.push_back({e.key, e.value, e.numeric});
+      j["effective_config"] = entries;
+      break;
+    }
+    case JournalLine::Type::kCost:
+      j["context"] = line.context;
+      j["x"] = PointJson(line.x);
+      j["cost"] = line.cost.cost;  // finite by LeastSquaresObjective's contract
+      j["ok"] = line.cost.ok;
+      j["member_scores"] = Vector(line.scores);
+      break;
+    case JournalLine::Type::kLocalStart: {
+      const LocalRefineResult& r = line.local.result;
+      j["context"] = line.context;
+      j["start"] = PointJson(line.x);
+      j["result"] = {{"x", PointJson(r.x)},
+                     {"start_cost", r.start_cost},
+                     {"final_cost", r.final_cost},
+                     {"accepted", r.accepted},
+                     {"iterations", r.iterations},
+                     {"evaluations", r.evaluations},
+                     {"message", r.message},
+                     {"evaluation_failed", r.evaluation_failed},
+                     {"fallback", r.fallback},
+                     {"trace", LocalTraceJson(r.trace)}};
+      j["objective_evaluations"] = line.local.objective_evaluations;
+      j["best_cost"] = line.local.best_cost;
+      break;
+    }
+    case JournalLine::Type::kStage:
+      j["controller"] = line.context;
+      j["event"] = line.event;
+      break;
+  }
+  return j.dump();
+}
+
+JournalLine ParseJournalLine(const std::string& text) {
+  JournalLine line;
+  try {
+    const ordered_json j = ordered_json::parse(text);
+    const std::string type = j.at("type").get<std::string>();
+    int t = 0;
+    while (t < 4 && type != kJournalTypes[t]) ++t;
+    if (t == 4) throw ConfigError("unknown type \"" + type + "\"");
+    line.type = static_cast<JournalLine::Type>(t);
+    switch (line.type) {
+      case JournalLine::Type::kHeader:
+        line.header.version = j.at("smctune").get<std::string>();
+        line.header.config_source = j.at("config_source").get<std::string>();
+        for (const auto& e : j.at("effective_config")) {
+          line.header.effective_config.push_back(
+              {e.at(0).get<std::string>(), e.at(1).get<std::string>(), e.at(2).get<bool>()});
+        }
+        break;
+      case JournalLine::Type::kCost:
+        line.context = j.at("context").get<std::string>();
+        line.x = ReadPoint(j.at("x"));
+        line.cost = {j.at("cost").get<double>(), j.at("ok").get<bool>()};
+        line.scores = ReadVector(j.at("member_scores"));
+        break;
+      case JournalLine::Type::kLocalStart: {
+        line.context = j.at("context").get<std::string>();
+        line.x = ReadPoint(j.at("start"));
+        const auto& r = j.at("result");
+        LocalRefineResult& out = line.local.result;
+        out.x = ReadPoint(r.at("x"));
+        out.start_cost = r.at("start_cost").get<double>();
+        out.final_cost = r.at("final_cost").get<double>();
+        out.accepted = r.at("accepted").get<bool>();
+        out.iterations = r.at("iterations").get<int>();
+        out.evaluations = r.at("evaluations").get<long>();
+        out.message = r.at("message").get<std::string>();
+        out.evaluation_failed = r.at("evaluation_failed").get<bool>();
+        out.fallback = r.at("fallback").get<std::string>();
+        for (const auto& point : r.at("trace")) {
+          out.trace.emplace_back(point.at(0).get<long>(), ReadNumber(point.at(1)));
+        }
+        line.local.objective_evaluations = j.at("objective_evaluations").get<long>();
+        line.local.best_cost = j.at("best_cost").get<double>();
+        break;
+      }
+      case JournalLine::Type::kStage:
+        line.context = j.at("controller").get<std::string>();
+        line.event = j.at("event").get<std::string>();
+        break;
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(e.what());
+  }
+  return line;
+}
+
 }  // namespace smctune

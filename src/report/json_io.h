@@ -13,6 +13,7 @@
 #include "smctune/optim/global_search.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/optim/sensitivity.h"
+#include "smctune/report/journal_file.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/tune.h"
 
@@ -34,5 +35,11 @@ std::string TuningResultJson(const TuningResult& report);
 // restored for the poorly determined ones only (the others are not stored). Throws ConfigError
 // naming `source` if the text is not such a document.
 TuningResult ParseTuningResult(const std::string& text, const std::string& source);
+
+// One line of DIR/journal.jsonl (journal_file.h), without its newline; and its inverse, which
+// throws ConfigError saying what is wrong. Numbers are written exactly (shortest round trip),
+// so that a point read back has the bits it was evaluated at.
+std::string JournalLineJson(const JournalLine& line);
+JournalLine ParseJournalLine(const std::string& text);
 
 }  // namespace smctune

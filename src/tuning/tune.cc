@@ -103,11 +103,18 @@ LocalRefineResult RefineFrom(RobustObjective& objective, const Eigen::VectorXd& 
   return local;
 }
 
+// The journal context of a controller's objective on a tuning set (the set only grows, by the
+// adversarial rounds, so its size tells its versions apart).
+std::string MemoContext(const Controller& controller, const std::vector<TuningScenario>& members) {
+  return std::string(controller.name()) + " on " + std::to_string(members.size()) + " members";
+}
+
 // One controller: global stage from `start`, local stage, final evaluation, sensitivity.
 // Sets *interrupted if a stop was requested.
 GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& options,
                              const Controller& controller, RobustObjective& objective,
-                             const Gains& start, TuningObserver* observer, bool* interrupted) {
+                             const Gains& start, TuningObserver* observer, bool* interrupted,
+                             TuningJournal* journal) {
   static TuningObserver silent;
   TuningObserver& watch = observer != nullptr ? *observer : silent;
   const std::string name(controller.name());
@@ -116,10 +123,15 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   tight.abs_tol = options.local_abs_tol;
   const auto t0 = Clock::now();
   Observe(objective, observer);
+  const auto stage = [&](const std::string& event) {
+    if (journal != nullptr) journal->RecordStage(name, event);
+  };
+  stage("global stage begins");
   watch.OnStageStart(name, TuningStage::kGlobal, options.global.algorithm,
                      options.global.max_evaluations);
   GlobalSearchResult global = RunGlobalSearch(objective, objective.Encode(start), options.global);
   watch.OnStageEnd();
+  stage("global stage ends");
   Eigen::VectorXd best = global.x;
   *interrupted = global.interrupted;
   LocalRefineResult local;
@@ -127,6 +139,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   bool local_run = false;
   if (options.local_enabled && !*interrupted) {
     objective.set_simulation(tight);
+    stage("local stage begins");
     // Per start: Ceres, or where it cannot start, its first evaluations and the fallback.
     const int n = objective.num_parameters();
     const long per_start =
@@ -146,7 +159,21 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     double lowest = 0;
     Eigen::VectorXd chosen = best;
     for (std::size_t k = 0; k < points.size() && !objective.StopRequested(); ++k) {
-      LocalRefineResult one = RefineFrom(objective, points[k], options);
+      // A start the journal holds is taken from it; one that a stop cut short is not recorded.
+      const std::string context = objective.MemoContext() + ", local start " + std::to_string(k);
+      LocalStartRecord record;
+      LocalRefineResult one;
+      if (journal != nullptr && journal->FindLocalStart(context, points[k], &record)) {
+        one = std::move(record.result);
+        objective.CountReplayed(record.objective_evaluations, record.best_cost);
+      } else {
+        const long before = objective.evaluations();
+        one = RefineFrom(objective, points[k], options);
+        if (journal != nullptr && !objective.StopRequested()) {
+          journal->RecordLocalStart(
+              context, points[k], {one, objective.evaluations() - before, objective.best_cost()});
+        }
+      }
       const double reached = one.accepted ? one.final_cost : one.start_cost;
       starts.push_back({one.start_cost, reached, one.evaluations, one.accepted});
       const long evaluations = local.evaluations + one.evaluations;
@@ -158,6 +185,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
       local.evaluations = evaluations;
     }
     watch.OnStageEnd();
+    stage("local stage ends");
     local_run = true;
     *interrupted = objective.StopRequested();
     best = chosen;
@@ -228,7 +256,8 @@ void CheckFindings(const TuningProblem& problem, const TuningOptions& options,
 // flagged or max_rounds re-tunings are done (a final check follows the last one).
 void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
                      std::vector<TuningScenario>* members, std::vector<GainSetResult>* sets,
-                     TuningObserver* observer, const std::atomic<bool>* stop, TuningResult* result) {
+                     TuningObserver* observer, const std::atomic<bool>* stop,
+                     TuningJournal* journal, TuningResult* result) {
   const AdversarialOptions& a = options.adversarial;
   if (a.mode == AdversarialMode::kOff) return;
   RobustObjectiveOptions objective_options = problem.objective;
@@ -282,6 +311,7 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
       RobustObjective objective(controller, *members, SearchSpace(controller, problem),
                                 problem.simulation, objective_options);
       objective.set_stop_flag(stop);
+      objective.set_memo(journal, MemoContext(controller, *members));
       const GainEvaluation before = objective.Evaluate(g.gains);
       if (!g.tuned) {
         g.evaluation = before;
@@ -289,7 +319,7 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
       }
       bool interrupted = false;
       GainSetResult next = TuneController(problem, retune, controller, objective, g.gains,
-                                          observer, &interrupted);
+                                          observer, &interrupted, journal);
       record.retuned.push_back({g.name, before.cost, next.evaluation.cost, next.evaluations});
       next.evaluations += g.evaluations;
       next.wall_time_s += g.wall_time_s;
@@ -343,7 +373,8 @@ MethodChoice ChooseTuningMethod(const TuningProblem& problem) {
 }
 
 TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
-                  TuningObserver* observer, const std::atomic<bool>* stop) {
+                  TuningObserver* observer, const std::atomic<bool>* stop,
+                  TuningJournal* journal) {
   const auto start = Clock::now();
   ValidateTuningProblem(given, options.threads);
   // simulation.method = auto: one choice for the whole tuning (a method switching between
@@ -368,6 +399,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     RobustObjective objective(*controller, set.members, SearchSpace(*controller, problem),
                               problem.simulation, objective_options);
     objective.set_stop_flag(stop);
+    objective.set_memo(journal, MemoContext(*controller, set.members));
     const Gains start_gains = StartGains(problem, *controller, objective);
     if (HasPresetGains(*problem.plant, *controller)) {
       published.push_back(Describe("published_" + name, *controller, start_gains,
@@ -375,7 +407,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     }
     bool interrupted = false;
     tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,
-                                   observer, &interrupted));
+                                   observer, &interrupted, journal));
     // A tuned set is never worse than the published one it started from: where the search found
     // nothing better, its point is the start up to the rounding of the search coordinates
     // (ln g), which may cost a few ulps more; the start gains are then kept exactly.
@@ -393,7 +425,8 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
   result.gain_sets = std::move(published);
   for (auto& t : tuned) result.gain_sets.push_back(std::move(t));
   if (!result.interrupted) {
-    AdversarialLoop(problem, options, &set.members, &result.gain_sets, observer, stop, &result);
+    AdversarialLoop(problem, options, &set.members, &result.gain_sets, observer, stop, journal,
+                    &result);
   }
   if (options.accuracy_check && !result.interrupted) {
     for (auto& g : result.gain_sets) g.accuracy = CheckAccuracy(problem, options, set.members, g);

@@ -21,6 +21,7 @@
 #include "smctune/optim/sensitivity.h"
 #include "smctune/tuning/accuracy_guard.h"
 #include "smctune/tuning/adversary.h"
+#include "smctune/tuning/journal.h"
 #include "smctune/tuning/tuning_problem.h"
 
 namespace smctune {
@@ -115,9 +116,12 @@ MethodChoice ChooseTuningMethod(const TuningProblem& problem);
 // Validates the problem (ValidateTuningProblem) and tunes it. A tuned set is never worse than
 // the published set it started from: if the search ends no lower, the tuned set has its gains.
 // `stop` (may be null) is polled
-// between simulations. Throws ConfigError for an invalid problem and std::runtime_error if the
-// published INTSMC gains fail on the tuning set.
+// between simulations. `journal` (may be null) records the work as it goes and supplies what an
+// earlier run of the same problem and options recorded (journal.h): with it, a run that was
+// interrupted resumes and ends with the result of an uninterrupted one. Throws ConfigError for
+// an invalid problem and std::runtime_error if the published INTSMC gains fail on the tuning set.
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
-                  TuningObserver* observer = nullptr, const std::atomic<bool>* stop = nullptr);
+                  TuningObserver* observer = nullptr, const std::atomic<bool>* stop = nullptr,
+                  TuningJournal* journal = nullptr);
 
 }  // namespace smctune

@@ -6,9 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -33,37 +31,13 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using ::testing::HasSubstr;
 
-// Starts the smctune binary with `args`, output to `log` (stdout and stderr). `write_pause_s`:
-// every output file is written in two halves this far apart (SMCTUNE_TEST_WRITE_PAUSE_S), so a
-// kill often lands mid-write: with non-atomic writes (tried) each of the three cases fails.
 pid_t Spawn(const std::vector<std::string>& args, const std::string& log = "/dev/null",
             double write_pause_s = 0) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (write_pause_s > 0) setenv("SMCTUNE_TEST_WRITE_PAUSE_S", std::to_string(write_pause_s).c_str(), 1);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    std::vector<char*> argv = {const_cast<char*>(SMCTUNE_BINARY)};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return test::SpawnSmctune(args, log, write_pause_s);
 }
+int Wait(pid_t pid) { return test::WaitExit(pid); }
 
-// Waits for `pid`; its exit code, or 128 + signal.
-int Wait(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+std::string ReadAll(const fs::path& path) { return test::ReadFile(path.string()); }
 
 // Why the file is not a complete file of its kind ("" if it is).
 std::string Incomplete(const fs::path& path) {
@@ -94,6 +68,14 @@ std::string Incomplete(const fs::path& path) {
     return "";
   }
   if (ext == ".md" || ext == ".gp") return "";
+  if (ext == ".jsonl") {  // the tune journal: every line a JSON document
+    std::istringstream in(text);
+    std::string line;
+    for (int row = 1; std::getline(in, line); ++row) {
+      if (!nlohmann::json::accept(line)) return "line " + std::to_string(row) + " is not JSON";
+    }
+    return "";
+  }
   return "an unexpected file";
 }
 

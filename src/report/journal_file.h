@@ -1,0 +1,89 @@
+#pragma once
+// DIR/journal.jsonl of `smctune tune`: the TuningJournal (tuning/journal.h) as a file, so that
+// `smctune tune --resume DIR` continues an interrupted run.
+//
+// One JSON document per line: first the header (the smctune version, the config source and the
+// effective config, every key exactly as the run read it), then, as the run goes, one record per
+// objective evaluation of the searches (context, point, cost, per-member scores), per finished
+// local start (context, start point, result) and per stage boundary.
+//
+// Writing: a new journal replaces an old one atomically (WriteFileAtomically of the header);
+// then every record is appended with a single write() of its whole line, and the file is
+// flushed to disk at every stage boundary. A run killed in a write (SIGKILL, power loss) can
+// leave at most the last line partial: Open drops it (and truncates the file to the last
+// complete line before appending). An empty or foreign file, or a malformed line before the
+// last one, is refused.
+
+#include <Eigen/Core>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "smctune/core/config_entry.h"
+#include "smctune/tuning/journal.h"
+
+namespace smctune {
+
+struct JournalHeader {
+  std::string version;  // SmctuneVersion() of the writer
+  std::string config_source;
+  std::vector<ConfigEntry> effective_config;
+};
+
+// One line of a journal, parsed (json_io.h reads and writes it).
+struct JournalLine {
+  enum class Type { kHeader, kCost, kLocalStart, kStage };
+  Type type = Type::kHeader;
+  JournalHeader header;            // kHeader
+  std::string context;             // kCost, kLocalStart; the controller for kStage
+  Eigen::VectorXd x;               // kCost: the point; kLocalStart: the start
+  MemoCost cost;                   // kCost
+  std::vector<double> scores;      // kCost: J_s per member (informational)
+  LocalStartRecord local;          // kLocalStart
+  std::string event;               // kStage
+};
+
+class JournalFile final : public TuningJournal {
+ public:
+  // A new journal at `path` with `header`, replacing any. Throws std::runtime_error on I/O failure.
+  static std::unique_ptr<JournalFile> Create(const std::string& path, const JournalHeader& header);
+  // The journal at `path`, loaded, to continue it. Throws ConfigError naming the path and the line
+  // if it is not a journal of smctune tune.
+  static std::unique_ptr<JournalFile> Open(const std::string& path);
+  ~JournalFile() override;
+  JournalFile(const JournalFile&) = delete;
+  JournalFile& operator=(const JournalFile&) = delete;
+
+  const JournalHeader& header() const { return header_; }
+  long recorded_costs() const { return static_cast<long>(costs_.size()); }
+  long recorded_local_starts() const { return static_cast<long>(local_starts_.size()); }
+  // How many lookups found a record (what a resumed run did not have to simulate).
+  long found_costs() const { return found_costs_; }
+  long found_local_starts() const { return found_local_starts_; }
+
+  bool FindCost(const std::string& context, const Eigen::VectorXd& x, MemoCost* out) override;
+  void RecordCost(const std::string& context, const Eigen::VectorXd& x,
+                  const GainEvaluation& e) override;
+  bool FindLocalStart(const std::string& context, const Eigen::VectorXd& start,
+                      LocalStartRecord* out) override;
+  void RecordLocalStart(const std::string& context, const Eigen::VectorXd& start,
+                        const LocalStartRecord& record) override;
+  void RecordStage(const std::string& controller, const std::string& event) override;
+
+ private:
+  JournalFile(std::string path, JournalHeader header);
+  void Append(const std::string& line, bool sync);
+  void Load(const JournalLine& line);
+
+  std::string path_;
+  JournalHeader header_;
+  int fd_ = -1;
+  std::mutex mutex_;
+  std::unordered_map<std::string, MemoCost> costs_;  // by Key(context, x)
+  std::unordered_map<std::string, LocalStartRecord> local_starts_;
+  long found_costs_ = 0, found_local_starts_ = 0;
+};
+
+}  // namespace smctune
