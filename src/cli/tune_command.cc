@@ -12,7 +12,9 @@
 #include "smctune/cli/command_line.h"
 #include "smctune/core/config_error.h"
 #include "smctune/cli/progress.h"
+#include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
+#include "smctune/core/ini_file.h"
 #include "smctune/core/atomic_file.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/report/journal_file.h"
@@ -158,6 +160,9 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "resume", po::value<std::vector<std::string>>()->composing(),
       "continue the interrupted run in DIR from DIR/journal.jsonl (its stored config; "
       "--set tune.threads=N only); ends as an uninterrupted run would")(
+      "start-from", po::value<std::vector<std::string>>()->composing(),
+      "FILE[:SET]: warm start from a gains.json: each controller's search starts at FILE's "
+      "tuned set of it (or at SET only); written as start.<controller> keys")(
       "quiet,q", "no progress and no table")(
       "verbose", "also Ceres' own log (glog) on stderr; silent by default")(
       "no-report", "skip `smctune report DIR` after each plant");
@@ -166,7 +171,22 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   const CommandLine cl = ParseCommand("tune", args, options, positional);
   const bool no_report = cl.vm.count("no-report") > 0;
   if (ShowHelp(cl, options, out)) return kExitOk;
-  const auto sets = cl.Sets();
+  auto sets = cl.Sets();
+  // --start-from: start.<controller> keys before the --set ones (an explicit --set wins).
+  if (cl.vm.count("start-from")) {
+    if (cl.vm.count("resume")) {
+      throw ConfigError("--start-from violates: --resume continues the stored config (its start "
+                        "included)");
+    }
+    std::vector<std::string> starts;
+    for (const auto& spec : cl.vm["start-from"].as<std::vector<std::string>>()) {
+      const auto [file, set_name] = SplitGainSetSpec(spec);
+      const TuningResult from =
+          ParseTuningResult(ReadInputFile(file, "--start-from", std::size_t{256} << 20), file);
+      for (auto& key : StartKeys(from, set_name, file)) starts.push_back(std::move(key));
+    }
+    sets.insert(sets.begin(), starts.begin(), starts.end());
+  }
   const bool resume = cl.vm.count("resume") > 0;
   // What runs, into which folder: each CONFIG (fresh runs), or each DIR of --resume.
   std::vector<TuneConfig> loaded;

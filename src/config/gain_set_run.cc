@@ -31,6 +31,29 @@ const GainSetResult& FindGainSet(const TuningResult& result, const std::string& 
   return *found;
 }
 
+std::vector<std::string> StartKeys(const TuningResult& result, const std::string& name,
+                                   const std::string& source) {
+  std::vector<const GainSetResult*> sets;
+  if (!name.empty()) {
+    sets.push_back(&FindGainSet(result, name, source));
+  } else {
+    for (const auto& g : result.gain_sets) {
+      if (g.tuned) sets.push_back(&g);
+    }
+    if (sets.empty()) FindGainSet(result, "", source);  // throws: no tuned set
+  }
+  std::vector<std::string> keys;
+  for (const GainSetResult* set : sets) {
+    std::string key = "start." + set->controller + "=";
+    for (std::size_t i = 0; i < set->gain_names.size(); ++i) {
+      key += (i ? " " : "") + set->gain_names[i] + "=" +
+             FormatNumber(set->gains[static_cast<Eigen::Index>(i)]);
+    }
+    keys.push_back(std::move(key));
+  }
+  return keys;
+}
+
 std::vector<std::string> GainSetKeys(const GainSetResult& set) {
   std::vector<std::string> keys = {"controller.name=" + set.controller, "controller.preset=none"};
   for (std::size_t i = 0; i < set.gain_names.size(); ++i) {

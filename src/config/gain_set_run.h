@@ -19,6 +19,12 @@ std::pair<std::string, std::string> SplitGainSetSpec(const std::string& spec);
 const GainSetResult& FindGainSet(const TuningResult& result, const std::string& name,
                                  const std::string& source);
 
+// The warm start of `smctune tune --start-from FILE[:SET]`, as tune-config keys
+// start.<controller>=GAIN=VALUE ... (exact): the set `name` for its controller, or with name ""
+// every tuned set of the result for its own controller. Throws ConfigError naming `source`.
+std::vector<std::string> StartKeys(const TuningResult& result, const std::string& name,
+                                   const std::string& source);
+
 // controller.name, controller.preset = none and every gain, for LoadRunConfig.
 std::vector<std::string> GainSetKeys(const GainSetResult& set);
 

@@ -46,6 +46,7 @@ class TuneLoader : public KeyReader {
   void ReadStages();
   void ReadSimulationAndHeldOut(const PlantEntry& plant);
   void ReadScenarioList();
+  void ReadStart(const std::string& name, const Controller& law);
 
   TuneConfig* config_ = nullptr;  // being loaded
   // The laws that can drive the plant's chain order (their gains are [bounds] keys).
@@ -53,7 +54,7 @@ class TuneLoader : public KeyReader {
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
             "adversarial", "controller", "global", "local",  "bounds",      "simulation",
-            "held_out",   "scenario_set"};
+            "held_out",   "scenario_set", "start"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -218,6 +219,9 @@ void TuneLoader::DeclareBounds(const PlantEntry& plant) {
       table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
                   FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
     }
+    // Where the law's search starts: "" for its published gains (else the box's centre), or
+    // every gain as NAME=VALUE (tune --start-from writes these from a gains.json).
+    table_.Add({"start." + std::string(entry.name), "", false});
   }
 }
 
@@ -466,7 +470,53 @@ void TuneLoader::ReadStages() {
       const std::string key = "bounds." + name + "." + g.name;
       config.problem.bounds[name][g.name] = Range(key, false);
     }
+    ReadStart(name, *law);
   }
+}
+
+// start.<law> = NAME=VALUE ...: every gain of the law once, each a finite number inside its
+// search range (the global stage works in the box; a start outside it would be moved silently).
+void TuneLoader::ReadStart(const std::string& name, const Controller& law) {
+  const std::string key = "start." + name;
+  const auto words = Words(key);
+  if (words.empty()) return;
+  const auto& specs = law.gain_specs();
+  Gains gains = Gains::Constant(static_cast<Eigen::Index>(specs.size()), std::nan(""));
+  std::vector<std::string> names;
+  for (const auto& g : specs) names.push_back(g.name);
+  const auto fail = [&](const std::string& rule) {
+    violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " + rule);
+  };
+  for (const auto& word : words) {
+    const std::size_t eq = word.find('=');
+    const std::string gain = word.substr(0, eq);
+    const auto at = std::find(names.begin(), names.end(), gain);
+    double value = 0;
+    if (eq == std::string::npos || at == names.end()) {
+      fail("each word is GAIN=VALUE with GAIN one of " + JoinNames(names) + " (\"" + word + "\")");
+      return;
+    }
+    if (!ParseNumber(word.substr(eq + 1), &value) || !std::isfinite(value)) {
+      fail(gain + " needs a finite number (\"" + word + "\")");
+      return;
+    }
+    gains[at - names.begin()] = value;
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const double v = gains[static_cast<Eigen::Index>(i)];
+    const auto range = config_->problem.bounds[name][names[i]];
+    if (std::isnan(v)) {
+      fail("every gain needs a value; " + names[i] + " has none");
+      return;
+    }
+    if (v < range.first || v > range.second) {
+      fail(names[i] + " = " + FormatNumber(v) + " is outside bounds." + name + "." + names[i] +
+           " = [" + FormatNumber(range.first) + ", " + FormatNumber(range.second) +
+           "]; widen the bounds to start there");
+      return;
+    }
+  }
+  config_->problem.start[name] = gains;
 }
 
 void TuneLoader::ReadSimulationAndHeldOut(const PlantEntry& plant) {

@@ -345,9 +345,12 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
 
 namespace {
 
-// Where the tuning starts for a controller: its published gains, else the centre of the box.
+// Where the tuning starts for a controller: TuningProblem::start, else its published gains,
+// else the centre of the box.
 Gains StartGains(const TuningProblem& problem, const Controller& controller,
                  const RobustObjective& objective) {
+  const auto given = problem.start.find(std::string(controller.name()));
+  if (given != problem.start.end()) return given->second;
   if (HasPresetGains(*problem.plant, controller)) return PresetGains(*problem.plant, controller);
   return objective.Decode(0.5 * (objective.lower_bounds() + objective.upper_bounds()));
 }
@@ -402,8 +405,9 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     objective.set_memo(journal, MemoContext(*controller, set.members));
     const Gains start_gains = StartGains(problem, *controller, objective);
     if (HasPresetGains(*problem.plant, *controller)) {
-      published.push_back(Describe("published_" + name, *controller, start_gains,
-                                   objective.Evaluate(start_gains)));
+      const Gains preset = PresetGains(*problem.plant, *controller);
+      published.push_back(
+          Describe("published_" + name, *controller, preset, objective.Evaluate(preset)));
     }
     bool interrupted = false;
     tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,

@@ -89,6 +89,9 @@ struct TuningProblem {
   // Search ranges per controller and gain, narrowing the controller's declared search ranges;
   // each must lie inside the gain's admissible range.
   std::map<std::string, std::map<std::string, std::pair<double, double>>> bounds;
+  // Per controller, where its search starts (config start.<controller>; tune --start-from):
+  // absent, its published gains, else the centre of its box. Inside the bounds.
+  std::map<std::string, Gains> start;
   // Aggregation, CVaR level, constraint weight and failure penalty (its `threads` is ignored:
   // TuningOptions::threads is used).
   RobustObjectiveOptions objective;

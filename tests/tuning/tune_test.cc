@@ -122,7 +122,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"negative_requirement", "requirements.tracking.overshoot=-0.1",
                 "--set: requirements.tracking.overshoot = -0.1 violates: none or a number >= 0"},
         BadTune{"held_out_unknown", "held_out.delta=0 60",
-                "unknown key held_out.delta; valid keys in [held_out]"}),
+                "unknown key held_out.delta; valid keys in [held_out]"},
+        BadTune{"start_missing_gain", "start.ntsmc=beta=3 K=50",
+                "start.ntsmc = beta=3 K=50 violates: every gain needs a value; p_over_q has none"},
+        BadTune{"start_unknown_gain", "start.ntsmc=beta=3 gamma=2",
+                "violates: each word is GAIN=VALUE with GAIN one of beta, p_over_q, K (\"gamma=2\")"},
+        BadTune{"start_not_a_number", "start.ntsmc=beta=x p_over_q=1.2 K=50",
+                "violates: beta needs a finite number (\"beta=x\")"},
+        BadTune{"start_outside_bounds", "start.ntsmc=beta=3 p_over_q=1.2 K=1e6",
+                "violates: K = 1000000 is outside bounds.ntsmc.K = ["}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // Resource rules from the config alone, before any member is built: the tuning set's size
@@ -385,30 +393,17 @@ namespace {
 
 // Ctrl-C: the search ends cleanly, the best gains so far are written marked "interrupted", and
 // the exit code is 130. Runs the real binary and sends it SIGINT after the first evaluations.
-TEST(Tune, InterruptWritesTheBestSoFarAndExits130) {
+TEST(Tune, InterruptWritesTheBestSoFarAndTheReportOfWhatFinishedAndExits130) {
   const std::string out = test::FreshOutputDir("tune_interrupt");
-  const std::vector<std::string> args = {SMCTUNE_BINARY, "tune", RobotConfig(), "--out", out,
-                                         "--quiet", "--set", "global.max_evaluations=100000",
-                                         "--set", "global.max_time_s=120"};
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, STDOUT_FILENO);
-    dup2(null, STDERR_FILENO);
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  const int pid = test::SpawnSmctune({"tune", RobotConfig(), "--out", out, "--quiet", "--set",
+                                      "global.max_evaluations=100000", "--set",
+                                      "global.max_time_s=120", "--set", "tune.controllers=intsmc"});
   std::this_thread::sleep_for(std::chrono::seconds(3));
   kill(pid, SIGINT);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(test::WaitExit(pid), 130);
   ASSERT_TRUE(fs::exists(out + "/gains.json"));
+  // The report of what finished: the published set and the interrupted search's best point.
+  EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("tuned_intsmc"));
   const auto doc = ReadJson(out + "/gains.json");
   EXPECT_EQ(doc["status"], "interrupted");
   bool found = false;
@@ -422,6 +417,39 @@ TEST(Tune, InterruptWritesTheBestSoFarAndExits130) {
     }
   }
   EXPECT_TRUE(found);
+}
+
+// tune --start-from FILE:SET: the search starts at the stored gains exactly (start.<controller>
+// in the effective config, FormatNumber's shortest exact decimals), so one global evaluation
+// already has the stored cost; a point re-decoded from log coordinates moves by ulps, which
+// may change the adaptive steps: up to the integrator's rel_tol (1e-6) in the cost.
+TEST(Tune, StartFromAGainsJsonBeginsAtItsGains) {
+  const std::string out = test::FreshOutputDir("tune_start_from");
+  const std::string stored = std::string(SMCTUNE_SOURCE_DIR) + "/results/robot_2dof/gains.json";
+  const auto r = test::RunCliCaptured(
+      {"tune", RobotConfig(), "--out", out, "--quiet", "--no-report", "--start-from",
+       stored + ":tuned_intsmc", "--set", "tune.controllers=intsmc", "--set",
+       "global.max_evaluations=1", "--set", "local.enabled=false", "--set",
+       "adversarial.mode=off", "--set", "tune.accuracy_check=false"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto from = nlohmann::ordered_json::parse(test::ReadFile(stored));  // gains in order
+  const auto doc = ReadJson(out + "/gains.json");
+  double stored_cost = 0;
+  std::string start;
+  for (const auto& g : from["gain_sets"]) {
+    if (g["name"] != "tuned_intsmc") continue;
+    stored_cost = g["robust_objective"].get<double>();
+    for (const auto& [name, value] : g["gains"].items()) {
+      start += (start.empty() ? "" : " ") + name + "=" + FormatNumber(value.get<double>());
+    }
+  }
+  EXPECT_EQ(doc["effective_config"]["start.intsmc"], start);
+  EXPECT_EQ(doc["effective_config"]["start.ntsmc"], "");
+  for (const auto& g : doc["gain_sets"]) {
+    if (g["name"] != "tuned_intsmc") continue;
+    EXPECT_EQ(g["global"]["evaluations"], 1);
+    EXPECT_NEAR(g["robust_objective"].get<double>(), stored_cost, 1e-6 * stored_cost);
+  }
 }
 
 // Requirements on a plant with a known answer: y'' = w^2 (1 - y) - 2 zeta w y' (the input does not
