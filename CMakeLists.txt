@@ -113,7 +113,7 @@ smctune_layer(objective src/objective
   SOURCES src/objective/metrics.cc src/objective/robust_objective.cc
   DEPENDS smctune_sim smctune_optim Threads::Threads)
 smctune_layer(tuning src/tuning
-  SOURCES src/tuning/accuracy_guard.cc src/tuning/adversary.cc src/tuning/scenario_set.cc src/tuning/search_space.cc
+  SOURCES src/tuning/accuracy_guard.cc src/tuning/adversary.cc src/tuning/pareto.cc src/tuning/scenario_set.cc src/tuning/search_space.cc
           src/tuning/tune.cc
           src/tuning/tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)

@@ -54,7 +54,7 @@ class TuneLoader : public KeyReader {
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
             "adversarial", "controller", "global", "local",  "bounds",      "simulation",
-            "held_out",   "scenario_set", "start"};
+            "held_out",   "scenario_set", "start", "pareto"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -203,6 +203,13 @@ void TuneLoader::DeclareStages() {
   std::vector<std::string> fallbacks = LocalAlgorithmNames();
   fallbacks.push_back("none");
   table_.Add({"local.fallback", options.local_fallback, false, fallbacks});
+  const ParetoOptions pareto;
+  table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}});
+  table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()});
+  std::vector<std::string> factors;
+  for (double f : pareto.factors) factors.push_back(FormatNumber(f));
+  table_.Add({"pareto.factors", JoinWords(factors), false});
+  table_.Add({"pareto.max_iterations", std::to_string(pareto.max_iterations)});
 }
 
 // Search ranges of every controller that can drive this plant's chain order.
@@ -442,6 +449,28 @@ void TuneLoader::ReadStages() {
     AddSourced(kept);
   }
   config.options.local_enabled = Text("local.enabled") == "true";
+  {
+    ParetoOptions& pareto = config.options.pareto;
+    pareto.enabled = Text("pareto.enabled") == "true";
+    const auto names = EffortMeasureNames();
+    if (std::find(names.begin(), names.end(), Text("pareto.measure")) != names.end()) {
+      pareto.measure = ParseEffortMeasure(Text("pareto.measure"), "pareto.measure");
+    }
+    pareto.max_iterations =
+        static_cast<int>(Whole("pareto.max_iterations", 1, 1000, pareto.max_iterations));
+    pareto.factors.clear();
+    bool valid = !Words("pareto.factors").empty();
+    for (const auto& word : Words("pareto.factors")) {
+      double f = 0;
+      valid = valid && ParseNumber(word, &f) && std::isfinite(f) && f > 0;
+      pareto.factors.push_back(f);
+    }
+    if (!valid) {
+      violations_.AddMessage(Where("pareto.factors") + ": pareto.factors = " +
+                             Text("pareto.factors") +
+                             " violates: one or more numbers > 0 (limit / reference value)");
+    }
+  }
   config.options.local.max_iterations =
       static_cast<int>(Whole("local.max_iterations", 1, 10000, options.local.max_iterations));
   config.options.local.function_tolerance = Number("local.function_tolerance");

@@ -226,6 +226,60 @@ Figure ConvergenceFigure(const TuningResult& tuned, const std::vector<ReportGain
   return f;
 }
 
+Figure ParetoFigure(const TuningResult& tuned, const std::vector<ReportGainSet>& sets) {
+  const ParetoFront& front = tuned.pareto;
+  Figure f;
+  f.name = "pareto";
+  f.title = "Accuracy against effort — " + tuned.plant + " (" + std::string(ToString(front.measure)) +
+            " of u relative to " + front.reference + ")";
+  PlotPanel panel{std::string(ToString(front.measure)) + " of u, worst member and input / reference",
+                  "worst-case score J (1 = published INTSMC)"};
+  auto add = [&](const std::string& name, std::vector<double> x, std::vector<double> y) {
+    const std::size_t rows = std::max(x.size(), f.columns.empty() ? 0 : f.columns.front().size());
+    for (auto& c : f.columns) c.resize(rows, std::nan(""));
+    x.resize(rows, std::nan(""));
+    y.resize(rows, std::nan(""));
+    f.column_names.push_back(name + "_effort");
+    f.columns.push_back(std::move(x));
+    f.column_names.push_back(name + "_worst_score");
+    f.columns.push_back(std::move(y));
+    return static_cast<int>(f.columns.size()) - 1;
+  };
+  for (const auto& s : sets) {
+    const GainSetResult& g = *s.result;
+    std::vector<std::pair<double, double>> line;  // the front: tuned set and sweep, within limits
+    for (const auto& p : front.points) {
+      if (p.controller != g.controller) continue;
+      if (p.gain_set == g.name) {
+        PlotSeries point = Series(s, add(g.name, {p.effort}, {p.worst_score}));
+        point.x_column = point.y_column - 1;
+        point.with = "points";
+        point.point_type = g.tuned ? 5 : 4;  // tuned: filled square; published: open square
+        point.point_size = 1.8;
+        panel.series.push_back(point);
+      }
+      const bool published = p.gain_set.rfind("published_", 0) == 0;
+      if (g.tuned && !published && p.ok && p.within_limit && !p.dominated) {
+        line.emplace_back(p.effort, p.worst_score);
+      }
+    }
+    if (!g.tuned || line.empty()) continue;
+    std::sort(line.begin(), line.end());
+    std::vector<double> x, y;
+    for (const auto& [effort, score] : line) {
+      x.push_back(effort);
+      y.push_back(score);
+    }
+    PlotSeries series = Series(s, add(g.controller + "_front", x, y), " front");
+    series.x_column = series.y_column - 1;
+    series.label = g.controller + " front (non-dominated, within the limit)";
+    series.with = "linespoints";
+    panel.series.push_back(series);
+  }
+  f.panels.push_back(std::move(panel));
+  return f;
+}
+
 Figure HeldOutFigure(const std::vector<std::string>& scenario_names, const HeldOutResult& h,
                      const std::vector<ReportGainSet>& sets) {
   Figure f;

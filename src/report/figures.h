@@ -23,6 +23,10 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
 // stage's per-iteration (frozen-weight) cost, for every tuned set; the published sets' costs as
 // horizontal references.
 Figure ConvergenceFigure(const TuningResult& tuning, const std::vector<ReportGainSet>& sets);
+// The accuracy-effort front (TuningResult::pareto): worst score against effort per controller,
+// the sweep's points within their limits as a line (in effort order), the published and tuned
+// sets as points. Call only with a front.
+Figure ParetoFigure(const TuningResult& tuning, const std::vector<ReportGainSet>& sets);
 // ECDF of the held-out scores per scenario and gain set.
 Figure HeldOutFigure(const std::vector<std::string>& scenario_names, const HeldOutResult& held_out,
                      const std::vector<ReportGainSet>& sets);

@@ -1,6 +1,7 @@
 #include "smctune/report/findings.h"
 
 #include <algorithm>
+#include <map>
 
 #include <cmath>
 
@@ -128,6 +129,15 @@ std::vector<GuardedNumbers> TuningGuards(const TuningResult& result) {
       }
     }
     if (worst_cases.run) groups.push_back({g.name, "adversarial worst cases", worst_cases});
+  }
+  // The sweep points of the accuracy-effort front (the published and tuned sets' points are
+  // their tuning-set evaluations, checked above).
+  std::map<std::string, AccuracyCheck> front;
+  for (const auto& p : result.pareto.points) {
+    if (p.gain_set.empty()) MergeAccuracyCheck(p.accuracy, &front[p.controller]);
+  }
+  for (const auto& [controller, check] : front) {
+    if (check.run) groups.push_back({controller, "Pareto front points", check});
   }
   return groups;
 }

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "smctune/core/atomic_file.h"
+#include "smctune/core/violations.h"
 #include "smctune/core/config_error.h"
 
 namespace smctune {
@@ -107,7 +108,9 @@ std::string GnuplotScript(const Figure& f) {
       s << (i ? ", \\\n     " : "") << GnuplotQuoted(f.name + ".csv") << " using "
         << ser.x_column + 1 << ":" << ser.y_column + 1 << " with " << ser.with << " lc rgb "
         << GnuplotQuoted(ser.color) << " dt " << ser.dash << " lw " << ser.width
-        << (ser.with == "points" || ser.with == "linespoints" ? " pt 7 ps 0.6" : "")
+        << (ser.with == "points" || ser.with == "linespoints"
+                ? " pt " + std::to_string(ser.point_type) + " ps " + FormatNumber(ser.point_size)
+                : std::string())
         << " title " << GnuplotQuoted(ser.label);
     }
     s << "\n";

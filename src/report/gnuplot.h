@@ -21,6 +21,8 @@ struct PlotSeries {
   int dash = 1;                // gnuplot dash type: 1 solid, 2 dashed, 3 dotted, ...
   double width = 1.5;
   std::string with = "lines";  // lines, steps, points, linespoints
+  int point_type = 7;          // gnuplot pt for points / linespoints (7: filled circle)
+  double point_size = 0.6;
 };
 
 struct PlotPanel {

@@ -187,6 +187,37 @@ ordered_json LocalTraceJson(const std::vector<std::pair<long, double>>& trace) {
   return a;
 }
 
+// The accuracy-effort front; gains by name (the names of the controller's gain sets).
+ordered_json ParetoJson(const TuningResult& r) {
+  ordered_json points = ordered_json::array();
+  for (const auto& p : r.pareto.points) {
+    std::vector<std::string> names;
+    for (const auto& g : r.gain_sets) {
+      if (g.controller == p.controller) names = g.gain_names;
+    }
+    ordered_json gains = ordered_json::object();
+    for (std::size_t i = 0; i < names.size() && i < static_cast<std::size_t>(p.gains.size()); ++i) {
+      gains[names[i]] = p.gains[static_cast<Eigen::Index>(i)];
+    }
+    points.push_back({{"controller", p.controller},
+                      {"gain_set", p.gain_set},
+                      {"factor", p.factor},
+                      {"gains", gains},
+                      {"effort", Number(p.effort)},
+                      {"worst_score", Number(p.worst_score)},
+                      {"worst_rmse", Vector(p.worst_rmse)},
+                      {"cost", Number(p.cost)},
+                      {"ok", p.ok},
+                      {"within_limit", p.within_limit},
+                      {"dominated", p.dominated},
+                      {"evaluations", p.evaluations},
+                      {"accuracy", AccuracyJson(p.accuracy)}});
+  }
+  return {{"measure", std::string(ToString(r.pareto.measure))},
+          {"reference", r.pareto.reference},
+          {"points", points}};
+}
+
 }  // namespace
 
 // Long (about 100 lines): a flat, field-by-field mirror of TuningResult, kept in one place so
@@ -309,6 +340,7 @@ std::string TuningResultJson(const TuningResult& r) {
   }
   doc["gain_sets"] = sets;
   doc["adversarial"] = AdversarialJson(r.adversarial);
+  if (!r.pareto.points.empty()) doc["pareto"] = ParetoJson(r);
   doc["effective_config"] = ConfigJson(r.effective_config);
   doc["versions"] = {{"smctune", SmctuneVersion()},
                      {"sundials", SundialsVersion()},
@@ -530,6 +562,31 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
     r.input_units = doc.at("inputs").at("units").get<std::vector<std::string>>();
     for (const auto& g : doc.at("gain_sets")) r.gain_sets.push_back(ReadGainSet(g));
     r.adversarial = ReadAdversarial(doc.at("adversarial"));
+    if (doc.contains("pareto")) {
+      const auto& front = doc.at("pareto");
+      r.pareto.measure = ParseEffortMeasure(front.at("measure").get<std::string>(), "pareto.measure");
+      r.pareto.reference = front.at("reference").get<std::string>();
+      for (const auto& j : front.at("points")) {
+        ParetoPoint p;
+        p.controller = j.at("controller").get<std::string>();
+        p.gain_set = j.at("gain_set").get<std::string>();
+        p.factor = j.at("factor").get<double>();
+        const auto& gains = j.at("gains");
+        p.gains.resize(static_cast<Eigen::Index>(gains.size()));
+        Eigen::Index i = 0;
+        for (const auto& [name, value] : gains.items()) p.gains[i++] = value.get<double>();
+        p.effort = ReadNumber(j.at("effort"));
+        p.worst_score = ReadNumber(j.at("worst_score"));
+        p.worst_rmse = ReadVector(j.at("worst_rmse"));
+        p.cost = ReadNumber(j.at("cost"));
+        p.ok = j.at("ok").get<bool>();
+        p.within_limit = j.at("within_limit").get<bool>();
+        p.dominated = j.at("dominated").get<bool>();
+        p.evaluations = j.at("evaluations").get<long>();
+        p.accuracy = ReadAccuracy(j.at("accuracy"));
+        r.pareto.points.push_back(std::move(p));
+      }
+    }
     for (const auto& [key, value] : doc.at("effective_config").items()) {
       if (value.is_number()) {
         r.effective_config.push_back({key, FormatNumber(value.get<double>()), true});

@@ -387,6 +387,54 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
   }
 }
 
+// The accuracy-effort front (tune.pareto): one table per controller.
+void ParetoSection(const ReportData& data, std::ostringstream& md) {
+  const TuningResult& tuned = *data.tuning;
+  const ParetoFront& front = tuned.pareto;
+  if (front.points.empty()) return;
+  const std::string measure(ToString(front.measure));
+  md << "\n## Accuracy against effort (Pareto front)\n\n"
+     << "An epsilon-constraint sweep (`pareto.*`): on every member and input, " << measure
+     << " of u is limited to a factor times " << front.reference << "'s value on that member, "
+     << "every other effort limit lifted (the command range kept), and Ceres refines the gains "
+     << "from the neighbouring point (or the tuned set, whichever costs less there) at the local "
+     << "stage's tolerances. Effort: the largest " << measure << " over members and inputs, "
+     << "relative to the reference; score: the worst member's J. Each point is a local optimum "
+     << "from its neighbour, so the front is an upper bound on the true one. A point whose effort "
+     << "ends above its limit (+" << FormatSignificant(100 * data.problem->objective.limit_tolerance, 2)
+     << " %) is **not within the limit**: no gains near the neighbour meet it.\n\n";
+  md << "| controller | point | limit factor | effort | worst score J | worst RMSE per channel | "
+        "within the limit | dominated | gains | guard (largest rel. difference) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& p : front.points) {
+    std::vector<std::string> names;
+    for (const auto& g : tuned.gain_sets) {
+      if (g.controller == p.controller) names = g.gain_names;
+    }
+    std::string gains, rmse;
+    for (std::size_t i = 0; i < names.size() && i < static_cast<std::size_t>(p.gains.size()); ++i) {
+      gains += (i ? ", " : "") + names[i] + " = " + Sig(p.gains[static_cast<Eigen::Index>(i)], 5);
+    }
+    for (std::size_t c = 0; c < p.worst_rmse.size(); ++c) {
+      rmse += (c ? ", " : "") + tuned.output_names[c] + " " + Sig(p.worst_rmse[c]) + " " +
+              tuned.output_units[c];
+    }
+    const bool published = p.gain_set.rfind("published_", 0) == 0;
+    md << "| " << p.controller << " | " << (p.gain_set.empty() ? "sweep" : p.gain_set) << " | "
+       << (published        ? std::string("— (no limit)")
+           : p.gain_set.empty() ? Sig(p.factor)
+                                : std::string("— (the tuning's limits)"))
+       << " | " << Sig(p.effort) << " | "
+       << (p.ok ? Sig(p.worst_score) : std::string("**failed**")) << " | " << rmse << " | "
+       << (p.within_limit ? "yes" : "**no**") << " | " << (p.dominated ? "yes" : "no") << " | "
+       << gains << " | "
+       << (p.accuracy.compared > 0 ? FormatSignificant(p.accuracy.max_relative_difference, 2) +
+                                         (p.accuracy.flagged ? " **flagged**" : "")
+                                   : std::string("—"))
+       << " |\n";
+  }
+}
+
 void FigureSection(const ReportData& data, const RenderedFigures& rendered, const std::string& dir,
                    std::ostringstream& md) {
   const TuningProblem& problem = *data.problem;
@@ -577,6 +625,7 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& render
   HeldOutSection(data, md);
   SensitivitySection(data, md);
   ConvergenceTable(data, md);
+  ParetoSection(data, md);
   FigureSection(data, rendered, dir, md);
   return md.str();
 }

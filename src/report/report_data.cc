@@ -270,6 +270,7 @@ ReportData BuildReport(const TuningProblem& problem, const TuningOptions& option
     for (auto& f : ScenarioFigures(result.plant, r, data.sets)) data.figures.push_back(std::move(f));
   }
   data.figures.push_back(ConvergenceFigure(result, data.sets));
+  if (!result.pareto.points.empty()) data.figures.push_back(ParetoFigure(result, data.sets));
   data.figures.push_back(HeldOutFigure(problem.scenario_names, data.held_out, data.sets));
   return data;
 }

@@ -435,6 +435,17 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
   if (options.accuracy_check && !result.interrupted) {
     for (auto& g : result.gain_sets) g.accuracy = CheckAccuracy(problem, options, set.members, g);
   }
+  if (options.pareto.enabled && !result.interrupted) {
+    // The reference is the published INTSMC on the final set (the adversarial loop re-evaluated
+    // it on the members it added).
+    GainEvaluation reference;
+    for (const auto& g : result.gain_sets) {
+      if (g.name == "published_intsmc") reference = g.evaluation;
+    }
+    result.pareto =
+        TraceParetoFront(problem, options, set.members, reference, result.gain_sets, stop);
+    result.interrupted = stop != nullptr && stop->load();
+  }
   for (const auto& m : set.members) result.members.push_back(Record(m));
   result.wall_time_s = Seconds(start);
   return result;

@@ -22,6 +22,7 @@
 #include "smctune/tuning/accuracy_guard.h"
 #include "smctune/tuning/adversary.h"
 #include "smctune/tuning/journal.h"
+#include "smctune/tuning/pareto.h"
 #include "smctune/tuning/tuning_problem.h"
 
 namespace smctune {
@@ -79,6 +80,7 @@ struct TuningResult {
   std::vector<GainSetResult> gain_sets;
   // The adversarial checks (tune.adversarial != off): one round per check, refinements between.
   std::vector<AdversarialRound> adversarial;
+  ParetoFront pareto;  // TuningOptions::pareto.enabled (points empty otherwise)
   std::vector<ConfigEntry> effective_config;  // set by the caller (the config layer's)
   // The integrator of every simulation of the tuning (TuningProblem::simulation.method, or the
   // choice of simulation.method = auto, whose reason is method_choice; "" otherwise).

@@ -112,6 +112,21 @@ struct TuningProblem {
   HeldOutOptions held_out;
 };
 
+// The accuracy-effort front (pareto.h).
+enum class EffortMeasure { kMaxAbs, kRms, kTotalVariation };
+std::string_view ToString(EffortMeasure m);  // "max_abs", "rms", "total_variation_per_s"
+std::vector<std::string> EffortMeasureNames();
+// Throws ConfigError naming `key` and listing the valid choices.
+EffortMeasure ParseEffortMeasure(std::string_view text, const std::string& key);
+
+struct ParetoOptions {
+  bool enabled = false;
+  EffortMeasure measure = EffortMeasure::kRms;
+  // Limit / reference value, each > 0 (swept outwards from the tuned set's own effort).
+  std::vector<double> factors = {0.7, 0.8, 0.9, 1.1, 1.25, 1.5};
+  int max_iterations = 8;  // Ceres iterations per point, >= 1
+};
+
 struct TuningOptions {
   // NLopt stage: algorithm, evaluation and time budgets, seed (nlopt::srand).
   GlobalSearchOptions global;
@@ -137,6 +152,8 @@ struct TuningOptions {
   double accuracy_bound = 1e-3;   // > 0
   // Scenario-set members simulated in parallel, >= 1; results are independent of it.
   int threads = 1;
+  // After tuning (and the adversarial loop): the accuracy-effort front (pareto.h).
+  ParetoOptions pareto;
 };
 
 // Validates what needs the built objects: the plant's intsmc preset, every controller buildable
