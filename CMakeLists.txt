@@ -118,7 +118,7 @@ smctune_layer(tuning src/tuning
           src/tuning/tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)
 smctune_layer(report src/report
-  SOURCES src/report/findings.cc src/report/figures.cc src/report/gnuplot.cc src/report/journal_file.cc src/report/json_io.cc src/report/markdown.cc
+  SOURCES src/report/findings.cc src/report/figures.cc src/report/gnuplot.cc src/report/html.cc src/report/journal_file.cc src/report/json_io.cc src/report/markdown.cc
           src/report/report_data.cc src/report/trajectory_csv.cc src/report/validate.cc
   DEPENDS smctune_tuning
   PRIVATE nlohmann_json::nlohmann_json)

@@ -89,8 +89,13 @@ std::string GnuplotScript(const Figure& f) {
   std::ostringstream s;
   s << "# " << f.title << "\n"
     << "# Written by smctune report; re-render with `gnuplot " << f.name << ".gp`.\n"
-    << "if (!exists(\"outfile\")) outfile = " << GnuplotQuoted(f.name + ".png") << "\n"
-    << "set terminal pngcairo noenhanced size 1100," << height << " font 'sans,10'\n"
+    << "if (!exists(\"format\")) format = 'png'\n"
+    << "if (!exists(\"outfile\")) outfile = " << GnuplotQuoted(f.name) << " . '.' . format\n"
+    << "if (format eq 'svg') {\n"
+    << "  set terminal svg noenhanced size 1100," << height << " font 'sans,10' background '#ffffff'\n"
+    << "} else {\n"
+    << "  set terminal pngcairo noenhanced size 1100," << height << " font 'sans,10'\n"
+    << "}\n"
     << "set output outfile\n"
     << "set datafile separator ','\n"
     << "set grid\n"
@@ -137,21 +142,24 @@ RenderResult RenderFigure(const std::string& dir, const Figure& f, const std::st
     return result;
   }
   // Named like WriteFileAtomically's temporaries, so that the next run into a folder removes
-  // one a killed run left behind (FolderLock::RemoveStaleTemporaries).
-  const std::string part = "." + f.name + ".png.tmp." + std::to_string(::getpid());
-  std::string output;
-  const int status = Run("cd " + ShellQuoted(dir) + " && " + ShellQuoted(gnuplot) + " -e " +
-                             ShellQuoted("outfile='" + part + "'") + " " +
-                             ShellQuoted(f.name + ".gp"),
-                         &output);
-  std::error_code ec;
-  if (status != 0) {
-    std::filesystem::remove(dir + "/" + part, ec);
-    result.message = "gnuplot failed (status " + std::to_string(status) + "): " + output;
-    return result;
+  // one a killed run left behind (FolderLock::RemoveStaleTemporaries). PNG for report.md, SVG
+  // (it zooms) for report.html.
+  for (const std::string format : {"png", "svg"}) {
+    const std::string part = "." + f.name + "." + format + ".tmp." + std::to_string(::getpid());
+    std::string output;
+    const int status = Run("cd " + ShellQuoted(dir) + " && " + ShellQuoted(gnuplot) + " -e " +
+                               ShellQuoted("format='" + format + "'; outfile='" + part + "'") +
+                               " " + ShellQuoted(f.name + ".gp"),
+                           &output);
+    std::error_code ec;
+    if (status != 0) {
+      std::filesystem::remove(dir + "/" + part, ec);
+      result.message = "gnuplot failed (status " + std::to_string(status) + "): " + output;
+      return result;
+    }
+    std::filesystem::rename(dir + "/" + part, dir + "/" + f.name + "." + format, ec);
+    if (ec) throw std::runtime_error("cannot rename " + dir + "/" + part + ": " + ec.message());
   }
-  std::filesystem::rename(dir + "/" + part, dir + "/" + f.name + ".png", ec);
-  if (ec) throw std::runtime_error("cannot rename " + dir + "/" + part + ": " + ec.message());
   result.rendered = true;
   return result;
 }

@@ -5,7 +5,7 @@
 // RenderFigure writes, side by side in one folder,
 //   NAME.csv  the plotted data (header row, one column per signal, SI units in the names),
 //   NAME.gp   a self-contained gnuplot script reading NAME.csv (`gnuplot NAME.gp` re-renders),
-//   NAME.png  the figure,
+//   NAME.png  the figure, and NAME.svg the same as SVG (report.html inlines it),
 // each atomically (gnuplot renders into a temporary file that is renamed on success).
 
 #include <string>
@@ -52,7 +52,8 @@ struct RenderResult {
   std::string message;  // why not, when not
 };
 
-// Writes NAME.csv and NAME.gp into `dir` and, if `gnuplot` is not empty, renders NAME.png.
+// Writes NAME.csv and NAME.gp into `dir` and, if `gnuplot` is not empty, renders NAME.png and
+// NAME.svg (`gnuplot -e "format='svg'" NAME.gp` for the SVG).
 // Never throws for a gnuplot failure (the message says what gnuplot printed); throws
 // std::runtime_error if a file cannot be written.
 RenderResult RenderFigure(const std::string& dir, const Figure& figure, const std::string& gnuplot);

@@ -1,5 +1,7 @@
 #include "smctune/report/markdown.h"
 
+#include "smctune/report/html.h"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -638,7 +640,21 @@ RenderedFigures WriteReport(const ReportData& data, const std::string& dir) {
     if (!rendered.results.back().rendered) rendered.skipped.push_back(f.name);
   }
   WriteFileAtomically(dir + "/held_out.csv", HeldOutCsv(data));
-  WriteFileAtomically(dir + "/report.md", ReportMarkdown(data, rendered, dir));
+  const std::string markdown = ReportMarkdown(data, rendered, dir);
+  WriteFileAtomically(dir + "/report.md", markdown);
+  // report.html: the same content, self-contained, with every gain set's keys to copy.
+  std::vector<HtmlCopyBlock> copy;
+  for (const auto& set : data.sets) {
+    const GainSetResult& g = *set.result;
+    std::string text = "# [controller] keys of " + g.name + " (a run config), or:\n#   smctune simulate --gains " +
+                       dir + "/gains.json:" + g.name + "\n#   smctune tune CONFIG --start-from " +
+                       dir + "/gains.json:" + g.name + "\nname = " + g.controller + "\npreset = none\n";
+    for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+      text += g.gain_names[i] + " = " + FormatNumber(g.gains[static_cast<Eigen::Index>(i)]) + "\n";
+    }
+    copy.push_back({g.name + " (" + g.controller + ")", text});
+  }
+  WriteFileAtomically(dir + "/report.html", ReportHtml(markdown, dir, copy));
   return rendered;
 }
 

@@ -269,6 +269,7 @@ void SeedStudy(const std::string& config_path, int seeds, const std::vector<std:
     keys.push_back("tune.seed=" + std::to_string(seed));
     keys.push_back("adversarial.mode=off");
     keys.push_back("tune.accuracy_check=false");
+    keys.push_back("pareto.enabled=false");
     const TuneConfig config = LoadTuneConfig(config_path, keys);
     const TuningResult result = Tune(config.problem, config.options);
     for (const auto& g : result.gain_sets) {

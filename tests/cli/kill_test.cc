@@ -68,6 +68,14 @@ std::string Incomplete(const fs::path& path) {
     return "";
   }
   if (ext == ".md" || ext == ".gp") return "";
+  if (ext == ".html") {
+    return text.size() >= 8 && text.compare(text.size() - 8, 8, "</html>\n") == 0
+               ? ""
+               : "HTML without its closing tag";
+  }
+  if (ext == ".svg") {
+    return text.rfind("</svg>") != std::string::npos ? "" : "SVG without its closing tag";
+  }
   if (ext == ".jsonl") {  // the tune journal: every line a JSON document
     std::istringstream in(text);
     std::string line;
@@ -107,7 +115,7 @@ std::vector<std::string> SmallTune() {
   return {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--quiet",
           "--set", "global.max_evaluations=3", "--set", "local.max_iterations=1",
           "--set", "tune.controllers=intsmc", "--set", "adversarial.mode=off",
-          "--set", "tune.accuracy_check=false"};
+          "--set", "tune.accuracy_check=false", "--set", "pareto.enabled=false"};
 }
 
 // A gains.json of the small tune, made once.

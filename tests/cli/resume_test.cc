@@ -28,14 +28,14 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 // Both controllers, two local starts each, and an adversarial round that adds a member and
-// re-tunes: every kind of record the journal holds (about 12 s on 2 cores).
+// re-tunes: every kind of record the journal holds (about 10 s on 2 cores).
 std::vector<std::string> SmallTune(const std::string& dir, const std::string& threads) {
   return {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--quiet", "--no-report",
-          "--set", "global.max_evaluations=12", "--set", "local.max_iterations=1",
+          "--set", "global.max_evaluations=10", "--set", "local.max_iterations=1",
           "--set", "local.starts=2", "--set", "adversarial.mode=refine",
-          "--set", "adversarial.max_evaluations=8", "--set", "adversarial.max_rounds=1",
-          "--set", "adversarial.refine_evaluations=6", "--set", "tune.accuracy_check=false",
-          "--set", "tune.threads=" + threads, "--out", dir};
+          "--set", "adversarial.max_evaluations=6", "--set", "adversarial.max_rounds=1",
+          "--set", "adversarial.refine_evaluations=4", "--set", "tune.accuracy_check=false",
+          "--set", "pareto.enabled=false", "--set", "tune.threads=" + threads, "--out", dir};
 }
 
 // gains.json without what differs between any two runs: the wall times, and the thread count

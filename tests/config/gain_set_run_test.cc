@@ -66,7 +66,8 @@ TEST(SimulateGains, ReproducesTheTuningsNominalRun) {
   const auto tune = test::RunCliCaptured(
       {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", dir, "--quiet", "--no-report",
        "--set", "global.max_evaluations=4", "--set", "local.enabled=false", "--set",
-       "adversarial.mode=off", "--set", "tune.accuracy_check=false"});
+       "adversarial.mode=off", "--set", "tune.accuracy_check=false", "--set",
+       "pareto.enabled=false"});
   ASSERT_EQ(tune.code, 0) << tune.err;
   const auto doc = ReadJson(dir + "/gains.json");
   for (const auto& g : doc["gain_sets"]) {

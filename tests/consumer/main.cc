@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
   // 2. Tuning through the API, against the CLI's gains.json of the same config.
   const TuneConfig config = LoadTuneConfig(
       source + "/configs/robot_2dof.tune.ini",
-      {"global.max_evaluations=" + std::string(argv[3]), "local.max_iterations=2"});
+      {"global.max_evaluations=" + std::string(argv[3]), "local.max_iterations=2",
+       "pareto.enabled=false"});
   const TuningResult result = Tune(config.problem, config.options);
   std::ifstream in(argv[2]);
   std::stringstream text;

@@ -15,6 +15,7 @@ endfunction()
 run(${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${prefix}")
 run("${prefix}/bin/smctune" tune "${SOURCE_DIR}/configs/robot_2dof.tune.ini" --quiet --no-report
     --set global.max_evaluations=${evaluations} --set local.max_iterations=2
+    --set pareto.enabled=false
     --out "${WORK_DIR}/cli")
 run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/tests/consumer" -B "${WORK_DIR}/build"
     -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}")

@@ -51,7 +51,7 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
     const auto& set = GainSet(doc, name);
     const std::string controller = set["controller"];
     std::vector<std::string> pins = {"tune.controllers=" + controller, "local.enabled=false",
-                                     "global.max_evaluations=1"};
+                                     "global.max_evaluations=1", "pareto.enabled=false"};
     for (const auto& [gain, value] : set["gains"].items()) {
       const double g = value.get<double>();
       pins.push_back("bounds." + controller + "." + gain + "=" + FormatNumber(g) + " " +
@@ -96,7 +96,7 @@ TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
   const auto r = test::RunCliCaptured(
       {"tune", ConfigOf(GetParam()), "--out", out, "--quiet", "--set", "tune.controllers=intsmc",
        "--set", "global.max_evaluations=" + std::to_string(budget), "--set",
-       "local.max_iterations=2"});
+       "local.max_iterations=2", "--set", "pareto.enabled=false"});
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(out + "/gains.json");
   const double reduced = GainSet(nlohmann::json::parse(in), "tuned_intsmc")["robust_objective"];

@@ -46,8 +46,9 @@ TEST(FigureCsv, HeaderEightSignificantDigitsAndNanForMissing) {
 
 TEST(GnuplotScript, ReadsTheCsvBesideItAndLabelsEverySeries) {
   const std::string s = GnuplotScript(TwoPanels());
-  EXPECT_THAT(s, HasSubstr("if (!exists(\"outfile\")) outfile = 'demo.png'"));
+  EXPECT_THAT(s, HasSubstr("if (!exists(\"outfile\")) outfile = 'demo' . '.' . format"));
   EXPECT_THAT(s, HasSubstr("set terminal pngcairo noenhanced size 1100,570"));
+  EXPECT_THAT(s, HasSubstr("set terminal svg noenhanced size 1100,570"));
   EXPECT_THAT(s, HasSubstr("set multiplot layout 2,1 title 'Demo''s figure'"));
   EXPECT_THAT(s, HasSubstr("'demo.csv' using 1:2 with lines lc rgb '#1f77b4' dt 1"));
   EXPECT_THAT(s, HasSubstr("'demo.csv' using 1:3 with lines lc rgb '#d62728' dt 2"));
@@ -68,6 +69,10 @@ TEST(RenderFigure, WritesCsvScriptAndAValidPng) {
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_GT(png.size(), 10000u);
   EXPECT_FALSE(fs::exists(dir + "/demo.png.part"));
+  // The SVG twin (report.html embeds it).
+  const std::string svg = test::ReadFile(dir + "/demo.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
 }
 
 TEST(RenderFigure, WithoutGnuplotWritesTheDataAndSaysWhy) {
@@ -89,6 +94,10 @@ TEST(RenderFigure, AFailingGnuplotLeavesNoPngAndReportsItsOutput) {
   EXPECT_THAT(r.message, HasSubstr("gnuplot failed"));
   EXPECT_FALSE(fs::exists(dir + "/demo.png"));
   EXPECT_FALSE(fs::exists(dir + "/demo.png.part"));
+  // The SVG twin (report.html embeds it).
+  const std::string svg = test::ReadFile(dir + "/demo.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
 }
 
 TEST(FindGnuplot, HonoursTheEnvironmentOverride) {

@@ -45,7 +45,8 @@ std::vector<std::string> Small(const std::string& out, std::vector<std::string> 
                                bool report = false) {
   std::vector<std::string> args = {"tune",  RobotConfig(), "--out", out, "--quiet",
                                    "--set", "global.max_evaluations=20",
-                                   "--set", "local.max_iterations=1"};
+                                   "--set", "local.max_iterations=1",
+                                   "--set", "pareto.enabled=false"};
   if (!report) args.push_back("--no-report");
   for (const auto& e : extra) {
     args.push_back("--set");
@@ -129,6 +130,11 @@ INSTANTIATE_TEST_SUITE_P(
                 "violates: each word is GAIN=VALUE with GAIN one of beta, p_over_q, K (\"gamma=2\")"},
         BadTune{"start_not_a_number", "start.ntsmc=beta=x p_over_q=1.2 K=50",
                 "violates: beta needs a finite number (\"beta=x\")"},
+        BadTune{"pareto_factors", "pareto.factors=1.2 -1",
+                "pareto.factors = 1.2 -1 violates: one or more numbers > 0"},
+        BadTune{"pareto_measure", "pareto.measure=peak",
+                "pareto.measure = peak violates: valid choices are: max_abs, rms, "
+                "total_variation_per_s"},
         BadTune{"start_outside_bounds", "start.ntsmc=beta=3 p_over_q=1.2 K=1e6",
                 "violates: K = 1000000 is outside bounds.ntsmc.K = ["}),
     [](const auto& param_info) { return param_info.param.name; });
@@ -292,6 +298,7 @@ TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
   } watch;
   const TuneConfig config = LoadTuneConfig(
       RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=20", "local.starts=2",
+                      "pareto.enabled=false",
                       "local.max_iterations=3", "adversarial.mode=off",
                       "tune.accuracy_check=false", "held_out.members=2"});
   Tune(config.problem, config.options, &watch);
@@ -308,7 +315,8 @@ TEST(Tune, AutoChoosesTheIntegratorOnceAndRecordsIt) {
       test::ConfigPath("robot_2dof.tune.ini"),
       {"simulation.method=auto", "simulation.newton_coef=1e-4", "tune.controllers=intsmc",
        "global.max_evaluations=3",
-       "local.enabled=false", "adversarial.mode=off", "held_out.members=2"});
+       "local.enabled=false", "adversarial.mode=off", "held_out.members=2",
+       "pareto.enabled=false"});
   const TuningResult result = Tune(config.problem, config.options);
   EXPECT_EQ(result.simulation_method, IntegrationMethod::kAdams);
   EXPECT_THAT(result.method_choice, HasSubstr("adams (simulation.method = auto, not stiff"));
@@ -430,7 +438,8 @@ TEST(Tune, StartFromAGainsJsonBeginsAtItsGains) {
       {"tune", RobotConfig(), "--out", out, "--quiet", "--no-report", "--start-from",
        stored + ":tuned_intsmc", "--set", "tune.controllers=intsmc", "--set",
        "global.max_evaluations=1", "--set", "local.enabled=false", "--set",
-       "adversarial.mode=off", "--set", "tune.accuracy_check=false"});
+       "adversarial.mode=off", "--set", "tune.accuracy_check=false", "--set",
+       "pareto.enabled=false"});
   ASSERT_EQ(r.code, 0) << r.err;
   const auto from = nlohmann::ordered_json::parse(test::ReadFile(stored));  // gains in order
   const auto doc = ReadJson(out + "/gains.json");

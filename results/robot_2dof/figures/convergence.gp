@@ -1,7 +1,12 @@
 # Tuning convergence — robot_2dof (global: NLopt running best; local: Ceres)
 # Written by smctune report; re-render with `gnuplot convergence.gp`.
-if (!exists("outfile")) outfile = 'convergence.png'
-set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'convergence' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid

@@ -1,7 +1,12 @@
 # Held-out cases: distribution of the score (RMSE / published INTSMC RMSE on the nominal member; failed runs omitted)
 # Written by smctune report; re-render with `gnuplot held_out.gp`.
-if (!exists("outfile")) outfile = 'held_out.png'
-set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'held_out' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid

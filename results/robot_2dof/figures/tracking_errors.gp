@@ -1,7 +1,12 @@
 # Tracking errors e = y - y_d and derivatives — robot_2dof, tracking (nominal member)
 # Written by smctune report; re-render with `gnuplot tracking_errors.gp`.
-if (!exists("outfile")) outfile = 'tracking_errors.png'
-set terminal pngcairo noenhanced size 1100,1090 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_errors' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,1090 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,1090 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid

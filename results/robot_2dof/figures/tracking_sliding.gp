@@ -1,7 +1,12 @@
 # Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — robot_2dof, tracking (nominal member)
 # Written by smctune report; re-render with `gnuplot tracking_sliding.gp`.
-if (!exists("outfile")) outfile = 'tracking_sliding.png'
-set terminal pngcairo noenhanced size 1100,570 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_sliding' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,570 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,570 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid
