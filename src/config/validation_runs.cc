@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "smctune/config/gain_set_run.h"
 #include "smctune/config/run_config.h"
 #include "smctune/problems/plant_file.h"
 
@@ -44,18 +45,23 @@ double RelativeChange(double value, double reference) {
 
 }  // namespace
 
-ValidationReport ValidatePaperCases(const std::vector<std::string>& plants) {
+ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
+                                    const GainSetResult* gains, const std::string& label) {
   // Load every run first: a bad case is a bug, found before anything is simulated or written.
   std::vector<ValidationCase> cases;
   std::vector<SweepCase> sweep_cases;
   std::vector<RunConfig> case_runs, sweep_runs;
   for (const auto& plant_name : plants) {
     for (const auto& c : PaperValidationCases(plant_name)) {
+      if (gains != nullptr && gains->controller != c.controller) continue;
+      std::vector<std::string> keys = {"scenario.horizon_s=" + FormatNumber(c.horizon_s)};
+      if (gains != nullptr) {
+        for (auto& k : GainSetKeys(*gains)) keys.push_back(std::move(k));
+      }
       cases.push_back(c);
-      case_runs.push_back(LoadNamedRun(c.plant, c.controller, c.scenario,
-                                       {"scenario.horizon_s=" + FormatNumber(c.horizon_s)}));
+      case_runs.push_back(LoadNamedRun(c.plant, c.controller, c.scenario, keys));
     }
-    for (const auto& s : AssumptionSweeps(plant_name)) {
+    for (const auto& s : gains != nullptr ? std::vector<SweepCase>{} : AssumptionSweeps(plant_name)) {
       sweep_cases.push_back(s);
       sweep_runs.push_back(LoadNamedRun(s.plant, s.controller, s.scenario, s.overrides));
     }
@@ -97,8 +103,10 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants) {
     }
     report.sweeps.push_back(row);
   }
-  for (auto& row : report.rows) row.note = ExplainDifference(row, report.sweeps);
-  report.markdown = ValidateMarkdown(report.rows, report.sweeps);
+  for (auto& row : report.rows) {
+    row.note = gains != nullptr ? "gains of " + label : ExplainDifference(row, report.sweeps);
+  }
+  report.markdown = ValidateMarkdown(report.rows, report.sweeps, gains != nullptr ? label : "");
   return report;
 }
 

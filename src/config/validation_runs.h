@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "smctune/report/validate.h"
+#include "smctune/tuning/tune.h"
 
 namespace smctune {
 
@@ -19,7 +20,12 @@ struct ValidationReport {
 };
 
 // The paper's cases of the given compiled plants (PaperValidationCases, AssumptionSweeps).
-ValidationReport ValidatePaperCases(const std::vector<std::string>& plants);
+// With `gains` (validate --gains): only the cases of its controller, run with its gains instead
+// of the presets, and no assumption sweeps (they explain the published gains' differences);
+// `label` names the set in validate.md.
+ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
+                                    const GainSetResult* gains = nullptr,
+                                    const std::string& label = "");
 
 // Every preset of a plant file on every scenario, over the whole horizon. Throws ConfigError if
 // the file is invalid.

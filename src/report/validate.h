@@ -61,7 +61,9 @@ std::string ExplainDifference(const ValidationRow& row, const std::vector<SweepR
 
 // Columns: plant,controller,scenario,window_start_s,window_end_s,signal,rmse_paper,rmse_reproduced
 std::string ValidateCsv(const std::vector<ValidationRow>& rows);
+// `gains`: "" for the published gains, else what the rows ran instead (validate --gains), e.g.
+// "tuned_intsmc of results/robot_2dof/gains.json".
 std::string ValidateMarkdown(const std::vector<ValidationRow>& rows,
-                             const std::vector<SweepRow>& sweeps);
+                             const std::vector<SweepRow>& sweeps, const std::string& gains = "");
 
 }  // namespace smctune
