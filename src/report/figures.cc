@@ -102,18 +102,6 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
       panel.series.push_back(Series(sets[g], c, legend_suffix));
     }
   };
-  // One panel per signal, signal k being column k of a trajectory matrix.
-  auto one_panel_each = [&](const std::string& name, const std::string& title,
-                            const std::vector<SignalInfo>& signals,
-                            const Eigen::MatrixXd Trajectory::*matrix) {
-    TimeFigure f(scenario + "_" + name, title + " — " + where, results);
-    for (std::size_t k = 0; k < signals.size(); ++k) {
-      PlotPanel panel{kTime, Labelled(signals[k])};
-      per_set(f, panel, ColumnName(signals[k]), matrix, static_cast<Eigen::Index>(k));
-      f.AddPanel(std::move(panel));
-    }
-    figures.push_back(std::move(f.figure()));
-  };
   {
     TimeFigure f(scenario + "_outputs", "Tracked outputs vs reference — " + where, results);
     for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
@@ -147,7 +135,23 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
     }
     figures.push_back(std::move(f.figure()));
   }
-  one_panel_each("inputs", "Applied (saturated) inputs", shape.inputs, &Trajectory::inputs);
+  {
+    // Each input twice: the whole run, and after the initial transient (the first 5 % of the
+    // horizon), whose y range then fits the rest of the run instead of the transient's peak.
+    TimeFigure f(scenario + "_inputs", "Applied (saturated) inputs — " + where, results);
+    const double horizon = runs.member->scenario.horizon_s;
+    for (std::size_t k = 0; k < shape.inputs.size(); ++k) {
+      PlotPanel panel{kTime, Labelled(shape.inputs[k])};
+      per_set(f, panel, ColumnName(shape.inputs[k]), &Trajectory::inputs, static_cast<Eigen::Index>(k));
+      PlotPanel zoom = panel;
+      zoom.y_label += " from " + FormatNumber(0.05 * horizon) + " s";
+      zoom.x_min = 0.05 * horizon;
+      zoom.x_max = horizon;
+      f.AddPanel(std::move(panel));
+      f.AddPanel(std::move(zoom));
+    }
+    figures.push_back(std::move(f.figure()));
+  }
   {
     TimeFigure f(scenario + "_sliding",
                  "Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — " + where,
@@ -166,7 +170,27 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
     }
     figures.push_back(std::move(f.figure()));
   }
-  one_panel_each("states", "Physical states of the true plant", shape.states, &Trajectory::states);
+  {
+    // Pressures in MPa (conventional; the CSV column names say so), everything else in SI.
+    TimeFigure f(scenario + "_states", "Physical states of the true plant — " + where, results);
+    for (std::size_t k = 0; k < shape.states.size(); ++k) {
+      SignalInfo signal = shape.states[k];
+      const bool pascal = signal.unit == "Pa";
+      if (pascal) signal.unit = "MPa";
+      PlotPanel panel{kTime, Labelled(signal)};
+      const auto column = static_cast<Eigen::Index>(k);
+      for (std::size_t g = 0; g < sets.size(); ++g) {
+        const double scale = pascal ? 1e-6 : 1.0;
+        const int c = f.AddSignal(sets[g].result->name + "_" + ColumnName(signal), g,
+                                  [column, scale](const Trajectory& t, Eigen::Index i) {
+                                    return scale * t.states(i, column);
+                                  });
+        panel.series.push_back(Series(sets[g], c));
+      }
+      f.AddPanel(std::move(panel));
+    }
+    figures.push_back(std::move(f.figure()));
+  }
   return figures;
 }
 
@@ -174,7 +198,9 @@ Figure ConvergenceFigure(const TuningResult& tuned, const std::vector<ReportGain
   Figure f;
   f.name = "convergence";
   f.title = "Tuning convergence — " + tuned.plant + " (global: NLopt running best; local: Ceres)";
-  PlotPanel panel{"objective evaluations", "robust cost (0.5 = published INTSMC)"};
+  // Log scale: the global stage starts at failure penalties (1e4) and ends near 0.5.
+  PlotPanel panel{"objective evaluations", "robust cost (0.5 = published INTSMC; log scale)"};
+  panel.log_y = true;
   long last = 1;
   for (const auto& g : tuned.gain_sets) {
     if (g.tuned) last = std::max(last, g.evaluations);

@@ -103,10 +103,23 @@ std::string GnuplotScript(const Figure& f) {
     << "set multiplot layout " << panels << ",1 title " << GnuplotQuoted(f.title)
     << " font ',12' margins 0.10,0.76," << bottom << "," << top << " spacing 0.08," << spacing
     << "\n";
-  for (const auto& p : f.panels) {
+  // A legend only where it differs from the one above (the gain sets repeat in every panel).
+  const auto labels = [](const PlotPanel& p) {
+    std::vector<std::string> l;
+    for (const auto& ser : p.series) l.push_back(ser.label);
+    return l;
+  };
+  for (std::size_t k = 0; k < f.panels.size(); ++k) {
+    const PlotPanel& p = f.panels[k];
+    if (k > 0) {
+      s << (labels(p) == labels(f.panels[k - 1]) ? "unset key\n"
+                                                 : "set key outside right top vertical spacing 1.1 font ',9'\n");
+    }
     s << "set xlabel " << GnuplotQuoted(p.x_label) << "\n"
       << "set ylabel " << GnuplotQuoted(p.y_label) << "\n"
-      << (p.log_y ? "set logscale y\n" : "unset logscale y\n");
+      << (p.log_y ? "set logscale y\n" : "unset logscale y\n")
+      << "set xrange [" << (std::isnan(p.x_min) ? std::string("*") : FormatNumber(p.x_min)) << ":"
+      << (std::isnan(p.x_max) ? std::string("*") : FormatNumber(p.x_max)) << "]\n";
     s << "plot ";
     for (std::size_t i = 0; i < p.series.size(); ++i) {
       const auto& ser = p.series[i];

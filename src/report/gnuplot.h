@@ -8,6 +8,7 @@
 //   NAME.png  the figure, and NAME.svg the same as SVG (report.html inlines it),
 // each atomically (gnuplot renders into a temporary file that is renamed on success).
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct PlotPanel {
   std::string x_label, y_label;  // with units, e.g. "time (s)", "q1 (rad)"
   bool log_y = false;
   std::vector<PlotSeries> series;
+  // The x range shown (NaN: autoscaled); the y range then fits the points inside it.
+  double x_min = std::numeric_limits<double>::quiet_NaN();
+  double x_max = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Figure {

@@ -42,7 +42,7 @@ std::string GainValues(const GainSetResult& g) {
 
 // ---- report.md sections, in order ------------------------------------------------------------
 
-void Summary(const ReportData& data, std::ostringstream& md) {
+void Summary(const ReportData& data, const std::string& dir, std::ostringstream& md) {
   const TuningResult& tuned = *data.tuning;
   const std::vector<ReportGainSet>& sets = data.sets;
   // Summary.
@@ -55,7 +55,53 @@ void Summary(const ReportData& data, std::ostringstream& md) {
     return a->result->evaluation.cost < b->result->evaluation.cost;
   });
   const auto held_out_scores = [&](std::size_t g) { return Summarise(data.held_out.evaluations[g].scenario_score); };
+  // The worst RMSE of channel c over the tuning members.
+  const auto worst_rmse = [](const GainSetResult& g, std::size_t c) {
+    double worst = 0;
+    for (const auto& r : g.evaluation.rmse) worst = std::max(worst, c < r.size() ? r[c] : HUGE_VAL);
+    return worst;
+  };
   if (!tuned_sets.empty()) {
+    // The answer first, in the engineer's terms: which gains, how much better in SI, how much of
+    // the effort limits they use.
+    const GainSetResult& use = *tuned_sets.front()->result;
+    md << "- **Use " << use.name << "**: " << GainValues(use)
+       << " (keys to copy in report.html; `smctune simulate --gains " << dir
+       << "/gains.json` runs it). "
+          "Worst-case RMSE over the "
+       << tuned.members.size() << " tuning-set members:";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      const double mine = worst_rmse(use, c);
+      md << (c ? ";" : "") << " e_" << tuned.output_names[c] << " " << Sig(mine) << " "
+         << tuned.output_units[c];
+      for (const auto& g : sets) {
+        if (g.result->tuned) continue;
+        const double theirs = worst_rmse(*g.result, c);
+        md << ", " << (mine <= theirs ? Percent(1 - mine / theirs) + " below "
+                                      : Percent(mine / theirs - 1) + " above ")
+           << g.result->name << " (" << Sig(theirs) << ")";
+      }
+    }
+    md << ".";
+    // Effort against the limits: the largest value / limit over members and inputs.
+    const char* names[] = {"max |u|", "RMS u", "TV/s of u"};
+    std::vector<double> EffortLimits::*fields[] = {&EffortLimits::max_abs, &EffortLimits::rms,
+                                                   &EffortLimits::total_variation_per_s};
+    double InputEffort::*values[] = {&InputEffort::max_abs, &InputEffort::rms,
+                                     &InputEffort::total_variation_per_s};
+    std::string effort;
+    for (int k = 0; k < 3; ++k) {
+      double ratio = -1;
+      for (std::size_t m = 0; m < tuned.members.size() && m < use.evaluation.effort.size(); ++m) {
+        const auto& limit = tuned.members[m].limits.*fields[k];
+        for (std::size_t j = 0; j < limit.size() && j < use.evaluation.effort[m].size(); ++j) {
+          if (limit[j] > 0) ratio = std::max(ratio, use.evaluation.effort[m][j].*values[k] / limit[j]);
+        }
+      }
+      if (ratio >= 0) effort += std::string(effort.empty() ? "" : ", ") + Percent(ratio) + " of its " + names[k] + " limit";
+    }
+    if (!effort.empty()) md << " Effort: " << effort << " (the largest over members and inputs).";
+    md << "\n";
     const GainSetResult& best = *tuned_sets.front()->result;
     const bool normalised = data.problem->normalise;
     const std::string aggregation(ToString(data.problem->objective.aggregation));
@@ -619,7 +665,7 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& render
      << (tuned.interrupted ? ", **interrupted: best gains so far**" : "") << "); this report by "
      << "`smctune report " << dir << "`. All quantities SI.\n\n";
 
-  Summary(data, md);
+  Summary(data, dir, md);
   GainTable(data, md);
   NominalSections(data, md);
   TuningSetTable(data, md);
