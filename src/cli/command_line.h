@@ -55,6 +55,8 @@ int CheckPlantCommand(const std::vector<std::string>& args, std::ostream& out, s
 int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // `smctune report DIR` on DIR/gains.json (tune runs it after each plant).
-int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err);
+// `imports`: report --gains FILE[:SET] specs (reference sets from other tunings).
+int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err,
+                    const std::vector<std::string>& imports = {});
 
 }  // namespace smctune

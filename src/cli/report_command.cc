@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
 #include "smctune/core/ini_file.h"
@@ -20,17 +21,35 @@
 
 namespace smctune {
 
-int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err) {
+int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err,
+                    const std::vector<std::string>& imports) {
   const std::string path = dir + "/gains.json";
   if (!std::filesystem::exists(path)) {
     throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
   }
-  const TuningResult result =
+  TuningResult result =
       ParseTuningResult(ReadInputFile(path, "gains.json", std::size_t{256} << 20), path);
   TuneConfig config = LoadStoredTuneConfig(result, path);
   // simulation.method = auto: the report integrates with the tuning's choice.
   if (config.problem.simulation.method == IntegrationMethod::kAuto) {
     config.problem.simulation.method = result.simulation_method;
+  }
+  // --gains FILE[:SET]: reference sets from other tunings, read and checked before any run.
+  std::vector<std::pair<GainSetResult, std::string>> chosen;
+  for (const auto& spec : imports) {
+    const auto [file, set_name] = SplitGainSetSpec(spec);
+    const TuningResult from =
+        ParseTuningResult(ReadInputFile(file, "--gains", std::size_t{256} << 20), file);
+    chosen.emplace_back(FindGainSet(from, set_name, file), file);
+    for (const auto& g : result.gain_sets) {
+      if (g.name == "imported_" + chosen.back().first.name) {
+        throw ConfigError("--gains = " + spec + " violates: " + dir + " already has a set named " +
+                          g.name);
+      }
+    }
+  }
+  for (const auto& [set, file] : chosen) {
+    result.gain_sets.push_back(ImportedGainSet(config.problem, config.options, result, set, file));
   }
   const ReportData data = BuildReport(config.problem, config.options, result);
   const RenderedFigures rendered = WriteReport(data, dir);
@@ -51,13 +70,17 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
 
 int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   po::options_description options(
-      "smctune report DIR [--quiet]\n\n"
-      "Writes DIR/report.md, DIR/held_out.csv and DIR/figures/ from DIR/gains.json of\n"
-      "`smctune tune`: every gain set re-simulated on the nominal scenarios (figures, RMSE per\n"
-      "state, effort) and on a held-out scenario set, plus convergence and sensitivity.\n"
+      "smctune report DIR [--gains FILE[:SET]]... [--quiet]\n\n"
+      "Writes DIR/report.md, DIR/report.html, DIR/held_out.csv and DIR/figures/ from\n"
+      "DIR/gains.json of `smctune tune`: every gain set re-simulated on the nominal scenarios\n"
+      "(figures, RMSE per state, effort) and on a held-out scenario set, plus convergence and\n"
+      "sensitivity. --gains adds a set of another gains.json (default: its winner) as a\n"
+      "reference, imported_<SET>, evaluated on DIR's tuning set.\n"
       "Figures need gnuplot (without it the tables are still written).\n\noptions");
   options.add_options()("help,h", "show this help")("dir", po::value<std::string>(),
                                                      "folder with gains.json")(
+      "gains", po::value<std::vector<std::string>>()->composing(),
+      "FILE[:SET]: another tuning's gain set as a reference")(
       "quiet,q", "print nothing on success");
   po::positional_options_description positional;
   positional.add("dir", 1);
@@ -67,7 +90,9 @@ int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::
   // A folder that does not exist is not created: ReportDirectory says gains.json is missing.
   std::optional<FolderLock> lock;
   if (std::filesystem::is_directory(dir)) lock.emplace(LockOutputFolder(dir, "DIR"));
-  return ReportDirectory(dir, cl.vm.count("quiet") > 0, out, err);
+  return ReportDirectory(
+      dir, cl.vm.count("quiet") > 0, out, err,
+      cl.vm.count("gains") ? cl.vm["gains"].as<std::vector<std::string>>() : std::vector<std::string>{});
 }
 
 }  // namespace smctune

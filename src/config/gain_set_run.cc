@@ -2,6 +2,8 @@
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
 
 namespace smctune {
 
@@ -52,6 +54,52 @@ std::vector<std::string> StartKeys(const TuningResult& result, const std::string
     keys.push_back(std::move(key));
   }
   return keys;
+}
+
+GainSetResult ImportedGainSet(const TuningProblem& problem, const TuningOptions& options,
+                              const TuningResult& into, const GainSetResult& set,
+                              const std::string& source) {
+  std::unique_ptr<Controller> controller;
+  try {
+    controller = MakeTuningController(problem, set.controller);
+  } catch (const ConfigError& e) {
+    throw ConfigError("--gains = " + source + " violates: " + set.name + "'s controller " +
+                      set.controller + " cannot drive " + into.plant + ": " + e.what());
+  }
+  std::vector<std::string> names;
+  for (const auto& g : controller->gain_specs()) names.push_back(g.name);
+  if (names != set.gain_names) {
+    throw ConfigError("--gains = " + source + " violates: " + set.name + " has the gains " +
+                      JoinNames(set.gain_names) + ", " + set.controller + " on " + into.plant +
+                      " has " + JoinNames(names));
+  }
+  std::vector<TuningScenario> members;
+  for (const auto& r : into.members) {
+    TuningScenario m = MakeTuningMember(problem, r.scenario, r.label, r.truth, r.settings);
+    m.window = {r.window_s.first, r.window_s.second};
+    m.normalisation = r.normalisation;
+    m.nominal = r.nominal;
+    m.constrained = r.constrained;
+    m.limits = r.limits;
+    m.origin = r.origin;
+    members.push_back(std::move(m));
+  }
+  RobustObjectiveOptions objective_options = problem.objective;
+  objective_options.threads = options.threads;
+  const RobustObjective objective(*controller, members, SearchSpace(*controller, problem),
+                                  problem.simulation, objective_options);
+  GainSetResult imported;
+  imported.name = "imported_" + set.name;
+  imported.controller = set.controller;
+  imported.gain_names = set.gain_names;
+  imported.gain_units = set.gain_units;
+  imported.gains = set.gains;
+  imported.evaluation = objective.Evaluate(set.gains);
+  if (options.accuracy_check) {
+    imported.accuracy = CheckEvaluationAccuracy(problem, options, *controller, members, set.gains,
+                                                imported.evaluation);
+  }
+  return imported;
 }
 
 std::vector<std::string> GainSetKeys(const GainSetResult& set) {

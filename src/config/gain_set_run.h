@@ -25,6 +25,15 @@ const GainSetResult& FindGainSet(const TuningResult& result, const std::string& 
 std::vector<std::string> StartKeys(const TuningResult& result, const std::string& name,
                                    const std::string& source);
 
+// `smctune report DIR --gains FILE[:SET]`: `set` (from another gains.json, `source`) as a
+// reference set of the tuning `into` (name "imported_<set>"): evaluated on into's tuning set
+// (its members rebuilt from their records: truth, settings, window, normalisation, limits)
+// with the problem's objective, and guarded like a tuned set if options.accuracy_check. Throws
+// ConfigError if its controller cannot drive the plant or its gains do not match the law's.
+GainSetResult ImportedGainSet(const TuningProblem& problem, const TuningOptions& options,
+                              const TuningResult& into, const GainSetResult& set,
+                              const std::string& source);
+
 // controller.name, controller.preset = none and every gain, for LoadRunConfig.
 std::vector<std::string> GainSetKeys(const GainSetResult& set);
 

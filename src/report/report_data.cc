@@ -21,7 +21,8 @@ void AssignStyle(ReportGainSet* run, int index) {
   static const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"};
   const std::string& c = run->result->controller;
   run->color = c == "intsmc" ? kPalette[0] : c == "ntsmc" ? kPalette[1] : kPalette[2 + index % 3];
-  run->dash = run->result->tuned ? 1 : 2;
+  // An imported set (report --gains) dotted.
+  run->dash = run->result->tuned ? 1 : run->result->name.rfind("imported_", 0) == 0 ? 3 : 2;
 }
 
 std::vector<ReportGainSet> RebuildGainSets(const TuningProblem& problem,

@@ -12,7 +12,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
+#include "smctune/core/ini_file.h"
+#include "smctune/report/json_io.h"
 #include "tests/cli_util.h"
 #include "tests/test_util.h"
 
@@ -128,6 +131,35 @@ TEST(SimulateGains, BadInputsExitTwoAndWriteNothing) {
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_THAT(r.err, HasSubstr(c.expected));
     EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+// report --gains: a set imported into its own tuning is evaluated on the members rebuilt from
+// their records, which are the tuning's: the same simulations, so the same cost and scores
+// exactly (nothing is decoded or re-tuned on the way).
+TEST(ImportedGainSet, OnItsOwnTuningReproducesItsStoredEvaluationExactly) {
+  const std::string path = std::string(SMCTUNE_SOURCE_DIR) + "/results/robot_2dof/gains.json";
+  const TuningResult result = ParseTuningResult(ReadInputFile(path, "gains.json", 1 << 28), path);
+  TuneConfig config = LoadStoredTuneConfig(result, path);
+  if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+    config.problem.simulation.method = result.simulation_method;
+  }
+  config.options.accuracy_check = false;
+  const GainSetResult& stored = FindGainSet(result, "tuned_intsmc", path);
+  const GainSetResult imported =
+      ImportedGainSet(config.problem, config.options, result, stored, path);
+  EXPECT_EQ(imported.name, "imported_tuned_intsmc");
+  EXPECT_FALSE(imported.tuned);
+  EXPECT_EQ(imported.evaluation.cost, stored.evaluation.cost);
+  EXPECT_EQ(imported.evaluation.scenario_score, stored.evaluation.scenario_score);
+  // A set whose law cannot take this plant's gains is refused, naming both.
+  GainSetResult wrong = stored;
+  wrong.gain_names = {"c1", "c2", "c3", "alpha1", "lambda", "K"};
+  try {
+    ImportedGainSet(config.problem, config.options, result, wrong, "other.json");
+    FAIL() << "gains of another order were accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("--gains = other.json violates: tuned_intsmc has the gains c1"));
   }
 }
 
