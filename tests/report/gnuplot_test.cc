@@ -68,6 +68,10 @@ TEST(RenderFigure, WritesCsvScriptAndAValidPng) {
   const std::string png = test::ReadFile(dir + "/demo.png");
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_GT(png.size(), 10000u);
+  // The SVG twin (report.html embeds it).
+  const std::string svg = test::ReadFile(dir + "/demo.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir + "/demo.png.part"));
   // The SVG twin (report.html embeds it).
   const std::string svg = test::ReadFile(dir + "/demo.svg");
@@ -94,10 +98,7 @@ TEST(RenderFigure, AFailingGnuplotLeavesNoPngAndReportsItsOutput) {
   EXPECT_THAT(r.message, HasSubstr("gnuplot failed"));
   EXPECT_FALSE(fs::exists(dir + "/demo.png"));
   EXPECT_FALSE(fs::exists(dir + "/demo.png.part"));
-  // The SVG twin (report.html embeds it).
-  const std::string svg = test::ReadFile(dir + "/demo.svg");
-  EXPECT_NE(svg.find("<svg"), std::string::npos);
-  EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/demo.svg"));
 }
 
 TEST(FindGnuplot, HonoursTheEnvironmentOverride) {
