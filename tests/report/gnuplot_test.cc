@@ -73,10 +73,6 @@ TEST(RenderFigure, WritesCsvScriptAndAValidPng) {
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir + "/demo.png.part"));
-  // The SVG twin (report.html embeds it).
-  const std::string svg = test::ReadFile(dir + "/demo.svg");
-  EXPECT_NE(svg.find("<svg"), std::string::npos);
-  EXPECT_NE(svg.rfind("</svg>"), std::string::npos);
 }
 
 TEST(RenderFigure, WithoutGnuplotWritesTheDataAndSaysWhy) {
