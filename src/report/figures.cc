@@ -194,6 +194,25 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
   return figures;
 }
 
+namespace {
+
+// Appends an (x, y) column pair of its own length to a figure of columns of unequal length (all
+// padded with NaN, no point); returns the y column.
+int AddXY(Figure& f, const std::string& x_name, std::vector<double> x, const std::string& y_name,
+          std::vector<double> y) {
+  const std::size_t rows = std::max(x.size(), f.columns.empty() ? 0 : f.columns.front().size());
+  for (auto& c : f.columns) c.resize(rows, std::nan(""));
+  x.resize(rows, std::nan(""));
+  y.resize(rows, std::nan(""));
+  f.column_names.push_back(x_name);
+  f.columns.push_back(std::move(x));
+  f.column_names.push_back(y_name);
+  f.columns.push_back(std::move(y));
+  return static_cast<int>(f.columns.size()) - 1;
+}
+
+}  // namespace
+
 Figure ConvergenceFigure(const TuningResult& tuned, const std::vector<ReportGainSet>& sets) {
   Figure f;
   f.name = "convergence";
@@ -206,15 +225,7 @@ Figure ConvergenceFigure(const TuningResult& tuned, const std::vector<ReportGain
     if (g.tuned) last = std::max(last, g.evaluations);
   }
   auto add = [&](const std::string& name, std::vector<double> x, std::vector<double> y) {
-    const std::size_t rows = std::max(x.size(), f.columns.empty() ? 0 : f.columns.front().size());
-    for (auto& c : f.columns) c.resize(rows, std::nan(""));
-    x.resize(rows, std::nan(""));
-    y.resize(rows, std::nan(""));
-    f.column_names.push_back(name + "_evaluation");
-    f.columns.push_back(std::move(x));
-    f.column_names.push_back(name + "_cost");
-    f.columns.push_back(std::move(y));
-    return static_cast<int>(f.columns.size()) - 1;
+    return AddXY(f, name + "_evaluation", std::move(x), name + "_cost", std::move(y));
   };
   for (const auto& s : sets) {
     const GainSetResult& g = *s.result;
@@ -261,15 +272,7 @@ Figure ParetoFigure(const TuningResult& tuned, const std::vector<ReportGainSet>&
   PlotPanel panel{std::string(ToString(front.measure)) + " of u, worst member and input / reference",
                   "worst-case score J (1 = published INTSMC)"};
   auto add = [&](const std::string& name, std::vector<double> x, std::vector<double> y) {
-    const std::size_t rows = std::max(x.size(), f.columns.empty() ? 0 : f.columns.front().size());
-    for (auto& c : f.columns) c.resize(rows, std::nan(""));
-    x.resize(rows, std::nan(""));
-    y.resize(rows, std::nan(""));
-    f.column_names.push_back(name + "_effort");
-    f.columns.push_back(std::move(x));
-    f.column_names.push_back(name + "_worst_score");
-    f.columns.push_back(std::move(y));
-    return static_cast<int>(f.columns.size()) - 1;
+    return AddXY(f, name + "_effort", std::move(x), name + "_worst_score", std::move(y));
   };
   for (const auto& s : sets) {
     const GainSetResult& g = *s.result;
