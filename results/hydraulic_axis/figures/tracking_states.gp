@@ -1,7 +1,12 @@
 # Physical states of the true plant — hydraulic_axis, tracking (nominal member)
 # Written by smctune report; re-render with `gnuplot tracking_states.gp`.
-if (!exists("outfile")) outfile = 'tracking_states.png'
-set terminal pngcairo noenhanced size 1100,1090 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_states' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,1090 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,1090 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid
@@ -10,27 +15,34 @@ set multiplot layout 4,1 title 'Physical states of the true plant — hydraulic_
 set xlabel 'time (s)'
 set ylabel 'x_p (m)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:5 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'v (m/s)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:6 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:7 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:8 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:9 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
-set ylabel 'p1 (Pa)'
+set ylabel 'p1 (MPa)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:10 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:11 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:12 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:13 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
-set ylabel 'p2 (Pa)'
+set ylabel 'p2 (MPa)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:14 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:15 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:16 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \

@@ -15,6 +15,7 @@ set multiplot layout 1,1 title 'Held-out cases: distribution of the score (RMSE 
 set xlabel 'score J (1 = published INTSMC on the nominal tracking case)'
 set ylabel 'fraction of tracking cases <= J'
 unset logscale y
+set xrange [*:*]
 plot 'held_out.csv' using 2:1 with steps lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'held_out.csv' using 3:1 with steps lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'held_out.csv' using 4:1 with steps lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \

@@ -15,6 +15,7 @@ set multiplot layout 1,1 title 'Accuracy against effort — robot_2dof (rms of u
 set xlabel 'rms of u, worst member and input / reference'
 set ylabel 'worst-case score J (1 = published INTSMC)'
 unset logscale y
+set xrange [*:*]
 plot 'pareto.csv' using 1:2 with points lc rgb '#1f77b4' dt 2 lw 1.3 pt 4 ps 1.8 title 'published_intsmc', \
      'pareto.csv' using 3:4 with points lc rgb '#d62728' dt 2 lw 1.3 pt 4 ps 1.8 title 'published_ntsmc', \
      'pareto.csv' using 5:6 with points lc rgb '#1f77b4' dt 1 lw 1.6 pt 5 ps 1.8 title 'tuned_intsmc', \

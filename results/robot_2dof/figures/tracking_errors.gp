@@ -15,27 +15,34 @@ set multiplot layout 4,1 title 'Tracking errors e = y - y_d and derivatives — 
 set xlabel 'time (s)'
 set ylabel 'e_q1 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_errors.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_errors.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_errors.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_errors.csv' using 1:5 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'de_q1 (rad/s)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_errors.csv' using 1:6 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_errors.csv' using 1:7 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_errors.csv' using 1:8 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_errors.csv' using 1:9 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'e_q2 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_errors.csv' using 1:10 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_errors.csv' using 1:11 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_errors.csv' using 1:12 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_errors.csv' using 1:13 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'de_q2 (rad/s)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_errors.csv' using 1:14 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_errors.csv' using 1:15 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_errors.csv' using 1:16 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \

@@ -15,14 +15,17 @@ set multiplot layout 2,1 title 'Tracked outputs vs reference — robot_2dof, tra
 set xlabel 'time (s)'
 set ylabel 'q1 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_outputs.csv' using 1:2 with lines lc rgb '#000000' dt 3 lw 2 title 'reference', \
      'tracking_outputs.csv' using 1:3 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_outputs.csv' using 1:4 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_outputs.csv' using 1:5 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_outputs.csv' using 1:6 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'q2 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_outputs.csv' using 1:7 with lines lc rgb '#000000' dt 3 lw 2 title 'reference', \
      'tracking_outputs.csv' using 1:8 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_outputs.csv' using 1:9 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \

@@ -15,13 +15,16 @@ set multiplot layout 2,1 title 'Sliding variables (sigma of INTSMC, s of NTSMC; 
 set xlabel 'time (s)'
 set ylabel 'sliding variable of q1'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_sliding.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc (rad/s)', \
      'tracking_sliding.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc (rad)', \
      'tracking_sliding.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc (rad/s)', \
      'tracking_sliding.csv' using 1:5 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc (rad)'
+unset key
 set xlabel 'time (s)'
 set ylabel 'sliding variable of q2'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_sliding.csv' using 1:6 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc (rad/s)', \
      'tracking_sliding.csv' using 1:7 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc (rad)', \
      'tracking_sliding.csv' using 1:8 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc (rad/s)', \

@@ -15,27 +15,34 @@ set multiplot layout 4,1 title 'Physical states of the true plant — robot_2dof
 set xlabel 'time (s)'
 set ylabel 'q1 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:5 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'q2 (rad)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:6 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:7 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:8 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:9 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'dq1 (rad/s)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:10 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:11 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:12 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
      'tracking_states.csv' using 1:13 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
 set xlabel 'time (s)'
 set ylabel 'dq2 (rad/s)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_states.csv' using 1:14 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_states.csv' using 1:15 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
      'tracking_states.csv' using 1:16 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
