@@ -74,16 +74,7 @@ GainSetResult ImportedGainSet(const TuningProblem& problem, const TuningOptions&
                       " has " + JoinNames(names));
   }
   std::vector<TuningScenario> members;
-  for (const auto& r : into.members) {
-    TuningScenario m = MakeTuningMember(problem, r.scenario, r.label, r.truth, r.settings);
-    m.window = {r.window_s.first, r.window_s.second};
-    m.normalisation = r.normalisation;
-    m.nominal = r.nominal;
-    m.constrained = r.constrained;
-    m.limits = r.limits;
-    m.origin = r.origin;
-    members.push_back(std::move(m));
-  }
+  for (const auto& r : into.members) members.push_back(MemberFromRecord(problem, r));
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = options.threads;
   const RobustObjective objective(*controller, members, SearchSpace(*controller, problem),

@@ -35,20 +35,6 @@ GainSetResult Describe(const std::string& name, const Controller& controller, co
   return r;
 }
 
-MemberRecord Record(const TuningScenario& m) {
-  MemberRecord r;
-  r.label = m.label;
-  r.scenario = m.scenario.name;
-  r.truth = m.truth;
-  r.settings = m.settings;
-  r.window_s = {m.window.start_s, m.window.end_s};
-  r.normalisation = m.normalisation;
-  r.nominal = m.nominal;
-  r.constrained = m.constrained;
-  r.limits = m.limits;
-  r.origin = m.origin;
-  return r;
-}
 
 // The signals of the result (everything but the members and the gain sets).
 TuningResult DescribeSignals(const TuningProblem& problem, const TuningOptions& options,
@@ -336,6 +322,32 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
 }
 
 }  // namespace
+
+MemberRecord Record(const TuningScenario& m) {
+  MemberRecord r;
+  r.label = m.label;
+  r.scenario = m.scenario.name;
+  r.truth = m.truth;
+  r.settings = m.settings;
+  r.window_s = {m.window.start_s, m.window.end_s};
+  r.normalisation = m.normalisation;
+  r.nominal = m.nominal;
+  r.constrained = m.constrained;
+  r.limits = m.limits;
+  r.origin = m.origin;
+  return r;
+}
+
+TuningScenario MemberFromRecord(const TuningProblem& problem, const MemberRecord& r) {
+  TuningScenario m = MakeTuningMember(problem, r.scenario, r.label, r.truth, r.settings);
+  m.window = {r.window_s.first, r.window_s.second};
+  m.normalisation = r.normalisation;
+  m.nominal = r.nominal;
+  m.constrained = r.constrained;
+  m.limits = r.limits;
+  m.origin = r.origin;
+  return m;
+}
 
 AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
                             const std::vector<TuningScenario>& members, const GainSetResult& g) {

@@ -105,6 +105,12 @@ class TuningObserver {
   virtual void OnStageEnd() {}
 };
 
+// A member of the tuning set as gains.json records it, and back: the member rebuilt from its
+// record (truth deviations, settings, window, normalisation, limits) simulates as the original.
+// MemberFromRecord throws ConfigError for values the plant rejects.
+MemberRecord Record(const TuningScenario& member);
+TuningScenario MemberFromRecord(const TuningProblem& problem, const MemberRecord& record);
+
 // The accuracy guard of one gain set on `members` (the set its evaluation was made on): see
 // AccuracyCheck and TuningOptions::accuracy_*.
 AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,
