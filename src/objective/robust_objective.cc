@@ -48,6 +48,13 @@ double InputEffort::*const kEffortField[kLimits] = {
     &InputEffort::max_abs, &InputEffort::rms, &InputEffort::total_variation_per_s,
     &InputEffort::saturated_fraction, &InputEffort::command_excess_fraction};
 
+}  // namespace
+
+std::vector<double> EffortLimits::*LimitMember(int which) { return kLimitField[which]; }
+double InputEffort::*EffortMember(int which) { return kEffortField[which]; }
+
+namespace {
+
 // The limit `which` of input j (NaN: none).
 double LimitOf(const EffortLimits& limits, int which, std::size_t j) {
   const auto& v = limits.*kLimitField[which];

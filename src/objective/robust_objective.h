@@ -61,6 +61,10 @@ struct EffortLimits {
 
 // The names of the effort limits, in EffortLimits' order.
 std::vector<std::string> EffortLimitNames();
+// Limit `which` (0 <= which < 5, EffortLimitNames() order) as a member of EffortLimits, and the
+// effort value it bounds as a member of InputEffort (the command range: its excess fraction).
+std::vector<double> EffortLimits::*LimitMember(int which);
+double InputEffort::*EffortMember(int which);
 
 // One limit exceeded on one member by more than the tolerance:
 //   value > limit + limit_tolerance * scale,

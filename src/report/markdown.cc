@@ -84,18 +84,16 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     }
     md << ".";
     // Effort against the limits: the largest value / limit over members and inputs.
-    const char* names[] = {"max |u|", "RMS u", "TV/s of u"};
-    std::vector<double> EffortLimits::*fields[] = {&EffortLimits::max_abs, &EffortLimits::rms,
-                                                   &EffortLimits::total_variation_per_s};
-    double InputEffort::*values[] = {&InputEffort::max_abs, &InputEffort::rms,
-                                     &InputEffort::total_variation_per_s};
+    const char* names[] = {"max |u|", "RMS u", "TV/s of u"};  // EffortLimitNames() 0..2
     std::string effort;
     for (int k = 0; k < 3; ++k) {
       double ratio = -1;
       for (std::size_t m = 0; m < tuned.members.size() && m < use.evaluation.effort.size(); ++m) {
-        const auto& limit = tuned.members[m].limits.*fields[k];
+        const auto& limit = tuned.members[m].limits.*LimitMember(k);
         for (std::size_t j = 0; j < limit.size() && j < use.evaluation.effort[m].size(); ++j) {
-          if (limit[j] > 0) ratio = std::max(ratio, use.evaluation.effort[m][j].*values[k] / limit[j]);
+          if (limit[j] > 0) {
+            ratio = std::max(ratio, use.evaluation.effort[m][j].*EffortMember(k) / limit[j]);
+          }
         }
       }
       if (ratio >= 0) effort += std::string(effort.empty() ? "" : ", ") + Percent(ratio) + " of its " + names[k] + " limit";

@@ -25,25 +25,13 @@ namespace {
 constexpr std::initializer_list<EffortMeasure> kMeasures = {
     EffortMeasure::kMaxAbs, EffortMeasure::kRms, EffortMeasure::kTotalVariation};
 
-double InputEffort::*EffortField(EffortMeasure m) {
-  switch (m) {
-    case EffortMeasure::kMaxAbs: return &InputEffort::max_abs;
-    case EffortMeasure::kRms: return &InputEffort::rms;
-    case EffortMeasure::kTotalVariation: return &InputEffort::total_variation_per_s;
-  }
-  return &InputEffort::rms;
-}
-
+// The measures are the first three effort limits (EffortLimitNames() order, as the enum).
+double InputEffort::*EffortField(EffortMeasure m) { return EffortMember(static_cast<int>(m)); }
 std::vector<double> EffortLimits::*LimitField(EffortMeasure m) {
-  switch (m) {
-    case EffortMeasure::kMaxAbs: return &EffortLimits::max_abs;
-    case EffortMeasure::kRms: return &EffortLimits::rms;
-    case EffortMeasure::kTotalVariation: return &EffortLimits::total_variation_per_s;
-  }
-  return &EffortLimits::rms;
+  return LimitMember(static_cast<int>(m));
 }
 
-// EffortReference values [member][input] of the measure (NaN where not positive: no limit there).
+// Reference values [member][input] of the measure (NaN where not positive: no limit there).
 using EffortReference = std::vector<std::vector<double>>;
 EffortReference ReferenceOf(const GainEvaluation& e, EffortMeasure measure) {
   EffortReference r(e.effort.size());

@@ -113,6 +113,7 @@ struct TuningProblem {
 };
 
 // The accuracy-effort front (pareto.h).
+// In EffortLimitNames() order (robust_objective.h): the measure k is limit k.
 enum class EffortMeasure { kMaxAbs, kRms, kTotalVariation };
 std::string_view ToString(EffortMeasure m);  // "max_abs", "rms", "total_variation_per_s"
 std::vector<std::string> EffortMeasureNames();
