@@ -29,7 +29,7 @@ endif()
 # --- Dependencies (see README: all from Debian 12 packages) -------------------------------
 find_package(Eigen3 3.3 CONFIG REQUIRED)
 # SUNDIALS: no version in find_package, its version file rejects other majors.
-find_package(SUNDIALS CONFIG REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS CONFIG REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 if(SUNDIALS_VERSION AND NOT SUNDIALS_VERSION VERSION_GREATER_EQUAL 6.0)
   message(FATAL_ERROR "smctune needs SUNDIALS 6.x (found ${SUNDIALS_VERSION})")
 endif()
@@ -104,7 +104,7 @@ smctune_layer(problems problems
 smctune_layer(sim src/sim
   SOURCES src/sim/closed_loop.cc src/sim/simulation_options.cc src/sim/simulate.cc
   DEPENDS smctune_model
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+  PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 smctune_layer(optim src/optim
   SOURCES src/optim/global_search.cc src/optim/local_refine.cc src/optim/sensitivity.cc
   DEPENDS smctune_core

@@ -8,6 +8,7 @@
 
 #include "smctune/sim/simulate.h"
 
+#include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -54,6 +55,9 @@ struct NonlinearSolverDeleter {
 struct CvodeDeleter {
   void operator()(void* mem) const { CVodeFree(&mem); }
 };
+struct ErkDeleter {
+  void operator()(void* mem) const { ERKStepFree(&mem); }
+};
 using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
 using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
 using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
@@ -61,6 +65,7 @@ using LinearSolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, 
 using NonlinearSolverPtr =
     std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
 using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
+using ErkPtr = std::unique_ptr<void, ErkDeleter>;
 
 // ---- Callbacks ------------------------------------------------------------------------------
 struct RhsData {
@@ -118,27 +123,186 @@ void SilentErrorHandler(int /*error_code*/, const char* /*module*/, const char* 
   data->cvode_message = std::string(function) + ": " + message;
 }
 
-std::string FlagName(int flag) {
-  char* name = CVodeGetReturnFlagName(flag);
-  std::string result = name != nullptr ? name : "CV_UNKNOWN";
+// ---- Integrators -----------------------------------------------------------------------------
+// The loop drives one of two SUNDIALS integrators through this narrow interface. Their return
+// flags share values (SUCCESS 0, TSTOP_RETURN 1, TOO_MUCH_WORK -1; every failure < 0).
+static_assert(CV_SUCCESS == ARK_SUCCESS && CV_TSTOP_RETURN == ARK_TSTOP_RETURN &&
+              CV_TOO_MUCH_WORK == ARK_TOO_MUCH_WORK);
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Integrates towards tout (never past the stop time); y is the solution at *t_returned.
+  virtual int Advance(double tout, N_Vector y, double* t_returned) = 0;
+  // y(t) for t inside the last step, from the integrator's interpolant.
+  virtual int Interpolate(double t, N_Vector y) = 0;
+  virtual double CurrentTime() = 0;  // the end of the last internal step
+  virtual int SetStopTime(double t) = 0;
+  // After a discontinuity: the solution is y at t, and no history before t is valid.
+  // `held_input_only`: only the held input jumped (a zero-order-hold sample), so the step size
+  // that suited the last segment may suit the next; otherwise the plant itself switched.
+  virtual int Restart(double t, N_Vector y, bool held_input_only) = 0;
+  virtual long Steps() = 0;  // since the last Restart
+  virtual void AddStats(SimulationStats* stats) = 0;  // the counters since the last Restart
+  virtual std::string FlagName(int flag) = 0;
+};
+
+std::string OwnedName(char* name, const char* unknown) {
+  std::string result = name != nullptr ? name : unknown;
   std::free(name);
   return result;
 }
 
-void AddStats(void* mem, IntegrationMethod method, SimulationStats* stats) {
-  long value = 0;
-  if (CVodeGetNumSteps(mem, &value) == CV_SUCCESS) stats->steps += value;
-  if (CVodeGetNumRhsEvals(mem, &value) == CV_SUCCESS) stats->rhs_evals += value;
-  if (CVodeGetNumErrTestFails(mem, &value) == CV_SUCCESS) stats->error_test_failures += value;
-  if (CVodeGetNumNonlinSolvIters(mem, &value) == CV_SUCCESS) stats->nonlinear_iterations += value;
-  if (CVodeGetNumNonlinSolvConvFails(mem, &value) == CV_SUCCESS) {
-    stats->nonlinear_failures += value;
+// CVODE: Adams-Moulton with fixed-point iteration, or BDF with Newton and a dense solver.
+// CVodeReInit resets its counters, so AddStats is called before each Restart.
+class CvodeIntegrator final : public Integrator {
+ public:
+  // Returns the first failing flag (CV_SUCCESS when set up).
+  int Create(bool bdf, SUNContext context, N_Vector y, N_Vector abs_tol, RhsData* data,
+             const SimulationOptions& options) {
+    bdf_ = bdf;
+    mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context));
+    if (!mem_) return CV_MEM_FAIL;
+    void* mem = mem_.get();
+    int flag = CVodeInit(mem, Rhs, 0.0, y);
+    if (flag == CV_SUCCESS) flag = CVodeSetUserData(mem, data);
+    if (flag == CV_SUCCESS) flag = CVodeSetErrHandlerFn(mem, SilentErrorHandler, data);
+    if (flag == CV_SUCCESS) flag = CVodeSVtolerances(mem, options.rel_tol, abs_tol);
+    if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(mem, options.max_num_steps);
+    if (flag == CV_SUCCESS && options.max_step_s > 0) flag = CVodeSetMaxStep(mem, options.max_step_s);
+    const int n = static_cast<int>(N_VGetLength(y));
+    if (flag == CV_SUCCESS && bdf) {
+      matrix_.reset(SUNDenseMatrix(n, n, context));
+      linear_solver_.reset(SUNLinSol_Dense(y, matrix_.get(), context));
+      flag = CVodeSetLinearSolver(mem, linear_solver_.get(), matrix_.get());
+      if (flag == CV_SUCCESS) flag = CVodeSetNonlinConvCoef(mem, options.newton_coef);
+    } else if (flag == CV_SUCCESS) {
+      nonlinear_solver_.reset(SUNNonlinSol_FixedPoint(y, 0, context));
+      flag = CVodeSetNonlinearSolver(mem, nonlinear_solver_.get());
+    }
+    return flag;
   }
-  if (method == IntegrationMethod::kBdf) {
-    if (CVodeGetNumLinRhsEvals(mem, &value) == CV_SUCCESS) stats->jacobian_rhs_evals += value;
-    if (CVodeGetNumJacEvals(mem, &value) == CV_SUCCESS) stats->jacobian_evals += value;
+  int Advance(double tout, N_Vector y, double* t_returned) override {
+    return CVode(mem_.get(), tout, y, t_returned, CV_NORMAL);
   }
-}
+  int Interpolate(double t, N_Vector y) override { return CVodeGetDky(mem_.get(), t, 0, y); }
+  double CurrentTime() override {
+    double t = 0;
+    CVodeGetCurrentTime(mem_.get(), &t);
+    return t;
+  }
+  int SetStopTime(double t) override { return CVodeSetStopTime(mem_.get(), t); }
+  int Restart(double t, N_Vector y, bool /*held_input_only*/) override {
+    return CVodeReInit(mem_.get(), t, y);  // order 1, the step estimated afresh
+  }
+  long Steps() override {
+    long steps = 0;
+    CVodeGetNumSteps(mem_.get(), &steps);
+    return steps;
+  }
+  void AddStats(SimulationStats* stats) override {
+    void* mem = mem_.get();
+    long value = 0;
+    if (CVodeGetNumSteps(mem, &value) == CV_SUCCESS) stats->steps += value;
+    if (CVodeGetNumRhsEvals(mem, &value) == CV_SUCCESS) stats->rhs_evals += value;
+    if (CVodeGetNumErrTestFails(mem, &value) == CV_SUCCESS) stats->error_test_failures += value;
+    if (CVodeGetNumNonlinSolvIters(mem, &value) == CV_SUCCESS) stats->nonlinear_iterations += value;
+    if (CVodeGetNumNonlinSolvConvFails(mem, &value) == CV_SUCCESS) {
+      stats->nonlinear_failures += value;
+    }
+    if (bdf_) {
+      if (CVodeGetNumLinRhsEvals(mem, &value) == CV_SUCCESS) stats->jacobian_rhs_evals += value;
+      if (CVodeGetNumJacEvals(mem, &value) == CV_SUCCESS) stats->jacobian_evals += value;
+    }
+  }
+  std::string FlagName(int flag) override {
+    return OwnedName(CVodeGetReturnFlagName(flag), "CV_UNKNOWN");
+  }
+
+ private:
+  bool bdf_ = false;
+  MatrixPtr matrix_;
+  LinearSolverPtr linear_solver_;
+  NonlinearSolverPtr nonlinear_solver_;
+  CvodePtr mem_;
+};
+
+// ARKODE ERKStep with the Dormand-Prince 5(4) pair: a one-step method, so a restart costs one
+// step-size guess and no order ramp (CVODE restarts at order 1 with a tiny step: 5.5 steps per
+// 1 ms sample of the hydraulic hold). Each restart starts from the last accepted step size,
+// which stays valid across a jump of the held input because nothing but the state is carried.
+// ERKStepReset does not reset the counters: AddStats adds what accumulated since the last call.
+constexpr int kErkMaxErrorTestFailures = 50;
+
+class ErkIntegrator final : public Integrator {
+ public:
+  int Create(SUNContext context, N_Vector y, N_Vector abs_tol, RhsData* data,
+             const SimulationOptions& options) {
+    mem_.reset(ERKStepCreate(Rhs, 0.0, y, context));
+    if (!mem_) return ARK_MEM_FAIL;
+    void* mem = mem_.get();
+    int flag = ERKStepSetUserData(mem, data);
+    if (flag == ARK_SUCCESS) flag = ERKStepSetErrHandlerFn(mem, SilentErrorHandler, data);
+    if (flag == ARK_SUCCESS) flag = ERKStepSVtolerances(mem, options.rel_tol, abs_tol);
+    if (flag == ARK_SUCCESS) flag = ERKStepSetTableNum(mem, ARKODE_DORMAND_PRINCE_7_4_5);
+    if (flag == ARK_SUCCESS) flag = ERKStepSetMaxNumSteps(mem, options.max_num_steps);
+    if (flag == ARK_SUCCESS && options.max_step_s > 0) flag = ERKStepSetMaxStep(mem, options.max_step_s);
+    // Where the right-hand side jumps (|x|^(alpha-1) at x = 0, spec §9; a switching plant) the
+    // step must shrink by orders of magnitude to pass; ARKODE's default of 7 failures (each
+    // shrinking the step at most 0.3x) ends the run before it does. CVODE's 7 suffice there
+    // because it also drops to order 1.
+    if (flag == ARK_SUCCESS) flag = ERKStepSetMaxErrTestFails(mem, kErkMaxErrorTestFailures);
+    return flag;
+  }
+  int Advance(double tout, N_Vector y, double* t_returned) override {
+    return ERKStepEvolve(mem_.get(), tout, y, t_returned, ARK_NORMAL);
+  }
+  int Interpolate(double t, N_Vector y) override { return ERKStepGetDky(mem_.get(), t, 0, y); }
+  double CurrentTime() override {
+    double t = 0;
+    ERKStepGetCurrentTime(mem_.get(), &t);
+    return t;
+  }
+  int SetStopTime(double t) override { return ERKStepSetStopTime(mem_.get(), t); }
+  int Restart(double t, N_Vector y, bool held_input_only) override {
+    // The step the controller would take next (not the last one, which the stop time clipped);
+    // 0 lets ARKODE estimate it where the plant switched.
+    double h = 0;
+    if (!held_input_only || ERKStepGetCurrentStep(mem_.get(), &h) != ARK_SUCCESS || !(h > 0)) {
+      h = 0;
+    }
+    ERKStepSetInitStep(mem_.get(), h);
+    steps_at_restart_ = TotalSteps();
+    return ERKStepReset(mem_.get(), t, y);
+  }
+  long Steps() override { return TotalSteps() - steps_at_restart_; }
+  void AddStats(SimulationStats* stats) override {
+    void* mem = mem_.get();
+    long steps = 0, rhs = 0, fails = 0;
+    ERKStepGetNumSteps(mem, &steps);
+    ERKStepGetNumRhsEvals(mem, &rhs);
+    ERKStepGetNumErrTestFails(mem, &fails);
+    stats->steps += steps - added_.steps;
+    stats->rhs_evals += rhs - added_.rhs_evals;
+    stats->error_test_failures += fails - added_.error_test_failures;
+    added_.steps = steps;
+    added_.rhs_evals = rhs;
+    added_.error_test_failures = fails;
+  }
+  std::string FlagName(int flag) override {
+    return OwnedName(ERKStepGetReturnFlagName(flag), "ARK_UNKNOWN");
+  }
+
+ private:
+  long TotalSteps() {
+    long steps = 0;
+    ERKStepGetNumSteps(mem_.get(), &steps);
+    return steps;
+  }
+  ErkPtr mem_;
+  long steps_at_restart_ = 0;
+  SimulationStats added_;  // the counters AddStats has already added
+};
 
 std::string_view ControlStatusText(ControlStatus status) {
   return status == ControlStatus::kSingularLaw
@@ -176,10 +340,7 @@ class Run {
   ContextPtr context_;
   VectorPtr y_;
   VectorPtr abs_tol_;
-  MatrixPtr matrix_;
-  LinearSolverPtr linear_solver_;
-  NonlinearSolverPtr nonlinear_solver_;
-  CvodePtr mem_;
+  std::unique_ptr<Integrator> integrator_;
   Eigen::VectorXd u_held_, u_row_, command_held_, scales_;
   std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
   std::size_t next_switch_ = 0;
@@ -195,7 +356,7 @@ void Run::Fail(SimulationStatus status, double t, const std::string& message) {
 }
 
 void Run::FailFromFlag(int flag, double t) {
-  result_.cvode_flag = FlagName(flag);
+  result_.cvode_flag = integrator_ ? integrator_->FlagName(flag) : std::to_string(flag);
   if (!data_.exception.empty()) {
     Fail(SimulationStatus::kSolverFailure, data_.failure_time,
          "the model's right-hand side threw: " + data_.exception);
@@ -304,10 +465,8 @@ bool Run::Setup() {
   // Fused vector kernels (off by default for serial vectors): CVODE's vectors are cloned from y,
   // and the interpolation at each output point is one linear combination of the Nordsieck array.
   if (y_) N_VEnableFusedOps_Serial(y_.get(), SUNTRUE);
-  const bool bdf = options_.method == IntegrationMethod::kBdf;
-  mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context_.get()));
-  if (!y_ || !abs_tol_ || !mem_) {
-    Fail(SimulationStatus::kSolverFailure, 0, "CVODE allocation failed");
+  if (!y_ || !abs_tol_) {
+    Fail(SimulationStatus::kSolverFailure, 0, "SUNDIALS vector allocation failed");
     return false;
   }
   Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y_.get()), n) = loop_.InitialState(scenario_.x0);
@@ -315,21 +474,16 @@ bool Run::Setup() {
   scales_.head(loop_.num_plant_states()) = truth_.shape().state_scales;
   Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(abs_tol_.get()), n) = options_.abs_tol * scales_;
 
-  void* mem = mem_.get();
-  int flag = CVodeInit(mem, Rhs, 0.0, y_.get());
-  if (flag == CV_SUCCESS) flag = CVodeSetUserData(mem, &data_);
-  if (flag == CV_SUCCESS) flag = CVodeSetErrHandlerFn(mem, SilentErrorHandler, &data_);
-  if (flag == CV_SUCCESS) flag = CVodeSVtolerances(mem, options_.rel_tol, abs_tol_.get());
-  if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(mem, options_.max_num_steps);
-  if (flag == CV_SUCCESS && options_.max_step_s > 0) flag = CVodeSetMaxStep(mem, options_.max_step_s);
-  if (flag == CV_SUCCESS && bdf) {
-    matrix_.reset(SUNDenseMatrix(n, n, context_.get()));
-    linear_solver_.reset(SUNLinSol_Dense(y_.get(), matrix_.get(), context_.get()));
-    flag = CVodeSetLinearSolver(mem, linear_solver_.get(), matrix_.get());
-    if (flag == CV_SUCCESS) flag = CVodeSetNonlinConvCoef(mem, options_.newton_coef);
-  } else if (flag == CV_SUCCESS) {
-    nonlinear_solver_.reset(SUNNonlinSol_FixedPoint(y_.get(), 0, context_.get()));
-    flag = CVodeSetNonlinearSolver(mem, nonlinear_solver_.get());
+  int flag = CV_SUCCESS;
+  if (options_.method == IntegrationMethod::kErk) {
+    auto erk = std::make_unique<ErkIntegrator>();
+    flag = erk->Create(context_.get(), y_.get(), abs_tol_.get(), &data_, options_);
+    integrator_ = std::move(erk);
+  } else {
+    auto cvode = std::make_unique<CvodeIntegrator>();
+    flag = cvode->Create(options_.method == IntegrationMethod::kBdf, context_.get(), y_.get(),
+                         abs_tol_.get(), &data_, options_);
+    integrator_ = std::move(cvode);
   }
   if (flag != CV_SUCCESS) {
     FailFromFlag(flag, 0);
@@ -371,7 +525,7 @@ SimulationResult Run::Execute() {
   if (ok && sampled) ok = Sample(0.0, y);
   if (ok) ok = Record(0.0, y);
   double segment_end = ok ? NextEvent(0.0) : 0.0;
-  if (ok && CVodeSetStopTime(mem_.get(), segment_end) != CV_SUCCESS) ok = false;
+  if (ok && integrator_->SetStopTime(segment_end) != CV_SUCCESS) ok = false;
   long next_row = 1;
   while (ok && next_row <= last_row) {
     const double t_out = static_cast<double>(next_row) * dt;
@@ -380,19 +534,15 @@ SimulationResult Run::Execute() {
     double t_returned = target;
     // Output points inside the step CVODE has already taken are interpolated directly, which
     // skips CVode's per-call bookkeeping (the robot has ~10 outputs per step).
-    double t_internal = 0;
-    CVodeGetCurrentTime(mem_.get(), &t_internal);
-    const int flag = !reaches_event && t_out <= t_internal
-                         ? CVodeGetDky(mem_.get(), t_out, 0, y_.get())
-                         : CVode(mem_.get(), target, y_.get(), &t_returned, CV_NORMAL);
+    const int flag = !reaches_event && t_out <= integrator_->CurrentTime()
+                         ? integrator_->Interpolate(t_out, y_.get())
+                         : integrator_->Advance(target, y_.get(), &t_returned);
     if (flag < 0) {
       FailFromFlag(flag, t_returned);
       break;
     }
     data_.non_finite = false;
-    long steps_now = 0;
-    CVodeGetNumSteps(mem_.get(), &steps_now);
-    if (result_.stats.steps + steps_now > options_.max_num_steps) {
+    if (result_.stats.steps + integrator_->Steps() > options_.max_num_steps) {
       FailFromFlag(CV_TOO_MUCH_WORK, t_returned);
       break;
     }
@@ -408,25 +558,27 @@ SimulationResult Run::Execute() {
       ok = Sample(t, y);
       ++next_sample_;
     }
+    bool plant_switched = false;
     while (next_switch_ < switching_times_.size() &&
            switching_times_[next_switch_] <= t + time_eps_) {
       ++next_switch_;
+      plant_switched = true;
     }
     if (ok && std::abs(t_out - t) <= time_eps_) {
       ok = Record(t_out, y);
       ++next_row;
     }
     if (!ok || next_row > last_row || t >= horizon - time_eps_) break;
-    AddStats(mem_.get(), options_.method, &result_.stats);
+    integrator_->AddStats(&result_.stats);
     ++result_.stats.restarts;
     segment_end = NextEvent(t);
-    if (CVodeReInit(mem_.get(), t, y_.get()) != CV_SUCCESS ||
-        CVodeSetStopTime(mem_.get(), segment_end) != CV_SUCCESS) {
-      Fail(SimulationStatus::kSolverFailure, t, "CVodeReInit failed: " + data_.cvode_message);
+    if (integrator_->Restart(t, y_.get(), !plant_switched) != CV_SUCCESS ||
+        integrator_->SetStopTime(segment_end) != CV_SUCCESS) {
+      Fail(SimulationStatus::kSolverFailure, t, "restart failed: " + data_.cvode_message);
       ok = false;
     }
   }
-  if (mem_) AddStats(mem_.get(), options_.method, &result_.stats);
+  if (integrator_) integrator_->AddStats(&result_.stats);
   if (result_.status == SimulationStatus::kNotRun && ok) {
     result_.status = SimulationStatus::kOk;
     result_.t_reached = traj.time[row_ - 1];
@@ -512,37 +664,43 @@ SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Contro
     return result;
   }
   SimulationOptions with = options;
-  with.method = IntegrationMethod::kAdams;
-  SimulationResult adams = Simulate(truth, nominal, controller, gains, scenario, with);
+  with.method = NonStiffMethod(options);
+  SimulationResult nonstiff = Simulate(truth, nominal, controller, gains, scenario, with);
   with.method = IntegrationMethod::kBdf;
   SimulationResult bdf = Simulate(truth, nominal, controller, gains, scenario, with);
-  const MethodChoice choice = ChooseMethod(adams, bdf);
-  SimulationResult& chosen = choice.method == IntegrationMethod::kAdams ? adams : bdf;
+  const MethodChoice choice = ChooseMethod(nonstiff, bdf);
+  SimulationResult& chosen = choice.method == IntegrationMethod::kBdf ? bdf : nonstiff;
   chosen.method_choice = choice.reason;
   return std::move(chosen);
 }
 
-MethodChoice ChooseMethod(const SimulationResult& adams, const SimulationResult& bdf) {
+IntegrationMethod NonStiffMethod(const SimulationOptions& options) {
+  return options.control_period_s > 0 ? IntegrationMethod::kErk : IntegrationMethod::kAdams;
+}
+
+MethodChoice ChooseMethod(const SimulationResult& nonstiff, const SimulationResult& bdf) {
   MethodChoice c;
-  c.adams_rhs = adams.stats.total_rhs_evals();
+  c.nonstiff_rhs = nonstiff.stats.total_rhs_evals();
   c.bdf_rhs = bdf.stats.total_rhs_evals();
+  const std::string name(ToString(nonstiff.method));
   const auto outcome = [](const SimulationResult& r, long rhs) {
     return r.ok() ? std::to_string(rhs) + " right-hand sides" : std::string(ToString(r.status));
   };
   std::string why;
-  if (!adams.ok() && bdf.ok()) {
+  if (!nonstiff.ok() && bdf.ok()) {
     c.method = IntegrationMethod::kBdf;
-    why = "Adams fails";
-  } else if (adams.ok() && bdf.ok() && kStiffnessRatio * static_cast<double>(c.bdf_rhs) <
-                                           static_cast<double>(c.adams_rhs)) {
+    why = name + " fails";
+  } else if (nonstiff.ok() && bdf.ok() && kStiffnessRatio * static_cast<double>(c.bdf_rhs) <
+                                              static_cast<double>(c.nonstiff_rhs)) {
     c.method = IntegrationMethod::kBdf;
-    why = "stiff: BDF needs less than 1/" + FormatNumber(kStiffnessRatio) + " of Adams' work";
+    why = "stiff: BDF needs less than 1/" + FormatNumber(kStiffnessRatio) + " of " + name +
+          "'s work";
   } else {
-    c.method = IntegrationMethod::kAdams;
-    why = adams.ok() ? "not stiff" : "both fail";
+    c.method = nonstiff.method;
+    why = nonstiff.ok() ? "not stiff" : "both fail";
   }
-  c.reason = std::string(ToString(c.method)) + " (simulation.method = auto, " + why + ": Adams " +
-             outcome(adams, c.adams_rhs) + ", BDF " + outcome(bdf, c.bdf_rhs) + ")";
+  c.reason = std::string(ToString(c.method)) + " (simulation.method = auto, " + why + ": " + name +
+             " " + outcome(nonstiff, c.nonstiff_rhs) + ", BDF " + outcome(bdf, c.bdf_rhs) + ")";
   return c;
 }
 

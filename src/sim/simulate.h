@@ -1,9 +1,11 @@
 #pragma once
-// Closed-loop simulation with SUNDIALS CVODE (the only unit that includes SUNDIALS).
+// Closed-loop simulation with SUNDIALS: CVODE (Adams, BDF) or ARKODE's explicit Runge-Kutta
+// stepper (ERK); simulate.cc is the only unit that includes SUNDIALS.
 //
 // Never throws for numerical trouble: the result carries a status, the time reached and the
-// statistics. The integrator restarts (CVodeReInit) at every discontinuity: each control sample
-// of a zero-order hold and each switching time of the plant (e.g. a disturbance window).
+// statistics. The integrator restarts (CVodeReInit, ERKStepReset) at every discontinuity: each
+// control sample of a zero-order hold and each switching time of the plant (e.g. a disturbance
+// window).
 
 #include <Eigen/Core>
 #include <string>
@@ -30,14 +32,14 @@ enum class SimulationStatus {
 std::string_view ToString(SimulationStatus status);
 
 struct SimulationStats {
-  long steps = 0;                 // CVODE steps, summed over restarts
+  long steps = 0;                 // integrator steps, summed over restarts
   long rhs_evals = 0;             // right-hand-side evaluations by the integrator
   long jacobian_rhs_evals = 0;    // extra evaluations for difference-quotient Jacobians (BDF)
   long error_test_failures = 0;
   long nonlinear_iterations = 0;
   long nonlinear_failures = 0;
   long jacobian_evals = 0;
-  long restarts = 0;              // CVodeReInit calls (samples and plant switching times)
+  long restarts = 0;              // restarts (samples and plant switching times)
   long control_samples = 0;       // zero-order-hold updates (0 for continuous control)
   double wall_time_s = 0;         // not reproducible; kept apart in reports
   long total_rhs_evals() const { return rhs_evals + jacobian_rhs_evals; }
@@ -67,19 +69,24 @@ struct SimulationResult {
   bool ok() const { return status == SimulationStatus::kOk; }
 };
 
-// The rule of simulation.method = auto, from one run with each method at the same tolerances:
-// Adams, unless it fails where BDF succeeds or BDF needs fewer than 1 / kStiffnessRatio of its
-// right-hand sides (difference-quotient Jacobians included): the plant is stiff. Adams is
-// preferred at equal cost because BDF's Newton iteration relies on difference-quotient
-// Jacobians, which the |x|^(alpha-1) terms of the laws can spoil (spec §9); the accuracy guard
-// cross-checks BDF with Adams.
+// The rule of simulation.method = auto, from one run with each of two methods at the same
+// tolerances. The non-stiff candidate is NonStiffMethod: ERK under a zero-order hold (a one-step
+// method restarts at each sample without CVODE's order-1 ramp: on the hydraulic axis's 1 kHz
+// hold 1 step per sample instead of 5.5, and 3e-8 instead of 2e-4 from Adams at 1e-10, both at
+// rel_tol 1e-6), Adams under continuous control (ERK needs 10x its right-hand sides on the
+// robot, whose law is evaluated in them). It is kept unless it fails where BDF succeeds or BDF
+// needs fewer than 1 / kStiffnessRatio of its right-hand sides (difference-quotient Jacobians
+// included): the plant is stiff. The non-stiff method is preferred at equal cost because BDF's
+// Newton iteration relies on difference-quotient Jacobians, which the |x|^(alpha-1) terms of
+// the laws can spoil (spec §9); the accuracy guard cross-checks BDF and ERK with Adams.
 inline constexpr double kStiffnessRatio = 3;
 struct MethodChoice {
   IntegrationMethod method = IntegrationMethod::kAdams;
-  long adams_rhs = 0, bdf_rhs = 0;  // total right-hand sides of each run
-  std::string reason;  // "adams (auto: 3136 right-hand sides with Adams, 5120 with BDF)"
+  long nonstiff_rhs = 0, bdf_rhs = 0;  // total right-hand sides of each run
+  std::string reason;  // "adams (simulation.method = auto, not stiff: adams 3136 ..., BDF ...)"
 };
-MethodChoice ChooseMethod(const SimulationResult& adams, const SimulationResult& bdf);
+IntegrationMethod NonStiffMethod(const SimulationOptions& options);
+MethodChoice ChooseMethod(const SimulationResult& nonstiff, const SimulationResult& bdf);
 
 // Simulates [0, scenario.horizon_s] (with method = auto: with both methods, returning the run
 // ChooseMethod picks). Preconditions (checked, internal invariants): the plants are

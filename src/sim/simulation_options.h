@@ -12,16 +12,18 @@ namespace smctune {
 enum class IntegrationMethod {
   kBdf,    // CVODE BDF + Newton with a dense direct solver: stiff plants
   kAdams,  // CVODE Adams-Moulton + fixed-point iteration: non-stiff plants (spec §9)
-  // Adams unless the plant is stiff: both methods run and ChooseMethod (simulate.h) picks one.
+  kErk,    // ARKODE explicit Runge-Kutta (Dormand-Prince 5(4)): non-stiff, cheap restarts
+  // ERK under a zero-order hold, Adams under continuous control, unless the plant is stiff:
+  // that method and BDF run and ChooseMethod (simulate.h) picks one.
   // Simulate applies the rule to each run; Tune applies it once, on the first member of the
   // tuning set with the first controller's start gains, and integrates everything with it.
   kAuto,
 };
 
 struct SimulationOptions {
-  // Config values "auto", "adams", "bdf"; a plant may recommend one (its file's [simulation]).
+  // Config values "auto", "adams", "bdf", "erk"; a plant may recommend one (its file's [simulation]).
   IntegrationMethod method = IntegrationMethod::kAuto;
-  // CVODE relative tolerance, 0 < rel_tol < 1. Against 100x tighter tolerances, 1e-6 changes
+  // Integrator relative tolerance, 0 < rel_tol < 1. Against 100x tighter tolerances, 1e-6 changes
   // every RMSE and input peak of the seed cases by < 1e-5 (robot) and < 2e-3 (hydraulic axis
   // under its 1 kHz hold) relative (tests/sim/convergence_test.cc).
   double rel_tol = 1e-6;
@@ -37,9 +39,9 @@ struct SimulationOptions {
   // < 1e-6 with 1e-4; at rel_tol 1e-5, 6 % with 1e-3 and 1.5e-5 with 1e-4 (the Newton error,
   // not the truncation error, dominates). 1e-4 costs 1.9x the right-hand sides of 0.1 there.
   double newton_coef = 1e-4;
-  // Largest CVODE step in s; 0 = no limit. Must be >= 0.
+  // Largest integrator step in s; 0 = no limit. Must be >= 0.
   double max_step_s = 0;
-  // Total CVODE steps allowed over the whole run (summed over restarts); beyond it the run ends
+  // Total integrator steps allowed over the whole run (summed over restarts); beyond it the run ends
   // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws; the
   // seed cases need 2e3 (robot) to 1.5e5 (hydraulic, BDF at 1e-8) steps.
   long max_num_steps = 500000;

@@ -76,6 +76,8 @@ void RegisterAll() {
                                    {"HydraulicTracking10s/ntsmc", "hydraulic_axis", "ntsmc", "tracking"}};
   const std::vector<std::pair<std::string, std::vector<std::string>>> settings = {
       {"default", {}},
+      {"adams", {"simulation.method=adams"}},
+      {"erk", {"simulation.method=erk"}},
       {"bdf", {"simulation.method=bdf"}},
       {"rtol1e-5", {"simulation.rel_tol=1e-5", "simulation.abs_tol=1e-7"}},
       {"rtol1e-4", {"simulation.rel_tol=1e-4", "simulation.abs_tol=1e-6"}},

@@ -1,5 +1,5 @@
 // Convergence study of the default integrator settings: every RMSE and effort metric of every
-// seed case, with Adams and with BDF, at the default tolerances against 100x tighter ones
+// seed case, with Adams, BDF and ERK, at the default tolerances against 100x tighter ones
 // (rel_tol and abs_tol / 100). The stated bound (tests/sim/tolerances.h) is what the other
 // tests (oracle, acceptance) and the docs rely on.
 
@@ -24,7 +24,7 @@ class Convergence : public ::testing::TestWithParam<Case> {};
 
 TEST_P(Convergence, DefaultTolerancesAgreeWithHundredfoldTighter) {
   const Case& c = GetParam();
-  for (const char* method : {"adams", "bdf"}) {
+  for (const char* method : {"adams", "bdf", "erk"}) {
   const double bound = test::DefaultToleranceBound(c.plant, method);
   const std::string m = std::string("simulation.method=") + method;
   const RunConfig run = test::PaperRun(c.plant, c.controller, c.scenario, {m});

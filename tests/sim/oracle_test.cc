@@ -1,6 +1,6 @@
 // Independent check of the CVODE results (spec §9): every plant x controller x scenario is
 // integrated by a fixed-step classical RK4 written here (the test's oracle, not product code)
-// and by CVODE Adams and BDF; the RMSEs must agree within the oracle's own error estimate.
+// and by CVODE Adams and BDF and ARKODE ERK; the RMSEs must agree within the oracle's own error estimate.
 
 #include <gtest/gtest.h>
 
@@ -77,7 +77,8 @@ TEST_P(Oracle, CvodeAdamsAndBdfAgreeWithFixedStepRk4) {
   const double dt = 1e-4;
   const auto coarse = Rk4Rmse(run, 2 * dt);
   const auto fine = Rk4Rmse(run, dt);
-  for (IntegrationMethod method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf}) {
+  for (IntegrationMethod method :
+       {IntegrationMethod::kAdams, IntegrationMethod::kBdf, IntegrationMethod::kErk}) {
     RunConfig variant = test::PaperRun(c.plant, c.controller, c.scenario,
                                        {"simulation.method=" + std::string(ToString(method))});
     const auto result = test::SimulateRun(variant);

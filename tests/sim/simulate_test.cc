@@ -116,9 +116,10 @@ double MaxError(const SimulationResult& r) {
 // CVODE controls the local error to rel_tol |y| + abs_tol; for this stable loop over 10 s
 // (about 3 time constants 1/(zeta wn) = 5 s) the global error stays within 1000 (rel_tol +
 // abs_tol), and it must shrink as the tolerances do.
-TEST(Simulate, MatchesTheClosedFormSolutionForBothMethods) {
+TEST(Simulate, MatchesTheClosedFormSolutionForEveryMethod) {
   const Fixture f;
-  for (IntegrationMethod method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf}) {
+  for (IntegrationMethod method :
+       {IntegrationMethod::kAdams, IntegrationMethod::kBdf, IntegrationMethod::kErk}) {
     SimulationOptions loose, tight;
     loose.method = tight.method = method;
     loose.rel_tol = 1e-6;
@@ -133,11 +134,13 @@ TEST(Simulate, MatchesTheClosedFormSolutionForBothMethods) {
   }
 }
 
-// simulation.method = auto, the rule alone: Adams unless it fails where BDF succeeds or BDF
-// needs fewer than 1 / kStiffnessRatio of its right-hand sides.
-TEST(ChooseMethod, AdamsUnlessItFailsOrBdfIsMuchCheaper) {
-  const auto run = [](SimulationStatus status, long rhs, long jacobian_rhs) {
+// simulation.method = auto, the rule alone: the non-stiff method unless it fails where BDF
+// succeeds or BDF needs fewer than 1 / kStiffnessRatio of its right-hand sides.
+TEST(ChooseMethod, NonStiffUnlessItFailsOrBdfIsMuchCheaper) {
+  const auto run = [](SimulationStatus status, long rhs, long jacobian_rhs,
+                      IntegrationMethod method = IntegrationMethod::kAdams) {
     SimulationResult r;
+    r.method = method;
     r.status = status;
     r.stats.rhs_evals = rhs;
     r.stats.jacobian_rhs_evals = jacobian_rhs;
@@ -150,10 +153,22 @@ TEST(ChooseMethod, AdamsUnlessItFailsOrBdfIsMuchCheaper) {
   EXPECT_EQ(ChooseMethod(run(ok, 1e6, 0), run(failed, 9, 1)).method, IntegrationMethod::kAdams);
   EXPECT_EQ(ChooseMethod(run(failed, 1, 0), run(failed, 1, 0)).method, IntegrationMethod::kAdams);
   const MethodChoice c = ChooseMethod(run(ok, 30000, 0), run(ok, 900, 100));
-  EXPECT_EQ(c.adams_rhs, 30000);
+  EXPECT_EQ(c.nonstiff_rhs, 30000);
   EXPECT_EQ(c.bdf_rhs, 1000);
   EXPECT_THAT(c.reason, HasSubstr("bdf (simulation.method = auto, stiff"));
-  EXPECT_THAT(c.reason, HasSubstr("Adams 30000 right-hand sides, BDF 1000 right-hand sides"));
+  EXPECT_THAT(c.reason, HasSubstr("adams 30000 right-hand sides, BDF 1000 right-hand sides"));
+  const auto erk = IntegrationMethod::kErk, bdf = IntegrationMethod::kBdf;
+  EXPECT_EQ(ChooseMethod(run(ok, 3000, 0, erk), run(ok, 900, 100, bdf)).method, erk);
+  EXPECT_THAT(ChooseMethod(run(failed, 10, 0, erk), run(ok, 900, 100, bdf)).reason,
+              HasSubstr("bdf (simulation.method = auto, erk fails"));
+}
+
+// The non-stiff candidate: ERK under a zero-order hold, Adams under continuous control.
+TEST(ChooseMethod, NonStiffCandidateIsErkUnderAHoldAndAdamsOtherwise) {
+  SimulationOptions o;
+  EXPECT_EQ(NonStiffMethod(o), IntegrationMethod::kAdams);
+  o.control_period_s = 1e-3;
+  EXPECT_EQ(NonStiffMethod(o), IntegrationMethod::kErk);
 }
 
 // A stiff 3rd-order plant file: a triple integrator behind an unmodelled 0.1 ms actuator lag
