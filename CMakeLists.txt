@@ -88,8 +88,8 @@ endfunction()
 
 smctune_layer(core src/core
   SOURCES src/core/atomic_file.cc src/core/expression.cc src/core/ini_file.cc
-          src/core/param_spec.cc src/core/violations.cc
-  DEPENDS Eigen3::Eigen
+          src/core/parallel.cc src/core/param_spec.cc src/core/violations.cc
+  DEPENDS Eigen3::Eigen Threads::Threads
   PRIVATE muparser::muparser Boost::program_options)
 smctune_layer(model src/model
   SOURCES src/model/controller.cc src/model/plant.cc src/model/plant_entry.cc src/model/reference.cc

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <thread>
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
+#include "smctune/core/parallel.h"
 #include "smctune/sim/simulate.h"
 
 namespace smctune {
@@ -85,21 +85,6 @@ std::vector<bool> FeasibleMembers(const GainEvaluation& e) {
     }
   }
   return feasible;
-}
-
-void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
-  const int workers = std::max(1, std::min(threads, n));
-  if (workers == 1) {
-    for (int i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) {
-    pool.emplace_back([&, w] {
-      for (int i = w; i < n; i += workers) fn(i);
-    });
-  }
-  for (auto& t : pool) t.join();
 }
 
 struct RobustObjective::ScenarioRun {

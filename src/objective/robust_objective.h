@@ -236,7 +236,4 @@ class RobustObjective final : public LeastSquaresObjective {
   std::function<void(long, double)> progress_;
 };
 
-// Runs fn(i) for i in [0, n) on `threads` threads (static interleaved partition).
-void ParallelFor(int n, int threads, const std::function<void(int)>& fn);
-
 }  // namespace smctune

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/parallel.h"
 #include "smctune/report/figures.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"

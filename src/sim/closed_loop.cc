@@ -80,7 +80,8 @@ ControlStatus ClosedLoop::CalcDerivatives(double t, const double* y, const doubl
     status = CalcControl(t, y, u_.data());
     if (status != ControlStatus::kOk) return status;
   } else {
-    EvaluateLaw(t, y);  // z' only: a held input does not depend on nu
+    // z' only (a held input does not depend on nu); a law without internal states needs nothing.
+    if (nz_ > 0) EvaluateLaw(t, y);
     u_ = Eigen::Map<const Eigen::VectorXd>(u_held, channels_);
   }
   Eigen::Map<Eigen::VectorXd>(ydot + nx_, nz_) = zdot_;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "smctune/core/enum_names.h"
+#include "smctune/core/parallel.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "smctune/tuning/tuning_problem.h"

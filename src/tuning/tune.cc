@@ -5,6 +5,7 @@
 #include <memory>
 #include <utility>
 
+#include "smctune/core/parallel.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 

@@ -169,8 +169,16 @@ TuneConfig LoadTune(const std::string& plant, std::vector<std::string> sets = {}
 
 // One robust-objective evaluation (all members of the scenario set) at the published INTSMC
 // gains; the time per iteration is 1 / (evaluations per second).
-void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int threads) {
-  const TuneConfig config = LoadTune(plant, {"tune.threads=" + std::to_string(threads)});
+// `method` "" is the tuner's own choice; e.g. "adams" shows what the hold cost before ERK.
+void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int threads,
+                         const std::string& method) {
+  std::vector<std::string> sets = {"tune.threads=" + std::to_string(threads)};
+  if (!method.empty()) sets.push_back("simulation.method=" + method);
+  TuneConfig config = LoadTune(plant, sets);
+  // The method Tune integrates with (simulation.method = auto is resolved once per tuning).
+  if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+    config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+  }
   const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, config.options.threads);
   const auto controller = MakeTuningController(config.problem, "intsmc");
   const RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
@@ -182,11 +190,13 @@ void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int 
 }
 
 void RegisterObjective() {
-  for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"robot_2dof", ""}, {"hydraulic_axis", ""}, {"hydraulic_axis", "adams"}};
+  for (const auto& [plant, method] : cases) {
     for (int threads : {1, 2}) {
-      benchmark::RegisterBenchmark(
-          (std::string("RobustObjective/") + plant + "/threads:" + std::to_string(threads)).c_str(),
-          ObjectiveEvaluation, std::string(plant), threads)
+      const std::string label = "RobustObjective/" + plant + (method.empty() ? "" : "/" + method) +
+                                "/threads:" + std::to_string(threads);
+      benchmark::RegisterBenchmark(label.c_str(), ObjectiveEvaluation, plant, threads, method)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
     }
