@@ -203,6 +203,9 @@ void TuneLoader::DeclareStages() {
   std::vector<std::string> fallbacks = LocalAlgorithmNames();
   fallbacks.push_back("none");
   table_.Add({"local.fallback", options.local_fallback, false, fallbacks});
+  table_.Add({"local.polish_evaluations", std::to_string(options.polish_evaluations)});
+  table_.Add({"local.polish_algorithm", options.polish_algorithm, false, LocalAlgorithmNames()});
+  table_.Add({"local.polish_step", FormatNumber(options.polish_step)});
   const ParetoOptions pareto;
   table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}});
   table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()});
@@ -478,6 +481,15 @@ void TuneLoader::ReadStages() {
   config.options.local_rel_tol = Number("local.rel_tol");
   config.options.local_abs_tol = Number("local.abs_tol");
   config.options.local_fallback = Text("local.fallback");
+  config.options.polish_evaluations =
+      Whole("local.polish_evaluations", 0, 1000000, options.polish_evaluations);
+  config.options.polish_algorithm = Text("local.polish_algorithm");
+  config.options.polish_step = Number("local.polish_step");
+  {
+    Violations v;
+    v.RequireInRange("local.polish_step", config.options.polish_step, 0.0, 1.0, true, false);
+    AddSourced(v);
+  }
   config.options.accuracy_check = Text("tune.accuracy_check") == "true";
   config.options.accuracy_factor = Number("tune.accuracy_factor");
   config.options.accuracy_bound = Number("tune.accuracy_bound");

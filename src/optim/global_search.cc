@@ -165,6 +165,7 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   opt.set_maxtime(options.max_time_s);
   opt.set_xtol_rel(options.xtol_rel);
   if (options.population > 0) opt.set_population(static_cast<unsigned>(options.population));
+  if (!options.initial_step.empty()) opt.set_initial_step(options.initial_step);
   std::vector<double> x(start.data(), start.data() + n);
   for (int i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
   double f = 0;
@@ -208,13 +209,16 @@ GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen
 
 GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
                                           const Eigen::VectorXd& start,
-                                          const std::string& algorithm, long max_evaluations) {
+                                          const std::string& algorithm, long max_evaluations,
+                                          const Eigen::VectorXd& initial_step) {
   SMCTUNE_CHECK(LocalAlgorithms().count(algorithm) == 1 && max_evaluations >= 1);
+  SMCTUNE_CHECK(initial_step.size() == 0 || initial_step.size() == start.size());
   GlobalSearchOptions options;
   options.algorithm = algorithm;
   options.max_evaluations = max_evaluations;
   options.max_time_s = std::numeric_limits<double>::max();
   options.xtol_rel = 1e-6;
+  options.initial_step.assign(initial_step.data(), initial_step.data() + initial_step.size());
   return Run(objective, start, LocalAlgorithms().at(algorithm), options);
 }
 

@@ -30,6 +30,9 @@ struct GlobalSearchOptions {
   // box's widths, in (0, 1]): starts for local refinement in different basins.
   int candidates = 1;
   double candidate_separation = 0.1;
+  // NLopt's first step per parameter (nlopt::opt::set_initial_step); empty: NLopt's default
+  // (a fraction of the box). Set by RunDerivativeFreeLocal, not a config key.
+  std::vector<double> initial_step;
 };
 
 Violations FindViolations(const GlobalSearchOptions& options, const std::string& section);
@@ -66,9 +69,11 @@ GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen
 // LN_NELDERMEAD) on Cost within the bounds: the local stage's fallback where Ceres cannot
 // evaluate residuals and a difference Jacobian around the start point. Deterministic (no RNG).
 std::vector<std::string> LocalAlgorithmNames();
+// `initial_step` (empty: NLopt's default) is the first step per parameter.
 GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
                                           const Eigen::VectorXd& start,
-                                          const std::string& algorithm, long max_evaluations);
+                                          const std::string& algorithm, long max_evaluations,
+                                          const Eigen::VectorXd& initial_step = {});
 
 std::string NloptVersion();
 

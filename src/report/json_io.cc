@@ -311,6 +311,14 @@ std::string TuningResultJson(const TuningResult& r) {
           set["local"]["starts"] = starts;
         }
       }
+      if (g.polish.run) {
+        set["polish"] = {{"algorithm", g.polish.algorithm},
+                         {"start_cost", Number(g.polish.start_cost)},
+                         {"final_cost", Number(g.polish.final_cost)},
+                         {"accepted", g.polish.accepted},
+                         {"evaluations", g.polish.evaluations},
+                         {"status", g.polish.status}};
+      }
       if (g.sensitivity_run) {
         const auto& s = g.sensitivity;
         ordered_json log_sensitivity = ordered_json::object();
@@ -501,6 +509,16 @@ GainSetResult ReadGainSet(const ordered_json& j) {
       g.local_starts.push_back({ReadNumber(st.at("start_cost")), ReadNumber(st.at("final_cost")),
                                 st.at("evaluations").get<long>(), st.at("accepted").get<bool>()});
     }
+  }
+  if (j.contains("polish")) {
+    const auto& p = j.at("polish");
+    g.polish.run = true;
+    g.polish.algorithm = p.at("algorithm").get<std::string>();
+    g.polish.start_cost = ReadNumber(p.at("start_cost"));
+    g.polish.final_cost = ReadNumber(p.at("final_cost"));
+    g.polish.accepted = p.at("accepted").get<bool>();
+    g.polish.evaluations = p.at("evaluations").get<long>();
+    g.polish.status = p.at("status").get<std::string>();
   }
   if (j.contains("sensitivity")) {
     const auto& s = j.at("sensitivity");

@@ -123,6 +123,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   *interrupted = global.interrupted;
   LocalRefineResult local;
   std::vector<LocalStart> starts;
+  PolishResult polish;
   bool local_run = false;
   if (options.local_enabled && !*interrupted) {
     objective.set_simulation(tight);
@@ -135,7 +136,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     const auto& candidates = global.candidates;
     watch.OnStageStart(name, TuningStage::kLocal,
                        "Ceres at rel_tol " + FormatNumber(options.local_rel_tol),
-                       objective.evaluations() +
+                       objective.evaluations() + options.polish_evaluations +
                            per_start * static_cast<long>(std::max<std::size_t>(candidates.size(), 1)));
     // From each distinct global candidate (the best first), all costs at the local stage's
     // tolerances: the lowest cost reached wins, a tie keeps the earlier start, so that one
@@ -171,6 +172,24 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
       }
       local.evaluations = evaluations;
     }
+    if (options.polish_evaluations > 0 && !objective.StopRequested()) {
+      polish.run = true;
+      polish.algorithm = options.polish_algorithm;
+      polish.start_cost = polish.final_cost = lowest;
+      const Eigen::VectorXd step =
+          options.polish_step * (objective.upper_bounds() - objective.lower_bounds());
+      const GlobalSearchResult found = RunDerivativeFreeLocal(
+          objective, chosen, options.polish_algorithm, options.polish_evaluations, step);
+      polish.evaluations = found.evaluations;
+      polish.status = found.status;
+      // A lower failure penalty is no improvement: accept only a point whose runs all succeed.
+      Eigen::VectorXd residuals;
+      if (!found.interrupted && found.cost < lowest && objective.Residuals(found.x, &residuals)) {
+        polish.accepted = true;
+        polish.final_cost = found.cost;
+        chosen = found.x;
+      }
+    }
     watch.OnStageEnd();
     stage("local stage ends");
     local_run = true;
@@ -184,6 +203,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   r.global = std::move(global);
   r.local = std::move(local);
   r.local_starts = std::move(starts);
+  r.polish = std::move(polish);
   r.local_run = local_run;
   r.evaluations = objective.evaluations();
   if (!*interrupted) {

@@ -36,6 +36,17 @@ struct LocalStart {
   bool accepted = false;
 };
 
+// The polish after the local starts (TuningOptions::polish_evaluations).
+struct PolishResult {
+  bool run = false;
+  std::string algorithm;
+  double start_cost = 0;  // the local stage's best, at its tolerances
+  double final_cost = 0;  // the polish's best (= start_cost when not accepted)
+  long evaluations = 0;
+  bool accepted = false;
+  std::string status;     // NLopt's
+};
+
 struct GainSetResult {
   std::string name;        // published_intsmc, tuned_ntsmc, ...
   std::string controller;
@@ -48,6 +59,7 @@ struct GainSetResult {
   LocalRefineResult local;   // the start that reached the lowest cost (evaluations: all starts)
   std::vector<LocalStart> local_starts;  // every start, the best global candidate first
   bool local_run = false;
+  PolishResult polish;
   SensitivityResult sensitivity;  // at the tuned gains (local-stage tolerances)
   bool sensitivity_run = false;
   long evaluations = 0;       // objective evaluations of both stages

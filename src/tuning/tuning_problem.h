@@ -138,6 +138,16 @@ struct TuningOptions {
   // local stage's tolerances), the stage runs this NLopt derivative-free local algorithm from
   // the same start with the same budget; "none" keeps the start.
   std::string local_fallback = "LN_SBPLX";
+  // The polish after the local starts: `polish_evaluations` (0: none) evaluations of this NLopt
+  // derivative-free local algorithm on the true robust cost from the best point the starts
+  // reached, first step polish_step x the box's width per parameter, at the local stage's
+  // tolerances; kept only if it lowers the cost. Ceres minimises the aggregate with its weights
+  // frozen at each start (a smooth surrogate); with aggregation = worst the worst member
+  // switches near the optimum, the surrogate's minimum is not the aggregate's, and single
+  // starts stop at different kinks: the polish works on the kinked function itself.
+  long polish_evaluations = 0;
+  std::string polish_algorithm = "LN_SBPLX";
+  double polish_step = 0.02;
   // The local stage's tightened integrator tolerances: central differences of an adaptive
   // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).

@@ -29,6 +29,7 @@
 #include "smctune/objective/robust_objective.h"
 #include "smctune/core/config_error.h"
 #include "tests/cli_util.h"
+#include "tests/sim/tolerances.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -136,7 +137,13 @@ INSTANTIATE_TEST_SUITE_P(
                 "pareto.measure = peak violates: valid choices are: max_abs, rms, "
                 "total_variation_per_s"},
         BadTune{"start_outside_bounds", "start.ntsmc=beta=3 p_over_q=1.2 K=1e6",
-                "violates: K = 1000000 is outside bounds.ntsmc.K = ["}),
+                "violates: K = 1000000 is outside bounds.ntsmc.K = ["},
+        BadTune{"polish_negative", "local.polish_evaluations=-5",
+                "local.polish_evaluations = -5 violates: a whole number in [0,"},
+        BadTune{"polish_global_algorithm", "local.polish_algorithm=GN_CRS2_LM",
+                "local.polish_algorithm = GN_CRS2_LM violates: valid choices are: LN_BOBYQA"},
+        BadTune{"polish_step_zero", "local.polish_step=0",
+                "local.polish_step = 0 violates: 0 < local.polish_step <= 1"}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // Resource rules from the config alone, before any member is built: the tuning set's size
@@ -357,6 +364,38 @@ TEST(Tune, SeveralLocalStartsBeginWithTheSingleStartAndKeepTheBest) {
                                                    : three["local"]["start_cost"].get<double>(),
             lowest);
   EXPECT_LE(three["robust_objective"].get<double>(), one["robust_objective"].get<double>() * (1 + 1e-9));
+}
+
+// local.polish_evaluations: NLopt's derivative-free search from the local stage's best point on
+// the true cost, recorded in gains.json and kept only where it is lower. The final costs are
+// at the tuning's tolerances, the polish compares at the local stage's (100x tighter): they may
+// differ by the convergence bound (tests/sim/tolerances.h) but no more.
+TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
+  std::map<std::string, nlohmann::json> tuned;
+  for (const char* polish : {"0", "25"}) {
+    const std::string out = test::FreshOutputDir(std::string("tune_polish_") + polish);
+    const auto r = test::RunCliCaptured(Small(out, {"tune.controllers=intsmc", "adversarial.mode=off",
+                                                    "tune.accuracy_check=false",
+                                                    std::string("local.polish_evaluations=") + polish}));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = ReadJson(out + "/gains.json");
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") tuned[polish] = g;
+    }
+  }
+  const auto& without = tuned.at("0");
+  const auto& with = tuned.at("25");
+  EXPECT_FALSE(without.contains("polish"));
+  ASSERT_TRUE(with.contains("polish"));
+  const auto& p = with["polish"];
+  EXPECT_EQ(p["algorithm"], "LN_SBPLX");
+  EXPECT_EQ(p["evaluations"], 25);
+  const auto& local = without["local"];
+  EXPECT_EQ(p["start_cost"], local["accepted"].get<bool>() ? local["final_cost"] : local["start_cost"]);
+  EXPECT_LE(p["final_cost"].get<double>(), p["start_cost"].get<double>());
+  EXPECT_EQ(p["accepted"].get<bool>(), p["final_cost"] < p["start_cost"]);
+  EXPECT_LE(with["robust_objective"].get<double>(),
+            without["robust_objective"].get<double>() * (1 + test::DefaultToleranceBound("robot_2dof", "adams")));
 }
 
 TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
