@@ -114,7 +114,7 @@ smctune_layer(objective src/objective
   DEPENDS smctune_sim smctune_optim Threads::Threads)
 smctune_layer(tuning src/tuning
   SOURCES src/tuning/accuracy_guard.cc src/tuning/adversary.cc src/tuning/pareto.cc src/tuning/scenario_set.cc src/tuning/search_space.cc
-          src/tuning/tune.cc
+          src/tuning/seed_study.cc src/tuning/tune.cc
           src/tuning/tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)
 smctune_layer(report src/report
@@ -137,7 +137,8 @@ target_link_libraries(smctune_lib INTERFACE smctune_config)
 # --- The command-line application (Boost.Program_options parses argv only here) -------------
 smctune_layer(cli src/cli
   SOURCES src/cli/cli.cc src/cli/check_plant_command.cc src/cli/list_command.cc
-          src/cli/progress.cc src/cli/report_command.cc src/cli/simulate_command.cc
+          src/cli/progress.cc src/cli/report_command.cc src/cli/seed_study_command.cc
+          src/cli/simulate_command.cc
           src/cli/tune_command.cc src/cli/validate_command.cc
   DEPENDS smctune_config
   PRIVATE Boost::program_options)

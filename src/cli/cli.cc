@@ -28,6 +28,7 @@ const char* const kUsage =
     "  tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
     "                                                     robust NLopt -> Ceres gain tuning\n"
     "  report DIR [--quiet]                               report of a tune run (DIR/gains.json)\n"
+    "  seed-study [CONFIG]... [--seeds N]                 tuned costs at seeds 1..N, the spread\n"
     "  check-plant FILE                                   verify a plant file numerically\n"
     "  list                                               plants, scenarios, controllers\n"
     "  help, --help; --version\n"
@@ -43,6 +44,7 @@ struct Command {
 const Command kCommands[] = {
     {"simulate", &SimulateCommand}, {"validate", &ValidateCommand},
     {"tune", &TuneCommand},         {"report", &ReportCommand},
+    {"seed-study", &SeedStudyCommand},
     {"check-plant", &CheckPlantCommand}, {"list", &ListCommand},
 };
 
@@ -131,7 +133,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
         if (args[1] == command.name) return command.run({"--help"}, out, err);
       }
       err << "smctune help: unknown command '" << args[1]
-          << "'; valid commands are: simulate, validate, tune, report, check-plant, list\n";
+          << "'; valid commands are: simulate, validate, tune, report, seed-study, check-plant, list\n";
       return kExitUsage;
     }
     if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
@@ -147,7 +149,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       if (args[0] == command.name) return command.run(rest, out, err);
     }
     err << "smctune: unknown command '" << args[0]
-        << "'; valid commands are: simulate, validate, tune, report, check-plant, list, help\n";
+        << "'; valid commands are: simulate, validate, tune, report, seed-study, check-plant, list, help\n";
     return kExitUsage;
   } catch (const ConfigError& e) {
     err << e.what() << "\n";

@@ -1,7 +1,7 @@
 #pragma once
 // Argument parsing shared by the subcommands (Boost.Program_options) and the subcommand entry
 // points, one per file: simulate_command.cc, validate_command.cc, tune_command.cc,
-// report_command.cc, check_plant_command.cc, list_command.cc.
+// report_command.cc, seed_study_command.cc, check_plant_command.cc, list_command.cc.
 
 #include <boost/program_options.hpp>
 #include <iosfwd>
@@ -51,6 +51,7 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
 int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int ReportCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int CheckPlantCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

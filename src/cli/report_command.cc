@@ -51,7 +51,21 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   for (const auto& [set, file] : chosen) {
     result.gain_sets.push_back(ImportedGainSet(config.problem, config.options, result, set, file));
   }
-  const ReportData data = BuildReport(config.problem, config.options, result);
+  ReportData data = BuildReport(config.problem, config.options, result);
+  // DIR/seed_study.json: shown only if it studied this tuning's config.
+  const std::string study_path = dir + "/seed_study.json";
+  if (std::filesystem::exists(study_path)) {
+    const StoredSeedStudy stored = ParseSeedStudy(
+        ReadInputFile(study_path, "seed_study.json", std::size_t{16} << 20), study_path);
+    const std::string mismatch = SeedStudyMismatch(stored.effective_config, result.effective_config);
+    if (mismatch.empty()) {
+      data.has_seed_study = true;
+      data.seed_study = stored.study;
+    } else {
+      data.seed_study_note = study_path + " is not shown: it studied another config (" + mismatch +
+                             "); run `smctune seed-study " + result.config_source + "` again";
+    }
+  }
   const RenderedFigures rendered = WriteReport(data, dir);
   const auto& skipped = rendered.skipped;
   if (!skipped.empty()) {

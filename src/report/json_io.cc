@@ -24,6 +24,19 @@ ordered_json ConfigJson(const std::vector<ConfigEntry>& entries) {
   return config;
 }
 
+// The inverse of ConfigJson.
+std::vector<ConfigEntry> ReadConfigJson(const ordered_json& j) {
+  std::vector<ConfigEntry> entries;
+  for (const auto& [key, value] : j.items()) {
+    if (value.is_number()) {
+      entries.push_back({key, FormatNumber(value.get<double>()), true});
+    } else {
+      entries.push_back({key, value.get<std::string>(), false});
+    }
+  }
+  return entries;
+}
+
 // JSON has no NaN/inf: write null for a metric that is not defined.
 ordered_json Number(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(); }
 
@@ -605,13 +618,7 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
         r.pareto.points.push_back(std::move(p));
       }
     }
-    for (const auto& [key, value] : doc.at("effective_config").items()) {
-      if (value.is_number()) {
-        r.effective_config.push_back({key, FormatNumber(value.get<double>()), true});
-      } else {
-        r.effective_config.push_back({key, value.get<std::string>(), false});
-      }
-    }
+    r.effective_config = ReadConfigJson(doc.at("effective_config"));
     // "integrator" is absent before simulation.method = auto: the configured method then.
     std::string method;
     for (const auto& e : r.effective_config) {
@@ -650,6 +657,72 @@ Eigen::VectorXd ReadPoint(const ordered_json& j) {
 constexpr const char* kJournalTypes[] = {"header", "cost", "local_start", "stage"};
 
 }  // namespace
+
+std::string SeedStudyJson(const SeedStudyResult& study, const std::string& config_source,
+                          const std::vector<ConfigEntry>& effective_config) {
+  ordered_json doc;
+  doc["plant"] = study.plant;
+  doc["config_source"] = config_source;
+  doc["status"] = study.interrupted ? "interrupted" : "complete";
+  doc["seeds"] = study.seeds;
+  doc["global_evaluations"] = study.global_evaluations;
+  doc["reference_global_evaluations"] = study.reference_global_evaluations;
+  ordered_json sets = ordered_json::array();
+  for (const auto& s : study.sets) {
+    ordered_json set = {{"name", s.name},
+                        {"costs", Vector(s.costs)},
+                        {"evaluations", s.evaluations}};
+    if (s.reference_evaluations > 0) {
+      set["reference_cost"] = Number(s.reference_cost);
+      set["reference_evaluations"] = s.reference_evaluations;
+    }
+    if (!s.costs.empty()) {
+      set["best_known"] = Number(s.best());
+      set["spread"] = Number(s.spread());
+      set["worst_gap"] = Number(s.worst_gap());
+    }
+    sets.push_back(set);
+  }
+  doc["gain_sets"] = sets;
+  doc["timing"] = {{"wall_time_s", study.wall_time_s}};
+  doc["versions"] = {{"smctune", SmctuneVersion()}};
+  doc["effective_config"] = ConfigJson(effective_config);
+  return doc.dump(2) + "\n";
+}
+
+StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& source) {
+  StoredSeedStudy stored;
+  try {
+    const ordered_json doc = ordered_json::parse(text);
+    SeedStudyResult& r = stored.study;
+    stored.config_source = doc.at("config_source").get<std::string>();
+    stored.effective_config = ReadConfigJson(doc.at("effective_config"));
+    r.plant = doc.at("plant").get<std::string>();
+    r.interrupted = doc.at("status").get<std::string>() == "interrupted";
+    r.seeds = doc.at("seeds").get<std::vector<unsigned>>();
+    r.global_evaluations = doc.at("global_evaluations").get<long>();
+    r.reference_global_evaluations = doc.at("reference_global_evaluations").get<long>();
+    for (const auto& j : doc.at("gain_sets")) {
+      SeedStudySet s;
+      s.name = j.at("name").get<std::string>();
+      for (const auto& c : j.at("costs")) s.costs.push_back(ReadNumber(c));
+      s.evaluations = j.at("evaluations").get<std::vector<long>>();
+      if (j.contains("reference_cost")) {
+        s.reference_cost = ReadNumber(j.at("reference_cost"));
+        s.reference_evaluations = j.at("reference_evaluations").get<long>();
+      }
+      if (s.costs.size() != r.seeds.size() || s.evaluations.size() != r.seeds.size()) {
+        throw ConfigError(source + ": " + s.name + " has " + std::to_string(s.costs.size()) +
+                          " costs for " + std::to_string(r.seeds.size()) + " seeds");
+      }
+      r.sets.push_back(std::move(s));
+    }
+    r.wall_time_s = doc.at("timing").value("wall_time_s", 0.0);
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(source + ": not a seed_study.json written by smctune seed-study: " + e.what());
+  }
+  return stored;
+}
 
 std::string JournalLineJson(const JournalLine& line) {
   ordered_json j;

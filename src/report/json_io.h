@@ -15,6 +15,7 @@
 #include "smctune/optim/sensitivity.h"
 #include "smctune/report/journal_file.h"
 #include "smctune/sim/simulate.h"
+#include "smctune/tuning/seed_study.h"
 #include "smctune/tuning/tune.h"
 
 namespace smctune {
@@ -35,6 +36,18 @@ std::string TuningResultJson(const TuningResult& report);
 // restored for the poorly determined ones only (the others are not stored). Throws ConfigError
 // naming `source` if the text is not such a document.
 TuningResult ParseTuningResult(const std::string& text, const std::string& source);
+
+// DIR/seed_study.json of `smctune seed-study`, and its inverse (throws ConfigError naming
+// `source`). `effective_config` is the tune config the study ran (every key, as in gains.json;
+// tune.seed is the study's first seed).
+std::string SeedStudyJson(const SeedStudyResult& study, const std::string& config_source,
+                          const std::vector<ConfigEntry>& effective_config);
+struct StoredSeedStudy {
+  SeedStudyResult study;
+  std::string config_source;
+  std::vector<ConfigEntry> effective_config;
+};
+StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& source);
 
 // One line of DIR/journal.jsonl (journal_file.h), without its newline; and its inverse, which
 // throws ConfigError saying what is wrong. Numbers are written exactly (shortest round trip),

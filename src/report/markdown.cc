@@ -433,6 +433,37 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
   }
 }
 
+// DIR/seed_study.json of the same config: the tuned cost at seeds 1..N and the reference run.
+void SeedStudySection(const ReportData& data, std::ostringstream& md) {
+  if (!data.seed_study_note.empty()) {
+    md << "\n## Dependence on the search seed\n\n" << data.seed_study_note << ".\n";
+    return;
+  }
+  if (!data.has_seed_study) return;
+  const SeedStudyResult& s = data.seed_study;
+  md << "\n## Dependence on the search seed\n\nThe same config tuned at seeds";
+  for (unsigned seed : s.seeds) md << " " << seed;
+  md << " (`smctune seed-study`, adversarial check, accuracy guard and Pareto sweep off: they do "
+        "not change the tuned gains), ";
+  if (s.reference_global_evaluations > 0) {
+    md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
+       << s.global_evaluations << " global evaluations (the reference). ";
+  }
+  md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs; "
+        "the last column is how far the worst seed ends above it.\n\n| gain set |";
+  for (unsigned seed : s.seeds) md << " seed " << seed << " |";
+  md << " reference | spread | best known | worst above best known |\n|---|";
+  for (std::size_t i = 0; i < s.seeds.size() + 4; ++i) md << "---|";
+  md << "\n";
+  for (const auto& set : s.sets) {
+    md << "| " << set.name << " |";
+    for (double c : set.costs) md << " " << Sig(c, 5) << " |";
+    md << " " << (set.reference_evaluations > 0 ? Sig(set.reference_cost, 5) : std::string("—"))
+       << " | " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
+       << FormatFixed(100 * set.worst_gap(), 2) << " % |\n";
+  }
+}
+
 // The accuracy-effort front (tune.pareto): one table per controller.
 void ParetoSection(const ReportData& data, std::ostringstream& md) {
   const TuningResult& tuned = *data.tuning;
@@ -671,6 +702,7 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& render
   HeldOutSection(data, md);
   SensitivitySection(data, md);
   ConvergenceTable(data, md);
+  SeedStudySection(data, md);
   ParetoSection(data, md);
   FigureSection(data, rendered, dir, md);
   return md.str();

@@ -13,6 +13,7 @@
 #include "smctune/report/gnuplot.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/seed_study.h"
 #include "smctune/tuning/tune.h"
 
 namespace smctune {
@@ -65,6 +66,11 @@ struct ReportData {
   // "**tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases** (...)".
   std::vector<std::string> flags;
   std::vector<Figure> figures;
+  // DIR/seed_study.json (`smctune seed-study`) when it was run on this tuning's config; else
+  // `seed_study_note` says why it is not shown ("" when there is none).
+  bool has_seed_study = false;
+  SeedStudyResult seed_study;
+  std::string seed_study_note;
   // True if every gain set finished every nominal run.
   bool all_nominal_ok() const;
 };

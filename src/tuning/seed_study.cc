@@ -1,0 +1,119 @@
+#include "smctune/tuning/seed_study.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
+#include "smctune/core/violations.h"
+
+namespace smctune {
+
+double SeedStudySet::best() const {
+  double b = *std::min_element(costs.begin(), costs.end());
+  if (reference_evaluations > 0) b = std::min(b, reference_cost);
+  return b;
+}
+
+double SeedStudySet::spread() const {
+  const auto [lo, hi] = std::minmax_element(costs.begin(), costs.end());
+  return *hi / *lo - 1;
+}
+
+double SeedStudySet::worst_gap() const {
+  return *std::max_element(costs.begin(), costs.end()) / best() - 1;
+}
+
+std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
+                              const std::vector<ConfigEntry>& tuning_config) {
+  const auto ignored = [](const std::string& key) {
+    for (const char* prefix : {"adversarial.", "pareto.", "held_out.", "tune.accuracy_"}) {
+      if (key.rfind(prefix, 0) == 0) return true;
+    }
+    return key == "tune.seed" || key == "tune.threads";
+  };
+  const auto value = [](const std::vector<ConfigEntry>& config, const std::string& key) {
+    for (const auto& e : config) {
+      if (e.key == key) return e.value;
+    }
+    return std::string("(absent)");
+  };
+  for (const auto* config : {&study_config, &tuning_config}) {
+    for (const auto& e : *config) {
+      if (ignored(e.key)) continue;
+      const std::string a = value(study_config, e.key), b = value(tuning_config, e.key);
+      if (a != b) return e.key + " = " + a + " in the study, " + b + " in the tuning";
+    }
+  }
+  return "";
+}
+
+SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& options,
+                             const SeedStudyOptions& study, TuningObserver* observer,
+                             const std::atomic<bool>* stop) {
+  Violations v;
+  if (study.seeds < 2) {
+    v.Add("--seeds", static_cast<double>(study.seeds), "--seeds >= 2 (a spread needs two runs)");
+  }
+  if (!(study.reference_factor == 0 || study.reference_factor >= 1)) {
+    v.Add("--reference-budget", study.reference_factor, "0 (none) or a factor >= 1");
+  }
+  v.ThrowIfAny();
+  const auto start = std::chrono::steady_clock::now();
+  TuningOptions base = options;
+  base.adversarial.mode = AdversarialMode::kOff;
+  base.accuracy_check = false;
+  base.pareto.enabled = false;
+
+  SeedStudyResult result;
+  result.plant = problem.plant->name;
+  result.global_evaluations = options.global.max_evaluations;
+  const auto add = [&](const TuningResult& run, bool reference) {
+    for (const auto& g : run.gain_sets) {
+      if (!g.tuned) continue;
+      auto it = std::find_if(result.sets.begin(), result.sets.end(),
+                             [&](const SeedStudySet& s) { return s.name == g.name; });
+      if (it == result.sets.end()) {
+        result.sets.push_back({g.name});
+        it = result.sets.end() - 1;
+      }
+      if (reference) {
+        it->reference_cost = g.evaluation.cost;
+        it->reference_evaluations = g.evaluations;
+      } else {
+        it->costs.push_back(g.evaluation.cost);
+        it->evaluations.push_back(g.evaluations);
+      }
+    }
+  };
+  for (int seed = 1; seed <= study.seeds && !result.interrupted; ++seed) {
+    TuningProblem p = problem;
+    TuningOptions o = base;
+    p.sampling_seed = o.global.seed = static_cast<unsigned>(seed);
+    const TuningResult run = Tune(p, o, observer, stop);
+    result.interrupted = run.interrupted;
+    if (!run.interrupted) {
+      result.seeds.push_back(static_cast<unsigned>(seed));
+      add(run, false);
+    }
+  }
+  if (study.reference_factor > 0 && !result.interrupted) {
+    TuningProblem p = problem;
+    TuningOptions o = base;
+    p.sampling_seed = o.global.seed = 1;
+    o.global.max_evaluations = static_cast<long>(
+        std::llround(study.reference_factor * static_cast<double>(options.global.max_evaluations)));
+    const TuningResult run = Tune(p, o, observer, stop);
+    result.interrupted = run.interrupted;
+    if (!run.interrupted) {
+      result.reference_global_evaluations = o.global.max_evaluations;
+      add(run, true);
+    }
+  }
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace smctune

@@ -1,0 +1,58 @@
+#pragma once
+// The seed study of a tuning: how much its answer depends on the search seed. The whole
+// pipeline (Tune) runs at seeds 1..N, plus optionally once at a multiple of the global budget
+// (the reference: the best value a much longer search finds), and each tuned set's robust cost
+// is recorded per seed. The adversarial check, the accuracy guard and the Pareto sweep are off:
+// they do not change the tuned gains.
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "smctune/core/config_entry.h"
+#include "smctune/tuning/tune.h"
+
+namespace smctune {
+
+struct SeedStudyOptions {
+  int seeds = 5;  // seeds 1..seeds, >= 2
+  // The reference run: seed 1 with global.max_evaluations x this factor (>= 1); 0: none.
+  double reference_factor = 10;
+};
+
+struct SeedStudySet {
+  std::string name;                // tuned_intsmc, ...
+  std::vector<double> costs;       // robust cost J per seed (seed 1 first)
+  std::vector<long> evaluations;   // objective evaluations per seed
+  double reference_cost = 0;       // the reference run's J (when run)
+  long reference_evaluations = 0;
+  double best() const;             // the lowest of costs and the reference
+  double spread() const;           // max / min - 1 over the seeds
+  // max over the seeds of J_seed / best() - 1: how far the default budget may end above the
+  // best value known.
+  double worst_gap() const;
+};
+
+struct SeedStudyResult {
+  std::string plant;
+  std::vector<unsigned> seeds;
+  long global_evaluations = 0;            // the budget studied (global.max_evaluations)
+  long reference_global_evaluations = 0;  // 0: no reference run
+  std::vector<SeedStudySet> sets;
+  double wall_time_s = 0;                 // not reproducible
+  bool interrupted = false;
+};
+
+// "" if a study run on `study_config` applies to a tuning of `tuning_config` (both effective
+// configs, every key): equal in every key that can change the tuned gains (not the seed, the
+// thread count, the adversarial check, the accuracy guard, the Pareto sweep or the held-out
+// set); else the first difference, "KEY = A in the study, B in the tuning".
+std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
+                              const std::vector<ConfigEntry>& tuning_config);
+
+// Throws ConfigError for invalid options. `stop` interrupts (the result says so).
+SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& options,
+                             const SeedStudyOptions& study, TuningObserver* observer = nullptr,
+                             const std::atomic<bool>* stop = nullptr);
+
+}  // namespace smctune
