@@ -1,0 +1,132 @@
+// smctune seed-study: the study itself (RunSeedStudy), its config check (SeedStudyMismatch),
+// the command's bad inputs, and the report's section.
+
+#include "smctune/tuning/seed_study.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "smctune/config/tune_config.h"
+#include "tests/cli_util.h"
+#include "tests/test_util.h"
+
+namespace smctune {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kSmall = {
+    "tune.controllers=intsmc", "global.max_evaluations=6", "local.max_iterations=1",
+    "local.starts=1", "held_out.members=2"};
+
+TEST(SeedStudySet, SpreadBestAndGapFollowTheirDefinitions) {
+  SeedStudySet s{"tuned_intsmc", {0.50, 0.40, 0.44}, {10, 10, 10}};
+  EXPECT_DOUBLE_EQ(s.spread(), 0.50 / 0.40 - 1);
+  EXPECT_DOUBLE_EQ(s.best(), 0.40);
+  EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.40 - 1);
+  s.reference_cost = 0.25;
+  s.reference_evaluations = 100;  // a reference below every seed lowers the best known
+  EXPECT_DOUBLE_EQ(s.best(), 0.25);
+  EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.25 - 1);
+  EXPECT_DOUBLE_EQ(s.spread(), 0.50 / 0.40 - 1);
+}
+
+// Seed 1 of the study is the tuning of seed 1: the same cost to the bit; the reference run has
+// the larger budget.
+TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
+  auto keys = kSmall;
+  keys.push_back("adversarial.mode=off");
+  keys.push_back("pareto.enabled=false");
+  keys.push_back("tune.accuracy_check=false");
+  const TuneConfig config = LoadTuneConfig(test::ConfigPath("robot_2dof.tune.ini"), keys);
+  const TuningResult tuned = Tune(config.problem, config.options);
+  const SeedStudyResult study = RunSeedStudy(config.problem, config.options, {2, 2});
+  ASSERT_EQ(study.seeds, (std::vector<unsigned>{1, 2}));
+  EXPECT_EQ(study.global_evaluations, 6);
+  EXPECT_EQ(study.reference_global_evaluations, 12);
+  ASSERT_EQ(study.sets.size(), 1u);
+  const SeedStudySet& s = study.sets.front();
+  EXPECT_EQ(s.name, "tuned_intsmc");
+  for (const auto& g : tuned.gain_sets) {
+    if (g.name == "tuned_intsmc") {
+      EXPECT_EQ(s.costs.front(), g.evaluation.cost);
+    }
+  }
+  EXPECT_GT(s.reference_evaluations, s.evaluations.front());
+}
+
+TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
+  const std::vector<ConfigEntry> a = {{"tune.seed", "1"}, {"tune.threads", "2"},
+                                      {"adversarial.mode", "check"}, {"global.max_evaluations", "300"}};
+  std::vector<ConfigEntry> b = {{"tune.seed", "3"}, {"tune.threads", "1"},
+                                {"adversarial.mode", "off"}, {"global.max_evaluations", "300"}};
+  EXPECT_EQ(SeedStudyMismatch(a, b), "");
+  b.back().value = "600";
+  EXPECT_EQ(SeedStudyMismatch(a, b),
+            "global.max_evaluations = 300 in the study, 600 in the tuning");
+  b.pop_back();
+  EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("(absent) in the tuning"));
+}
+
+struct BadStudy {
+  std::string name;
+  std::vector<std::string> args;
+  std::string expected;
+};
+void PrintTo(const BadStudy& b, std::ostream* os) { *os << b.name; }
+class BadSeedStudyInputs : public ::testing::TestWithParam<BadStudy> {};
+
+TEST_P(BadSeedStudyInputs, ExitTwoNamingTheValueAndTheRuleAndNothingWritten) {
+  const std::string out = test::FreshOutputDir("seed_study_bad/" + GetParam().name);
+  std::vector<std::string> args = {"seed-study", test::ConfigPath("robot_2dof.tune.ini"), "--out", out};
+  args.insert(args.end(), GetParam().args.begin(), GetParam().args.end());
+  const auto r = test::RunCliCaptured(args);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(GetParam().expected));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    SeedStudy, BadSeedStudyInputs,
+    ::testing::Values(
+        BadStudy{"one_seed", {"--seeds", "1"}, "--seeds = 1 violates: a whole number in [2, 1000]"},
+        BadStudy{"small_reference", {"--reference-budget", "0.5"},
+                 "--reference-budget = 0.5 violates: 0 (none) or a factor in [1, 1000]"},
+        BadStudy{"unknown_key", {"--set", "tune.budget=3"}, "unknown key tune.budget"},
+        BadStudy{"seeds_text", {"--seeds", "many"}, "--seeds"}),
+    [](const auto& param_info) { return param_info.param.name; });
+
+// The report shows a study of its own config, and says why it does not show one of another.
+TEST(SeedStudy, TheReportShowsAStudyOfItsConfigAndExplainsAnother) {
+  const std::string out = test::FreshOutputDir("seed_study_report");
+  std::vector<std::string> study = {"seed-study", test::ConfigPath("robot_2dof.tune.ini"), "--out",
+                                    out, "--seeds", "2", "--reference-budget", "0", "--quiet"};
+  std::vector<std::string> tune = {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", out,
+                                   "--quiet", "--set", "pareto.enabled=false", "--set",
+                                   "adversarial.mode=off"};
+  for (const auto& k : kSmall) {
+    for (auto* args : {&study, &tune}) {
+      args->push_back("--set");
+      args->push_back(k);
+    }
+  }
+  ASSERT_EQ(test::RunCliCaptured(study).code, 0);
+  ASSERT_EQ(test::RunCliCaptured(tune).code, 0);
+  const std::string md = test::ReadFile(out + "/report.md");
+  EXPECT_THAT(md, HasSubstr("## Dependence on the search seed"));
+  EXPECT_THAT(md, HasSubstr("| tuned_intsmc |"));
+  tune.push_back("--set");
+  tune.push_back("global.max_evaluations=7");
+  ASSERT_EQ(test::RunCliCaptured(tune).code, 0);
+  EXPECT_THAT(test::ReadFile(out + "/report.md"),
+              HasSubstr("is not shown: it studied another config (global.max_evaluations = 6 in "
+                        "the study, 7 in the tuning)"));
+}
+
+}  // namespace
+}  // namespace smctune
