@@ -5,8 +5,7 @@
 //   build/smctune_bench --benchmark_filter=Robot         one plant
 //   build/smctune_bench --tuning-study [PLANT]           evaluations-to-target of NLopt -> Ceres
 //                                                        vs NLopt alone vs seeded random search
-//   build/smctune_bench --seed-study CONFIG N [KEY=VALUE]...
-//                                                        tuned costs at seeds 1..N and the spread
+//   (the seed study of a tuning is `smctune seed-study`)
 //
 // Counters per simulation: CVODE steps, RHS evaluations (incl. difference-quotient Jacobians),
 // restarts, and the largest relative RMSE change against a 100x tighter reference run (the
@@ -270,50 +269,10 @@ void TuningStudy(const std::string& plant) {
   }
 }
 
-// The seed study of the tuning (issue 14): the whole pipeline (Tune) of a tune config at seeds
-// 1..n, adversarial check and accuracy guard off (they do not change the tuned gains); one
-// markdown row per tuned set with its robust cost per seed and the spread max/min - 1.
-void SeedStudy(const std::string& config_path, int seeds, const std::vector<std::string>& sets) {
-  std::map<std::string, std::vector<double>> costs;
-  std::map<std::string, std::vector<long>> evaluations;
-  for (int seed = 1; seed <= seeds; ++seed) {
-    std::vector<std::string> keys = sets;
-    keys.push_back("tune.seed=" + std::to_string(seed));
-    keys.push_back("adversarial.mode=off");
-    keys.push_back("tune.accuracy_check=false");
-    keys.push_back("pareto.enabled=false");
-    const TuneConfig config = LoadTuneConfig(config_path, keys);
-    const TuningResult result = Tune(config.problem, config.options);
-    for (const auto& g : result.gain_sets) {
-      if (!g.tuned) continue;
-      costs[g.name].push_back(g.evaluation.cost);
-      evaluations[g.name].push_back(g.evaluations);
-    }
-  }
-  std::printf("| gain set |");
-  for (int seed = 1; seed <= seeds; ++seed) std::printf(" seed %d |", seed);
-  std::printf(" spread | evaluations |\n|---|");
-  for (int seed = 0; seed <= seeds + 1; ++seed) std::printf("---|");
-  std::printf("\n");
-  for (const auto& [name, values] : costs) {
-    std::printf("| %s |", name.c_str());
-    for (double v : values) std::printf(" %.5f |", v);
-    const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
-    const auto [fewest, most] =
-        std::minmax_element(evaluations[name].begin(), evaluations[name].end());
-    std::printf(" %.2f %% | %ld-%ld |\n", 100 * (*hi / *lo - 1), *fewest, *most);
-  }
-  std::fflush(stdout);
-}
-
 }  // namespace
 }  // namespace smctune
 
 int main(int argc, char** argv) {
-  if (argc >= 4 && std::strcmp(argv[1], "--seed-study") == 0) {
-    smctune::SeedStudy(argv[2], std::atoi(argv[3]), std::vector<std::string>(argv + 4, argv + argc));
-    return 0;
-  }
   if (argc >= 2 && std::strcmp(argv[1], "--tuning-study") == 0) {
     const std::vector<std::string> plants =
         argc >= 3 ? std::vector<std::string>{argv[2]}
