@@ -3,15 +3,21 @@
 //   1. the stored gains reproduce the stored robust objective,
 //   2. a reduced-budget tune (well under a minute) reaches within a stated margin of it,
 //   3. the tuned INTSMC is no worse than the published INTSMC,
-//   4. the local stage never worsened the result.
+//   4. the local stage never worsened the result,
+//   5. each tuned set lies within the seed study's measured band above the best value known
+//      (results/<plant>/seed_study.json, `smctune seed-study` on the same config).
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
+#include "smctune/core/ini_file.h"
+#include "smctune/report/json_io.h"
+#include "smctune/tuning/seed_study.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "tests/sim/tolerances.h"
@@ -121,6 +127,34 @@ TEST_P(TuningRegression, TunedBeatsPublishedAndTheLocalStageNeverWorsens) {
     EXPECT_LE(set["robust_objective"].get<double>(),
               set["global"]["cost"].get<double>() * (1 + 2 * bound))
         << name;
+  }
+}
+
+// 5. The seed study of the committed config: seed 1 is the committed tuning (same code, same
+// config: equal up to the reproduction bound of test 1), and every tuned set lies at most the
+// worst seed's measured distance above the best value known (the lowest of the five seeds and
+// the 10x-budget reference), and not below it: a tuner change that moves the optimum outside
+// that band fails here until the study is run again.
+TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) {
+  const std::string dir = std::string(SMCTUNE_SOURCE_DIR) + "/results/" + GetParam();
+  if (!std::filesystem::exists(dir + "/seed_study.json")) {
+    GTEST_SKIP() << "results/" << GetParam() << "/seed_study.json is not committed: run "
+                 << "`smctune seed-study " << "configs/" << GetParam() << ".tune.ini`";
+  }
+  const TuningResult tuned = ParseTuningResult(test::ReadFile(dir + "/gains.json"), "gains.json");
+  const StoredSeedStudy stored =
+      ParseSeedStudy(test::ReadFile(dir + "/seed_study.json"), "seed_study.json");
+  ASSERT_EQ(SeedStudyMismatch(stored.effective_config, tuned.effective_config), "")
+      << "results/" << GetParam() << "/seed_study.json: run `smctune seed-study` again";
+  const auto doc = Stored(GetParam());
+  const double bound =
+      2 * test::DefaultToleranceBound(GetParam(), doc["effective_config"]["simulation.method"]);
+  ASSERT_FALSE(stored.study.sets.empty());
+  for (const auto& set : stored.study.sets) {
+    const double cost = GainSet(doc, set.name)["robust_objective"];
+    EXPECT_NEAR(cost, set.costs.front(), bound * cost) << set.name << ": seed 1";
+    EXPECT_LE(cost, set.best() * (1 + set.worst_gap()) * (1 + bound)) << set.name;
+    EXPECT_GE(cost, set.best() * (1 - bound)) << set.name << ": below the best known";
   }
 }
 
