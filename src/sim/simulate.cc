@@ -1,10 +1,12 @@
-// CVODE driver of the closed loop. The only translation unit that includes SUNDIALS.
+// SUNDIALS driver of the closed loop (CVODE Adams/BDF, ARKODE ERKStep). The only translation
+// unit that includes SUNDIALS.
 //
-// Lifecycle per simulation (RAII handles below): context -> vector -> CVODE memory -> (BDF) dense
-// matrix + dense linear solver, (Adams) fixed-point nonlinear solver. The loop integrates from
-// one discontinuity to the next with CVodeSetStopTime, records the uniform output grid by
-// CVODE's interpolation in between, and restarts with CVodeReInit at each discontinuity
-// (SUNDIALS 6.4.1 resets the counters there, so the statistics are summed here).
+// Lifecycle per simulation (RAII handles below): context -> vectors -> the integrator: CVODE
+// memory with (BDF) a dense matrix and linear solver or (Adams) a fixed-point nonlinear solver,
+// or ERKStep memory. The loop integrates from one discontinuity to the next with a stop time,
+// records the uniform output grid by the integrator's interpolation in between, and restarts
+// at each discontinuity (CVodeReInit resets CVODE's counters, ERKStepReset does not; each
+// Integrator adds what accumulated since its last restart).
 
 #include "smctune/sim/simulate.h"
 
