@@ -18,6 +18,7 @@
 #include "smctune/core/param_spec.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/report/json_io.h"
+#include "smctune/report/markdown.h"
 #include "smctune/tuning/seed_study.h"
 
 namespace smctune {
@@ -33,18 +34,7 @@ void PrintStudy(const SeedStudyResult& r, std::ostream& out) {
   if (r.reference_global_evaluations > 0) {
     out << "; reference " << r.reference_global_evaluations;
   }
-  out << "\n\n| gain set |";
-  for (unsigned s : r.seeds) out << " seed " << s << " |";
-  out << " reference | spread | worst above best known |\n|---|";
-  for (std::size_t i = 0; i < r.seeds.size() + 3; ++i) out << "---|";
-  out << "\n";
-  for (const auto& s : r.sets) {
-    out << "| " << s.name << " |";
-    for (double c : s.costs) out << " " << FormatSignificant(c, 5) << " |";
-    out << " " << (s.reference_evaluations > 0 ? FormatSignificant(s.reference_cost, 5) : "-")
-        << " | " << FormatSignificant(100 * s.spread(), 3) << " % | "
-        << FormatSignificant(100 * s.worst_gap(), 3) << " % |\n";
-  }
+  out << "\n\n" << SeedStudyTable(r);
 }
 
 }  // namespace

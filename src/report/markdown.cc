@@ -433,6 +433,27 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
   }
 }
 
+}  // namespace
+
+std::string SeedStudyTable(const SeedStudyResult& s) {
+  std::ostringstream md;
+  md << "| gain set |";
+  for (unsigned seed : s.seeds) md << " seed " << seed << " |";
+  md << " reference | spread | best known | worst above best known |\n|---|";
+  for (std::size_t i = 0; i < s.seeds.size() + 4; ++i) md << "---|";
+  md << "\n";
+  for (const auto& set : s.sets) {
+    md << "| " << set.name << " |";
+    for (double c : set.costs) md << " " << Sig(c, 5) << " |";
+    md << " " << (set.reference_evaluations > 0 ? Sig(set.reference_cost, 5) : std::string("—"))
+       << " | " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
+       << FormatFixed(100 * set.worst_gap(), 2) << " % |\n";
+  }
+  return md.str();
+}
+
+namespace {
+
 // DIR/seed_study.json of the same config: the tuned cost at seeds 1..N and the reference run.
 void SeedStudySection(const ReportData& data, std::ostringstream& md) {
   if (!data.seed_study_note.empty()) {
@@ -450,18 +471,8 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
        << s.global_evaluations << " global evaluations (the reference). ";
   }
   md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs; "
-        "the last column is how far the worst seed ends above it.\n\n| gain set |";
-  for (unsigned seed : s.seeds) md << " seed " << seed << " |";
-  md << " reference | spread | best known | worst above best known |\n|---|";
-  for (std::size_t i = 0; i < s.seeds.size() + 4; ++i) md << "---|";
-  md << "\n";
-  for (const auto& set : s.sets) {
-    md << "| " << set.name << " |";
-    for (double c : set.costs) md << " " << Sig(c, 5) << " |";
-    md << " " << (set.reference_evaluations > 0 ? Sig(set.reference_cost, 5) : std::string("—"))
-       << " | " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
-       << FormatFixed(100 * set.worst_gap(), 2) << " % |\n";
-  }
+        "the last column is how far the worst seed ends above it.\n\n"
+     << SeedStudyTable(s);
 }
 
 // The accuracy-effort front (tune.pareto): one table per controller.

@@ -20,6 +20,10 @@ std::string SensitivityInterpretation(const GainSetResult& set,
 // held_out.csv: every held-out case and gain set (score and RMSE per channel).
 std::string HeldOutCsv(const ReportData& data);
 
+// The markdown table of a seed study: cost per seed, reference, spread, best known, worst gap
+// (the report's section and `smctune seed-study`'s output).
+std::string SeedStudyTable(const SeedStudyResult& study);
+
 struct RenderedFigures {
   std::vector<RenderResult> results;  // per ReportData::figures
   std::string gnuplot;                // the executable used; empty: not found
