@@ -143,9 +143,7 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
   front.reference = published_intsmc.ok ? "published_intsmc" : "the tuned set of each controller";
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = options.threads;
-  SimulationOptions tight = problem.simulation;
-  tight.rel_tol = options.local_rel_tol;
-  tight.abs_tol = options.local_abs_tol;
+  const SimulationOptions tight = options.LocalSimulation(problem.simulation);
   LocalRefineOptions local = options.local;
   local.max_iterations = po.max_iterations;
   std::vector<double> factors = po.factors;

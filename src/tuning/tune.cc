@@ -37,6 +37,26 @@ GainSetResult Describe(const std::string& name, const Controller& controller, co
 }
 
 
+// The robust costs of a tuned set and of the gains it is compared with (the published set, or
+// before a re-tuning its own previous gains), where the comparison is fair: where the local
+// stage ran, at its tolerances, at which it chose the point; else the final evaluations, at the
+// tuning's. At the tuning's looser tolerances an inaccurate integration can rank the two the
+// other way (spec §9). Measured: robot NTSMC, seed 3, 1000 global evaluations, BDF at rel_tol
+// 1e-6 put the local stage's point at >= 0.6337, the published cost, while it costs 0.5357 at
+// 1e-8, and the published gains were silently kept. The reported numbers stay at the tuning's
+// tolerances, where the accuracy guard checks them.
+std::pair<double, double> ComparableCosts(RobustObjective& objective, const GainSetResult& tuned,
+                                          const Gains& other, const GainEvaluation& evaluation,
+                                          const SimulationOptions& tight) {
+  if (!tuned.local_run) return {tuned.evaluation.cost, evaluation.cost};
+  const SimulationOptions saved = objective.simulation();
+  objective.set_simulation(tight);
+  const std::pair<double, double> costs = {objective.Evaluate(tuned.gains).cost,
+                                           objective.Evaluate(other).cost};
+  objective.set_simulation(saved);
+  return costs;
+}
+
 // The signals of the result (everything but the members and the gain sets).
 TuningResult DescribeSignals(const TuningProblem& problem, const TuningOptions& options,
                              const ScenarioSet& set) {
@@ -105,9 +125,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   static TuningObserver silent;
   TuningObserver& watch = observer != nullptr ? *observer : silent;
   const std::string name(controller.name());
-  SimulationOptions tight = problem.simulation;
-  tight.rel_tol = options.local_rel_tol;
-  tight.abs_tol = options.local_abs_tol;
+  const SimulationOptions tight = options.LocalSimulation(problem.simulation);
   const auto t0 = Clock::now();
   Observe(objective, observer);
   const auto stage = [&](const std::string& event) {
@@ -330,7 +348,9 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
       record.retuned.push_back({g.name, before.cost, next.evaluation.cost, next.evaluations});
       next.evaluations += g.evaluations;
       next.wall_time_s += g.wall_time_s;
-      if (next.evaluation.cost <= before.cost) {
+      const auto [cost, previous] =
+          ComparableCosts(objective, next, g.gains, before, options.LocalSimulation(problem.simulation));
+      if (cost <= previous) {
         g = std::move(next);
       } else {  // keep the gains (the search returned no better point)
         g.evaluation = before;
@@ -445,14 +465,19 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     bool interrupted = false;
     tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,
                                    observer, &interrupted, journal));
-    // A tuned set is never worse than the published one it started from: where the search found
-    // nothing better, its point is the start up to the rounding of the search coordinates
-    // (ln g), which may cost a few ulps more; the start gains are then kept exactly.
+    // A tuned set is never worse than the published one it started from (compared where the
+    // local stage chose it: ComparableCosts): where the search found nothing better, its point
+    // is the start up to the rounding of the search coordinates (ln g), which may cost a few
+    // ulps more; the start gains are then kept exactly.
     GainSetResult& t = tuned.back();
-    if (!published.empty() && published.back().controller == name &&
-        !(t.evaluation.cost < published.back().evaluation.cost)) {
-      t.gains = published.back().gains;
-      t.evaluation = published.back().evaluation;
+    if (!published.empty() && published.back().controller == name) {
+      const auto [cost, published_cost] =
+          ComparableCosts(objective, t, published.back().gains, published.back().evaluation,
+                          options.LocalSimulation(problem.simulation));
+      if (!(cost < published_cost)) {
+        t.gains = published.back().gains;
+        t.evaluation = published.back().evaluation;
+      }
     }
     if (interrupted) {
       result.interrupted = true;

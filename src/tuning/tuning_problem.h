@@ -153,6 +153,13 @@ struct TuningOptions {
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).
   double local_rel_tol = 1e-8;
   double local_abs_tol = 1e-10;
+  // `simulation` with the local stage's tolerances.
+  SimulationOptions LocalSimulation(const SimulationOptions& simulation) const {
+    SimulationOptions tight = simulation;
+    tight.rel_tol = local_rel_tol;
+    tight.abs_tol = local_abs_tol;
+    return tight;
+  }
   // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
   AdversarialOptions adversarial;
   // The accuracy guard (AccuracyCheck): every gain set's final evaluation simulated again at

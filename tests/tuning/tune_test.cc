@@ -366,6 +366,33 @@ TEST(Tune, SeveralLocalStartsBeginWithTheSingleStartAndKeepTheBest) {
   EXPECT_LE(three["robust_objective"].get<double>(), one["robust_objective"].get<double>() * (1 + 1e-9));
 }
 
+// The tuned set is compared with the published one where the local stage chose it, at the local
+// stage's tolerances: at a loose tuning tolerance (BDF at rel_tol 1e-3 here; spec §9 makes
+// 1e-6 as loose at stiff corners) the integration error can rank them the other way, and the
+// published gains used to be kept silently although the tuned ones are better.
+TEST(Tune, TheTunedSetIsComparedWithThePublishedOneAtTheLocalStagesTolerances) {
+  const TuneConfig config = LoadTuneConfig(
+      RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=20",
+                      "local.max_iterations=3", "pareto.enabled=false", "adversarial.mode=off",
+                      "tune.accuracy_check=false", "held_out.members=2", "simulation.method=bdf",
+                      "simulation.rel_tol=1e-3", "simulation.abs_tol=1e-4"});
+  const TuningResult result = Tune(config.problem, config.options);
+  ASSERT_EQ(result.gain_sets.size(), 2u);
+  const GainSetResult& published = result.gain_sets[0];
+  const GainSetResult& tuned = result.gain_sets[1];
+  ASSERT_EQ(published.name, "published_intsmc");
+  ASSERT_EQ(tuned.name, "tuned_intsmc");
+  // The case ranks them the wrong way at the tuning's tolerance (else it tests nothing).
+  EXPECT_GE(tuned.evaluation.cost, published.evaluation.cost);
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 1);
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  const RobustObjective tight(*controller, set.members, SearchSpace(*controller, config.problem),
+                              config.options.LocalSimulation(config.problem.simulation),
+                              config.problem.objective);
+  EXPECT_NE(tuned.gains, published.gains);
+  EXPECT_LT(tight.Evaluate(tuned.gains).cost, tight.Evaluate(published.gains).cost);
+}
+
 // local.polish_evaluations: NLopt's derivative-free search from the local stage's best point on
 // the true cost, recorded in gains.json and kept only where it is lower. The final costs are
 // at the tuning's tolerances, the polish compares at the local stage's (100x tighter): they may
