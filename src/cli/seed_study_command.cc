@@ -1,7 +1,7 @@
 // `smctune seed-study [CONFIG]...`: how much a tuning's answer depends on its search seed.
 //
-// Runs the tuning of each config at seeds 1..N (adversarial check, accuracy guard and Pareto
-// sweep off: they do not change the tuned gains) and once at a multiple of its global budget,
+// Runs the tuning of each config at seeds 1..N (adversarial check and Pareto sweep off: they do
+// not change the tuned gains; the accuracy guard checks every cost) and once at a multiple of its global budget,
 // and writes DIR/seed_study.json: per tuned set the robust cost at each seed, the spread
 // (max/min - 1), the best value known and how far each seed ends above it. `smctune report DIR`
 // shows it when it was run on the config of DIR/gains.json.
@@ -45,8 +45,9 @@ int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, st
       "                   [--out DIR] [--quiet]\n\n"
       "Tunes each config at seeds 1..N and once with F x its global budget, and writes\n"
       "DIR/seed_study.json: each tuned set's robust cost per seed, the spread (max/min - 1), the\n"
-      "best value known and how far each seed ends above it. The adversarial check, accuracy\n"
-      "guard and Pareto sweep are off (they do not change the tuned gains). Without CONFIG:\n"
+      "best value known and how far each seed ends above it. The adversarial check and the\n"
+      "Pareto sweep are off (they do not change the tuned gains); the accuracy guard checks every\n"
+      "cost and a flagged one is marked (!). Without CONFIG:\n"
       "configs/robot_2dof.tune.ini and configs/hydraulic_axis.tune.ini into results/<plant>/,\n"
       "where `smctune report` shows the study beside the tuning of the same config. Ctrl-C stops\n"
       "and writes nothing (exit 130).\n\noptions");

@@ -672,9 +672,15 @@ std::string SeedStudyJson(const SeedStudyResult& study, const std::string& confi
     ordered_json set = {{"name", s.name},
                         {"costs", Vector(s.costs)},
                         {"evaluations", s.evaluations}};
+    if (!s.accuracy.empty()) {
+      ordered_json checks = ordered_json::array();
+      for (const auto& a : s.accuracy) checks.push_back(AccuracyJson(a));
+      set["accuracy"] = checks;
+    }
     if (s.reference_evaluations > 0) {
       set["reference_cost"] = Number(s.reference_cost);
       set["reference_evaluations"] = s.reference_evaluations;
+      if (s.reference_accuracy.run) set["reference_accuracy"] = AccuracyJson(s.reference_accuracy);
     }
     if (!s.costs.empty()) {
       set["best_known"] = Number(s.best());
@@ -707,11 +713,18 @@ StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& sourc
       s.name = j.at("name").get<std::string>();
       for (const auto& c : j.at("costs")) s.costs.push_back(ReadNumber(c));
       s.evaluations = j.at("evaluations").get<std::vector<long>>();
+      if (j.contains("accuracy")) {
+        for (const auto& a : j.at("accuracy")) s.accuracy.push_back(ReadAccuracy(a));
+      }
       if (j.contains("reference_cost")) {
         s.reference_cost = ReadNumber(j.at("reference_cost"));
         s.reference_evaluations = j.at("reference_evaluations").get<long>();
+        if (j.contains("reference_accuracy")) {
+          s.reference_accuracy = ReadAccuracy(j.at("reference_accuracy"));
+        }
       }
-      if (s.costs.size() != r.seeds.size() || s.evaluations.size() != r.seeds.size()) {
+      if (s.costs.size() != r.seeds.size() || s.evaluations.size() != r.seeds.size() ||
+          !(s.accuracy.empty() || s.accuracy.size() == r.seeds.size())) {
         throw ConfigError(source + ": " + s.name + " has " + std::to_string(s.costs.size()) +
                           " costs for " + std::to_string(r.seeds.size()) + " seeds");
       }

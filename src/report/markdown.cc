@@ -436,7 +436,15 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
 }  // namespace
 
 std::string SeedStudyTable(const SeedStudyResult& s) {
-  std::ostringstream md;
+  std::ostringstream md, flags;
+  // A cost the accuracy guard flagged is marked, and its note follows the table.
+  const auto cell = [&](double cost, const AccuracyCheck& a, const std::string& set,
+                        const std::string& run) {
+    if (!a.flagged) return " " + Sig(cost, 5) + " |";
+    flags << "- (!) " << set << ", " << run << ": the accuracy guard flagged this cost: " << a.note
+          << "\n";
+    return " " + Sig(cost, 5) + " (!) |";
+  };
   md << "| gain set |";
   for (unsigned seed : s.seeds) md << " seed " << seed << " |";
   md << " reference | spread | best known | worst above best known |\n|---|";
@@ -444,11 +452,17 @@ std::string SeedStudyTable(const SeedStudyResult& s) {
   md << "\n";
   for (const auto& set : s.sets) {
     md << "| " << set.name << " |";
-    for (double c : set.costs) md << " " << Sig(c, 5) << " |";
-    md << " " << (set.reference_evaluations > 0 ? Sig(set.reference_cost, 5) : std::string("—"))
-       << " | " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
+    for (std::size_t k = 0; k < set.costs.size(); ++k) {
+      md << cell(set.costs[k], k < set.accuracy.size() ? set.accuracy[k] : AccuracyCheck{}, set.name,
+                 "seed " + std::to_string(s.seeds[k]));
+    }
+    md << (set.reference_evaluations > 0
+               ? cell(set.reference_cost, set.reference_accuracy, set.name, "reference")
+               : std::string(" — |"))
+       << " " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
        << FormatFixed(100 * set.worst_gap(), 2) << " % |\n";
   }
+  if (!flags.str().empty()) md << "\n" << flags.str();
   return md.str();
 }
 
@@ -464,8 +478,8 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
   const SeedStudyResult& s = data.seed_study;
   md << "\n## Dependence on the search seed\n\nThe same config tuned at seeds";
   for (unsigned seed : s.seeds) md << " " << seed;
-  md << " (`smctune seed-study`, adversarial check, accuracy guard and Pareto sweep off: they do "
-        "not change the tuned gains), ";
+  md << " (`smctune seed-study`, adversarial check and Pareto sweep off: they do not change the "
+        "tuned gains; each cost checked by the accuracy guard), ";
   if (s.reference_global_evaluations > 0) {
     md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
        << s.global_evaluations << " global evaluations (the reference). ";

@@ -16,6 +16,12 @@ double SeedStudySet::best() const {
   return b;
 }
 
+bool SeedStudySet::flagged() const {
+  bool any = reference_accuracy.flagged;
+  for (const auto& a : accuracy) any = any || a.flagged;
+  return any;
+}
+
 double SeedStudySet::spread() const {
   const auto [lo, hi] = std::minmax_element(costs.begin(), costs.end());
   return *hi / *lo - 1;
@@ -63,7 +69,6 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
   const auto start = std::chrono::steady_clock::now();
   TuningOptions base = options;
   base.adversarial.mode = AdversarialMode::kOff;
-  base.accuracy_check = false;
   base.pareto.enabled = false;
 
   SeedStudyResult result;
@@ -81,9 +86,11 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
       if (reference) {
         it->reference_cost = g.evaluation.cost;
         it->reference_evaluations = g.evaluations;
+        it->reference_accuracy = g.accuracy;
       } else {
         it->costs.push_back(g.evaluation.cost);
         it->evaluations.push_back(g.evaluations);
+        if (g.accuracy.run) it->accuracy.push_back(g.accuracy);
       }
     }
   };

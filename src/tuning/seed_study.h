@@ -2,14 +2,16 @@
 // The seed study of a tuning: how much its answer depends on the search seed. The whole
 // pipeline (Tune) runs at seeds 1..N, plus optionally once at a multiple of the global budget
 // (the reference: the best value a much longer search finds), and each tuned set's robust cost
-// is recorded per seed. The adversarial check, the accuracy guard and the Pareto sweep are off:
-// they do not change the tuned gains.
+// is recorded per seed, with the accuracy guard's check of it (when the tuning's
+// tune.accuracy_check is on): a cost the integrator got wrong is flagged, not silently ranked.
+// The adversarial check and the Pareto sweep are off: they do not change the tuned gains.
 
 #include <atomic>
 #include <string>
 #include <vector>
 
 #include "smctune/core/config_entry.h"
+#include "smctune/tuning/accuracy_guard.h"
 #include "smctune/tuning/tune.h"
 
 namespace smctune {
@@ -26,6 +28,10 @@ struct SeedStudySet {
   std::vector<long> evaluations;   // objective evaluations per seed
   double reference_cost = 0;       // the reference run's J (when run)
   long reference_evaluations = 0;
+  // The accuracy guard on each seed's tuned set (empty: not checked) and on the reference's.
+  std::vector<AccuracyCheck> accuracy;
+  AccuracyCheck reference_accuracy;
+  bool flagged() const;            // any of them flagged
   double best() const;             // the lowest of costs and the reference
   double spread() const;           // max / min - 1 over the seeds
   // max over the seeds of J_seed / best() - 1: how far the default budget may end above the

@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/config/tune_config.h"
+#include "smctune/report/json_io.h"
+#include "smctune/report/markdown.h"
 #include "tests/cli_util.h"
 #include "tests/test_util.h"
 
@@ -18,6 +20,7 @@ namespace smctune {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kSmall = {
@@ -58,6 +61,35 @@ TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
     }
   }
   EXPECT_GT(s.reference_evaluations, s.evaluations.front());
+}
+
+// With the tuning's accuracy guard on, every seed's cost is checked; a flagged one is marked in
+// the table with its note, and the checks survive seed_study.json.
+TEST(SeedStudy, EveryCostIsCheckedAndAFlaggedOneIsMarkedWithItsNote) {
+  auto keys = kSmall;
+  keys.push_back("adversarial.mode=off");
+  keys.push_back("pareto.enabled=false");
+  const TuneConfig config = LoadTuneConfig(test::ConfigPath("robot_2dof.tune.ini"), keys);
+  ASSERT_TRUE(config.options.accuracy_check);
+  SeedStudyResult study = RunSeedStudy(config.problem, config.options, {2, 0});
+  ASSERT_EQ(study.sets.size(), 1u);
+  SeedStudySet& s = study.sets.front();
+  ASSERT_EQ(s.accuracy.size(), 2u);
+  for (const auto& a : s.accuracy) {
+    EXPECT_TRUE(a.run);
+    EXPECT_GT(a.compared, 0);
+  }
+  EXPECT_THAT(SeedStudyTable(study), Not(HasSubstr("(!)")));
+  s.accuracy[1].flagged = true;
+  s.accuracy[1].note = "RMSE of q1 differs by 1.8e-01";
+  const std::string table = SeedStudyTable(study);
+  EXPECT_THAT(table, HasSubstr(" (!) |"));
+  EXPECT_THAT(table, HasSubstr("tuned_intsmc, seed 2: the accuracy guard flagged this cost: RMSE of q1"));
+  const StoredSeedStudy again =
+      ParseSeedStudy(SeedStudyJson(study, "robot_2dof.tune.ini", {}), "seed_study.json");
+  ASSERT_EQ(again.study.sets.front().accuracy.size(), 2u);
+  EXPECT_TRUE(again.study.sets.front().flagged());
+  EXPECT_EQ(SeedStudyTable(again.study), table);
 }
 
 TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
