@@ -5,6 +5,10 @@
 //   build/smctune_bench --benchmark_filter=Robot         one plant
 //   build/smctune_bench --tuning-study [PLANT]           evaluations-to-target of NLopt -> Ceres
 //                                                        vs NLopt alone vs seeded random search
+//   build/smctune_bench --scaling [PLANT] [--out DIR]     one objective evaluation on 1 and 2
+//                                                        threads against the member count
+//                                                        (4..64) and on a 1000-member held-out
+//                                                        set; DIR/scaling.{csv,gp,png,svg}
 //   (the seed study of a tuning is `smctune seed-study`)
 //
 // Counters per simulation: CVODE steps, RHS evaluations (incl. difference-quotient Jacobians),
@@ -15,6 +19,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,6 +30,7 @@
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/objective/metrics.h"
+#include "smctune/report/gnuplot.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
@@ -269,6 +275,89 @@ void TuningStudy(const std::string& plant) {
   }
 }
 
+// The median wall time of `repeats` evaluations of the published INTSMC gains on `members`.
+double MedianEvaluationSeconds(const TuneConfig& config, const std::vector<TuningScenario>& members,
+                               int threads, int repeats) {
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  RobustObjectiveOptions options = config.problem.objective;
+  options.threads = threads;
+  const RobustObjective objective(*controller, members, SearchSpace(*controller, config.problem),
+                                  config.problem.simulation, options);
+  const Gains gains = PresetGains(*config.problem.plant, *controller);
+  std::vector<double> seconds;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  return seconds[seconds.size() / 2];
+}
+
+// Issue 11, target 5: the cost of one evaluation against the number of members (random
+// sampling of the tune config's box, 4..64 members) and on a 1000-member held-out set, on 1
+// and 2 threads. Prints a table and writes DIR/scaling.{csv,gp,png,svg}.
+void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir) {
+  Figure f;
+  f.name = "scaling";
+  f.title = "One robust-objective evaluation at the published INTSMC gains (median of 3)";
+  f.column_names = {"members"};
+  std::vector<PlotPanel> panels(2);
+  panels[0].x_label = panels[1].x_label = "members of the set";
+  panels[0].y_label = "wall time per member (ms)";
+  panels[1].y_label = "speed-up, 2 threads / 1 thread";
+  const std::vector<int> counts = {4, 8, 16, 32, 64, 1000};
+  f.columns.push_back({});
+  for (int n : counts) f.columns[0].push_back(n);
+  const char* colors[] = {"#1f77b4", "#d62728"};
+  std::printf("| plant | members | set | 1 thread (ms) | per member (ms) | 2 threads (ms) | speed-up |\n"
+              "|---|---|---|---|---|---|---|\n");
+  for (std::size_t p = 0; p < plants.size(); ++p) {
+    const std::string& plant = plants[p];
+    std::vector<double> one, two, speedup;
+    for (int n : counts) {
+      const bool held_out = n == 1000;
+      // n members in all, over the config's named scenarios (each gets the same sample).
+      TuneConfig config = LoadTune(plant, {"tune.sampling=random"});
+      const int per_scenario = n / static_cast<int>(config.problem.scenario_names.size());
+      config.problem.random_samples = held_out ? 1 : per_scenario - 1;
+      config.problem.held_out.members = per_scenario;
+      if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+        config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+      }
+      const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 2);
+      std::map<std::string, std::vector<double>> normalisation;
+      for (const auto& m : set.members) {
+        if (m.nominal) normalisation.emplace(m.scenario.name, m.normalisation);
+      }
+      std::vector<TuningScenario> held;
+      if (held_out) held = BuildHeldOutSet(config.problem, normalisation);
+      const std::vector<TuningScenario>& members = held_out ? held : set.members;
+      const double t1 = MedianEvaluationSeconds(config, members, 1, 3);
+      const double t2 = MedianEvaluationSeconds(config, members, 2, 3);
+      const double size = static_cast<double>(members.size());
+      one.push_back(1e3 * t1 / size);
+      two.push_back(1e3 * t2 / size);
+      speedup.push_back(t1 / t2);
+      std::printf("| %s | %zu | %s | %.1f | %.2f | %.1f | %.2f |\n", plant.c_str(), members.size(),
+                  held_out ? "held-out" : "tuning (random)", 1e3 * t1, one.back(), 1e3 * t2, t1 / t2);
+      std::fflush(stdout);
+    }
+    const int c = static_cast<int>(f.columns.size());
+    f.column_names.insert(f.column_names.end(), {plant + "_1_thread_ms_per_member",
+                                                 plant + "_2_threads_ms_per_member",
+                                                 plant + "_speedup"});
+    f.columns.insert(f.columns.end(), {one, two, speedup});
+    panels[0].series.push_back({plant + ", 1 thread", 0, c, colors[p % 2], 1, 1.5, "linespoints"});
+    panels[0].series.push_back({plant + ", 2 threads", 0, c + 1, colors[p % 2], 2, 1.5, "linespoints"});
+    panels[1].series.push_back({plant, 0, c + 2, colors[p % 2], 1, 1.5, "linespoints"});
+  }
+  f.panels = panels;
+  const RenderResult r = RenderFigure(dir, f, FindGnuplot());
+  std::printf("\n%s/scaling.csv%s\n", dir.c_str(),
+              r.rendered ? ", scaling.png, scaling.svg" : (" (" + r.message + ")").c_str());
+}
+
 }  // namespace
 }  // namespace smctune
 
@@ -278,6 +367,20 @@ int main(int argc, char** argv) {
         argc >= 3 ? std::vector<std::string>{argv[2]}
                   : std::vector<std::string>{"robot_2dof", "hydraulic_axis"};
     for (const auto& p : plants) smctune::TuningStudy(p);
+    return 0;
+  }
+  if (argc >= 2 && std::strcmp(argv[1], "--scaling") == 0) {
+    std::vector<std::string> plants;
+    std::string dir = ".";
+    for (int i = 2; i < argc; ++i) {
+      if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+        dir = argv[++i];
+      } else {
+        plants.push_back(argv[i]);
+      }
+    }
+    if (plants.empty()) plants = {"robot_2dof", "hydraulic_axis"};
+    smctune::ScalingStudy(plants, dir);
     return 0;
   }
   smctune::RegisterAll();
