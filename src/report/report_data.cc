@@ -92,7 +92,8 @@ void CheckNominal(const TuningProblem& problem, const TuningOptions& options,
     for (const auto& [label, simulation] : references) {
       const SimulationResult run = Simulate(plant, *m.plants.nominal, *sets[g].controller,
                                             sets[g].result->gains, m.scenario, simulation);
-      CompareOutcome(r.results[g].ok(), run.ok(), "the run" + on, label, &check);
+      CompareOutcome(r.results[g].ok(), run.ok(), "the run" + on, label, &check,
+                     run.ok() ? r.results[g].message : run.message);
       if (!r.results[g].ok() || !run.ok()) continue;
       const TrackingMetrics reference = ComputeMetrics(run.trajectory, plant, m.window);
       const TrackingMetrics& metrics = r.metrics[g];

@@ -42,12 +42,27 @@ bool CompareNumber(double value, double reference, const std::string& where,
 }
 
 void CompareOutcome(bool ok, bool reference_ok, const std::string& where, const std::string& label,
-                    AccuracyCheck* check) {
+                    AccuracyCheck* check, const std::string& reason) {
   if (ok == reference_ok) return;
   check->flagged = true;
   check->note += (check->note.empty() ? "" : "; ") + where + " " +
-                 (ok ? "fails" : "succeeds") + " with " + label;
+                 (ok ? "fails" : "succeeds") + " with " + label +
+                 (reason.empty() ? "" : " (" + std::string(ok ? "" : "fails at the tuning's: ") +
+                                            reason + ")");
 }
+
+namespace {
+
+// The message of `label`'s failed run in `e` ("" if it did not fail).
+std::string FailureOf(const GainEvaluation& e, const std::string& label) {
+  const std::string prefix = label + ": ";
+  for (const auto& f : e.failures) {
+    if (f.rfind(prefix, 0) == 0) return f.substr(prefix.size());
+  }
+  return "";
+}
+
+}  // namespace
 
 void FinishAccuracyCheck(AccuracyCheck* check) {
   check->run = true;
@@ -91,7 +106,8 @@ AccuracyCheck CheckEvaluationAccuracy(const TuningProblem& problem, const Tuning
     const GainEvaluation reference = objective.Evaluate(gains);
     for (std::size_t s = 0; s < members.size() && s < evaluation.rmse.size(); ++s) {
       const bool ok = !evaluation.effort[s].empty(), reference_ok = !reference.effort[s].empty();
-      CompareOutcome(ok, reference_ok, members[s].label, label, &check);
+      CompareOutcome(ok, reference_ok, members[s].label, label, &check,
+                     FailureOf(ok ? reference : evaluation, members[s].label));
       if (!ok || !reference_ok) continue;
       const auto& outputs = members[s].plants.truth->shape().outputs;
       for (std::size_t c = 0; c < evaluation.rmse[s].size(); ++c) {

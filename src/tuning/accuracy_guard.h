@@ -41,9 +41,10 @@ std::vector<std::pair<std::string, SimulationOptions>> AccuracyReferences(
 // is the largest difference so far (its place is then `where`).
 bool CompareNumber(double value, double reference, const std::string& where,
                    const std::string& label, AccuracyCheck* check);
-// A run that succeeds at one setting and fails at the other flags the check.
+// A run that succeeds at one setting and fails at the other flags the check; `reason` (the
+// failing run's message, "" if unknown) goes into the note.
 void CompareOutcome(bool ok, bool reference_ok, const std::string& where, const std::string& label,
-                    AccuracyCheck* check);
+                    AccuracyCheck* check, const std::string& reason = "");
 // Flags the check if its largest difference exceeds the bound, and completes the note.
 void FinishAccuracyCheck(AccuracyCheck* check);
 

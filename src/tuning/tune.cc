@@ -264,7 +264,9 @@ void CheckFindings(const TuningProblem& problem, const TuningOptions& options,
                                 simulation, objective_options);
       const GainEvaluation reference = objective.Evaluate(job.gains);
       const bool reference_ok = !reference.effort.front().empty();
-      CompareOutcome(ok, reference_ok, where, label, &check);
+      CompareOutcome(ok, reference_ok, where, label, &check,
+                     ok ? (reference.failures.empty() ? "" : reference.failures.front())
+                        : finding.failure);
       for (std::size_t c = 0; ok && reference_ok && c < finding.rmse.size(); ++c) {
         CompareNumber(finding.rmse[c], reference.rmse.front()[c],
                       "RMSE of " + outputs[c].name + " at " + where, label, &check);

@@ -50,10 +50,13 @@ TEST(AccuracyGuard, FlagsADifferenceAboveTheBoundANonFiniteOneAndAOneSidedFailur
   failure.bound = 1e-3;
   CompareOutcome(true, true, "the run on nominal", "ref", &failure);
   EXPECT_FALSE(failure.flagged);
-  CompareOutcome(false, true, "the run on nominal", "ref", &failure);
+  CompareOutcome(false, true, "the run on nominal", "ref", &failure, "too_much_work at t = 3 s");
+  CompareOutcome(true, false, "the run on heavy", "ref", &failure, "error test failures at t = 4 s");
   FinishAccuracyCheck(&failure);
   EXPECT_TRUE(failure.flagged);
-  EXPECT_THAT(failure.note, HasSubstr("the run on nominal succeeds with ref"));
+  EXPECT_THAT(failure.note, HasSubstr("the run on nominal succeeds with ref (fails at the tuning's: "
+                                      "too_much_work at t = 3 s)"));
+  EXPECT_THAT(failure.note, HasSubstr("the run on heavy fails with ref (error test failures at t = 4 s)"));
 }
 
 TEST(AccuracyGuard, MergingKeepsTheLargestTheCountsAndEveryNote) {
