@@ -109,6 +109,9 @@ std::string GnuplotScript(const Figure& f) {
     for (const auto& ser : p.series) l.push_back(ser.label);
     return l;
   };
+  // (x is linear unless a panel asks: figures without a log x keep their scripts unchanged)
+  bool any_log_x = false;
+  for (const auto& p : f.panels) any_log_x = any_log_x || p.log_x;
   for (std::size_t k = 0; k < f.panels.size(); ++k) {
     const PlotPanel& p = f.panels[k];
     if (k > 0) {
@@ -118,6 +121,7 @@ std::string GnuplotScript(const Figure& f) {
     s << "set xlabel " << GnuplotQuoted(p.x_label) << "\n"
       << "set ylabel " << GnuplotQuoted(p.y_label) << "\n"
       << (p.log_y ? "set logscale y\n" : "unset logscale y\n")
+      << (p.log_x ? "set logscale x\n" : any_log_x ? "unset logscale x\n" : "")
       << "set xrange [" << (std::isnan(p.x_min) ? std::string("*") : FormatNumber(p.x_min)) << ":"
       << (std::isnan(p.x_max) ? std::string("*") : FormatNumber(p.x_max)) << "]\n";
     s << "plot ";

@@ -33,6 +33,7 @@ struct PlotPanel {
   // The x range shown (NaN: autoscaled); the y range then fits the points inside it.
   double x_min = std::numeric_limits<double>::quiet_NaN();
   double x_max = std::numeric_limits<double>::quiet_NaN();
+  bool log_x = false;
 };
 
 struct Figure {

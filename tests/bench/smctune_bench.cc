@@ -306,6 +306,7 @@ void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir
   panels[0].x_label = panels[1].x_label = "members of the set";
   panels[0].y_label = "wall time per member (ms)";
   panels[1].y_label = "speed-up, 2 threads / 1 thread";
+  panels[0].log_x = panels[1].log_x = true;
   const std::vector<int> counts = {4, 8, 16, 32, 64, 1000};
   f.columns.push_back({});
   for (int n : counts) f.columns[0].push_back(n);
