@@ -484,8 +484,9 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
     md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
        << s.global_evaluations << " global evaluations (the reference). ";
   }
-  md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs; "
-        "the last column is how far the worst seed ends above it.\n\n"
+  md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs "
+        "that the accuracy guard confirmed; the last column is how far the worst seed ends above "
+        "it.\n\n"
      << SeedStudyTable(s);
 }
 

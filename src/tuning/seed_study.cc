@@ -11,9 +11,17 @@
 namespace smctune {
 
 double SeedStudySet::best() const {
-  double b = *std::min_element(costs.begin(), costs.end());
-  if (reference_evaluations > 0) b = std::min(b, reference_cost);
-  return b;
+  // The lowest cost the accuracy guard confirmed; the lowest of all if it confirmed none.
+  double confirmed = HUGE_VAL, any = HUGE_VAL;
+  for (std::size_t k = 0; k < costs.size(); ++k) {
+    any = std::min(any, costs[k]);
+    if (k >= accuracy.size() || !accuracy[k].flagged) confirmed = std::min(confirmed, costs[k]);
+  }
+  if (reference_evaluations > 0) {
+    any = std::min(any, reference_cost);
+    if (!reference_accuracy.flagged) confirmed = std::min(confirmed, reference_cost);
+  }
+  return confirmed < HUGE_VAL ? confirmed : any;
 }
 
 bool SeedStudySet::flagged() const {

@@ -32,7 +32,9 @@ struct SeedStudySet {
   std::vector<AccuracyCheck> accuracy;
   AccuracyCheck reference_accuracy;
   bool flagged() const;            // any of them flagged
-  double best() const;             // the lowest of costs and the reference
+  // The lowest of costs and the reference that the accuracy guard did not flag (a cost it could
+  // not confirm does not set the bar); the lowest of all if every one is flagged.
+  double best() const;
   double spread() const;           // max / min - 1 over the seeds
   // max over the seeds of J_seed / best() - 1: how far the default budget may end above the
   // best value known.

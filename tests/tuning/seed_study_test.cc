@@ -37,6 +37,14 @@ TEST(SeedStudySet, SpreadBestAndGapFollowTheirDefinitions) {
   EXPECT_DOUBLE_EQ(s.best(), 0.25);
   EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.25 - 1);
   EXPECT_DOUBLE_EQ(s.spread(), 0.50 / 0.40 - 1);
+  // A cost the accuracy guard flagged does not set the best known (unless all are flagged).
+  s.accuracy.resize(3);
+  s.reference_accuracy.flagged = true;
+  s.accuracy[1].flagged = true;
+  EXPECT_DOUBLE_EQ(s.best(), 0.44);
+  EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.44 - 1);
+  s.accuracy[0].flagged = s.accuracy[2].flagged = true;
+  EXPECT_DOUBLE_EQ(s.best(), 0.25);
 }
 
 // Seed 1 of the study is the tuning of seed 1: the same cost to the bit; the reference run has
