@@ -91,7 +91,7 @@ struct RobustObjective::ScenarioRun {
   bool ok = false;
   double fraction_reached = 0;  // t_fail / T
   std::string message;
-  Eigen::MatrixXd errors;       // samples x channels, e_y inside the window
+  Eigen::MatrixXd errors;       // samples x channels, e_y inside the window (if kept)
   std::vector<double> rmse;     // per channel
   std::vector<double> measure;  // per channel
   std::vector<ResponseMetrics> response;  // per channel
@@ -156,7 +156,8 @@ Eigen::VectorXd RobustObjective::Encode(const Gains& gains) const {
   return x;
 }
 
-std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& gains) const {
+std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& gains,
+                                                                  bool keep_errors) const {
   std::vector<ScenarioRun> runs(scenarios_.size());
   ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int i) {
     const TuningScenario& s = scenarios_[static_cast<std::size_t>(i)];
@@ -170,17 +171,21 @@ std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& g
     if (!run.ok) return;
     const int n = truth.chain_order(), channels = truth.num_channels();
     const auto& traj = result.trajectory;
-    run.errors.resize(samples_[static_cast<std::size_t>(i)], channels);
+    // Without keep_errors the samples go into this thread's scratch matrix, reused from run to
+    // run (the same arithmetic, no allocation: 1000 members kept 320 MB per robot evaluation).
+    thread_local Eigen::MatrixXd scratch;
+    Eigen::MatrixXd& errors = keep_errors ? run.errors : scratch;
+    errors.resize(samples_[static_cast<std::size_t>(i)], channels);
     long row = 0;
     for (Eigen::Index k = 0; k < traj.num_samples(); ++k) {
       const double t = traj.time[k];
       if (t < s.window.start_s - 1e-9 || t > s.window.end_s + 1e-9) continue;
-      for (int c = 0; c < channels; ++c) run.errors(row, c) = traj.errors(k, c * n);
+      for (int c = 0; c < channels; ++c) errors(row, c) = traj.errors(k, c * n);
       ++row;
     }
-    SMCTUNE_CHECK(row == run.errors.rows());
+    SMCTUNE_CHECK(row == errors.rows());
     for (int c = 0; c < channels; ++c) {
-      run.rmse.push_back(std::sqrt(run.errors.col(c).squaredNorm() / static_cast<double>(row)));
+      run.rmse.push_back(std::sqrt(errors.col(c).squaredNorm() / static_cast<double>(row)));
       run.measure.push_back(options_.measure == ErrorMeasure::kRmse
                                 ? run.rmse.back()
                                 : MeasureError(options_.measure, traj.time,
@@ -339,7 +344,7 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
 }
 
 GainEvaluation RobustObjective::Evaluate(const Gains& gains) const {
-  return Summarise(RunAll(gains));
+  return Summarise(RunAll(gains, false));
 }
 
 void RobustObjective::Count(double cost) {
@@ -402,7 +407,7 @@ bool RobustObjective::LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const 
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
-  const auto runs = RunAll(Decode(x));
+  const auto runs = RunAll(Decode(x), true);
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
   Track(x, e.ok, e.cost);

@@ -200,9 +200,10 @@ class RobustObjective final : public LeastSquaresObjective {
   double best_cost() const { return best_cost_; }
 
  private:
-  // Simulates every scenario (in parallel); fills per-scenario errors and metrics.
+  // Simulates every scenario (in parallel); fills per-scenario metrics and, with `keep_errors`
+  // (the residuals need them), the error samples.
   struct ScenarioRun;
-  std::vector<ScenarioRun> RunAll(const Gains& gains) const;
+  std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors) const;
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
   std::vector<double> AggregateWeights(const std::vector<double>& scores) const;

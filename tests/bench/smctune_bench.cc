@@ -275,32 +275,38 @@ void TuningStudy(const std::string& plant) {
   }
 }
 
-// The median wall time of `repeats` evaluations of the published INTSMC gains on `members`.
-double MedianEvaluationSeconds(const TuneConfig& config, const std::vector<TuningScenario>& members,
-                               int threads, int repeats) {
+// The fastest of `repeats` evaluations of the published INTSMC gains on `members` on 1 and on 2
+// threads, {1 thread, 2 threads} in seconds. The two alternate, so that the load of the shared
+// host falls on both alike; the minimum is the least disturbed run.
+std::pair<double, double> FastestEvaluationSeconds(const TuneConfig& config,
+                                                   const std::vector<TuningScenario>& members,
+                                                   int repeats) {
   const auto controller = MakeTuningController(config.problem, "intsmc");
-  RobustObjectiveOptions options = config.problem.objective;
-  options.threads = threads;
-  const RobustObjective objective(*controller, members, SearchSpace(*controller, config.problem),
-                                  config.problem.simulation, options);
   const Gains gains = PresetGains(*config.problem.plant, *controller);
-  std::vector<double> seconds;
+  double fastest[2] = {HUGE_VAL, HUGE_VAL};
   for (int r = 0; r < repeats; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
-    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    for (int threads : {1, 2}) {
+      RobustObjectiveOptions options = config.problem.objective;
+      options.threads = threads;
+      const RobustObjective objective(*controller, members,
+                                      SearchSpace(*controller, config.problem),
+                                      config.problem.simulation, options);
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      fastest[threads - 1] = std::min(fastest[threads - 1], t);
+    }
   }
-  std::sort(seconds.begin(), seconds.end());
-  return seconds[seconds.size() / 2];
+  return {fastest[0], fastest[1]};
 }
 
 // Issue 11, target 5: the cost of one evaluation against the number of members (random
 // sampling of the tune config's box, 4..64 members) and on a 1000-member held-out set, on 1
-// and 2 threads. Prints a table and writes DIR/scaling.{csv,gp,png,svg}.
+// and 2 threads, alternating. Prints a table and writes DIR/scaling.{csv,gp,png,svg}.
 void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir) {
   Figure f;
   f.name = "scaling";
-  f.title = "One robust-objective evaluation at the published INTSMC gains (median of 3)";
+  f.title = "One robust-objective evaluation at the published INTSMC gains (fastest of 5; 1000: of 2)";
   f.column_names = {"members"};
   std::vector<PlotPanel> panels(2);
   panels[0].x_label = panels[1].x_label = "members of the set";
@@ -334,8 +340,7 @@ void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir
       std::vector<TuningScenario> held;
       if (held_out) held = BuildHeldOutSet(config.problem, normalisation);
       const std::vector<TuningScenario>& members = held_out ? held : set.members;
-      const double t1 = MedianEvaluationSeconds(config, members, 1, 3);
-      const double t2 = MedianEvaluationSeconds(config, members, 2, 3);
+      const auto [t1, t2] = FastestEvaluationSeconds(config, members, held_out ? 2 : 5);
       const double size = static_cast<double>(members.size());
       one.push_back(1e3 * t1 / size);
       two.push_back(1e3 * t2 / size);
