@@ -27,7 +27,7 @@ Violations FindViolations(const TimeWindow& window, double horizon_s, const std:
   return v;
 }
 
-double Rmse(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& signal,
+double Rmse(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& signal,
             const TimeWindow& window) {
   double sum = 0;
   long count = 0;
@@ -40,7 +40,7 @@ double Rmse(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>
                    : std::numeric_limits<double>::quiet_NaN();
 }
 
-InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u,
+InputEffort ComputeEffort(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u,
                           double lower, double upper, const TimeWindow& window) {
   InputEffort e;
   double sum_sq = 0, variation = 0;
@@ -89,7 +89,7 @@ ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key) {
   return ParseEnum(text, key, kMeasures);
 }
 
-double MeasureError(ErrorMeasure measure, const Eigen::VectorXd& time,
+double MeasureError(ErrorMeasure measure, const Eigen::Ref<const Eigen::VectorXd>& time,
                     const Eigen::Ref<const Eigen::VectorXd>& e, const TimeWindow& window) {
   if (measure == ErrorMeasure::kRmse) return Rmse(time, e, window);
   double value = 0, previous_t = 0, previous_f = 0;
@@ -114,7 +114,7 @@ std::vector<std::string> RequirementNames() {
   return {"overshoot", "settling_time_s", "max_error", "final_error"};
 }
 
-ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
+ResponseMetrics ComputeResponse(const Eigen::Ref<const Eigen::VectorXd>& time,
                                 const Eigen::Ref<const Eigen::VectorXd>& y,
                                 const Eigen::Ref<const Eigen::VectorXd>& reference,
                                 const TimeWindow& window, double settling_band,
@@ -152,7 +152,7 @@ ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
   return r;
 }
 
-double CommandExcess(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
+double CommandExcess(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
                      double lower, double upper, const TimeWindow& window) {
   double excess = 0;
   for (Eigen::Index k = 0; k < time.size(); ++k) {
@@ -178,14 +178,23 @@ TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
   const auto& shape = plant.shape();
   for (int j = 0; j < plant.num_inputs(); ++j) {
     const double lower = shape.input_lower[j], upper = shape.input_upper[j];
-    InputEffort e = ComputeEffort(trajectory.time, trajectory.inputs.col(j), lower, upper, window);
-    if (trajectory.commands.cols() > j) {
-      e.command_excess = CommandExcess(trajectory.time, trajectory.commands.col(j), lower, upper, window);
-      e.command_excess_fraction = e.command_excess / RangeScale(lower, upper);
-    }
-    m.effort.push_back(e);
+    m.effort.push_back(trajectory.commands.cols() > j
+                           ? ComputeInputEffort(trajectory.time, trajectory.inputs.col(j),
+                                                trajectory.commands.col(j), lower, upper, window)
+                           : ComputeEffort(trajectory.time, trajectory.inputs.col(j), lower,
+                                           upper, window));
   }
   return m;
+}
+
+InputEffort ComputeInputEffort(const Eigen::Ref<const Eigen::VectorXd>& time,
+                               const Eigen::Ref<const Eigen::VectorXd>& u,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd, double lower,
+                               double upper, const TimeWindow& window) {
+  InputEffort e = ComputeEffort(time, u, lower, upper, window);
+  e.command_excess = CommandExcess(time, u_cmd, lower, upper, window);
+  e.command_excess_fraction = e.command_excess / RangeScale(lower, upper);
+  return e;
 }
 
 int ErrorColumn(const Plant& plant, std::string_view signal) {

@@ -26,7 +26,7 @@ struct TimeWindow {
 // Validates a window against a horizon; keys name the config fields.
 Violations FindViolations(const TimeWindow& window, double horizon_s, const std::string& section);
 
-double Rmse(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& signal,
+double Rmse(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& signal,
             const TimeWindow& window);
 
 struct InputEffort {
@@ -40,11 +40,16 @@ struct InputEffort {
   double command_excess_fraction = 0;
 };
 
-InputEffort ComputeEffort(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u,
+InputEffort ComputeEffort(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u,
                           double lower, double upper, const TimeWindow& window);
 // max_k dist(u_cmd(t_k), [lower, upper]) over the window (0 inside the range).
-double CommandExcess(const Eigen::VectorXd& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
+double CommandExcess(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
                      double lower, double upper, const TimeWindow& window);
+// ComputeEffort of the applied input u with the CommandExcess of the command u_cmd.
+InputEffort ComputeInputEffort(const Eigen::Ref<const Eigen::VectorXd>& time,
+                               const Eigen::Ref<const Eigen::VectorXd>& u,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd, double lower,
+                               double upper, const TimeWindow& window);
 // The scale of an input range: half its width if finite, else the magnitude of its finite end
 // (1 input unit if that is 0 or there is none).
 double RangeScale(double lower, double upper);
@@ -58,7 +63,7 @@ enum class ErrorMeasure { kRmse, kIae, kItae, kMaxAbs };
 std::string_view ToString(ErrorMeasure measure);
 std::vector<std::string> ErrorMeasureNames();
 ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key);
-double MeasureError(ErrorMeasure measure, const Eigen::VectorXd& time,
+double MeasureError(ErrorMeasure measure, const Eigen::Ref<const Eigen::VectorXd>& time,
                     const Eigen::Ref<const Eigen::VectorXd>& e, const TimeWindow& window);
 
 // Time-domain requirements on a tracked output over the window (NaN: none), per channel:
@@ -87,7 +92,7 @@ struct ResponseMetrics {
   double overshoot = NAN, settling_time_s = NAN, max_error = NAN, final_error = NAN;
 };
 std::vector<std::string> RequirementNames();  // "overshoot", "settling_time_s", ...
-ResponseMetrics ComputeResponse(const Eigen::VectorXd& time,
+ResponseMetrics ComputeResponse(const Eigen::Ref<const Eigen::VectorXd>& time,
                                 const Eigen::Ref<const Eigen::VectorXd>& y,
                                 const Eigen::Ref<const Eigen::VectorXd>& reference,
                                 const TimeWindow& window, double settling_band,

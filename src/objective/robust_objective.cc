@@ -156,48 +156,121 @@ Eigen::VectorXd RobustObjective::Encode(const Gains& gains) const {
   return x;
 }
 
+namespace {
+
+// A member's run as the objective reads it: the output samples inside the window, of the
+// tracked errors, and of the reference and the input only where a metric needs them. The
+// samples live in this thread's buffers, which only grow, so that an evaluation allocates
+// nothing per run (a stored 20 s robot trajectory is 2.6 MB, first touched on every run).
+class WindowRecorder final : public OutputSink {
+ public:
+  WindowRecorder(const TimeWindow& window, int channels, int order, long rows, bool effort,
+                 bool reference)
+      : window_(window), channels_(channels), order_(order), effort_(effort),
+        reference_(reference), b_(Buffers()) {
+    Reserve(b_.errors, rows, channels);
+    if (reference_) Reserve(b_.reference, rows, channels);
+    if (effort_) {
+      Reserve(b_.inputs, rows, channels);
+      Reserve(b_.commands, rows, channels);
+    }
+    if (b_.time.size() < rows) b_.time.resize(rows);
+    capacity_ = rows;
+  }
+  bool ReadsLaw() const override { return effort_; }
+  void Record(const OutputSample& s) override {
+    if (s.t < window_.start_s - 1e-9 || s.t > window_.end_s + 1e-9) return;
+    SMCTUNE_CHECK(rows_ < capacity_);
+    b_.time[rows_] = s.t;
+    for (int c = 0; c < channels_; ++c) {
+      b_.errors(rows_, c) = s.errors[c * order_];
+      if (reference_) b_.reference(rows_, c) = s.reference[c];
+      if (effort_) {
+        b_.inputs(rows_, c) = s.inputs[c];
+        b_.commands(rows_, c) = s.commands[c];
+      }
+    }
+    ++rows_;
+  }
+  long rows() const { return rows_; }
+  auto time() const { return b_.time.head(rows_); }
+  auto errors(int c) const { return b_.errors.col(c).head(rows_); }
+  auto reference(int c) const { return b_.reference.col(c).head(rows_); }
+  auto input(int j) const { return b_.inputs.col(j).head(rows_); }
+  auto command(int j) const { return b_.commands.col(j).head(rows_); }
+  Eigen::MatrixXd Errors() const { return b_.errors.topLeftCorner(rows_, channels_); }
+
+ private:
+  struct Storage {
+    Eigen::VectorXd time;
+    Eigen::MatrixXd errors, reference, inputs, commands;  // samples x channels
+  };
+  static Storage& Buffers() {
+    thread_local Storage storage;
+    return storage;
+  }
+  static void Reserve(Eigen::MatrixXd& m, long rows, int cols) {
+    if (m.rows() < rows || m.cols() != cols) m.resize(std::max<Eigen::Index>(rows, m.rows()), cols);
+  }
+
+  TimeWindow window_;
+  int channels_, order_;
+  bool effort_, reference_;
+  Storage& b_;
+  long capacity_ = 0, rows_ = 0;
+};
+
+}  // namespace
+
+bool RobustObjective::CostNeedsEffort(const TuningScenario& s) const {
+  if (s.constrained) return true;
+  for (std::size_t j = 0; j < s.limits.command_range.size(); ++j) {
+    if (std::isfinite(LimitOf(s.limits, kCommandRange, j))) return true;
+  }
+  return false;
+}
+
 std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& gains,
-                                                                  bool keep_errors) const {
+                                                                  bool keep_errors,
+                                                                  bool all_effort) const {
   std::vector<ScenarioRun> runs(scenarios_.size());
   ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int i) {
     const TuningScenario& s = scenarios_[static_cast<std::size_t>(i)];
     const Plant& truth = *s.plants.truth;
+    const int channels = truth.num_channels();
+    const bool effort = all_effort || CostNeedsEffort(s);
+    WindowRecorder recorder(s.window, channels, truth.chain_order(),
+                            samples_[static_cast<std::size_t>(i)], effort, s.requirements.any());
     const SimulationResult result =
-        Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_);
+        Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_, recorder);
     ScenarioRun& run = runs[static_cast<std::size_t>(i)];
     run.ok = result.ok();
     run.message = result.message;
     run.fraction_reached = result.t_reached / s.scenario.horizon_s;
     if (!run.ok) return;
-    const int n = truth.chain_order(), channels = truth.num_channels();
-    const auto& traj = result.trajectory;
-    // Without keep_errors the samples go into this thread's scratch matrix, reused from run to
-    // run (the same arithmetic, no allocation: 1000 members kept 320 MB per robot evaluation).
-    thread_local Eigen::MatrixXd scratch;
-    Eigen::MatrixXd& errors = keep_errors ? run.errors : scratch;
-    errors.resize(samples_[static_cast<std::size_t>(i)], channels);
-    long row = 0;
-    for (Eigen::Index k = 0; k < traj.num_samples(); ++k) {
-      const double t = traj.time[k];
-      if (t < s.window.start_s - 1e-9 || t > s.window.end_s + 1e-9) continue;
-      for (int c = 0; c < channels; ++c) errors(row, c) = traj.errors(k, c * n);
-      ++row;
-    }
-    SMCTUNE_CHECK(row == errors.rows());
+    const long rows = recorder.rows();
+    SMCTUNE_CHECK(rows == samples_[static_cast<std::size_t>(i)]);
+    if (keep_errors) run.errors = recorder.Errors();
     for (int c = 0; c < channels; ++c) {
-      run.rmse.push_back(std::sqrt(errors.col(c).squaredNorm() / static_cast<double>(row)));
+      const auto e = recorder.errors(c);
+      run.rmse.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(rows)));
       run.measure.push_back(options_.measure == ErrorMeasure::kRmse
                                 ? run.rmse.back()
-                                : MeasureError(options_.measure, traj.time,
-                                               traj.errors.col(c * n), s.window));
+                                : MeasureError(options_.measure, recorder.time(), e, s.window));
       if (s.requirements.any()) {
-        const Eigen::VectorXd y = traj.reference.col(c) + traj.errors.col(c * n);
-        run.response.push_back(ComputeResponse(traj.time, y, traj.reference.col(c), s.window,
-                                               s.requirements.settling_band,
+        const Eigen::VectorXd y = recorder.reference(c) + e;
+        run.response.push_back(ComputeResponse(recorder.time(), y, recorder.reference(c),
+                                               s.window, s.requirements.settling_band,
                                                s.requirements.max_error_after_s));
       }
     }
-    run.effort = ComputeMetrics(traj, truth, s.window).effort;
+    if (!effort) return;
+    const auto& shape = truth.shape();
+    for (int j = 0; j < truth.num_inputs(); ++j) {
+      run.effort.push_back(ComputeInputEffort(recorder.time(), recorder.input(j),
+                                              recorder.command(j), shape.input_lower[j],
+                                              shape.input_upper[j], s.window));
+    }
   });
   return runs;
 }
@@ -344,7 +417,7 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
 }
 
 GainEvaluation RobustObjective::Evaluate(const Gains& gains) const {
-  return Summarise(RunAll(gains, false));
+  return Summarise(RunAll(gains, false, true));
 }
 
 void RobustObjective::Count(double cost) {
@@ -382,7 +455,9 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
       return known.cost;
     }
   }
-  const GainEvaluation e = Evaluate(Decode(x));
+  // The members whose effort the cost does not penalise are run without it (their breaks are
+  // reported by Evaluate); the cost is the same.
+  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false));
   if (memo_ != nullptr) memo_->RecordCost(MemoContext(), x, e);  // (a stop never cuts one short)
   Count(e.cost);
   Track(x, e.ok, e.cost);
@@ -407,7 +482,7 @@ bool RobustObjective::LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const 
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
-  const auto runs = RunAll(Decode(x), true);
+  const auto runs = RunAll(Decode(x), true, true);
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
   Track(x, e.ok, e.cost);

@@ -203,7 +203,10 @@ class RobustObjective final : public LeastSquaresObjective {
   // Simulates every scenario (in parallel); fills per-scenario metrics and, with `keep_errors`
   // (the residuals need them), the error samples.
   struct ScenarioRun;
-  std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors) const;
+  // Simulates every member. keep_errors: ScenarioRun::errors (the residuals); all_effort: every
+  // member's effort (for breaks), else only where the cost penalises it (CostNeedsEffort).
+  std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors, bool all_effort) const;
+  bool CostNeedsEffort(const TuningScenario& s) const;
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
   std::vector<double> AggregateWeights(const std::vector<double>& scores) const;

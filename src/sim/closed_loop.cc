@@ -40,15 +40,21 @@ Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
   return y;
 }
 
-ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
+void ClosedLoop::EvaluateErrors(double t, const double* y) {
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   reference_model_.Evaluate(t, order_, reference_.data());
   truth_.CalcChainState(t, x, chain_);  // measurements come from the true plant
-  bool finite = true;
   for (int i = 0; i < channels_; ++i) {
     for (int k = 0; k < order_; ++k) {
       errors_[i * order_ + k] = chain_[i * order_ + k] - reference_[i * (order_ + 1) + k];
     }
+  }
+}
+
+ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
+  EvaluateErrors(t, y);
+  bool finite = true;
+  for (int i = 0; i < channels_; ++i) {
     const LawOutput out = controller_.CalcLaw(
         errors_.data() + i * order_, reference_[i * (order_ + 1) + order_],
         y + nx_ + i * nz_per_channel_, gains_.data(), zdot_.data() + i * nz_per_channel_);

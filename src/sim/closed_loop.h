@@ -40,6 +40,9 @@ class ClosedLoop {
   // Evaluates the law at (t, y): fills the diagnostics below and, in `u`, the saturated input.
   ControlStatus CalcControl(double t, const double* y, double* u);
 
+  // Evaluates the reference, the measured chain and the errors (errors(), reference()) only.
+  void EvaluateErrors(double t, const double* y);
+
   // Evaluates reference, measured chain and the law of every channel (the diagnostics below and
   // z'), without the nominal inverse: what a held input leaves to compute.
   ControlStatus EvaluateLaw(double t, const double* y);

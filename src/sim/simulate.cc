@@ -312,14 +312,88 @@ std::string_view ControlStatusText(ControlStatus status) {
              : "the nominal inverse u = b^-1 (nu - f) is singular or non-finite";
 }
 
+// ---- Output sinks ----------------------------------------------------------------------------
+long OutputRows(double horizon_s, const SimulationOptions& options) {
+  return static_cast<long>(std::floor(horizon_s / options.output_interval_s + 1e-9)) + 1;
+}
+
+// Stores every signal of the output grid (Simulate without a sink of the caller's).
+class TrajectorySink final : public OutputSink {
+ public:
+  TrajectorySink(long rows, int num_states, int channels, int order)
+      : num_states_(num_states), channels_(channels), order_(order) {
+    traj_.time.resize(rows);
+    traj_.states.resize(rows, num_states);
+    traj_.reference.resize(rows, channels);
+    traj_.errors.resize(rows, channels * order);
+    traj_.inputs.resize(rows, channels);
+    traj_.commands.resize(rows, channels);
+    traj_.sliding.resize(rows, channels);
+  }
+  bool ReadsLaw() const override { return true; }
+  void Record(const OutputSample& s) override {
+    using Row = Eigen::Map<const Eigen::RowVectorXd>;
+    traj_.time[row_] = s.t;
+    traj_.states.row(row_) = Row(s.states, num_states_);
+    traj_.reference.row(row_) = Row(s.reference, channels_);
+    traj_.errors.row(row_) = Row(s.errors, channels_ * order_);
+    traj_.inputs.row(row_) = Row(s.inputs, channels_);
+    traj_.commands.row(row_) = Row(s.commands, channels_);
+    traj_.sliding.row(row_) = Row(s.sliding, channels_);
+    ++row_;
+  }
+  // The rows that were filled.
+  Trajectory Take() {
+    traj_.time.conservativeResize(row_);
+    traj_.states.conservativeResize(row_, Eigen::NoChange);
+    traj_.reference.conservativeResize(row_, Eigen::NoChange);
+    traj_.errors.conservativeResize(row_, Eigen::NoChange);
+    traj_.inputs.conservativeResize(row_, Eigen::NoChange);
+    traj_.commands.conservativeResize(row_, Eigen::NoChange);
+    traj_.sliding.conservativeResize(row_, Eigen::NoChange);
+    return std::move(traj_);
+  }
+
+ private:
+  int num_states_, channels_, order_;
+  Trajectory traj_;
+  long row_ = 0;
+};
+
+// Sends a stored trajectory to a sink, sample by sample, as the run that made it would have.
+void Replay(const Trajectory& traj, OutputSink& sink) {
+  Eigen::RowVectorXd states, reference, errors, inputs, commands, sliding;
+  const bool law = sink.ReadsLaw();
+  for (Eigen::Index k = 0; k < traj.num_samples(); ++k) {
+    states = traj.states.row(k);
+    reference = traj.reference.row(k);
+    errors = traj.errors.row(k);
+    inputs = traj.inputs.row(k);
+    commands = traj.commands.row(k);
+    sliding = traj.sliding.row(k);
+    OutputSample s;
+    s.t = traj.time[k];
+    s.states = states.data();
+    s.reference = reference.data();
+    s.errors = errors.data();
+    if (law) {
+      s.inputs = inputs.data();
+      s.commands = commands.data();
+      s.sliding = sliding.data();
+    }
+    sink.Record(s);
+  }
+}
+
 // The simulation proper; a class only to share state between the loop's small steps.
 class Run {
  public:
   Run(const Plant& truth, const Plant& nominal, const Controller& controller, const Gains& gains,
-      const Scenario& scenario, const SimulationOptions& options)
+      const Scenario& scenario, const SimulationOptions& options, OutputSink& sink)
       : truth_(truth),
         scenario_(scenario),
         options_(options),
+        sink_(sink),
         loop_(truth, nominal, controller, gains, *scenario.reference) {}
 
   SimulationResult Execute();
@@ -336,6 +410,7 @@ class Run {
   const Plant& truth_;
   const Scenario& scenario_;
   const SimulationOptions& options_;
+  OutputSink& sink_;
   ClosedLoop loop_;
   SimulationResult result_;
   RhsData data_;
@@ -343,11 +418,11 @@ class Run {
   VectorPtr y_;
   VectorPtr abs_tol_;
   std::unique_ptr<Integrator> integrator_;
-  Eigen::VectorXd u_held_, u_row_, command_held_, scales_;
+  Eigen::VectorXd u_held_, u_row_, command_held_, reference_row_, scales_;
   std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
   std::size_t next_switch_ = 0;
   long next_sample_ = 1;                  // index k of the next sample time k * h
-  long row_ = 0;
+  double last_recorded_t_ = 0;
   double time_eps_ = 0;
 };
 
@@ -419,26 +494,30 @@ bool Run::Sample(double t, const double* y) {
 
 bool Run::Record(double t, const double* y) {
   if (!CheckState(t, y)) return false;
-  const bool continuous = options_.control_period_s == 0;
-  // Under a hold the applied input is u_held_; only the law's diagnostics are needed here.
-  const ControlStatus status =
-      continuous ? loop_.CalcControl(t, y, u_row_.data()) : loop_.EvaluateLaw(t, y);
-  if (continuous && status != ControlStatus::kOk) {
-    Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
-    return false;
+  OutputSample sample;
+  if (sink_.ReadsLaw()) {
+    const bool continuous = options_.control_period_s == 0;
+    // Under a hold the applied input is u_held_; only the law's diagnostics are needed here.
+    const ControlStatus status =
+        continuous ? loop_.CalcControl(t, y, u_row_.data()) : loop_.EvaluateLaw(t, y);
+    if (continuous && status != ControlStatus::kOk) {
+      Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
+      return false;
+    }
+    sample.inputs = continuous ? u_row_.data() : u_held_.data();
+    sample.commands = continuous ? loop_.command().data() : command_held_.data();
+    sample.sliding = loop_.sliding().data();
+  } else {
+    loop_.EvaluateErrors(t, y);
   }
-  auto& traj = result_.trajectory;
   const int n = loop_.order();
-  traj.time[row_] = t;
-  traj.states.row(row_) = Eigen::Map<const Eigen::RowVectorXd>(y, loop_.num_states());
-  for (int i = 0; i < loop_.num_channels(); ++i) {
-    traj.reference(row_, i) = loop_.reference()[i * (n + 1)];
-  }
-  traj.errors.row(row_) = loop_.errors().transpose();
-  traj.sliding.row(row_) = loop_.sliding().transpose();
-  traj.inputs.row(row_) = (continuous ? u_row_ : u_held_).transpose();
-  traj.commands.row(row_) = (continuous ? loop_.command() : command_held_).transpose();
-  ++row_;
+  for (int i = 0; i < loop_.num_channels(); ++i) reference_row_[i] = loop_.reference()[i * (n + 1)];
+  sample.t = t;
+  sample.states = y;
+  sample.reference = reference_row_.data();
+  sample.errors = loop_.errors().data();
+  sink_.Record(sample);
+  last_recorded_t_ = t;
   return true;
 }
 
@@ -500,7 +579,7 @@ SimulationResult Run::Execute() {
   const auto start = std::chrono::steady_clock::now();
   const double horizon = scenario_.horizon_s;
   const double dt = options_.output_interval_s;
-  const long last_row = static_cast<long>(std::floor(horizon / dt + 1e-9));
+  const long last_row = OutputRows(horizon, options_) - 1;
   time_eps_ = 1e-10 * std::max(1.0, horizon);
   for (double ts : truth_.DiscontinuityTimes()) {
     if (ts > time_eps_ && ts < horizon - time_eps_) switching_times_.push_back(ts);
@@ -508,14 +587,7 @@ SimulationResult Run::Execute() {
   std::sort(switching_times_.begin(), switching_times_.end());
 
   const int channels = loop_.num_channels();
-  auto& traj = result_.trajectory;
-  traj.time.resize(last_row + 1);
-  traj.states.resize(last_row + 1, loop_.num_states());
-  traj.reference.resize(last_row + 1, channels);
-  traj.errors.resize(last_row + 1, channels * loop_.order());
-  traj.inputs.resize(last_row + 1, channels);
-  traj.commands.resize(last_row + 1, channels);
-  traj.sliding.resize(last_row + 1, channels);
+  reference_row_ = Eigen::VectorXd::Zero(channels);
   u_held_ = Eigen::VectorXd::Zero(channels);
   command_held_ = Eigen::VectorXd::Zero(channels);
   u_row_ = Eigen::VectorXd::Zero(channels);
@@ -583,17 +655,9 @@ SimulationResult Run::Execute() {
   if (integrator_) integrator_->AddStats(&result_.stats);
   if (result_.status == SimulationStatus::kNotRun && ok) {
     result_.status = SimulationStatus::kOk;
-    result_.t_reached = traj.time[row_ - 1];
+    result_.t_reached = last_recorded_t_;
     result_.message = "ok";
   }
-  // Keep the rows that were filled.
-  traj.time.conservativeResize(row_);
-  traj.states.conservativeResize(row_, Eigen::NoChange);
-  traj.reference.conservativeResize(row_, Eigen::NoChange);
-  traj.errors.conservativeResize(row_, Eigen::NoChange);
-  traj.inputs.conservativeResize(row_, Eigen::NoChange);
-  traj.commands.conservativeResize(row_, Eigen::NoChange);
-  traj.sliding.conservativeResize(row_, Eigen::NoChange);
   result_.stats.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return std::move(result_);
@@ -653,15 +717,45 @@ std::string_view ToString(SimulationStatus status) {
   return "unknown";
 }
 
-SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
-                          const Gains& gains, const Scenario& scenario,
-                          const SimulationOptions& options) {
+namespace {
+
+void CheckArguments(const Plant& truth, const Plant& nominal, const Scenario& scenario,
+                    const SimulationOptions& options) {
   SMCTUNE_CHECK(FindViolations(options, "simulation").empty());
   SMCTUNE_CHECK(scenario.reference != nullptr && scenario.horizon_s > 0);
   SMCTUNE_CHECK(scenario.x0.size() == truth.num_states());
   SMCTUNE_CHECK(truth.name() == nominal.name());
+}
+
+}  // namespace
+
+SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
+                          const Gains& gains, const Scenario& scenario,
+                          const SimulationOptions& options, OutputSink& sink) {
+  CheckArguments(truth, nominal, scenario, options);
   if (options.method != IntegrationMethod::kAuto) {
-    SimulationResult result = Run(truth, nominal, controller, gains, scenario, options).Execute();
+    SimulationResult result =
+        Run(truth, nominal, controller, gains, scenario, options, sink).Execute();
+    result.method = options.method;
+    return result;
+  }
+  SimulationResult chosen = Simulate(truth, nominal, controller, gains, scenario, options);
+  Replay(chosen.trajectory, sink);
+  chosen.trajectory = Trajectory();
+  return chosen;
+}
+
+SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
+                          const Gains& gains, const Scenario& scenario,
+                          const SimulationOptions& options) {
+  CheckArguments(truth, nominal, scenario, options);
+  if (options.method != IntegrationMethod::kAuto) {
+    TrajectorySink sink(OutputRows(scenario.horizon_s, options), truth.num_states() +
+                            truth.num_channels() * controller.num_internal_states(),
+                        truth.num_channels(), truth.chain_order());
+    SimulationResult result =
+        Run(truth, nominal, controller, gains, scenario, options, sink).Execute();
+    result.trajectory = sink.Take();
     result.method = options.method;
     return result;
   }

@@ -69,6 +69,31 @@ struct SimulationResult {
   bool ok() const { return status == SimulationStatus::kOk; }
 };
 
+// One sample of the uniform output grid, as Simulate records it (views valid during the call).
+struct OutputSample {
+  double t = 0;                       // s
+  const double* states = nullptr;     // [plant states, controller states]
+  const double* reference = nullptr;  // y_d per channel
+  const double* errors = nullptr;     // e^(k), channel-major (channel i, k at i*n + k)
+  // The law's signals per channel; nullptr when the sink does not read them (ReadsLaw).
+  const double* inputs = nullptr;     // applied (saturated) input
+  const double* commands = nullptr;   // the law's command u_cmd before saturation
+  const double* sliding = nullptr;    // sliding variable
+};
+
+// Receives the output grid while a simulation runs, so that a caller that needs a few metrics
+// (the tuning objective) need not store the trajectory.
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  // Whether Record reads the law's signals. Under continuous control they cost one evaluation of
+  // the law and the nominal inverse at every output point (most of a robot run, whose output
+  // grid is 10x denser than its steps); without them the law is evaluated only inside the
+  // right-hand side, which still catches a singular law or inverse wherever it is integrated.
+  virtual bool ReadsLaw() const = 0;
+  virtual void Record(const OutputSample& sample) = 0;
+};
+
 // The rule of simulation.method = auto, from one run with each of two methods at the same
 // tolerances. The non-stiff candidate is NonStiffMethod: ERK under a zero-order hold (a one-step
 // method restarts at each sample without CVODE's order-1 ramp: on the hydraulic axis's 1 kHz
@@ -95,6 +120,11 @@ MethodChoice ChooseMethod(const SimulationResult& nonstiff, const SimulationResu
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
                           const Gains& gains, const Scenario& scenario,
                           const SimulationOptions& options);
+// The same run, its output grid sent to `sink` instead of stored (result.trajectory stays
+// empty). With method = auto both candidate runs are stored and the chosen one is replayed.
+SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
+                          const Gains& gains, const Scenario& scenario,
+                          const SimulationOptions& options, OutputSink& sink);
 
 // Bytes of the trajectory Simulate stores over [0, horizon_s]: every output sample of every
 // signal (time, plant and controller states, reference, errors, input, command, sliding).

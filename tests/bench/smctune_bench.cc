@@ -194,7 +194,50 @@ void ObjectiveEvaluation(benchmark::State& state, const std::string& plant, int 
   state.counters["evals_per_s"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The objective path, one thread, at the published INTSMC gains, three ways:
+//   stored    every member simulated into a stored Trajectory and measured afterwards
+//             (Simulate + ComputeMetrics: how RobustObjective ran its members until 2026-12-16);
+//   evaluate  RobustObjective::Evaluate (streamed to the window's metrics, every member's effort);
+//   cost      RobustObjective::Cost, what the search calls (the effort only where it is penalised).
+// Time per iteration = one evaluation of every member of the tune config's scenario set.
+void ObjectivePath(benchmark::State& state, const std::string& plant, const std::string& mode) {
+  TuneConfig config = LoadTune(plant, {"tune.threads=1"});
+  if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+    config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+  }
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 1);
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
+                            config.problem.simulation, ObjectiveOptions(config));
+  const Gains gains = PresetGains(*config.problem.plant, *controller);
+  const Eigen::VectorXd x = objective.Encode(gains);
+  for (auto _ : state) {
+    if (mode == "cost") {
+      benchmark::DoNotOptimize(objective.Cost(x));
+    } else if (mode == "evaluate") {
+      benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
+    } else {
+      double sum = 0;
+      for (const auto& m : set.members) {
+        const SimulationResult r = Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains,
+                                            m.scenario, config.problem.simulation);
+        const TrackingMetrics metrics = ComputeMetrics(r.trajectory, *m.plants.truth, m.window);
+        sum += metrics.error_rmse[0] + metrics.effort[0].rms;
+      }
+      benchmark::DoNotOptimize(sum);
+    }
+  }
+  state.counters["members"] = static_cast<double>(set.members.size());
+}
+
 void RegisterObjective() {
+  for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
+    for (const char* mode : {"stored", "evaluate", "cost"}) {
+      const std::string label = std::string("ObjectivePath/") + plant + "/" + mode;
+      benchmark::RegisterBenchmark(label.c_str(), ObjectivePath, std::string(plant), std::string(mode))
+          ->Unit(benchmark::kMillisecond);
+    }
+  }
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"robot_2dof", ""}, {"hydraulic_axis", ""}, {"hydraulic_axis", "adams"}};
   for (const auto& [plant, method] : cases) {

@@ -196,6 +196,30 @@ TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEve
   EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * (5 - 1) * 2);
 }
 
+// Cost() runs the members whose effort it does not penalise without the law at the output
+// points; its cost is Evaluate's bit for bit, for every aggregation and measure, while only
+// Evaluate reports those members' breaks.
+TEST(RobustObjective, CostSkipsTheEffortItDoesNotPenaliseAndIsEvaluatesCost) {
+  for (auto aggregation : {Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar}) {
+    for (auto measure : {ErrorMeasure::kRmse, ErrorMeasure::kItae}) {
+      SCOPED_TRACE(std::string(ToString(aggregation)) + " " + std::string(ToString(measure)));
+      Fixture f(aggregation, 2);
+      f.options.measure = measure;
+      f.options.constraint_weight = 10;
+      const GainEvaluation free = f.Make().Evaluate(f.gains);
+      f.limits.rms = {0.5 * free.effort[0][0].rms, std::nan("")};  // broken on the nominal
+      RobustObjective objective = f.Make(false);
+      const Eigen::VectorXd x = objective.Encode(f.gains);
+      const GainEvaluation e = objective.Evaluate(objective.Decode(x));
+      ASSERT_TRUE(e.ok);
+      EXPECT_GT(e.penalty, 0.0);
+      EXPECT_EQ(e.effort.size(), 4u);
+      for (const auto& member : e.effort) EXPECT_EQ(member.size(), 2u);
+      EXPECT_EQ(objective.Cost(x), e.cost);
+    }
+  }
+}
+
 // The command range is penalised on every member, constrained or not: on the hydraulic axis
 // with the valve limited to 1 V the command leaves the range on both members; the penalty is
 // w excess / RangeScale per member and the breaks carry the excess in volts.

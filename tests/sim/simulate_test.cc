@@ -13,6 +13,7 @@
 #include <string>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "smctune/config/run_config.h"
 #include "smctune/objective/metrics.h"
@@ -274,6 +275,64 @@ TEST(Simulate, UniformOutputGridAndStatistics) {
   EXPECT_GT(r.stats.steps, 0);
   EXPECT_GE(r.stats.rhs_evals, r.stats.steps);
   EXPECT_EQ(r.stats.restarts, 0);
+}
+
+// Copies what a sink receives, with or without the law's signals.
+class CopySink final : public OutputSink {
+ public:
+  explicit CopySink(bool reads_law) : reads_law_(reads_law) {}
+  bool ReadsLaw() const override { return reads_law_; }
+  void Record(const OutputSample& s) override {
+    time.push_back(s.t);
+    state0.push_back(s.states[0]);
+    reference.push_back(s.reference[0]);
+    error1.push_back(s.errors[1]);
+    law_present.push_back(s.inputs != nullptr && s.commands != nullptr && s.sliding != nullptr);
+    if (s.inputs != nullptr) input.push_back(s.inputs[0]);
+  }
+  bool reads_law_;
+  std::vector<double> time, state0, reference, error1, input;
+  std::vector<bool> law_present;
+};
+
+// A sink receives exactly the samples Simulate would store (the same run: bit for bit), with
+// every method (auto replays the run it chose) and under continuous control and a hold; a sink
+// that does not read the law gets no law signals and the same states and errors.
+TEST(Simulate, ASinkReceivesExactlyTheStoredSamples) {
+  const Fixture f;
+  for (double period : {0.0, 0.05}) {
+    for (auto method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf,
+                        IntegrationMethod::kErk, IntegrationMethod::kAuto}) {
+      SimulationOptions o;
+      o.output_interval_s = 0.01;
+      o.control_period_s = period;
+      o.method = method;
+      const auto stored = f.Run(o);
+      ASSERT_TRUE(stored.ok()) << stored.message;
+      for (bool law : {true, false}) {
+        SCOPED_TRACE(std::string(ToString(method)) + " period " + std::to_string(period) +
+                     (law ? " with the law" : " without the law"));
+        CopySink sink(law);
+        const auto streamed = Simulate(f.truth, f.nominal, f.law, f.gains, f.scenario, o, sink);
+        ASSERT_TRUE(streamed.ok()) << streamed.message;
+        EXPECT_EQ(streamed.trajectory.num_samples(), 0);
+        EXPECT_EQ(streamed.stats.steps, stored.stats.steps);
+        EXPECT_EQ(streamed.t_reached, stored.t_reached);
+        ASSERT_EQ(static_cast<Eigen::Index>(sink.time.size()), stored.trajectory.num_samples());
+        for (Eigen::Index k = 0; k < stored.trajectory.num_samples(); ++k) {
+          const auto i = static_cast<std::size_t>(k);
+          ASSERT_EQ(sink.time[i], stored.trajectory.time[k]);
+          ASSERT_EQ(sink.state0[i], stored.trajectory.states(k, 0)) << k;
+          ASSERT_EQ(sink.reference[i], stored.trajectory.reference(k, 0)) << k;
+          ASSERT_EQ(sink.error1[i], stored.trajectory.errors(k, 1)) << k;
+          ASSERT_EQ(sink.law_present[i], law) << k;
+          if (law) {
+            ASSERT_EQ(sink.input[i], stored.trajectory.inputs(k, 0)) << k;
+          }
+        }
+      }
+    }
+  }
 }
 
 // A zero-order hold restarts CVODE at every sample and holds u in between.
