@@ -187,4 +187,16 @@ if(SMCTUNE_BUILD_BENCHMARKS)
   target_link_libraries(smctune_bench PRIVATE smctune_cli benchmark::benchmark)
   target_compile_definitions(smctune_bench PRIVATE SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   smctune_set_warnings(smctune_bench)
+  # The sample-efficiency study against CMA-ES and PSO: pagmo (libpagmo-dev) is a benchmark-only
+  # dependency, and the study is not built without it.
+  find_package(pagmo CONFIG QUIET)
+  if(pagmo_FOUND)
+    add_executable(smctune_sample_efficiency tests/bench/sample_efficiency.cc)
+    target_link_libraries(smctune_sample_efficiency PRIVATE smctune_cli Pagmo::pagmo)
+    target_compile_definitions(smctune_sample_efficiency PRIVATE
+                               SMCTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    smctune_set_warnings(smctune_sample_efficiency)
+  else()
+    message(STATUS "pagmo not found (libpagmo-dev): smctune_sample_efficiency is not built")
+  endif()
 endif()

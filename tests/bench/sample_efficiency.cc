@@ -1,0 +1,286 @@
+// Sample efficiency (issue 11, target 4): evaluations of the robust objective until the best
+// cost comes within 1 % of the best value known, for smctune's default pipeline (NLopt, then
+// Ceres: `Tune` with the tune config's options) against what a user would otherwise pick: CMA-ES
+// and PSO (pagmo, a benchmark-only dependency) and the NLopt global search alone, per
+// controller and seed, on a tune config's objective (its tolerances, its scenario set).
+//
+//   smctune_sample_efficiency [PLANT]... [--seeds N] [--budget B]
+//
+// PLANT: robot_2dof, hydraulic_axis (default both). Every search stops at the target or at B
+// evaluations (default 3000). The best value known is the seed study's
+// (results/PLANT/seed_study.json: the lowest cost the accuracy guard confirmed); without one,
+// the lowest final cost of this study's runs, and the table says so.
+//
+// The alternatives get what a careful user would give them: the box of the search in the unit
+// cube (CMA-ES's sigma0 = 0.3 of every range; the search space's log coordinates), the
+// published gains as one member of the first population (smctune starts there too), pagmo's
+// default parameters otherwise (CMA-ES: population 4 + 3 ln n, restarted with a new
+// population when it converges; PSO: population 20, pagmo's variant 5).
+
+#include <pagmo/algorithms/cmaes.hpp>
+#include <pagmo/algorithms/pso.hpp>
+#include <pagmo/population.hpp>
+#include <pagmo/problem.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "smctune/config/tune_config.h"
+#include "smctune/optim/global_search.h"
+#include "smctune/report/json_io.h"
+#include "smctune/tuning/scenario_set.h"
+#include "smctune/tuning/search_space.h"
+#include "smctune/tuning/tune.h"
+
+namespace smctune {
+namespace {
+
+// One search's record: the best cost after every evaluation. It stops the search within 1 % of
+// a known target (NaN: none, run the whole budget) or at the budget.
+struct Trace {
+  Trace(double target_cost, long max_evaluations) : target(target_cost), budget(max_evaluations) {}
+  void Record(long evaluations, double best_so_far) {
+    best.resize(static_cast<std::size_t>(evaluations), best_so_far);
+    if (best_so_far <= 1.01 * target || evaluations >= budget) stop = true;
+  }
+  double target;
+  long budget;
+  std::vector<double> best;  // best[k]: the best cost after k + 1 evaluations
+  std::atomic<bool> stop{false};
+};
+
+// Evaluations until the best cost comes within 1 % of `target` (-1: never).
+long EvaluationsToTarget(const std::vector<double>& best, double target) {
+  for (std::size_t i = 0; i < best.size(); ++i) {
+    if (best[i] <= 1.01 * target) return static_cast<long>(i + 1);
+  }
+  return -1;
+}
+
+struct StopSearch {};  // thrown from a fitness call: ends a pagmo evolve at the target or budget
+
+// The robust objective on the unit cube (x = lower + u (upper - lower) in search coordinates).
+struct UnitCubeProblem {
+  RobustObjective* objective = nullptr;
+  Trace* trace = nullptr;
+  pagmo::vector_double fitness(const pagmo::vector_double& u) const {
+    if (trace->stop) throw StopSearch{};
+    return {objective->Cost(FromUnit(u))};
+  }
+  std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const {
+    const auto n = static_cast<std::size_t>(objective->num_parameters());
+    return {pagmo::vector_double(n, 0.0), pagmo::vector_double(n, 1.0)};
+  }
+  Eigen::VectorXd FromUnit(const pagmo::vector_double& u) const {
+    const Eigen::VectorXd lo = objective->lower_bounds(), hi = objective->upper_bounds();
+    Eigen::VectorXd x(lo.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      x[i] = lo[i] + std::clamp(u[static_cast<std::size_t>(i)], 0.0, 1.0) * (hi[i] - lo[i]);
+    }
+    return x;
+  }
+  pagmo::vector_double ToUnit(const Eigen::VectorXd& x) const {
+    const Eigen::VectorXd lo = objective->lower_bounds(), hi = objective->upper_bounds();
+    pagmo::vector_double u(static_cast<std::size_t>(x.size()));
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      u[static_cast<std::size_t>(i)] = std::clamp((x[i] - lo[i]) / (hi[i] - lo[i]), 0.0, 1.0);
+    }
+    return u;
+  }
+};
+
+// Runs `algorithm` (re-started with a new population when it ends early) until the trace stops.
+template <typename Algorithm>
+void RunPagmo(RobustObjective* objective, Trace* trace, const Eigen::VectorXd& start,
+              unsigned population_size, unsigned seed, Algorithm make_algorithm) {
+  UnitCubeProblem udp{objective, trace};
+  const pagmo::problem problem(udp);
+  for (unsigned restart = 0; !trace->stop; ++restart) {
+    try {
+      pagmo::population pop(problem, 0u, seed + 1000u * restart);
+      pop.push_back(udp.ToUnit(start));  // the published gains, as smctune starts there
+      for (unsigned k = 1; k < population_size; ++k) {
+        pop.push_back(pop.random_decision_vector());
+      }
+      make_algorithm(seed + 1000u * restart).evolve(pop);
+    } catch (const StopSearch&) {
+      return;
+    }
+  }
+}
+
+struct Row {
+  std::string controller, method;
+  std::vector<std::vector<double>> traces;  // per seed
+};
+
+// The median of the evaluations to target, "not reached" ones counting as infinite.
+std::string Median(std::vector<long> v, long* value) {
+  for (long& x : v) x = x < 0 ? std::numeric_limits<long>::max() : x;
+  std::sort(v.begin(), v.end());
+  *value = v[v.size() / 2];
+  return *value == std::numeric_limits<long>::max() ? "not reached" : std::to_string(*value);
+}
+
+void Study(const std::string& plant, int seeds, long budget) {
+  const std::string source = std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini";
+  const TuneConfig config = LoadTuneConfig(source, {});
+  // The best value known per tuned set.
+  std::map<std::string, double> best_known;
+  const std::string study_file = std::string(SMCTUNE_SOURCE_DIR) + "/results/" + plant + "/seed_study.json";
+  std::string best_source;
+  if (std::filesystem::exists(study_file)) {
+    std::ifstream in(study_file);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const StoredSeedStudy stored = ParseSeedStudy(text, study_file);
+    for (const auto& set : stored.study.sets) best_known[set.name] = set.best();
+    best_source = "results/" + plant + "/seed_study.json";
+  }
+  TuningProblem problem = config.problem;
+  if (problem.simulation.method == IntegrationMethod::kAuto) {
+    problem.simulation.method = ChooseTuningMethod(problem).method;
+  }
+  const ScenarioSet set = BuildNormalisedScenarioSet(problem, config.options.threads);
+  RobustObjectiveOptions objective_options = problem.objective;
+  objective_options.threads = config.options.threads;
+  std::printf("| plant | controller | search | evaluations to target, seeds 1..%d | median | "
+              "best cost at stop, per seed |\n|---|---|---|---|---|---|\n", seeds);
+  for (const auto& name : problem.controllers) {
+    const std::string set_name = "tuned_" + name;
+    const double known = best_known.count(set_name) ? best_known[set_name] : std::nan("");
+    const auto controller = MakeTuningController(problem, name);
+    const Gains published = PresetGains(*problem.plant, *controller);
+    Row pipeline{name, "smctune (NLopt CRS2 -> Ceres)"}, nlopt{name, "NLopt CRS2 alone"},
+        cmaes{name, "CMA-ES (pagmo)"}, pso{name, "PSO (pagmo)"};
+    const auto add = [](Row* row, const Trace& t) { row->traces.push_back(t.best); };
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const unsigned useed = static_cast<unsigned>(seed);
+      const auto make = [&] {
+        return std::make_unique<RobustObjective>(*controller, set.members,
+                                                 SearchSpace(*controller, problem),
+                                                 problem.simulation, objective_options);
+      };
+      {  // smctune's pipeline: Tune on this controller, the seed study's options.
+        struct Observer final : TuningObserver {
+          Trace* trace = nullptr;
+          void OnEvaluation(long evaluations, double best) override { trace->Record(evaluations, best); }
+        };
+        Trace trace(known, budget);
+        Observer observer;
+        observer.trace = &trace;
+        TuningProblem p = config.problem;
+        p.controllers = {name};
+        TuningOptions o = config.options;
+        o.global.seed = useed;
+        o.adversarial.mode = AdversarialMode::kOff;
+        o.pareto.enabled = false;
+        Tune(p, o, &observer, &trace.stop);
+        add(&pipeline, trace);
+      }
+      {  // NLopt alone, the whole budget.
+        Trace trace(known, budget);
+        auto objective = make();
+        objective->set_progress([&](long n, double best) { trace.Record(n, best); });
+        objective->set_stop_flag(&trace.stop);
+        GlobalSearchOptions g = config.options.global;
+        g.max_evaluations = budget;
+        g.seed = useed;
+        RunGlobalSearch(*objective, objective->Encode(published), g);
+        add(&nlopt, trace);
+      }
+      const unsigned lambda =
+          4u + static_cast<unsigned>(std::floor(3.0 * std::log(controller->num_gains())));
+      {
+        Trace trace(known, budget);
+        auto objective = make();
+        objective->set_progress([&](long n, double best) { trace.Record(n, best); });
+        RunPagmo(objective.get(), &trace, objective->Encode(published), lambda, useed,
+                 [&](unsigned s) {
+                   const unsigned generations = static_cast<unsigned>(budget / lambda + 1);
+                   return pagmo::cmaes(generations, -1, -1, -1, -1, 0.3, 1e-6, 1e-6, false, true, s);
+                 });
+        add(&cmaes, trace);
+      }
+      {
+        Trace trace(known, budget);
+        auto objective = make();
+        objective->set_progress([&](long n, double best) { trace.Record(n, best); });
+        RunPagmo(objective.get(), &trace, objective->Encode(published), 20u, useed, [&](unsigned s) {
+          const unsigned generations = static_cast<unsigned>(budget / 20 + 1);
+          return pagmo::pso(generations, 0.7298, 2.05, 2.05, 0.5, 5u, 2u, 4u, false, s);
+        });
+        add(&pso, trace);
+      }
+      std::fprintf(stderr, "%s %s seed %d: evaluations %zu %zu %zu %zu, best %.5f %.5f %.5f %.5f\n",
+                   plant.c_str(), name.c_str(), seed, pipeline.traces.back().size(),
+                   nlopt.traces.back().size(), cmaes.traces.back().size(),
+                   pso.traces.back().size(), pipeline.traces.back().back(),
+                   nlopt.traces.back().back(), cmaes.traces.back().back(),
+                   pso.traces.back().back());
+    }
+    double target = known;
+    if (std::isnan(target)) {
+      target = HUGE_VAL;
+      for (const Row* r : {&pipeline, &nlopt, &cmaes, &pso}) {
+        for (const auto& t : r->traces) target = std::min(target, t.back());
+      }
+    }
+    for (const Row* r : {&pipeline, &nlopt, &cmaes, &pso}) {
+      std::string per_seed, best;
+      std::vector<long> to_target;
+      for (const auto& t : r->traces) {
+        to_target.push_back(EvaluationsToTarget(t, target));
+        per_seed += (per_seed.empty() ? "" : " ") +
+                    (to_target.back() < 0 ? ">" + std::to_string(t.size()) : std::to_string(to_target.back()));
+        char b[32];
+        std::snprintf(b, sizeof(b), "%s%.5f", best.empty() ? "" : " ", t.back());
+        best += b;
+      }
+      long median = 0;
+      const std::string m = Median(to_target, &median);
+      std::printf("| %s | %s | %s | %s | %s | %s |\n", plant.c_str(), name.c_str(),
+                  r->method.c_str(), per_seed.c_str(), m.c_str(), best.c_str());
+    }
+    std::printf("(%s, %s: target = 1.01 x %.5f, the best value known, from %s; budget %ld)\n",
+                plant.c_str(), set_name.c_str(), target,
+                std::isnan(known) ? "the lowest final cost of these runs" : best_source.c_str(),
+                budget);
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+}  // namespace smctune
+
+int main(int argc, char** argv) {
+  std::vector<std::string> plants;
+  int seeds = 5;
+  long budget = 3000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
+      seeds = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--budget") == 0 && i + 1 < argc) {
+      budget = std::atol(argv[++i]);
+    } else {
+      plants.push_back(argv[i]);
+    }
+  }
+  if (plants.empty()) plants = {"robot_2dof", "hydraulic_axis"};
+  if (seeds < 1 || budget < 1) {
+    std::fprintf(stderr, "--seeds and --budget must be >= 1\n");
+    return 2;
+  }
+  for (const auto& p : plants) smctune::Study(p, seeds, budget);
+  return 0;
+}
