@@ -57,6 +57,7 @@ struct Trace {
   double target;
   long budget;
   std::vector<double> best;  // best[k]: the best cost after k + 1 evaluations
+  Eigen::VectorXd best_x;    // where the search's best cost is (search coordinates)
   std::atomic<bool> stop{false};
 };
 
@@ -76,7 +77,11 @@ struct UnitCubeProblem {
   Trace* trace = nullptr;
   pagmo::vector_double fitness(const pagmo::vector_double& u) const {
     if (trace->stop) throw StopSearch{};
-    return {objective->Cost(FromUnit(u))};
+    const Eigen::VectorXd x = FromUnit(u);
+    const double cost = objective->Cost(x);
+    if (trace->best.empty() || cost < trace->best.back()) trace->best_x = x;
+    trace->Record(objective->evaluations(), std::min(cost, trace->best.empty() ? cost : trace->best.back()));
+    return {cost};
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const {
     const auto n = static_cast<std::size_t>(objective->num_parameters());
@@ -123,6 +128,7 @@ void RunPagmo(RobustObjective* objective, Trace* trace, const Eigen::VectorXd& s
 struct Row {
   std::string controller, method;
   std::vector<std::vector<double>> traces;  // per seed
+  std::vector<double> tight;  // the best point's cost at 100x tighter tolerances, per seed
 };
 
 // The median of the evaluations to target, "not reached" ones counting as infinite.
@@ -155,7 +161,8 @@ void Study(const std::string& plant, int seeds, long budget) {
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = config.options.threads;
   std::printf("| plant | controller | search | evaluations to target, seeds 1..%d | median | "
-              "best cost at stop, per seed |\n|---|---|---|---|---|---|\n", seeds);
+              "best cost at stop, per seed | its cost at 100x tighter tolerances |\n"
+              "|---|---|---|---|---|---|---|\n", seeds);
   for (const auto& name : problem.controllers) {
     const std::string set_name = "tuned_" + name;
     const double known = best_known.count(set_name) ? best_known[set_name] : std::nan("");
@@ -163,7 +170,18 @@ void Study(const std::string& plant, int seeds, long budget) {
     const Gains published = PresetGains(*problem.plant, *controller);
     Row pipeline{name, "smctune (NLopt CRS2 -> Ceres)"}, nlopt{name, "NLopt CRS2 alone"},
         cmaes{name, "CMA-ES (pagmo)"}, pso{name, "PSO (pagmo)"};
-    const auto add = [](Row* row, const Trace& t) { row->traces.push_back(t.best); };
+    // Every best point is evaluated again at 100x tighter tolerances (same method): the costs
+    // the searches compare are the tuning's, and a search may exploit integration error.
+    SimulationOptions tight_simulation = problem.simulation;
+    tight_simulation.rel_tol *= 0.01;
+    tight_simulation.abs_tol *= 0.01;
+    const RobustObjective tight(*controller, set.members, SearchSpace(*controller, problem),
+                                tight_simulation, objective_options);
+    const auto add = [&](Row* row, const Trace& t) {
+      row->traces.push_back(t.best);
+      row->tight.push_back(t.best_x.size() > 0 ? tight.Evaluate(tight.Decode(t.best_x)).cost
+                                               : std::nan(""));
+    };
     for (int seed = 1; seed <= seeds; ++seed) {
       const unsigned useed = static_cast<unsigned>(seed);
       const auto make = [&] {
@@ -185,7 +203,10 @@ void Study(const std::string& plant, int seeds, long budget) {
         o.global.seed = useed;
         o.adversarial.mode = AdversarialMode::kOff;
         o.pareto.enabled = false;
-        Tune(p, o, &observer, &trace.stop);
+        const TuningResult result = Tune(p, o, &observer, &trace.stop);
+        for (const auto& g : result.gain_sets) {
+          if (g.tuned) trace.best_x = make()->Encode(g.gains);
+        }
         add(&pipeline, trace);
       }
       {  // NLopt alone, the whole budget.
@@ -196,7 +217,7 @@ void Study(const std::string& plant, int seeds, long budget) {
         GlobalSearchOptions g = config.options.global;
         g.max_evaluations = budget;
         g.seed = useed;
-        RunGlobalSearch(*objective, objective->Encode(published), g);
+        trace.best_x = RunGlobalSearch(*objective, objective->Encode(published), g).x;
         add(&nlopt, trace);
       }
       const unsigned lambda =
@@ -204,7 +225,6 @@ void Study(const std::string& plant, int seeds, long budget) {
       {
         Trace trace(known, budget);
         auto objective = make();
-        objective->set_progress([&](long n, double best) { trace.Record(n, best); });
         RunPagmo(objective.get(), &trace, objective->Encode(published), lambda, useed,
                  [&](unsigned s) {
                    const unsigned generations = static_cast<unsigned>(budget / lambda + 1);
@@ -215,7 +235,6 @@ void Study(const std::string& plant, int seeds, long budget) {
       {
         Trace trace(known, budget);
         auto objective = make();
-        objective->set_progress([&](long n, double best) { trace.Record(n, best); });
         RunPagmo(objective.get(), &trace, objective->Encode(published), 20u, useed, [&](unsigned s) {
           const unsigned generations = static_cast<unsigned>(budget / 20 + 1);
           return pagmo::pso(generations, 0.7298, 2.05, 2.05, 0.5, 5u, 2u, 4u, false, s);
@@ -237,20 +256,23 @@ void Study(const std::string& plant, int seeds, long budget) {
       }
     }
     for (const Row* r : {&pipeline, &nlopt, &cmaes, &pso}) {
-      std::string per_seed, best;
+      std::string per_seed, best, verified;
       std::vector<long> to_target;
-      for (const auto& t : r->traces) {
+      for (std::size_t k = 0; k < r->traces.size(); ++k) {
+        const auto& t = r->traces[k];
         to_target.push_back(EvaluationsToTarget(t, target));
         per_seed += (per_seed.empty() ? "" : " ") +
                     (to_target.back() < 0 ? ">" + std::to_string(t.size()) : std::to_string(to_target.back()));
         char b[32];
         std::snprintf(b, sizeof(b), "%s%.5f", best.empty() ? "" : " ", t.back());
         best += b;
+        std::snprintf(b, sizeof(b), "%s%.5f", verified.empty() ? "" : " ", r->tight[k]);
+        verified += b;
       }
       long median = 0;
       const std::string m = Median(to_target, &median);
-      std::printf("| %s | %s | %s | %s | %s | %s |\n", plant.c_str(), name.c_str(),
-                  r->method.c_str(), per_seed.c_str(), m.c_str(), best.c_str());
+      std::printf("| %s | %s | %s | %s | %s | %s | %s |\n", plant.c_str(), name.c_str(),
+                  r->method.c_str(), per_seed.c_str(), m.c_str(), best.c_str(), verified.c_str());
     }
     std::printf("(%s, %s: target = 1.01 x %.5f, the best value known, from %s; budget %ld)\n",
                 plant.c_str(), set_name.c_str(), target,
