@@ -87,8 +87,9 @@ void ValidateTuningProblem(const TuningProblem& c, int threads) {
   }
   BuildHeldOutSet(c);  // throws ConfigError for invalid scenario values, tuning set included
   if (!c.controllers.empty()) {
-    // The trajectories held at once must fit in memory: one per thread while tuning, and the
-    // report's (every controller's and the published gains') at the end.
+    // The trajectories held at once must fit in memory: per thread while tuning, the objective's
+    // window buffers (objective/robust_objective.cc; counted as a whole trajectory, which bounds
+    // them), and the report's (every controller's and the published gains') at the end.
     const int report = static_cast<int>(c.controllers.size()) + 1;
     const int copies = std::max(threads, 1) + report;
     const std::string why = "tune.threads = " + std::to_string(threads) + ", plus " +
