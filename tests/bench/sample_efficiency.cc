@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "smctune/config/tune_config.h"
+#include "smctune/core/config_error.h"
 #include "smctune/optim/global_search.h"
 #include "smctune/report/json_io.h"
 #include "smctune/tuning/scenario_set.h"
@@ -303,6 +304,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--seeds and --budget must be >= 1\n");
     return 2;
   }
-  for (const auto& p : plants) smctune::Study(p, seeds, budget);
+  try {
+    for (const auto& p : plants) smctune::Study(p, seeds, budget);
+  } catch (const smctune::ConfigError& e) {
+    std::fprintf(stderr, "smctune_sample_efficiency: %s\n", e.what());
+    return 2;
+  }
   return 0;
 }
