@@ -182,6 +182,38 @@ INSTANTIATE_TEST_SUITE_P(
         KillCase{"report", {"report", "--quiet"}, true}),
     [](const auto& param_info) { return param_info.param.name; });
 
+// A run killed while gnuplot draws a figure takes gnuplot with it: the child would otherwise
+// write its temporary after the next run had cleaned the folder (seen once under load). The
+// fake gnuplot marks that it started, sleeps, then writes its output file; it must be killed
+// before that.
+TEST(KilledRuns, GnuplotDiesWithTheRunThatStartedIt) {
+  const std::string dir = test::FreshOutputDir("kill/gnuplot");
+  fs::create_directories(dir);
+  std::ofstream(dir + "/gains.json") << GainsJson();
+  const std::string marker = dir + ".started", script = dir + ".fake_gnuplot.sh";
+  fs::remove(marker);  // an earlier run's
+  std::ofstream(script) << "#!/bin/sh\n"
+                           "[ \"$1\" = --version ] && exit 0\n"
+                           "touch '" << marker << "'\n"
+                           "sleep 2\n"
+                           "out=$(printf '%s' \"$2\" | sed \"s/.*outfile='\\([^']*\\)'.*/\\1/\")\n"
+                           "echo drawn > \"$out\"\n";
+  fs::permissions(script, fs::perms::owner_all);
+  ::setenv("SMCTUNE_GNUPLOT", script.c_str(), 1);
+  const pid_t pid = Spawn({"report", "--quiet", dir});
+  ::unsetenv("SMCTUNE_GNUPLOT");
+  bool started = false;
+  for (int i = 0; i < 1200 && !started; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    started = fs::exists(marker);
+  }
+  kill(pid, SIGKILL);
+  EXPECT_EQ(Wait(pid), 128 + SIGKILL);
+  ASSERT_TRUE(started) << "the report never ran gnuplot";
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // past the fake's sleep
+  EXPECT_EQ(ExpectOnlyCompleteFiles(dir, "after gnuplot's sleep"), 0);
+}
+
 // Two runs into one folder: the second is refused with exit 2 while the first holds the lock;
 // once the first is killed (the kernel drops its lock), a run into the folder succeeds.
 TEST(FolderLock, ASecondRunIntoTheSameFolderIsRefusedUntilTheFirstEnds) {
