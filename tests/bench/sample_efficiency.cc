@@ -43,6 +43,7 @@
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "smctune/tuning/tune.h"
+#include "evaluations_to_target.h"  // this folder
 
 namespace smctune {
 namespace {
@@ -61,14 +62,6 @@ struct Trace {
   Eigen::VectorXd best_x;    // where the search's best cost is (search coordinates)
   std::atomic<bool> stop{false};
 };
-
-// Evaluations until the best cost comes within 1 % of `target` (-1: never).
-long EvaluationsToTarget(const std::vector<double>& best, double target) {
-  for (std::size_t i = 0; i < best.size(); ++i) {
-    if (best[i] <= 1.01 * target) return static_cast<long>(i + 1);
-  }
-  return -1;
-}
 
 struct StopSearch {};  // thrown from a fitness call: ends a pagmo evolve at the target or budget
 
@@ -206,7 +199,7 @@ void Study(const std::string& plant, int seeds, long budget) {
         o.pareto.enabled = false;
         const TuningResult result = Tune(p, o, &observer, &trace.stop);
         for (const auto& g : result.gain_sets) {
-          if (g.tuned) trace.best_x = make()->Encode(g.gains);
+          if (g.tuned) trace.best_x = tight.Encode(g.gains);  // the same search space
         }
         add(&pipeline, trace);
       }

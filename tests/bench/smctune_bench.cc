@@ -35,6 +35,7 @@
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "smctune/tuning/tune.h"
+#include "evaluations_to_target.h"  // this folder
 
 namespace smctune {
 namespace {
@@ -249,14 +250,6 @@ void RegisterObjective() {
           ->UseRealTime();
     }
   }
-}
-
-// Evaluations until the best cost comes within 1 % of `target` (-1: never).
-long EvaluationsToTarget(const std::vector<double>& best, double target) {
-  for (std::size_t i = 0; i < best.size(); ++i) {
-    if (best[i] <= 1.01 * target) return static_cast<long>(i + 1);
-  }
-  return -1;
 }
 
 // The study of issue 3: the same objective, the same evaluation budget, three searches.
