@@ -8,15 +8,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <vector>
 
 #include "smctune/core/atomic_file.h"
+#include "smctune/core/subprocess.h"
 #include "smctune/core/violations.h"
 #include "smctune/core/config_error.h"
 
@@ -33,55 +30,6 @@ std::string GnuplotQuoted(const std::string& text) {
   return out + "'";
 }
 
-
-// Runs a shell command and returns its exit status and combined output.
-// Runs args[0] (searched in PATH) with args in `dir` ("": here), its stdout and stderr into
-// *output; returns the wait status (0: exited with 0; -1: could not start). The child gets
-// SIGKILL when the thread that started it dies (PR_SET_PDEATHSIG; that thread waits for it, so
-// this means smctune was killed): a killed run leaves no gnuplot behind that would write its
-// temporary after the next run has cleaned the folder (seen in the kill test under load).
-int Run(const std::string& dir, const std::vector<std::string>& args, std::string* output) {
-  // Everything the child needs is made before fork: after it, only async-signal-safe calls.
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  int fds[2];
-  if (::pipe(fds) != 0) return -1;
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::close(fds[0]);
-    ::close(fds[1]);
-    return -1;
-  }
-  if (pid == 0) {
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);  // smctune died before prctl
-    ::dup2(fds[1], STDOUT_FILENO);
-    ::dup2(fds[1], STDERR_FILENO);
-    ::close(fds[0]);
-    ::close(fds[1]);
-    if (!dir.empty() && ::chdir(dir.c_str()) != 0) ::_exit(127);
-    ::execvp(argv[0], argv.data());
-    ::_exit(127);
-  }
-  ::close(fds[1]);
-  char buffer[512];
-  for (;;) {
-    const ssize_t n = ::read(fds[0], buffer, sizeof(buffer));
-    if (n > 0) {
-      output->append(buffer, static_cast<std::size_t>(n));
-    } else if (n == 0 || errno != EINTR) {
-      break;
-    }
-  }
-  ::close(fds[0]);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return status;
-}
 
 constexpr int kPanelHeightPx = 260;
 constexpr int kTitleHeightPx = 50;
@@ -179,7 +127,7 @@ std::string FindGnuplot() {
   const std::string exe = env != nullptr ? env : "gnuplot";
   if (exe.empty()) return "";
   std::string output;
-  return Run("", {exe, "--version"}, &output) == 0 ? exe : "";
+  return RunProcess("", {exe, "--version"}, &output) == 0 ? exe : "";
 }
 
 RenderResult RenderFigure(const std::string& dir, const Figure& f, const std::string& gnuplot) {
@@ -198,7 +146,7 @@ RenderResult RenderFigure(const std::string& dir, const Figure& f, const std::st
     const std::string part = "." + f.name + "." + format + ".tmp." + std::to_string(::getpid());
     std::string output;
     const int status =
-        Run(dir, {gnuplot, "-e", "format='" + format + "'; outfile='" + part + "'", f.name + ".gp"},
+        RunProcess(dir, {gnuplot, "-e", "format='" + format + "'; outfile='" + part + "'", f.name + ".gp"},
             &output);
     std::error_code ec;
     if (status != 0) {
