@@ -88,9 +88,13 @@ endfunction()
 
 smctune_layer(core src/core
   SOURCES src/core/atomic_file.cc src/core/expression.cc src/core/ini_file.cc
-          src/core/parallel.cc src/core/param_spec.cc src/core/violations.cc
+          src/core/native_library.cc src/core/parallel.cc src/core/param_spec.cc
+          src/core/subprocess.cc src/core/violations.cc
   DEPENDS Eigen3::Eigen Threads::Threads
-  PRIVATE muparser::muparser Boost::program_options)
+  PRIVATE muparser::muparser Boost::program_options ${CMAKE_DL_LIBS})
+# Native plant files compile generated C++ with the compiler smctune was built with (or $SMCTUNE_CXX).
+set_source_files_properties(src/core/native_library.cc PROPERTIES
+  COMPILE_DEFINITIONS "SMCTUNE_CXX_COMPILER=\"${CMAKE_CXX_COMPILER}\"")
 smctune_layer(model src/model
   SOURCES src/model/controller.cc src/model/plant.cc src/model/plant_entry.cc src/model/reference.cc
   DEPENDS smctune_core)

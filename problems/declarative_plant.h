@@ -67,6 +67,10 @@ struct DeclarativeModel {
   std::vector<std::string> setting_names;  // the same for every scenario
   std::vector<int> reference;  // [output * (order + 1) + k]
   std::vector<int> initial;    // per state
+
+  // Native code requested but not in use: why (empty otherwise).
+  std::string native_note;
+  bool native() const { return plant && scenario && plant->native() && scenario->native(); }
 };
 
 class DeclarativePlant final : public Plant {

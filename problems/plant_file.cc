@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <mutex>
 #include <ostream>
 #include <set>
@@ -48,7 +49,8 @@ bool ParseDouble(const std::string& text, double* v) {
 // Reads one plant file, collecting every violation before throwing.
 class PlantFileParser {
  public:
-  explicit PlantFileParser(const IniText& ini) : ini_(ini) {}
+  PlantFileParser(const IniText& ini, const PlantFileOptions& options)
+      : ini_(ini), options_(options) {}
   std::shared_ptr<const DeclarativeModel> Parse();
 
  private:
@@ -152,6 +154,7 @@ class PlantFileParser {
   }
 
   const IniText& ini_;
+  PlantFileOptions options_;
   std::vector<std::string> errors_;
   std::set<std::string> used_;
   std::set<std::string> symbols_;
@@ -711,6 +714,13 @@ std::shared_ptr<const DeclarativeModel> PlantFileParser::Parse() {
   ThrowIfAny();
   CheckInitialChainForm(*m);
   ThrowIfAny();
+  if (options_.code == PlantCode::kNative) {
+    std::string why;
+    if (!m->plant->CompileNative(options_.native, &why) ||
+        !m->scenario->CompileNative(options_.native, &why)) {
+      m->native_note = why;
+    }
+  }
   return m;
 }
 
@@ -757,19 +767,27 @@ void PlantFileParser::CheckInitialChainForm(const DeclarativeModel& model) {
 
 }  // namespace
 
-std::shared_ptr<const DeclarativeModel> ParsePlantFile(const IniText& ini) {
-  return PlantFileParser(ini).Parse();
+std::shared_ptr<const DeclarativeModel> ParsePlantFile(const IniText& ini,
+                                                       const PlantFileOptions& options) {
+  return PlantFileParser(ini, options).Parse();
 }
 
-const PlantEntry& LoadPlantFile(const std::string& path) {
+const PlantEntry& LoadPlantFile(const std::string& path, PlantCode code) {
   static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<PlantEntry>> loaded;
+  static std::map<std::pair<std::string, PlantCode>, std::unique_ptr<PlantEntry>> loaded;
   std::error_code ec;
-  const std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  const auto key = std::make_pair(std::filesystem::weakly_canonical(path, ec).string(), code);
   std::lock_guard<std::mutex> lock(mutex);
   auto it = loaded.find(key);
   if (it != loaded.end()) return *it->second;
-  auto entry = std::make_unique<PlantEntry>(MakeDeclarativeEntry(ParsePlantFile(ReadIniText(path))));
+  PlantFileOptions options;
+  options.code = code;
+  const auto model = ParsePlantFile(ReadIniText(path), options);
+  if (!model->native_note.empty()) {
+    std::cerr << "smctune: warning: plant.code = native for " << path << ": "
+              << model->native_note << "; its expressions are interpreted (muparser)\n";
+  }
+  auto entry = std::make_unique<PlantEntry>(MakeDeclarativeEntry(model));
   return *loaded.emplace(key, std::move(entry)).first->second;
 }
 

@@ -41,7 +41,9 @@ function(smctune_add_test name source)
   target_compile_definitions(${name} PRIVATE ${SMCTUNE_TEST_DEFINITIONS})
   target_link_libraries(${name} PRIVATE ${arg_LINK} GTest::gtest GTest::gmock GTest::gtest_main)
   smctune_set_warnings(${name})
+  # Native plant files compile into the build tree's cache, never the user's (~/.cache/smctune).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${arg_TIMEOUT}
+                       ENVIRONMENT "SMCTUNE_CACHE_DIR=${CMAKE_BINARY_DIR}/native-cache"
                        LABELS "${arg_LABELS}")
 endfunction()
 

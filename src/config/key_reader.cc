@@ -67,6 +67,16 @@ void KeyReader::CheckKnownKeys() {
 const PlantEntry& KeyReader::ReadPlant() {
   const std::string file = Lookup(given_, "plant.file", "");
   const std::string plant_name = Lookup(given_, "plant.name", "");
+  const std::string code = Lookup(given_, "plant.code", "interpreted");
+  if (code != "interpreted" && code != "native") {
+    throw ConfigError(Where("plant.code") + ": plant.code = " + code +
+                      " violates: valid choices are: interpreted, native");
+  }
+  if (file.empty() && given_.count("plant.code") != 0) {
+    throw ConfigError(Where("plant.code") + ": plant.code = " + code +
+                      " violates: it applies to plant files only (plant.file = PATH); a "
+                      "built-in plant is compiled C++");
+  }
   if (!file.empty()) {
     std::filesystem::path p(file);
     if (p.is_relative() && !from_cli_.count("plant.file") && source_ != "--set") {
@@ -74,7 +84,8 @@ const PlantEntry& KeyReader::ReadPlant() {
     }
     const PlantEntry* entry = nullptr;
     try {
-      entry = &LoadPlantFile(p.lexically_normal().string());
+      entry = &LoadPlantFile(p.lexically_normal().string(),
+                             code == "native" ? PlantCode::kNative : PlantCode::kInterpreted);
     } catch (const ConfigError& e) {
       throw ConfigError(Where("plant.file") + ": plant.file = " + file + ": " + e.what());
     }
@@ -102,7 +113,11 @@ void KeyReader::DeclarePlant(const PlantEntry& plant) {
   // The effective config records a plant file relative to the working directory when it lies
   // below it (results stay valid in another clone, run from its root), else absolutely.
   table_.Add({"plant.file", plant.file.empty() ? "" : PortablePath(plant.file), false});
-  if (!plant.file.empty()) given_.erase("plant.file");
+  if (!plant.file.empty()) {
+    given_.erase("plant.file");
+    // How its expressions are evaluated (the results do not depend on it).
+    table_.Add({"plant.code", "interpreted", false, {"interpreted", "native"}});
+  }
 }
 
 }  // namespace smctune

@@ -7,6 +7,10 @@
 // thread, so that one program can serve many immutable plant instances on many threads. After
 // that first use, setting variables and evaluating allocate nothing.
 //
+// Native code (on request, CompileNative): the program's bytecode translated to C++ and compiled
+// into a cached shared object (NativeLibrary), evaluated instead of muparser's interpreter with
+// results equal bit for bit (the same operations in the same order, the same functions).
+//
 // Syntax (muparser): + - * / ^, unary minus, comparisons (< <= > >= == !=), && ||, the ternary
 // c ? a : b, functions sin cos tan asin acos atan sinh cosh tanh exp ln log10 sqrt abs sign
 // min max rint, atan2(y, x), and the constant pi.
@@ -16,6 +20,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "smctune/core/native_library.h"
 
 namespace smctune {
 
@@ -59,11 +65,33 @@ class ExpressionProgram {
   // The calling thread's evaluator of this program.
   Evaluator& ThreadEvaluator() const;
 
+  // Compiles every expression to machine code and evaluates them natively from then on. The
+  // generated code performs muparser's bytecode operation by operation, in the same order,
+  // calling the same functions (through their addresses), with floating-point contraction off:
+  // the results equal the interpreter's bit for bit. Call it after the last Add and before the
+  // program is shared between threads. Returns false with *why (an expression the generator does
+  // not translate, no compiler, a compiler error) and stays interpreted.
+  bool CompileNative(const NativeCodeOptions& options, std::string* why);
+  bool native() const { return native_ != nullptr; }
+  // The C++ source CompileNative compiles; empty if an expression cannot be translated.
+  std::string NativeSource() const;
+  // The shared object native evaluation runs (null while interpreted).
+  const NativeLibrary* native_library() const { return native_library_.get(); }
+
  private:
+  using NativeFunction = double (*)(const double* variables, void* const* functions);
+
   std::vector<std::string> variables_;
   std::vector<std::string> texts_;
   std::vector<std::vector<int>> used_;
   std::shared_ptr<const int> token_;  // identifies this program in the per-thread caches
+  // Native code: per expression the body of its C++ function ("" if not translatable), the
+  // functions it calls (addresses in this process, passed at each call), the loaded library and
+  // its table of functions (one per expression).
+  std::vector<std::string> native_bodies_;
+  std::vector<void*> native_functions_;
+  std::shared_ptr<const NativeLibrary> native_library_;
+  const NativeFunction* native_ = nullptr;
 };
 
 class ExpressionProgram::Evaluator {
@@ -77,6 +105,7 @@ class ExpressionProgram::Evaluator {
   std::uint64_t tag = 0;
 
  private:
+  const ExpressionProgram& program_;
   std::vector<double> values_;
   struct Parsers;
   std::unique_ptr<Parsers> parsers_;

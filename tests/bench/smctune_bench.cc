@@ -103,15 +103,19 @@ void RegisterAll() {
       ->Unit(benchmark::kMillisecond);
 }
 
-// Declarative (plant file) vs compiled (C++) plants: the same model, the same simulation.
-std::vector<std::string> PlantKeys(const std::string& plant, bool file) {
-  return {file ? "plant.file=" + std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + plant + ".plant.ini"
-               : "plant.name=" + plant};
+// Declarative (plant file, interpreted or native code) vs compiled (C++) plants: the same model,
+// the same simulation. kind: compiled | file | native.
+std::vector<std::string> PlantKeys(const std::string& plant, const std::string& kind) {
+  if (kind == "compiled") return {"plant.name=" + plant};
+  std::vector<std::string> keys = {"plant.file=" + std::string(SMCTUNE_SOURCE_DIR) + "/problems/" +
+                                   plant + ".plant.ini"};
+  if (kind == "native") keys.push_back("plant.code=native");
+  return keys;
 }
 
 void PlantSimulation(benchmark::State& state, const std::string& plant,
-                     const std::string& controller, bool file) {
-  auto keys = PlantKeys(plant, file);
+                     const std::string& controller, const std::string& kind) {
+  auto keys = PlantKeys(plant, kind);
   keys.push_back("controller.name=" + controller);
   keys.push_back("scenario.name=tracking");
   const RunConfig run = LoadRunConfig("", keys);
@@ -126,8 +130,8 @@ void PlantSimulation(benchmark::State& state, const std::string& plant,
 
 // One truth right-hand side x' = F(x, u, t) and one nominal inverse u = B^-1 (nu - f) at the
 // scenario's initial state: the per-call cost the simulator pays.
-void PlantCalls(benchmark::State& state, const std::string& plant, bool file) {
-  auto keys = PlantKeys(plant, file);
+void PlantCalls(benchmark::State& state, const std::string& plant, const std::string& kind) {
+  auto keys = PlantKeys(plant, kind);
   keys.push_back("controller.name=intsmc");
   keys.push_back("scenario.name=tracking");
   const RunConfig run = LoadRunConfig("", keys);
@@ -148,14 +152,13 @@ void PlantCalls(benchmark::State& state, const std::string& plant, bool file) {
 
 void RegisterDeclarative() {
   for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
-    for (bool file : {false, true}) {
-      const std::string kind = file ? "file" : "compiled";
-      benchmark::RegisterBenchmark(
-          (std::string("PlantCalls/") + plant + "/" + kind).c_str(), PlantCalls, std::string(plant), file);
+    for (const char* kind : {"compiled", "file", "native"}) {
+      benchmark::RegisterBenchmark((std::string("PlantCalls/") + plant + "/" + kind).c_str(),
+                                   PlantCalls, std::string(plant), std::string(kind));
       for (const char* controller : {"intsmc", "ntsmc"}) {
         benchmark::RegisterBenchmark(
             (std::string("PlantSimulation/") + plant + "/" + controller + "/" + kind).c_str(),
-            PlantSimulation, std::string(plant), std::string(controller), file)
+            PlantSimulation, std::string(plant), std::string(controller), std::string(kind))
             ->Unit(benchmark::kMillisecond);
       }
     }

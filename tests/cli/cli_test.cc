@@ -182,7 +182,13 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--set: scenario.horizon_s = 20 with simulation.output_interval_s = 1e-12 violates"}},
         BadInput{"zero_output_interval", std::string(kRobot) + "[simulation]\noutput_interval_s = 0\n",
                  {}, {"simulation.output_interval_s = 0 violates"}},
-        BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}}),
+        BadInput{"unknown_option", kRobot, {"--fast"}, {"smctune simulate:", "fast"}},
+        BadInput{"plant_code_choice",
+                 "[plant]\nfile = " + std::string(SMCTUNE_SOURCE_DIR) +
+                     "/problems/robot_2dof.plant.ini\ncode = jit\n[controller]\nname = intsmc\n",
+                 {}, {"plant.code = jit violates: valid choices are: interpreted, native"}},
+        BadInput{"plant_code_for_a_compiled_plant", kRobot, {"--set", "plant.code=native"},
+                 {"--set: plant.code = native violates: it applies to plant files only"}}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // The output folder is checked before any work (it was checked after 19 s of tuning): empty,

@@ -6,7 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <random>
 #include <thread>
+#include <unistd.h>
 
 namespace smctune {
 namespace {
@@ -98,6 +102,123 @@ TEST(ExpressionProgram, ADeadProgramsEvaluatorIsNeverReused) {
     ev.variables()[0] = 0;
     ASSERT_EQ(ev.Evaluate(e), k % 2 ? 1 : 2);
   }
+}
+
+// --- Native code ----------------------------------------------------------------------------------
+
+// A cache folder of this test process (never the user's), removed when the tests end.
+std::string TestCacheDir() {
+  return (std::filesystem::temp_directory_path() /
+          ("smctune_expression_test_" + std::to_string(::getpid())))
+      .string();
+}
+
+class RemoveTestCache : public ::testing::Environment {
+ public:
+  void TearDown() override { std::filesystem::remove_all(TestCacheDir()); }
+};
+const auto* const kRemoveTestCache = ::testing::AddGlobalTestEnvironment(new RemoveTestCache);
+
+NativeCodeOptions TestNativeOptions() {
+  NativeCodeOptions o;
+  o.cache_dir = TestCacheDir();
+  return o;
+}
+
+bool SameBits(double a, double b) {
+  if (std::isnan(a) && std::isnan(b)) return true;
+  return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
+
+// Every construct the generator translates: each bytecode token kind (variables, values, x^2..x^4,
+// a*x + b, the four operations, pow, comparisons, logic, nested ternaries, unary signs, fixed
+// and variadic functions, folded constants), and values that make infinities, NaNs and signed
+// zeros.
+const std::vector<std::string>& CoveringExpressions() {
+  static const std::vector<std::string> texts = {
+      "x", "1.5", "pi", "-x", "+x", "-(-y)", "x^2", "y^3", "z^4", "3*x", "3*x + 1", "x*3 - 2",
+      "(x + y)^2", "x^y", "(x - y)^(z/3)", "2^-x", "x/y", "x/(y - y)", "-x*y/z + x - y",
+      "x < y", "x <= y", "x > y", "x >= y", "x == y", "x != y", "x > 0 && y > 0", "x > 0 || y > 0",
+      "x > 0 ? y : z", "x > 0 ? (y > 0 ? 1 : 2) : (z > 0 ? 3 : 4)",
+      "(x > y ? x : y) + (z < 0 ? -z : z) * 2", "x ? y : z",
+      "sin(x) + cos(y) - tan(z)", "asin(x/10) + acos(y/10) + atan(z)", "atan2(y, x)",
+      "sinh(x/4) + cosh(y/4) + tanh(z)", "exp(x/3) + ln(abs(y) + 1) + log10(abs(z) + 2)",
+      "sqrt(x)", "sqrt(abs(x))", "sign(x) + sign(y - y)", "rint(x*2.5)", "abs(x) - abs(-y)",
+      "min(x, y)", "max(x, y, z)", "min(x, y, z, 1, -1)", "sum(x, y, z)", "avg(x, y)",
+      "2*pi*x + 3*4 - 12/5", "x*(y + z*(x - y*(z + x)))", "0*x", "-0*x", "x - x",
+      "(x > 0) * y + (x <= 0) * z", "atan2(-0, -1) * x"};
+  return texts;
+}
+
+TEST(ExpressionProgram, NativeCodeEqualsTheInterpreterBitForBit) {
+  ExpressionProgram interpreted({"x", "y", "z"}), native({"x", "y", "z"});
+  for (const auto& text : CoveringExpressions()) {
+    interpreted.Add(text);
+    native.Add(text);
+  }
+  ASSERT_FALSE(native.NativeSource().empty());
+  std::string why;
+  ASSERT_TRUE(native.CompileNative(TestNativeOptions(), &why)) << why;
+  ASSERT_TRUE(native.native());
+  EXPECT_FALSE(interpreted.native());
+  auto& a = interpreted.ThreadEvaluator();
+  auto& b = native.ThreadEvaluator();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> wide(-5.0, 5.0);
+  const std::vector<double> special = {0.0, -0.0, 1.0, -1.0, 2.0, 0.5, 1e-300, -1e300};
+  for (int point = 0; point < 400; ++point) {
+    for (int i = 0; i < 3; ++i) {
+      const double v = point < 64 ? special[static_cast<std::size_t>((point >> (2 * i)) % 8)] : wide(rng);
+      a.variables()[i] = v;
+      b.variables()[i] = v;
+    }
+    for (int e = 0; e < native.num_expressions(); ++e) {
+      const double want = a.Evaluate(e), got = b.Evaluate(e);
+      ASSERT_TRUE(SameBits(want, got))
+          << native.text(e) << " at x = " << a.variables()[0] << ", y = " << a.variables()[1]
+          << ", z = " << a.variables()[2] << ": interpreted " << want << ", native " << got;
+    }
+  }
+}
+
+TEST(ExpressionProgram, NativeCodeIsLoadedFromTheCacheTheSecondTime) {
+  const auto options = TestNativeOptions();
+  std::string why;
+  ExpressionProgram first({"x"});
+  first.Add("x * 7 + 0.25");
+  ASSERT_TRUE(first.CompileNative(options, &why)) << why;
+  ExpressionProgram second({"x"});
+  second.Add("x * 7 + 0.25");
+  ASSERT_TRUE(second.CompileNative(options, &why)) << why;
+  EXPECT_TRUE(first.native_library()->compiled());
+  EXPECT_FALSE(second.native_library()->compiled());
+  EXPECT_EQ(second.native_library()->path(), first.native_library()->path());
+  second.ThreadEvaluator().variables()[0] = 2;
+  EXPECT_EQ(second.ThreadEvaluator().Evaluate(0), 14.25);
+}
+
+TEST(ExpressionProgram, WithoutACompilerNativeCodeFailsAndTheProgramStaysInterpreted) {
+  NativeCodeOptions options = TestNativeOptions();
+  options.compiler = "/nonexistent/c++";
+  ExpressionProgram p({"x"});
+  p.Add("x * 11 - 0.125");  // a source no other test compiles: not in the cache
+  std::string why;
+  EXPECT_FALSE(p.CompileNative(options, &why));
+  EXPECT_THAT(why, HasSubstr("/nonexistent/c++"));
+  EXPECT_FALSE(p.native());
+  p.ThreadEvaluator().variables()[0] = 1;
+  EXPECT_EQ(p.ThreadEvaluator().Evaluate(0), 10.875);
+}
+
+TEST(ExpressionProgram, AConstructNativeCodeDoesNotTranslateKeepsTheInterpreter) {
+  ExpressionProgram p({"x", "y"});
+  p.Add("x + 1");
+  p.Add("y = 2*x");  // muparser's assignment: not generated
+  EXPECT_TRUE(p.NativeSource().empty());
+  std::string why;
+  EXPECT_FALSE(p.CompileNative(TestNativeOptions(), &why));
+  EXPECT_THAT(why, HasSubstr("y = 2*x"));
+  EXPECT_FALSE(p.native());
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // DeclarativePlant: after a thread's first call, the right-hand side, the measured chain and the
-// nominal inverse allocate nothing (counted by a replaced operator new).
+// nominal inverse allocate nothing (counted by a replaced operator new); native code
+// (plant.code = native) simulates every shipped plant file exactly as the interpreter does.
 
 #include "smctune/problems/declarative_plant.h"
 
@@ -7,7 +8,10 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <cstring>
 #include <new>
+
+#include "smctune/config/run_config.h"
 
 #include "smctune/problems/plant_check.h"
 #include "smctune/problems/plant_file.h"
@@ -68,6 +72,42 @@ TEST_P(DeclarativePlantCalls, AllocateNothingAfterTheFirstCall) {
   for (int k = 0; k < 100; ++k) calls(0.01 * k);
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(xdot.allFinite() && chain.allFinite() && u.allFinite());
+}
+
+// The whole closed loop of every scenario, under INTSMC and NTSMC with their presets: the native
+// code's trajectory, CVODE's statistics included, equals the interpreter's bit for bit (the
+// generated code performs the same operations in the same order, ExpressionProgram), so that
+// plant.code changes the speed and nothing else.
+TEST_P(DeclarativePlantCalls, NativeCodeSimulatesBitForBitLikeTheInterpreter) {
+  const std::string file = std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + GetParam();
+  const PlantEntry& native = LoadPlantFile(file, PlantCode::kNative);
+  ASSERT_NE(&native, &LoadPlantFile(file, PlantCode::kInterpreted));
+  for (const auto& scenario : native.scenarios) {
+    for (const char* controller : {"intsmc", "ntsmc"}) {
+      std::vector<std::string> keys = {"plant.file=" + file, "controller.name=" + std::string(controller),
+                                       "scenario.name=" + scenario.name};
+      const SimulationResult a = SimulateRun(LoadRunConfig("", keys));
+      keys.push_back("plant.code=native");
+      const SimulationResult b = SimulateRun(LoadRunConfig("", keys));
+      SCOPED_TRACE(scenario.name + ", " + controller);
+      ASSERT_EQ(a.status, b.status);
+      EXPECT_EQ(a.stats.total_rhs_evals(), b.stats.total_rhs_evals());
+      ASSERT_EQ(a.trajectory.time.size(), b.trajectory.time.size());
+      const auto same = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
+        return x.rows() == y.rows() && x.cols() == y.cols() &&
+               std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+      };
+      EXPECT_TRUE(same(a.trajectory.states, b.trajectory.states));
+      EXPECT_TRUE(same(a.trajectory.inputs, b.trajectory.inputs));
+      EXPECT_TRUE(same(a.trajectory.errors, b.trajectory.errors));
+    }
+  }
+  EXPECT_TRUE(std::dynamic_pointer_cast<const DeclarativePlant>(
+                  std::shared_ptr<const Plant>(native.make_plant(DefaultValues(native.params),
+                                                                 DefaultValues(native.truth))))
+                  ->model()
+                  .native())
+      << "the compiler is the one smctune was built with: native code must be available here";
 }
 
 INSTANTIATE_TEST_SUITE_P(ShippedFiles, DeclarativePlantCalls,

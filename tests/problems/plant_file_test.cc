@@ -97,17 +97,38 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The same model on many threads at once (the tuner's use): instances are re-entrant.
 TEST(DeclarativePlant, IsReentrantAcrossThreads) {
-  const RunConfig run = LoadRunConfig("", {"plant.file=" + Problem("robot_2dof.plant.ini"),
-                                           "controller.name=intsmc"});
-  const SimulationResult reference = test::SimulateRun(run);
-  std::vector<SimulationResult> results(4);
-  std::vector<std::thread> threads;
-  for (auto& r : results) threads.emplace_back([&] { r = test::SimulateRun(run); });
-  for (auto& t : threads) t.join();
-  for (const auto& r : results) {
-    ASSERT_TRUE(r.ok());
-    EXPECT_EQ(r.trajectory.states, reference.trajectory.states);
+  for (const char* code : {"interpreted", "native"}) {
+    const RunConfig run = LoadRunConfig("", {"plant.file=" + Problem("robot_2dof.plant.ini"),
+                                             "plant.code=" + std::string(code),
+                                             "controller.name=intsmc"});
+    const SimulationResult reference = test::SimulateRun(run);
+    std::vector<SimulationResult> results(4);
+    std::vector<std::thread> threads;
+    for (auto& r : results) threads.emplace_back([&] { r = test::SimulateRun(run); });
+    for (auto& t : threads) t.join();
+    for (const auto& r : results) {
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(r.trajectory.states, reference.trajectory.states) << code;
+    }
   }
+}
+
+// Native code that cannot be built (here: no compiler) leaves the model interpreted, with the
+// reason (LoadPlantFile prints it as a warning), and the model works as before.
+TEST(PlantFiles, NativeCodeWithoutACompilerFallsBackToTheInterpreter) {
+  PlantFileOptions options;
+  options.code = PlantCode::kNative;
+  options.native.compiler = "/nonexistent/c++";
+  options.native.cache_dir = test::FreshOutputDir("native_without_compiler");  // empty: compile
+  const auto model = ParsePlantFile(ReadIniText(Problem("duffing.plant.ini")), options);
+  EXPECT_FALSE(model->native());
+  EXPECT_THAT(model->native_note, HasSubstr("cannot run the C++ compiler '/nonexistent/c++'"));
+  const PlantEntry entry = MakeDeclarativeEntry(model);
+  const auto plant = entry.make_plant(DefaultValues(entry.params), DefaultValues(entry.truth));
+  Eigen::VectorXd xdot(plant->num_states());
+  plant->CalcDerivatives(0.0, Eigen::VectorXd::Zero(plant->num_states()),
+                         Eigen::VectorXd::Zero(plant->num_inputs()), xdot);
+  EXPECT_TRUE(xdot.allFinite());
 }
 
 // ---- check-plant ---------------------------------------------------------------------------------
