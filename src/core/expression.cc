@@ -321,10 +321,7 @@ ExpressionProgram::Evaluator::Evaluator(const ExpressionProgram& program)
 
 ExpressionProgram::Evaluator::~Evaluator() = default;
 
-double ExpressionProgram::Evaluator::Evaluate(int expression) const {
-  if (program_.native_ != nullptr) {
-    return program_.native_[expression](values_.data(), program_.native_functions_.data());
-  }
+double ExpressionProgram::Evaluator::Interpret(int expression) const {
   return parsers_->parsers[static_cast<std::size_t>(expression)]->Eval();
 }
 

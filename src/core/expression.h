@@ -99,12 +99,18 @@ class ExpressionProgram::Evaluator {
   explicit Evaluator(const ExpressionProgram& program);
   ~Evaluator();
   double* variables() { return values_.data(); }
-  double Evaluate(int expression) const;
+  double Evaluate(int expression) const {
+    if (program_.native_ != nullptr) {
+      return program_.native_[expression](values_.data(), program_.native_functions_.data());
+    }
+    return Interpret(expression);
+  }
   // Free for the owner's use: e.g. the id of the instance whose constants the variables hold,
   // so that they are copied in only when another instance used this evaluator last.
   std::uint64_t tag = 0;
 
  private:
+  double Interpret(int expression) const;  // muparser
   const ExpressionProgram& program_;
   std::vector<double> values_;
   struct Parsers;

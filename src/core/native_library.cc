@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -102,8 +103,10 @@ std::shared_ptr<const NativeLibrary> NativeLibrary::Load(const std::string& sour
     *error = "cannot create the cache folder " + dir.string() + ": " + ec.message();
     return nullptr;
   }
-  // Temporaries beside the target, unique per process: renamed into place when complete.
-  const std::string stem = "." + std::string(hash) + ".tmp." + std::to_string(::getpid());
+  // Temporaries beside the target, unique per process and call: renamed into place when complete.
+  static std::atomic<int> calls{0};
+  const std::string stem = "." + std::string(hash) + ".tmp." + std::to_string(::getpid()) + "." +
+                           std::to_string(calls.fetch_add(1));
   const fs::path cc = dir / (stem + ".cc"), so = dir / (stem + ".so");
   {
     std::ofstream out(cc);
