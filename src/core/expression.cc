@@ -120,7 +120,6 @@ int FunctionIndex(void* address, std::vector<void*>* functions) {
   return static_cast<int>(functions->size()) - 1;
 }
 
-
 // The body of `double f(const double* v, void* const* f)` evaluating the parser's bytecode, whose
 // variables are bound to values[0, n); "" if a token is not translatable.
 std::string NativeBody(const mu::Parser& p, const double* values, std::size_t n,
