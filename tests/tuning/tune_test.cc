@@ -373,7 +373,8 @@ TEST(Tune, SeveralLocalStartsBeginWithTheSingleStartAndKeepTheBest) {
 TEST(Tune, TheTunedSetIsComparedWithThePublishedOneAtTheLocalStagesTolerances) {
   const TuneConfig config = LoadTuneConfig(
       RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=20",
-                      "local.max_iterations=3", "pareto.enabled=false", "adversarial.mode=off",
+                      "local.starts=3", "local.max_iterations=3", "constraints.on=nominal",
+                      "pareto.enabled=false", "adversarial.mode=off",
                       "tune.accuracy_check=false", "held_out.members=2", "simulation.method=bdf",
                       "simulation.rel_tol=1e-3", "simulation.abs_tol=1e-4"});
   const TuningResult result = Tune(config.problem, config.options);
