@@ -80,15 +80,16 @@ class ExpressionProgram {
 
  private:
   using NativeFunction = double (*)(const double* variables, void* const* functions);
+  // The C++ source of every expression and the function addresses it calls; "" with the first
+  // untranslatable expression's text in *untranslatable.
+  std::string GenerateNative(std::vector<void*>* functions, std::string* untranslatable) const;
 
   std::vector<std::string> variables_;
   std::vector<std::string> texts_;
   std::vector<std::vector<int>> used_;
   std::shared_ptr<const int> token_;  // identifies this program in the per-thread caches
-  // Native code: per expression the body of its C++ function ("" if not translatable), the
-  // functions it calls (addresses in this process, passed at each call), the loaded library and
-  // its table of functions (one per expression).
-  std::vector<std::string> native_bodies_;
+  // Native code: the functions it calls (addresses in this process, passed at each call), the
+  // loaded library and its table of functions (one per expression).
   std::vector<void*> native_functions_;
   std::shared_ptr<const NativeLibrary> native_library_;
   const NativeFunction* native_ = nullptr;

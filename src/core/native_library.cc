@@ -22,7 +22,8 @@
 
 namespace smctune {
 
-const char* const kNativeCompileFlags = "-O2 -fPIC -shared -ffp-contract=off -fno-builtin";
+const char* const kNativeCompileFlags[] = {"-O2", "-fPIC", "-shared", "-ffp-contract=off",
+                                           "-fno-builtin", nullptr};
 
 namespace {
 
@@ -57,18 +58,10 @@ std::uint64_t Fnv1a(const std::string& text) {
   return h;
 }
 
-std::vector<std::string> Split(const std::string& flags) {
-  std::vector<std::string> out;
-  std::string word;
-  for (char c : flags + " ") {
-    if (c == ' ') {
-      if (!word.empty()) out.push_back(word);
-      word.clear();
-    } else {
-      word += c;
-    }
-  }
-  return out;
+std::string Flags() {
+  std::string flags;
+  for (const char* const* f = kNativeCompileFlags; *f != nullptr; ++f) flags += std::string(" ") + *f;
+  return flags;
 }
 
 void* Open(const std::string& path, std::string* error) {
@@ -89,7 +82,7 @@ std::shared_ptr<const NativeLibrary> NativeLibrary::Load(const std::string& sour
   char hash[17];
   std::snprintf(hash, sizeof(hash), "%016llx",
                 static_cast<unsigned long long>(
-                    Fnv1a(compiler + "\n" + kNativeCompileFlags + "\n" + source)));
+                    Fnv1a(compiler + "\n" + Flags() + "\n" + source)));
   const fs::path dir = CacheDir(options);
   const fs::path path = dir / ("smctune-" + std::string(hash) + ".so");
   std::error_code ec;
@@ -117,7 +110,7 @@ std::shared_ptr<const NativeLibrary> NativeLibrary::Load(const std::string& sour
     }
   }
   std::vector<std::string> args = {compiler};
-  for (auto& f : Split(kNativeCompileFlags)) args.push_back(std::move(f));
+  for (const char* const* f = kNativeCompileFlags; *f != nullptr; ++f) args.push_back(*f);
   args.insert(args.end(), {"-o", so.string(), cc.string()});
   std::string output;
   const int status = RunProcess("", args, &output);

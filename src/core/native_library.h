@@ -23,7 +23,7 @@ struct NativeCodeOptions {
 // The flags every library is compiled with: optimised, position-independent, no floating-point
 // contraction or reassociation, and no built-in math (a call to sin or pow stays a call to the C
 // library, never folded or rewritten), so that generated code rounds exactly as written.
-extern const char* const kNativeCompileFlags;
+extern const char* const kNativeCompileFlags[];  // null-terminated
 
 class NativeLibrary {
  public:
