@@ -187,6 +187,15 @@ void TuneLoader::DeclareStages() {
   table_.Add({"global.max_time_s", FormatNumber(global.max_time_s)});
   table_.Add({"global.xtol_rel", FormatNumber(global.xtol_rel)});
   table_.Add({"global.population", std::to_string(global.population)});
+  table_.Add({"global.restarts", std::to_string(global.restarts)});
+  {
+    std::vector<std::string> explore = {"none"};
+    for (const auto& name : GlobalAlgorithmNames()) explore.push_back(name);
+    table_.Add({"global.explore", global.explore_algorithm.empty() ? "none" : global.explore_algorithm,
+                false, explore});
+  }
+  table_.Add({"global.explore_fraction", FormatNumber(global.explore_fraction)});
+  table_.Add({"global.explore_controllers", "all", false});
   const LocalRefineOptions local;
   table_.Add({"local.enabled", options.local_enabled ? "true" : "false", false, {"true", "false"}});
   table_.Add({"local.starts", std::to_string(global.candidates)});
@@ -438,14 +447,35 @@ void TuneLoader::ReadStages() {
   config.options.global.max_time_s = Number("global.max_time_s");
   config.options.global.xtol_rel = Number("global.xtol_rel");
   config.options.global.population = Whole("global.population", 0, 100000, global.population);
+  config.options.global.restarts = static_cast<int>(Whole("global.restarts", 1, 1000, global.restarts));
+  config.options.global.explore_algorithm =
+      Text("global.explore") == "none" ? std::string() : Text("global.explore");
+  config.options.global.explore_fraction = Number("global.explore_fraction");
+  if (Text("global.explore_controllers") != "all") {
+    config.options.explore_controllers = Words("global.explore_controllers");
+    for (const auto& name : config.options.explore_controllers) {
+      const auto& tuned = config.problem.controllers;
+      if (std::find(tuned.begin(), tuned.end(), name) == tuned.end()) {
+        violations_.AddMessage(Where("global.explore_controllers") +
+                               ": global.explore_controllers = " +
+                               Text("global.explore_controllers") +
+                               " violates: all, or controllers of tune.controllers (" +
+                               Text("tune.controllers") + ")");
+        break;
+      }
+    }
+  }
   config.options.global.candidates = static_cast<int>(Whole("local.starts", 1, 100, global.candidates));
   config.options.global.candidate_separation = Number("local.start_separation");
   {
     Violations v = FindViolations(config.options.global, "global");
-    Violations kept;  // the algorithm name was checked with the key table, the candidates are
-                      // the local.starts keys (checked here)
+    Violations kept;  // the algorithm names were checked with the key table, the candidates
+                      // are the local.starts keys (checked here)
     for (const auto& m : v.messages()) {
-      if (m.rfind("global.algorithm", 0) != 0 && m.rfind("global.candidate", 0) != 0) kept.AddMessage(m);
+      if (m.rfind("global.algorithm", 0) != 0 && m.rfind("global.explore =", 0) != 0 &&
+          m.rfind("global.candidate", 0) != 0) {
+        kept.AddMessage(m);
+      }
     }
     kept.RequireInRange("local.start_separation", config.options.global.candidate_separation, 0.0,
                         1.0, true, false);

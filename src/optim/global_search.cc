@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <limits>
 #include <map>
@@ -141,13 +142,30 @@ Violations FindViolations(const GlobalSearchOptions& o, const std::string& secti
     v.Add(section + ".candidates", static_cast<double>(o.candidates), section + ".candidates >= 1");
   }
   v.RequireInRange(section + ".candidate_separation", o.candidate_separation, 0.0, 1.0, true, false);
+  const bool explore = !o.explore_algorithm.empty();
+  if (explore && Algorithms().count(o.explore_algorithm) == 0) {
+    v.Add(section + ".explore", o.explore_algorithm,
+          "valid choices are: none, " + JoinNames(GlobalAlgorithmNames()));
+  }
+  v.RequireInRange(section + ".explore_fraction", o.explore_fraction, 0.0, 1.0, true, true);
+  if (o.restarts < 1) {
+    v.Add(section + ".restarts", static_cast<double>(o.restarts), section + ".restarts >= 1");
+  } else if (o.max_evaluations >= 1 && o.max_evaluations < o.restarts) {
+    v.Add(section + ".restarts", static_cast<double>(o.restarts),
+          section + ".restarts <= " + section + ".max_evaluations (" +
+              std::to_string(o.max_evaluations) + "): every run needs an evaluation");
+  }
   return v;
 }
 
 namespace {
 
+// One NLopt run; its evaluated points are appended to *evaluated (candidates are left empty).
+// With `evaluate_start`, `start` is evaluated first (an algorithm such as DIRECT never
+// evaluates its start point).
 GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
-                       nlopt::algorithm algorithm, const GlobalSearchOptions& options) {
+                       nlopt::algorithm algorithm, const GlobalSearchOptions& options,
+                       std::vector<SearchCandidate>* evaluated, bool evaluate_start = false) {
   const int n = objective.num_parameters();
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   SMCTUNE_CHECK(start.size() == n && (lower.array() < upper.array()).all());
@@ -171,6 +189,7 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   double f = 0;
   nlopt::srand(options.seed);  // process-global RNG: one seeded search at a time
   try {
+    if (evaluate_start) Trampoline(static_cast<unsigned>(n), x.data(), nullptr, &data);
     result.status = ResultName(opt.optimize(x, f));
   } catch (const nlopt::forced_stop&) {
     result.status = data.interrupted    ? "interrupted"
@@ -190,21 +209,80 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   if (data.best_x.size() == n) {
     result.x = data.best_x;
     result.cost = data.best;
-    result.candidates = DistinctBest(std::move(data.evaluated), options.candidates,
-                                     options.candidate_separation, upper - lower);
   } else {  // interrupted before the first evaluation
     result.x = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
     result.cost = std::numeric_limits<double>::infinity();
   }
+  evaluated->insert(evaluated->end(), std::make_move_iterator(data.evaluated.begin()),
+                    std::make_move_iterator(data.evaluated.end()));
   return result;
 }
 
 }  // namespace
 
+long GlobalSearchOptions::ExploreEvaluations() const {
+  if (explore_algorithm.empty()) return 0;
+  const long wanted = std::max(1L, std::lround(explore_fraction * static_cast<double>(max_evaluations)));
+  return std::max(0L, std::min(wanted, max_evaluations - restarts));
+}
+
+unsigned RestartSeed(unsigned seed, int r) {
+  SMCTUNE_CHECK(r >= 0);
+  if (r == 0) return seed;
+  // SplitMix64's finaliser of (seed, r): well mixed, so nearby seeds give unrelated restarts.
+  std::uint64_t z = (static_cast<std::uint64_t>(seed) << 32) + static_cast<std::uint64_t>(r);
+  z += 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return static_cast<unsigned>((z ^ (z >> 31)) & 0xFFFFFFFFULL);
+}
+
 GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                                    const GlobalSearchOptions& options) {
   SMCTUNE_CHECK(FindViolations(options, "global").empty());
-  return Run(objective, start, Algorithms().at(options.algorithm), options);
+  GlobalSearchResult total;
+  total.cost = std::numeric_limits<double>::infinity();
+  std::vector<SearchCandidate> evaluated;
+  // Adds a run to the total: the lowest cost wins, a tie keeps the earlier run (so one run is
+  // exactly the unrestarted search).
+  const auto add = [&](GlobalSearchResult run, const GlobalSearchOptions& one) {
+    total.runs.push_back({one.algorithm, one.seed, run.evaluations, run.cost, run.status});
+    for (const double c : run.trace.best_cost) {
+      const auto& trace = total.trace.best_cost;
+      total.trace.best_cost.push_back(trace.empty() ? c : std::min(c, trace.back()));
+    }
+    total.evaluations += run.evaluations;
+    total.status = run.status;
+    total.interrupted = run.interrupted;
+    if (total.runs.size() == 1 || run.cost < total.cost) {
+      total.x = std::move(run.x);
+      total.cost = run.cost;
+    }
+  };
+  Eigen::VectorXd from = start;
+  long budget = options.max_evaluations;
+  if (options.ExploreEvaluations() > 0) {
+    GlobalSearchOptions one = options;
+    one.algorithm = options.explore_algorithm;
+    one.max_evaluations = options.ExploreEvaluations();
+    add(Run(objective, start, Algorithms().at(one.algorithm), one, &evaluated, true), one);
+    budget -= total.evaluations;
+    if (std::isfinite(total.cost)) from = total.x;
+  }
+  const long share = budget / options.restarts;
+  const long remainder = budget % options.restarts;
+  for (int r = 0; r < options.restarts && !total.interrupted; ++r) {
+    GlobalSearchOptions one = options;
+    one.seed = RestartSeed(options.seed, r);
+    one.max_evaluations = share + (r < remainder ? 1 : 0);
+    add(Run(objective, from, Algorithms().at(one.algorithm), one, &evaluated), one);
+  }
+  if (std::isfinite(total.cost)) {
+    total.candidates = DistinctBest(std::move(evaluated), options.candidates,
+                                    options.candidate_separation,
+                                    objective.upper_bounds() - objective.lower_bounds());
+  }
+  return total;
 }
 
 GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
@@ -219,7 +297,8 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
   options.max_time_s = std::numeric_limits<double>::max();
   options.xtol_rel = 1e-6;
   options.initial_step.assign(initial_step.data(), initial_step.data() + initial_step.size());
-  return Run(objective, start, LocalAlgorithms().at(algorithm), options);
+  std::vector<SearchCandidate> evaluated;
+  return Run(objective, start, LocalAlgorithms().at(algorithm), options, &evaluated);
 }
 
 std::string NloptVersion() {

@@ -24,6 +24,24 @@ struct GlobalSearchOptions {
   // different seeds).
   double xtol_rel = 0;
   unsigned seed = 1;           // nlopt::srand before the run (the RNG is process-global)
+  // Independent runs of `algorithm` that share max_evaluations (the first ones take the
+  // remainder), each from `start`, with seeds RestartSeed(seed, r): the first is `seed` itself,
+  // so restarts = 1 is one run. Their evaluated points are pooled for the best point and the
+  // candidates. A converged run ends in one basin; several shorter ones sample several (on the
+  // robot's INTSMC, seeds end in basins 1.2 % apart: README, Seed robustness).
+  int restarts = 1;
+  // An exploration before the search (none if empty): `explore_algorithm` spends
+  // ExploreEvaluations() of max_evaluations, its first evaluation at `start`, and the search's
+  // runs then begin at the best point it found. GN_DIRECT_L, which divides the box
+  // deterministically from its centre, samples every region before any run converges, so the
+  // basin the search refines does not depend on the seed (on the robot's INTSMC, CRS2 from the
+  // published gains stays in their basin on 4 of 5 seeds, 1.2 % above another: README, Seed
+  // robustness). Its points are pooled with the runs' for the candidates.
+  std::string explore_algorithm;
+  double explore_fraction = 0.2;  // of max_evaluations, in (0, 1)
+  // round(explore_fraction x max_evaluations), at least 1 and leaving every restart one
+  // evaluation; 0 without an exploration, or where the budget leaves none for it.
+  long ExploreEvaluations() const;
   long population = 0;         // 0: NLopt's default population for CRS2/ISRES/ESCH
   // GlobalSearchResult::candidates: the best `candidates` (>= 1) evaluated points that are
   // pairwise at least `candidate_separation` apart (max-norm of the difference divided by the
@@ -49,6 +67,15 @@ struct SearchCandidate {
   double cost = 0;
 };
 
+// One run of a search: its exploration or one of its restarts (GlobalSearchOptions).
+struct SearchRun {
+  std::string algorithm;
+  unsigned seed = 0;
+  long evaluations = 0;
+  double cost = 0;         // the run's best
+  std::string status;
+};
+
 struct GlobalSearchResult {
   Eigen::VectorXd x;       // best point found
   double cost = 0;         // Cost(x)
@@ -56,10 +83,15 @@ struct GlobalSearchResult {
   // is (x, cost). Empty if nothing was evaluated.
   std::vector<SearchCandidate> candidates;
   long evaluations = 0;
-  std::string status;      // NLopt's result name, or "interrupted"
+  std::string status;      // NLopt's result name (of the last run), or "interrupted"
   bool interrupted = false;
-  SearchTrace trace;
+  SearchTrace trace;       // over all runs, in order
+  std::vector<SearchRun> runs;  // the exploration, then one per restart that began, in order
 };
+
+// The seed of restart r (>= 0) of a search seeded `seed`: `seed` for r = 0, else a hash of both,
+// so that the restarts of seeds 1 and 2 do not share runs (a seed study stays independent).
+unsigned RestartSeed(unsigned seed, int r);
 
 // Throws std::runtime_error with the objective's own message if Cost throws.
 GlobalSearchResult RunGlobalSearch(LeastSquaresObjective& objective, const Eigen::VectorXd& start,

@@ -303,6 +303,17 @@ std::string TuningResultJson(const TuningResult& r) {
                        {"evaluations", g.global.evaluations},
                        {"cost", Number(g.global.cost)},
                        {"best_cost_trace", Vector(g.global.trace.best_cost)}};
+      if (g.global.runs.size() > 1) {  // an exploration or restarts: every run, in order
+        ordered_json runs = ordered_json::array();
+        for (const auto& run : g.global.runs) {
+          runs.push_back({{"algorithm", run.algorithm},
+                          {"seed", run.seed},
+                          {"evaluations", run.evaluations},
+                          {"cost", Number(run.cost)},
+                          {"algorithm_status", run.status}});
+        }
+        set["global"]["runs"] = runs;
+      }
       if (g.local_run) {
         set["local"] = {{"start_cost", Number(g.local.start_cost)},
                         {"final_cost", Number(g.local.final_cost)},
@@ -506,6 +517,14 @@ GainSetResult ReadGainSet(const ordered_json& j) {
   g.global.evaluations = global.at("evaluations").get<long>();
   g.global.cost = ReadNumber(global.at("cost"));
   g.global.trace.best_cost = ReadVector(global.at("best_cost_trace"));
+  if (global.contains("runs")) {
+    for (const auto& run : global.at("runs")) {
+      g.global.runs.push_back({run.at("algorithm").get<std::string>(), run.at("seed").get<unsigned>(),
+                               run.at("evaluations").get<long>(),
+                               ReadNumber(run.at("cost")),
+                               run.at("algorithm_status").get<std::string>()});
+    }
+  }
   if (j.contains("local")) {
     const auto& local = j.at("local");
     g.local_run = true;

@@ -431,6 +431,25 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
     }
     md << Sig(r.wall_time_s, 3) << " |\n";
   }
+  // Global stages of several runs (an exploration, restarts): each run's best, the lowest marked.
+  bool first = true;
+  for (const auto& g : sets) {
+    const GainSetResult& r = *g.result;
+    if (!r.tuned || r.global.runs.size() < 2) continue;
+    if (first) md << "\n";
+    first = false;
+    const auto lowest = std::min_element(
+        r.global.runs.begin(), r.global.runs.end(),
+        [](const SearchRun& a, const SearchRun& b) { return a.cost < b.cost; });
+    md << "- " << r.name << ": " << r.global.runs.size()
+       << " global runs sharing the budget, each run's best cost:";
+    for (auto it = r.global.runs.begin(); it != r.global.runs.end(); ++it) {
+      md << (it == r.global.runs.begin() ? " " : ", ") << (it == lowest ? "**" : "")
+         << Sig(it->cost, 5) << (it == lowest ? "**" : "") << " (" << it->algorithm << ", seed "
+         << it->seed << ", " << it->evaluations << " evaluations)";
+    }
+    md << ".\n";
+  }
 }
 
 }  // namespace

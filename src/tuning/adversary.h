@@ -49,7 +49,15 @@ struct AdversarialOptions {
   AdversarialMode mode = AdversarialMode::kCheck;
   // NLopt's maximisation per gain set and named scenario: CRS2 includes the start point in its
   // population, so the search is never worse than the tuning set's worst member.
-  GlobalSearchOptions search = {"GN_CRS2_LM", 80, 600, 1e-4, 7, 0};
+  GlobalSearchOptions search = [] {  // named fields: a positional list breaks when one is added
+    GlobalSearchOptions o;
+    o.algorithm = "GN_CRS2_LM";
+    o.max_evaluations = 80;
+    o.max_time_s = 600;
+    o.xtol_rel = 1e-4;
+    o.seed = 7;
+    return o;
+  }();
   double tolerance = 0.01;  // flag a score above (1 + tolerance) x the tuning set's worst, >= 0
   int max_rounds = 3;       // refine: re-tunings at most (a final check follows the last), >= 1
   // Refine: the global budget of each re-tuning from the current gains (the local stage follows

@@ -117,6 +117,7 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
     TuningProblem p = problem;
     TuningOptions o = base;
     p.sampling_seed = o.global.seed = 1;
+    // (The exploration's share, a fraction of the budget, grows with it.)
     o.global.max_evaluations = static_cast<long>(
         std::llround(study.reference_factor * static_cast<double>(options.global.max_evaluations)));
     const TuningResult run = Tune(p, o, observer, stop);

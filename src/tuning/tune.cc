@@ -1,5 +1,7 @@
 #include "smctune/tuning/tune.h"
 
+#include <algorithm>
+
 #include <chrono>
 #include <map>
 #include <memory>
@@ -132,9 +134,16 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     if (journal != nullptr) journal->RecordStage(name, event);
   };
   stage("global stage begins");
-  watch.OnStageStart(name, TuningStage::kGlobal, options.global.algorithm,
-                     options.global.max_evaluations);
-  GlobalSearchResult global = RunGlobalSearch(objective, objective.Encode(start), options.global);
+  GlobalSearchOptions search = options.global;
+  const auto& explorers = options.explore_controllers;
+  if (!explorers.empty() && std::find(explorers.begin(), explorers.end(), name) == explorers.end()) {
+    search.explore_algorithm.clear();
+  }
+  const std::string& explore = search.explore_algorithm;
+  watch.OnStageStart(name, TuningStage::kGlobal,
+                     (explore.empty() ? "" : explore + " then ") + search.algorithm,
+                     search.max_evaluations);
+  GlobalSearchResult global = RunGlobalSearch(objective, objective.Encode(start), search);
   watch.OnStageEnd();
   stage("global stage ends");
   Eigen::VectorXd best = global.x;
@@ -333,6 +342,11 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
     retune.global.max_evaluations = a.refine_evaluations > 0
                                         ? a.refine_evaluations
                                         : std::max(1L, options.global.max_evaluations / 2);
+    // The re-tuning refines from the current gains: no exploration of the whole box, and no
+    // more restarts than evaluations.
+    retune.global.explore_algorithm.clear();
+    retune.global.restarts = static_cast<int>(
+        std::min<long>(retune.global.restarts, retune.global.max_evaluations));
     for (auto& g : *sets) {
       const Controller& controller = *controllers.at(g.controller);
       RobustObjective objective(controller, *members, SearchSpace(controller, problem),

@@ -131,6 +131,11 @@ struct ParetoOptions {
 struct TuningOptions {
   // NLopt stage: algorithm, evaluation and time budgets, seed (nlopt::srand).
   GlobalSearchOptions global;
+  // The controllers whose global stage runs global.explore_algorithm (empty: every one); the
+  // others search without it. On the robot the exploration finds the INTSMC's better basin on
+  // every seed, but leads the NTSMC's CRS2 into stiff corners where BDF needs ~5x the steps
+  // (README, Seed robustness).
+  std::vector<std::string> explore_controllers;
   // Ceres stage. Its result is kept only if the true robust objective improves.
   LocalRefineOptions local;
   bool local_enabled = true;

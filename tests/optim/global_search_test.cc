@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <vector>
 
 #include "tests/optim/test_objectives.h"
@@ -94,6 +96,83 @@ TEST(GlobalSearch, CandidatesAreTheBestPairwiseSeparatedPointsBestFirst) {
   EXPECT_EQ(one.candidates.front().x, one.x);
 }
 
+// Restarts are independent runs that share the budget: run r is exactly the run seeded
+// RestartSeed(seed, r) with its share of the evaluations (the first ones take the remainder),
+// the result is the best over them (the earlier run on a tie), and the trace runs on over them.
+TEST(GlobalSearch, RestartsAreIndependentRunsSharingTheBudget) {
+  GlobalSearchOptions o;
+  o.max_evaluations = 302;
+  o.restarts = 3;
+  o.seed = 5;
+  o.candidates = 4;
+  RecordingRosenbrock f;
+  const auto r = RunGlobalSearch(f, Eigen::Vector2d(-1.2, 1), o);
+  EXPECT_EQ(r.evaluations, 302);
+  EXPECT_EQ(f.evaluations, 302);
+  ASSERT_EQ(r.runs.size(), 3u);
+  ASSERT_EQ(r.trace.best_cost.size(), 302u);
+  const std::vector<long> shares = {101, 101, 100};
+  std::size_t offset = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_EQ(r.runs[k].seed, RestartSeed(5, k));
+    EXPECT_EQ(r.runs[k].evaluations, shares[k]);
+    GlobalSearchOptions alone = o;
+    alone.restarts = 1;
+    alone.seed = RestartSeed(5, k);
+    alone.max_evaluations = shares[k];
+    RecordingRosenbrock g;
+    const auto one = RunGlobalSearch(g, Eigen::Vector2d(-1.2, 1), alone);
+    EXPECT_EQ(one.cost, r.runs[k].cost);
+    for (std::size_t i = 0; i < g.seen.size(); ++i) {  // the same points, in the same order
+      ASSERT_EQ(g.seen[i].x, f.seen[offset + i].x) << "evaluation " << i;
+    }
+    for (std::size_t i = 0; i < one.trace.best_cost.size(); ++i) {  // best of the runs before
+      EXPECT_EQ(r.trace.best_cost[offset + i], std::min(best, one.trace.best_cost[i]));
+    }
+    best = std::min(best, one.cost);
+    offset += g.seen.size();
+  }
+  EXPECT_EQ(r.cost, best);
+  EXPECT_EQ(r.candidates.front().cost, best);
+  EXPECT_EQ(r.candidates.front().x, r.x);
+  // The candidates are drawn from every run's points: none evaluated anywhere is better than
+  // the best, and the second candidate is the best point 0.1 away from it, whichever run found it.
+  ASSERT_GE(r.candidates.size(), 2u);
+  double second = std::numeric_limits<double>::infinity();
+  for (const auto& p : f.seen) {
+    if (((p.x - r.x).array().abs() / 4.0).maxCoeff() >= 0.1) second = std::min(second, p.cost);
+  }
+  EXPECT_EQ(r.candidates[1].cost, second);
+}
+
+TEST(GlobalSearch, RestartSeedsAreUnrelatedAcrossNearbySeeds) {
+  // Restart 0 is the seed itself; the others differ from every seed and restart nearby, so the
+  // restarts of seeds 1..5 (a seed study) share no run.
+  std::vector<unsigned> seen;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    EXPECT_EQ(RestartSeed(seed, 0), seed);
+    for (int k = 0; k < 8; ++k) seen.push_back(RestartSeed(seed, k));
+  }
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end());
+}
+
+TEST(GlobalSearch, AStopEndsTheRestartsToo) {
+  test::Rosenbrock f;
+  f.stop_after = 150;
+  GlobalSearchOptions o;
+  o.max_evaluations = 400;
+  o.restarts = 4;
+  const auto r = RunGlobalSearch(f, Eigen::Vector2d(0, 0), o);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.status, "interrupted");
+  EXPECT_EQ(r.evaluations, 150);
+  EXPECT_EQ(r.runs.size(), 2u);  // 100 + 50: the third run never began
+  EXPECT_TRUE(std::isfinite(r.cost));
+}
+
 TEST(GlobalSearch, AnExceptionKeepsItsMessage) {
   test::Rosenbrock f;
   f.throw_after = 10;
@@ -123,6 +202,80 @@ TEST(GlobalSearch, OptionsAreValidated) {
   EXPECT_THAT(v.messages()[0], HasSubstr("global.algorithm = GN_FOO violates: valid choices are: "
                                          "GN_CRS2_LM, GN_DIRECT"));
   EXPECT_THAT(v.messages()[1], HasSubstr("global.max_evaluations = 0 violates"));
+  GlobalSearchOptions r;
+  r.restarts = 0;
+  ASSERT_EQ(FindViolations(r, "global").messages().size(), 1u);
+  EXPECT_THAT(FindViolations(r, "global").messages()[0],
+              HasSubstr("global.restarts = 0 violates: global.restarts >= 1"));
+  r.restarts = 5;
+  r.max_evaluations = 4;
+  ASSERT_EQ(FindViolations(r, "global").messages().size(), 1u);
+  EXPECT_THAT(FindViolations(r, "global").messages()[0],
+              HasSubstr("global.restarts = 5 violates: global.restarts <= global.max_evaluations "
+                        "(4): every run needs an evaluation"));
+  GlobalSearchOptions e;
+  e.explore_algorithm = "GN_FOO";
+  e.explore_fraction = 1;
+  const auto ve = FindViolations(e, "global").messages();
+  ASSERT_EQ(ve.size(), 2u);
+  EXPECT_THAT(ve[0], HasSubstr("global.explore = GN_FOO violates: valid choices are: none, GN_CRS2_LM"));
+  EXPECT_THAT(ve[1], HasSubstr("global.explore_fraction = 1 violates: 0 < global.explore_fraction < 1"));
+}
+
+// The exploration's share: a fraction of the budget, at least 1, leaving each restart one; none
+// where the budget leaves nothing for it, or without an algorithm.
+TEST(GlobalSearch, TheExplorationsShareOfTheBudget) {
+  GlobalSearchOptions o;
+  o.explore_algorithm = "GN_DIRECT_L";
+  o.explore_fraction = 0.2;
+  o.max_evaluations = 2500;
+  EXPECT_EQ(o.ExploreEvaluations(), 500);
+  o.max_evaluations = 3;
+  EXPECT_EQ(o.ExploreEvaluations(), 1);  // round(0.6), at least 1
+  o.explore_fraction = 0.9;
+  o.restarts = 2;
+  EXPECT_EQ(o.ExploreEvaluations(), 1);  // 3 - 2 restarts
+  o.max_evaluations = 2;
+  EXPECT_EQ(o.ExploreEvaluations(), 0);
+  o.explore_algorithm.clear();
+  o.max_evaluations = 2500;
+  EXPECT_EQ(o.ExploreEvaluations(), 0);
+}
+
+// The exploration evaluates the start first, spends exactly its share, and the search's runs
+// begin at its best point: a run from there alone makes the same points.
+TEST(GlobalSearch, TheExplorationEvaluatesTheStartAndTheSearchBeginsAtItsBest) {
+  GlobalSearchOptions o;
+  o.max_evaluations = 300;
+  o.explore_algorithm = "GN_DIRECT_L";
+  o.explore_fraction = 0.2;
+  o.restarts = 2;
+  ASSERT_EQ(o.ExploreEvaluations(), 60);
+  RecordingRosenbrock f;
+  const Eigen::Vector2d start(-1.2, 1);
+  const auto r = RunGlobalSearch(f, start, o);
+  EXPECT_EQ(r.evaluations, 300);
+  ASSERT_EQ(r.runs.size(), 3u);
+  EXPECT_EQ(r.runs[0].algorithm, "GN_DIRECT_L");
+  EXPECT_EQ(r.runs[0].evaluations, 60);
+  EXPECT_EQ(r.runs[1].algorithm, "GN_CRS2_LM");
+  EXPECT_EQ(r.runs[1].evaluations, 120);
+  EXPECT_EQ(r.runs[2].evaluations, 120);
+  ASSERT_EQ(f.seen.size(), 300u);
+  EXPECT_EQ(f.seen[0].x, Eigen::VectorXd(start));
+  // DIRECT's best among its 60 points (the start included) is where the first run begins.
+  const auto best = std::min_element(f.seen.begin(), f.seen.begin() + 60,
+                                     [](const auto& a, const auto& b) { return a.cost < b.cost; });
+  EXPECT_EQ(r.runs[0].cost, best->cost);
+  GlobalSearchOptions alone;
+  alone.max_evaluations = 120;
+  RecordingRosenbrock g;
+  RunGlobalSearch(g, best->x, alone);
+  ASSERT_EQ(g.seen.size(), 120u);
+  for (std::size_t i = 0; i < g.seen.size(); ++i) {
+    ASSERT_EQ(g.seen[i].x, f.seen[60 + i].x) << "evaluation " << i;
+  }
+  EXPECT_LE(r.cost, best->cost);
 }
 
 // The budget is exact for every algorithm: NLopt's own maxeval check lags behind CRS2's trial

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -90,6 +91,15 @@ INSTANTIATE_TEST_SUITE_P(
                 "bounds.intsmc.alpha1 = 1.0001 1.5 violates: both ends inside the admissible range"},
         BadTune{"unknown_algorithm", "global.algorithm=GN_MAGIC",
                 "global.algorithm = GN_MAGIC violates: valid choices are: GN_CRS2_LM, GN_DIRECT"},
+        BadTune{"unknown_exploration", "global.explore=GN_MAGIC",
+                "global.explore = GN_MAGIC violates: valid choices are: none, GN_CRS2_LM"},
+        BadTune{"exploration_takes_the_budget", "global.explore_fraction=1",
+                "--set: global.explore_fraction = 1 violates: 0 < global.explore_fraction < 1"},
+        BadTune{"exploration_for_an_untuned_controller", "global.explore_controllers=intsmc_ns",
+                "--set: global.explore_controllers = intsmc_ns violates: all, or controllers of "
+                "tune.controllers (intsmc ntsmc)"},
+        BadTune{"zero_restarts", "global.restarts=0",
+                "global.restarts = 0 violates: a whole number in [1, 1000]"},
         BadTune{"zero_budget", "global.max_evaluations=0",
                 "global.max_evaluations = 0 violates: a whole number in [1,"},
         BadTune{"unknown_aggregation", "tune.aggregation=median",
@@ -270,6 +280,29 @@ TEST(HeldOut, RangesThatRepeatTheTuningSetAreRejected) {
   } catch (const ConfigError& e) {
     EXPECT_THAT(e.what(), HasSubstr("must be disjoint from the tuning set"));
   }
+}
+
+// gains.json records a numeric key as a JSON number: every key declared numeric must hold one
+// number (global.explore_controllers = intsmc was once written as 0), and the stored config of
+// a run with text values set loads again as the same config.
+TEST(Tune, TheEffectiveConfigStoresTextAsTextAndLoadsAgain) {
+  const TuneConfig config = LoadTuneConfig(
+      RobotConfig(), {"global.explore_controllers=intsmc", "global.explore=GN_ESCH",
+                      "global.restarts=2", "global.explore_fraction=0.3"});
+  for (const auto& e : config.effective) {
+    if (!e.numeric) continue;
+    char* end = nullptr;
+    std::strtod(e.value.c_str(), &end);
+    EXPECT_TRUE(!e.value.empty() && *end == '\0') << e.key << " = " << e.value;
+  }
+  TuningResult stored;
+  stored.effective_config = config.effective;
+  const TuneConfig again = LoadStoredTuneConfig(
+      ParseTuningResult(TuningResultJson(stored), "x/gains.json"), "x/gains.json");
+  EXPECT_EQ(again.options.explore_controllers, std::vector<std::string>{"intsmc"});
+  EXPECT_EQ(again.options.global.explore_algorithm, "GN_ESCH");
+  EXPECT_EQ(again.options.global.restarts, 2);
+  EXPECT_EQ(again.options.global.explore_fraction, 0.3);
 }
 
 TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
