@@ -453,14 +453,16 @@ void TuneLoader::ReadStages() {
   config.options.global.explore_fraction = Number("global.explore_fraction");
   if (Text("global.explore_controllers") != "all") {
     config.options.explore_controllers = Words("global.explore_controllers");
+    // Names of controllers this run does not tune are allowed (the config may be run with
+    // another tune.controllers); unknown names are not.
     for (const auto& name : config.options.explore_controllers) {
-      const auto& tuned = config.problem.controllers;
-      if (std::find(tuned.begin(), tuned.end(), name) == tuned.end()) {
+      if (laws_.count(name) == 0) {
+        std::vector<std::string> valid;
+        for (const auto& [law, unused] : laws_) valid.push_back(law);
         violations_.AddMessage(Where("global.explore_controllers") +
                                ": global.explore_controllers = " +
                                Text("global.explore_controllers") +
-                               " violates: all, or controllers of tune.controllers (" +
-                               Text("tune.controllers") + ")");
+                               " violates: all, or controller names (" + JoinNames(valid) + ")");
         break;
       }
     }

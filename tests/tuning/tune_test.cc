@@ -95,9 +95,9 @@ INSTANTIATE_TEST_SUITE_P(
                 "global.explore = GN_MAGIC violates: valid choices are: none, GN_CRS2_LM"},
         BadTune{"exploration_takes_the_budget", "global.explore_fraction=1",
                 "--set: global.explore_fraction = 1 violates: 0 < global.explore_fraction < 1"},
-        BadTune{"exploration_for_an_untuned_controller", "global.explore_controllers=intsmc_ns",
-                "--set: global.explore_controllers = intsmc_ns violates: all, or controllers of "
-                "tune.controllers (intsmc ntsmc)"},
+        BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc pid",
+                "--set: global.explore_controllers = intsmc pid violates: all, or controller names "
+                "(intsmc, intsmc_ns, ntsmc)"},
         BadTune{"zero_restarts", "global.restarts=0",
                 "global.restarts = 0 violates: a whole number in [1, 1000]"},
         BadTune{"zero_budget", "global.max_evaluations=0",
