@@ -24,8 +24,9 @@ struct GlobalSearchOptions {
   // different seeds).
   double xtol_rel = 0;
   unsigned seed = 1;           // nlopt::srand before the run (the RNG is process-global)
-  // Independent runs of `algorithm` that share max_evaluations (the first ones take the
-  // remainder), each from `start`, with seeds RestartSeed(seed, r): the first is `seed` itself,
+  // Independent runs of `algorithm` that share max_evaluations less the exploration's (the
+  // first ones take the remainder), each from `start` (with an exploration: from its best
+  // point), with seeds RestartSeed(seed, r): the first is `seed` itself,
   // so restarts = 1 is one run. Their evaluated points are pooled for the best point and the
   // candidates. A converged run ends in one basin; several shorter ones sample several (on the
   // robot's INTSMC, seeds end in basins 1.2 % apart: README, Seed robustness).

@@ -1,7 +1,6 @@
 #include "smctune/tuning/tune.h"
 
 #include <algorithm>
-
 #include <chrono>
 #include <map>
 #include <memory>
