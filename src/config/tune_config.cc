@@ -51,6 +51,12 @@ class TuneLoader : public KeyReader {
   TuneConfig* config_ = nullptr;  // being loaded
   // The laws that can drive the plant's chain order (their gains are [bounds] keys).
   std::map<std::string, std::unique_ptr<Controller>> laws_;
+  // The names of laws_, in order (valid choices in messages).
+  std::vector<std::string> LawNames() const {
+    std::vector<std::string> names;
+    for (const auto& [name, law] : laws_) names.push_back(name);
+    return names;
+  }
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
             "adversarial", "controller", "global", "local",  "bounds",      "simulation",
@@ -345,11 +351,9 @@ void TuneLoader::ReadTuning() {
   }
   for (const auto& n : config.problem.controllers) {
     if (laws_.count(n) == 0) {
-      std::vector<std::string> valid;
-      for (const auto& [name, law] : laws_) valid.push_back(name);
       violations_.AddMessage(Where("tune.controllers") + ": tune.controllers = " +
                              Text("tune.controllers") + " violates: valid choices are: " +
-                             JoinNames(valid));
+                             JoinNames(LawNames()));
     }
   }
   config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseSampling);
@@ -457,12 +461,10 @@ void TuneLoader::ReadStages() {
     // another tune.controllers); unknown names are not.
     for (const auto& name : config.options.explore_controllers) {
       if (laws_.count(name) == 0) {
-        std::vector<std::string> valid;
-        for (const auto& [law, unused] : laws_) valid.push_back(law);
         violations_.AddMessage(Where("global.explore_controllers") +
                                ": global.explore_controllers = " +
                                Text("global.explore_controllers") +
-                               " violates: all, or controller names (" + JoinNames(valid) + ")");
+                               " violates: all, or controller names (" + JoinNames(LawNames()) + ")");
         break;
       }
     }
