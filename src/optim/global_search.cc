@@ -160,9 +160,9 @@ Violations FindViolations(const GlobalSearchOptions& o, const std::string& secti
 
 namespace {
 
-// One NLopt run; its evaluated points are appended to *evaluated (candidates are left empty).
-// With `evaluate_start`, `start` is evaluated first (an algorithm such as DIRECT never
-// evaluates its start point).
+// One NLopt run; its evaluated points are appended to *evaluated unless it is null (candidates
+// are left empty). With `evaluate_start`, `start` is evaluated first (an algorithm such as
+// DIRECT never evaluates its start point).
 GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& start,
                        nlopt::algorithm algorithm, const GlobalSearchOptions& options,
                        std::vector<SearchCandidate>* evaluated, bool evaluate_start = false) {
@@ -213,8 +213,10 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
     result.x = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
     result.cost = std::numeric_limits<double>::infinity();
   }
-  evaluated->insert(evaluated->end(), std::make_move_iterator(data.evaluated.begin()),
-                    std::make_move_iterator(data.evaluated.end()));
+  if (evaluated != nullptr) {
+    evaluated->insert(evaluated->end(), std::make_move_iterator(data.evaluated.begin()),
+                      std::make_move_iterator(data.evaluated.end()));
+  }
   return result;
 }
 
@@ -297,8 +299,7 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
   options.max_time_s = std::numeric_limits<double>::max();
   options.xtol_rel = 1e-6;
   options.initial_step.assign(initial_step.data(), initial_step.data() + initial_step.size());
-  std::vector<SearchCandidate> evaluated;
-  return Run(objective, start, LocalAlgorithms().at(algorithm), options, &evaluated);
+  return Run(objective, start, LocalAlgorithms().at(algorithm), options, nullptr);
 }
 
 std::string NloptVersion() {
