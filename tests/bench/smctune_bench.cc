@@ -27,6 +27,10 @@
 #include <map>
 #include <random>
 
+#ifdef __linux__
+#include <sched.h>  // pinning the 1-thread runs of the scaling study
+#endif
+
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/objective/metrics.h"
@@ -314,88 +318,207 @@ void TuningStudy(const std::string& plant) {
   }
 }
 
-// The fastest of `repeats` evaluations of the published INTSMC gains on `members` on 1 and on 2
-// threads, {1 thread, 2 threads} in seconds. The two alternate, so that the load of the shared
-// host falls on both alike; the minimum is the least disturbed run.
-std::pair<double, double> FastestEvaluationSeconds(const TuneConfig& config,
-                                                   const std::vector<TuningScenario>& members,
-                                                   int repeats) {
-  const auto controller = MakeTuningController(config.problem, "intsmc");
-  const Gains gains = PresetGains(*config.problem.plant, *controller);
-  double fastest[2] = {HUGE_VAL, HUGE_VAL};
-  for (int r = 0; r < repeats; ++r) {
-    for (int threads : {1, 2}) {
-      RobustObjectiveOptions options = config.problem.objective;
-      options.threads = threads;
-      const RobustObjective objective(*controller, members,
-                                      SearchSpace(*controller, config.problem),
-                                      config.problem.simulation, options);
-      const auto t0 = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
-      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      fastest[threads - 1] = std::min(fastest[threads - 1], t);
-    }
-  }
-  return {fastest[0], fastest[1]};
+// Timings of one evaluation of the published INTSMC gains on `members`: on 1 thread pinned to
+// each of the two CPUs, then on 2 threads, back to back in every repetition, so that all three
+// see the same load of the shared host.
+//
+// Why pinned: the two virtual CPUs of these machines are not equally fast. Measured with
+// `taskset -c`, one robot evaluation on 1 thread took 58.8-59.7 ms on CPU 0 (three runs) and
+// 40.8-41.7 ms on CPU 1 (two runs), and an unpinned run lands on either; which CPU is the slower
+// one changes with the host's load. Against an unpinned 1-thread time
+// the speed-up of 2 threads is therefore anything from 1 + 41/59 = 1.7 to 1 + 59/41 = 2.4 (the
+// earlier fastest-of-5 study showed 1.64-2.44). What the pool can be held to is the parallel
+// efficiency: the ideal time on both CPUs (each working at its own speed, nothing lost to the
+// pool; IdealMakespan) divided by the measured 2-thread time. 2 x efficiency is the
+// speed-up the same pool would show on two equal CPUs, the number issue 11's target 5 asks for.
+struct PairedTiming {
+  bool pinned = false;                    // false: not 2 CPUs here; cpu0 = cpu1 = unpinned
+  double cpu0_s = 0, cpu1_s = 0;          // medians, 1 thread
+  double two_threads_s = 0;               // median
+  double efficiency = 0;                  // median over the repetitions
+  double efficiency_low = 0, efficiency_high = 0;
+};
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Issue 11, target 5: the cost of one evaluation against the number of members (random
-// sampling of the tune config's box, 4..64 members) and on a 1000-member held-out set, on 1
-// and 2 threads, alternating. Prints a table and writes DIR/scaling.{csv,gp,png,svg}.
+// The CPUs this thread may run on; pins it to one of them (-1: all of them again).
+class CpuPin {
+ public:
+  CpuPin() {
+#ifdef __linux__
+    CPU_ZERO(&all_);
+    if (sched_getaffinity(0, sizeof(all_), &all_) == 0) {
+      for (int c = 0; c < CPU_SETSIZE; ++c) {
+        if (CPU_ISSET(c, &all_)) cpus_.push_back(c);
+      }
+    }
+#endif
+  }
+  const std::vector<int>& cpus() const { return cpus_; }
+  void Pin(int cpu) const {
+#ifdef __linux__
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    if (cpu >= 0) CPU_SET(cpu, &one);
+    sched_setaffinity(0, sizeof(cpu_set_t), cpu >= 0 ? &one : &all_);
+#else
+    (void)cpu;
+#endif
+  }
+
+ private:
+  std::vector<int> cpus_;
+#ifdef __linux__
+  cpu_set_t all_;
+#endif
+};
+
+// The ideal time of n members of equal cost on two CPUs that take a and b seconds per member,
+// handed out one at a time as ParallelFor does (the next member to the CPU that is free first).
+// For large n it tends to 1 / (1/a + 1/b) per member; for small n it is what the split allows
+// (4 members at 8.1 and 11.4 ms: 2 on each CPU, 22.8 ms, not the 18.8 ms of the formula).
+double IdealMakespan(int n, double a, double b) {
+  double free_a = 0, free_b = 0;
+  for (int k = 0; k < n; ++k) {
+    if (free_a + a <= free_b + b) {
+      free_a += a;
+    } else {
+      free_b += b;
+    }
+  }
+  return std::max(free_a, free_b);
+}
+
+// `equal_members`: the members cost the same (copies), so the ideal is IdealMakespan; else the
+// continuous 1 / (1/t_cpu0 + 1/t_cpu1) (the 1000-member held-out set).
+PairedTiming PairedEvaluationSeconds(const TuneConfig& config,
+                                     const std::vector<TuningScenario>& members, int repeats,
+                                     bool equal_members) {
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  const Gains gains = PresetGains(*config.problem.plant, *controller);
+  // 1 thread runs on the calling thread (ParallelFor), so pinning it pins the evaluation.
+  const auto time = [&](int threads) {
+    RobustObjectiveOptions options = config.problem.objective;
+    options.threads = threads;
+    const RobustObjective objective(*controller, members, SearchSpace(*controller, config.problem),
+                                    config.problem.simulation, options);
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(objective.Evaluate(gains).cost);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const CpuPin pin;
+  PairedTiming t;
+  t.pinned = pin.cpus().size() == 2;
+  time(2);  // warm-up: the pool's worker (created unpinned), the per-thread buffers
+  std::vector<double> cpu0, cpu1, two, efficiency;
+  for (int r = 0; r < repeats; ++r) {
+    pin.Pin(t.pinned ? pin.cpus()[0] : -1);
+    cpu0.push_back(time(1));
+    pin.Pin(t.pinned ? pin.cpus()[1] : -1);
+    cpu1.push_back(time(1));
+    pin.Pin(-1);
+    two.push_back(time(2));
+    const int n = static_cast<int>(members.size());
+    const double ideal = equal_members ? IdealMakespan(n, cpu0.back() / n, cpu1.back() / n)
+                                       : 1 / (1 / cpu0.back() + 1 / cpu1.back());
+    efficiency.push_back(ideal / two.back());
+  }
+  t.cpu0_s = Median(cpu0);
+  t.cpu1_s = Median(cpu1);
+  t.two_threads_s = Median(two);
+  t.efficiency = Median(efficiency);
+  t.efficiency_low = *std::min_element(efficiency.begin(), efficiency.end());
+  t.efficiency_high = *std::max_element(efficiency.begin(), efficiency.end());
+  return t;
+}
+
+// Issue 11, target 5, per plant:
+// - cost against the member count: n = 4..64 copies of the tune config's nominal member, so
+//   that every member costs the same and the time per member shows the evaluation's own
+//   overhead (a random sample of n members differs in cost from one n to the next, because
+//   its members do);
+// - the speed-up of 2 threads on those sets and on the 1000-member held-out set (members of
+//   unequal cost, as a report evaluates them).
+// Prints a table and writes DIR/scaling.{csv,gp,png,svg}.
 void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir) {
   Figure f;
   f.name = "scaling";
-  f.title = "One robust-objective evaluation at the published INTSMC gains (fastest of 5; 1000: of 2)";
+  f.title = "One robust-objective evaluation at the published INTSMC gains (medians of paired runs)";
   f.column_names = {"members"};
   std::vector<PlotPanel> panels(2);
   panels[0].x_label = panels[1].x_label = "members of the set";
   panels[0].y_label = "wall time per member (ms)";
-  panels[1].y_label = "speed-up, 2 threads / 1 thread";
+  panels[1].y_label = "2 x parallel efficiency (speed-up on equal CPUs)";
   panels[0].log_x = panels[1].log_x = true;
   const std::vector<int> counts = {4, 8, 16, 32, 64, 1000};
   f.columns.push_back({});
   for (int n : counts) f.columns[0].push_back(n);
   const char* colors[] = {"#1f77b4", "#d62728"};
-  std::printf("| plant | members | set | 1 thread (ms) | per member (ms) | 2 threads (ms) | speed-up |\n"
-              "|---|---|---|---|---|---|---|\n");
+  std::printf("| plant | members | set | 1 thread, CPU 0 (ms) | 1 thread, CPU 1 (ms) | per member, "
+              "CPU 0 / CPU 1 (ms) | 2 threads (ms) | efficiency (median, range) | 2 x efficiency |\n"
+              "|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t p = 0; p < plants.size(); ++p) {
     const std::string& plant = plants[p];
-    std::vector<double> one, two, speedup;
+    TuneConfig config = LoadTune(plant, {});
+    if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+      config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+    }
+    const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 2);
+    std::map<std::string, std::vector<double>> normalisation;
+    for (const auto& m : set.members) {
+      if (m.nominal) normalisation.emplace(m.scenario.name, m.normalisation);
+    }
+    const TuningScenario& nominal = set.members.front();
+    std::vector<double> per0, per1, per2, equal_cores;
     for (int n : counts) {
       const bool held_out = n == 1000;
-      // n members in all, over the config's named scenarios (each gets the same sample).
-      TuneConfig config = LoadTune(plant, {"tune.sampling=random"});
-      const int per_scenario = n / static_cast<int>(config.problem.scenario_names.size());
-      config.problem.random_samples = held_out ? 1 : per_scenario - 1;
-      config.problem.held_out.members = per_scenario;
-      if (config.problem.simulation.method == IntegrationMethod::kAuto) {
-        config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+      std::vector<TuningScenario> members;
+      if (held_out) {
+        TuneConfig h = config;
+        h.problem.held_out.members = n / static_cast<int>(config.problem.scenario_names.size());
+        members = BuildHeldOutSet(h.problem, normalisation);
+      } else {
+        // Copies of the nominal member, as the tuning set carries it (limits, normalisation).
+        for (int k = 0; k < n; ++k) {
+          TuningScenario m = MakeTuningMember(config.problem, nominal.scenario.name, nominal.label,
+                                              nominal.truth, nominal.settings);
+          m.window = nominal.window;
+          m.nominal = k == 0;
+          m.constrained = nominal.constrained;
+          m.limits = nominal.limits;
+          m.requirements = nominal.requirements;
+          m.normalisation = nominal.normalisation;
+          members.push_back(std::move(m));
+        }
       }
-      const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 2);
-      std::map<std::string, std::vector<double>> normalisation;
-      for (const auto& m : set.members) {
-        if (m.nominal) normalisation.emplace(m.scenario.name, m.normalisation);
-      }
-      std::vector<TuningScenario> held;
-      if (held_out) held = BuildHeldOutSet(config.problem, normalisation);
-      const std::vector<TuningScenario>& members = held_out ? held : set.members;
-      const auto [t1, t2] = FastestEvaluationSeconds(config, members, held_out ? 2 : 5);
+      const PairedTiming t = PairedEvaluationSeconds(config, members, held_out ? 3 : 7, !held_out);
+      if (!t.pinned) std::printf("(not 2 CPUs here: the 1-thread runs are not pinned)\n");
       const double size = static_cast<double>(members.size());
-      one.push_back(1e3 * t1 / size);
-      two.push_back(1e3 * t2 / size);
-      speedup.push_back(t1 / t2);
-      std::printf("| %s | %zu | %s | %.1f | %.2f | %.1f | %.2f |\n", plant.c_str(), members.size(),
-                  held_out ? "held-out" : "tuning (random)", 1e3 * t1, one.back(), 1e3 * t2, t1 / t2);
+      per0.push_back(1e3 * t.cpu0_s / size);
+      per1.push_back(1e3 * t.cpu1_s / size);
+      per2.push_back(1e3 * t.two_threads_s / size);
+      equal_cores.push_back(2 * t.efficiency);
+      std::printf("| %s | %zu | %s | %.1f | %.1f | %.2f / %.2f | %.1f | %.3f (%.3f-%.3f) | %.2f |\n",
+                  plant.c_str(), members.size(),
+                  held_out ? "held-out" : ("copies of " + nominal.label).c_str(), 1e3 * t.cpu0_s,
+                  1e3 * t.cpu1_s, per0.back(), per1.back(), 1e3 * t.two_threads_s, t.efficiency,
+                  t.efficiency_low, t.efficiency_high, equal_cores.back());
       std::fflush(stdout);
     }
     const int c = static_cast<int>(f.columns.size());
-    f.column_names.insert(f.column_names.end(), {plant + "_1_thread_ms_per_member",
-                                                 plant + "_2_threads_ms_per_member",
-                                                 plant + "_speedup"});
-    f.columns.insert(f.columns.end(), {one, two, speedup});
-    panels[0].series.push_back({plant + ", 1 thread", 0, c, colors[p % 2], 1, 1.5, "linespoints"});
-    panels[0].series.push_back({plant + ", 2 threads", 0, c + 1, colors[p % 2], 2, 1.5, "linespoints"});
-    panels[1].series.push_back({plant, 0, c + 2, colors[p % 2], 1, 1.5, "linespoints"});
+    f.column_names.insert(f.column_names.end(),
+                          {plant + "_1_thread_cpu0_ms_per_member", plant + "_1_thread_cpu1_ms_per_member",
+                           plant + "_2_threads_ms_per_member", plant + "_2x_efficiency"});
+    f.columns.insert(f.columns.end(), {per0, per1, per2, equal_cores});
+    const char* color = colors[p % 2];
+    panels[0].series.push_back({plant + ", 1 thread, CPU 0", 0, c, color, 1, 1.5, "linespoints"});
+    panels[0].series.push_back({plant + ", 1 thread, CPU 1", 0, c + 1, color, 3, 1.5, "linespoints"});
+    panels[0].series.push_back({plant + ", 2 threads", 0, c + 2, color, 2, 1.5, "linespoints"});
+    panels[1].series.push_back({plant, 0, c + 3, color, 1, 1.5, "linespoints"});
   }
   f.panels = panels;
   const RenderResult r = RenderFigure(dir, f, FindGnuplot());
