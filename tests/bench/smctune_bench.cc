@@ -378,13 +378,13 @@ class CpuPin {
 };
 
 // The ideal time of n members of equal cost on two CPUs that take a and b seconds per member,
-// handed out one at a time as ParallelFor does (the next member to the CPU that is free first).
-// For large n it tends to 1 / (1/a + 1/b) per member; for small n it is what the split allows
-// (4 members at 8.1 and 11.4 ms: 2 on each CPU, 22.8 ms, not the 18.8 ms of the formula).
+// handed out one at a time as ParallelFor does: each CPU takes the next member when it is free.
+// For large n it tends to n / (1/a + 1/b); for small n it is what the split allows (4 members at
+// 8.1 and 11.4 ms: 2 on each CPU, 22.8 ms, not the 18.8 ms of the formula).
 double IdealMakespan(int n, double a, double b) {
   double free_a = 0, free_b = 0;
   for (int k = 0; k < n; ++k) {
-    if (free_a + a <= free_b + b) {
+    if (free_a <= free_b) {
       free_a += a;
     } else {
       free_b += b;
