@@ -478,9 +478,9 @@ void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir
       const bool held_out = n == 1000;
       std::vector<TuningScenario> members;
       if (held_out) {
-        TuneConfig h = config;
-        h.problem.held_out.members = n / static_cast<int>(config.problem.scenario_names.size());
-        members = BuildHeldOutSet(h.problem, normalisation);
+        TuningProblem problem = config.problem;
+        problem.held_out.members = n / static_cast<int>(problem.scenario_names.size());
+        members = BuildHeldOutSet(problem, normalisation);
       } else {
         // Copies of the nominal member, as the tuning set carries it (limits, normalisation).
         for (int k = 0; k < n; ++k) {
@@ -496,7 +496,9 @@ void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir
         }
       }
       const PairedTiming t = PairedEvaluationSeconds(config, members, held_out ? 3 : 7, !held_out);
-      if (!t.pinned) std::printf("(not 2 CPUs here: the 1-thread runs are not pinned)\n");
+      if (!t.pinned && p == 0 && n == counts.front()) {
+        std::printf("(not 2 CPUs here: the 1-thread runs are not pinned)\n");
+      }
       const double size = static_cast<double>(members.size());
       per0.push_back(1e3 * t.cpu0_s / size);
       per1.push_back(1e3 * t.cpu1_s / size);
