@@ -67,6 +67,37 @@ Intsmc::Intsmc(int order, const ControllerOptions& options, const std::string& o
                     HUGE_VAL, true, true, 1e-1, 1e3, true});
 }
 
+namespace {
+
+// z' = sum_i c_i sig(e^(n-i))^alpha_i and, where `coupling` is given, the part of s'' that does
+// not contain e^(n): sum_{i>=2} alpha_i c_i |e^(n-i)|^(alpha_i-1) e^(n-i+1), with
+// |e^(n-1)|^(alpha1-1) in `first_factor`. One pow per term: the law needs |e|^(alpha-1) anyway,
+// and sig(e)^alpha = |e|^(alpha-1) * e (both exactly 0 at e = 0). z' is the same sum, in the
+// same order, with or without the rest.
+double Integrand(int n, const double* e, const double* c, const double* alpha, double* coupling,
+                 double* first_factor) {
+  double integrand = 0.0;
+  for (int i = 1; i <= n; ++i) {
+    const double ei = e[n - i];
+    const double factor = AbsPower(ei, alpha[i - 1] - 1.0);
+    integrand += c[i - 1] * factor * ei;
+    if (coupling == nullptr) continue;
+    if (i == 1) *first_factor = factor;
+    if (i >= 2) *coupling += alpha[i - 1] * c[i - 1] * factor * e[n - i + 1];
+  }
+  return integrand;
+}
+
+}  // namespace
+
+void Intsmc::CalcInternalDerivatives(const double* e, const double* /*z*/, const double* gains,
+                                     double* zdot) const {
+  const int n = order_;
+  double alpha[kMaxOrder];
+  for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(gains[n], i);
+  zdot[0] = Integrand(n, e, gains, alpha, nullptr, nullptr);
+}
+
 LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
                           double* zdot) const {
   const int n = order_;
@@ -78,19 +109,9 @@ LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const d
   double alpha[kMaxOrder];
   for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(alpha1, i);
 
-  // z' = sum_i c_i sig(e^(n-i))^alpha_i, and the part of s'' that does not contain e^(n):
-  // sum_{i>=2} alpha_i c_i |e^(n-i)|^(alpha_i-1) e^(n-i+1). One pow per term: the law needs
-  // |e|^(alpha-1) anyway, and sig(e)^alpha = |e|^(alpha-1) * e (both exactly 0 at e = 0).
-  double integrand = 0.0;
   double coupling = 0.0;
   double first_factor = 0.0;  // |e^(n-1)|^(alpha1-1)
-  for (int i = 1; i <= n; ++i) {
-    const double ei = e[n - i];
-    const double factor = AbsPower(ei, alpha[i - 1] - 1.0);
-    integrand += c[i - 1] * factor * ei;
-    if (i == 1) first_factor = factor;
-    if (i >= 2) coupling += alpha[i - 1] * c[i - 1] * factor * e[n - i + 1];
-  }
+  const double integrand = Integrand(n, e, c, alpha, &coupling, &first_factor);
   zdot[0] = integrand;
 
   const bool nonsingular_surface = nonsingular();

@@ -45,6 +45,9 @@ class Intsmc final : public Controller {
   int internal_state_time_exponent() const override { return nonsingular() ? order_ - 2 : 0; }
   LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
                     double* zdot) const override;
+  // z' alone (no pow for the eps_s guard, no tanh): the held-input right-hand side.
+  void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+                               double* zdot) const override;
 
   // Upper admissible bound of alpha1 for chain order n: 2^n / (2^n - 1).
   static double Alpha1UpperBound(int order);

@@ -27,4 +27,9 @@ Violations Controller::ValidateGains(const Gains& gains, const std::string& sect
   return v;
 }
 
+void Controller::CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+                                          double* zdot) const {
+  CalcLaw(e, 0.0, z, gains, zdot);
+}
+
 }  // namespace smctune

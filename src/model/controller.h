@@ -67,6 +67,13 @@ class Controller {
   // is singular at this point (the simulator reports it as such).
   virtual LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
                             double* zdot) const = 0;
+
+  // The internal states' derivatives alone: what CalcLaw writes to zdot, bit for bit. The
+  // simulator calls it in the right-hand side between the samples of a held input, where nu is
+  // not used. The default evaluates the whole law; a law with internal states overrides it when
+  // zdot is cheaper than nu.
+  virtual void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+                                       double* zdot) const;
 };
 
 }  // namespace smctune

@@ -65,6 +65,14 @@ ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
   return finite ? ControlStatus::kOk : ControlStatus::kSingularLaw;
 }
 
+void ClosedLoop::EvaluateInternalDerivatives(double t, const double* y) {
+  EvaluateErrors(t, y);
+  for (int i = 0; i < channels_; ++i) {
+    controller_.CalcInternalDerivatives(errors_.data() + i * order_, y + nx_ + i * nz_per_channel_,
+                                        gains_.data(), zdot_.data() + i * nz_per_channel_);
+  }
+}
+
 ControlStatus ClosedLoop::CalcControl(double t, const double* y, double* u) {
   const ControlStatus law = EvaluateLaw(t, y);
   if (law != ControlStatus::kOk) return law;
@@ -87,7 +95,7 @@ ControlStatus ClosedLoop::CalcDerivatives(double t, const double* y, const doubl
     if (status != ControlStatus::kOk) return status;
   } else {
     // z' only (a held input does not depend on nu); a law without internal states needs nothing.
-    if (nz_ > 0) EvaluateLaw(t, y);
+    if (nz_ > 0) EvaluateInternalDerivatives(t, y);
     u_ = Eigen::Map<const Eigen::VectorXd>(u_held, channels_);
   }
   Eigen::Map<Eigen::VectorXd>(ydot + nx_, nz_) = zdot_;

@@ -47,12 +47,16 @@ class ClosedLoop {
   // z'), without the nominal inverse: what a held input leaves to compute.
   ControlStatus EvaluateLaw(double t, const double* y);
 
+  // Evaluates reference, measured chain and errors, and z' of every channel (not nu, not the
+  // sliding variable): the law's part of a right-hand side under a held input.
+  void EvaluateInternalDerivatives(double t, const double* y);
+
   // y' = [F(x, u, t); z'] with u computed from the law (u_held == nullptr: continuous control)
   // or held (zero-order hold). Returns the law's status (continuous control only: a held input
-  // makes the RHS independent of nu).
+  // makes the RHS independent of nu, and the call leaves nu() and sliding() as they were).
   ControlStatus CalcDerivatives(double t, const double* y, const double* u_held, double* ydot);
 
-  // Diagnostics of the last CalcControl/CalcDerivatives call.
+  // Diagnostics of the last call that evaluated them (see above).
   const Eigen::VectorXd& errors() const { return errors_; }        // channels*n, e^(k)
   const Eigen::VectorXd& sliding() const { return sliding_; }      // channels
   const Eigen::VectorXd& reference() const { return reference_; }  // channels*(n+1)

@@ -423,6 +423,9 @@ class Run {
   std::size_t next_switch_ = 0;
   long next_sample_ = 1;                  // index k of the next sample time k * h
   double last_recorded_t_ = 0;
+  // The time of the sample whose law evaluation loop_ still holds (NaN once the integrator may
+  // have called the right-hand side since): the output row at that time reuses it.
+  double law_current_t_ = std::numeric_limits<double>::quiet_NaN();
   double time_eps_ = 0;
 };
 
@@ -484,6 +487,7 @@ bool Run::CheckState(double t, const double* y) {
 bool Run::Sample(double t, const double* y) {
   const ControlStatus status = loop_.CalcControl(t, y, u_held_.data());
   command_held_ = loop_.command();
+  law_current_t_ = t;
   ++result_.stats.control_samples;
   if (status != ControlStatus::kOk) {
     Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
@@ -497,9 +501,12 @@ bool Run::Record(double t, const double* y) {
   OutputSample sample;
   if (sink_.ReadsLaw()) {
     const bool continuous = options_.control_period_s == 0;
-    // Under a hold the applied input is u_held_; only the law's diagnostics are needed here.
+    // Under a hold the applied input is u_held_; only the law's diagnostics are needed here, and
+    // at a sample time the sample has just evaluated them at this (t, y).
     const ControlStatus status =
-        continuous ? loop_.CalcControl(t, y, u_row_.data()) : loop_.EvaluateLaw(t, y);
+        continuous ? loop_.CalcControl(t, y, u_row_.data())
+        : t == law_current_t_ ? ControlStatus::kOk
+                              : loop_.EvaluateLaw(t, y);
     if (continuous && status != ControlStatus::kOk) {
       Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
       return false;
@@ -507,7 +514,7 @@ bool Run::Record(double t, const double* y) {
     sample.inputs = continuous ? u_row_.data() : u_held_.data();
     sample.commands = continuous ? loop_.command().data() : command_held_.data();
     sample.sliding = loop_.sliding().data();
-  } else {
+  } else if (!(t == law_current_t_)) {
     loop_.EvaluateErrors(t, y);
   }
   const int n = loop_.order();
@@ -611,6 +618,7 @@ SimulationResult Run::Execute() {
     const int flag = !reaches_event && t_out <= integrator_->CurrentTime()
                          ? integrator_->Interpolate(t_out, y_.get())
                          : integrator_->Advance(target, y_.get(), &t_returned);
+    law_current_t_ = std::numeric_limits<double>::quiet_NaN();
     if (flag < 0) {
       FailFromFlag(flag, t_returned);
       break;

@@ -390,6 +390,35 @@ TEST_P(ControllerConformance, LawIsDeterministicReentrantAndThreadSafe) {
   }
 }
 
+// 4b. The held-input right-hand side calls CalcInternalDerivatives instead of CalcLaw; a run's
+// trajectory is the same only if it writes CalcLaw's zdot bit for bit (including at e = 0, with
+// either surface and guard) and nothing past num_internal_states().
+TEST_P(ControllerConformance, InternalDerivativesAreTheLawsBitForBit) {
+  ControllerOptions other;
+  other.smoothing_width = 0.37;
+  other.singularity_guard = 1e-6;
+  other.surface = IntsmcSurface::kNonsingular;
+  const auto other_law = entry_->make(law().order(), other, kOutputUnit);
+  for (const Controller* c : std::vector<const Controller*>{&law(), other_law.get()}) {
+    std::mt19937 rng(777);
+    const auto k = static_cast<std::size_t>(c->num_internal_states());
+    for (int trial = 0; trial < 200; ++trial) {
+      LawInput in = RandomInput(*c, rng);
+      if (trial == 0) std::fill(in.e.begin(), in.e.end(), 0.0);
+      const LawResult full = Evaluate(*c, in);
+      std::vector<double> zdot(k, kNaN);
+      zdot.push_back(kSentinel);
+      std::vector<double> z = in.z;
+      z.push_back(kSentinel);
+      c->CalcInternalDerivatives(in.e.data(), z.data(), in.gains.data(), zdot.data());
+      SCOPED_TRACE("trial " + std::to_string(trial) + ": " + Describe(in));
+      for (std::size_t j = 0; j <= k; ++j) {
+        EXPECT_EQ(Bits(zdot[j]), Bits(full.zdot[j])) << "zdot[" << j << "]";
+      }
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(All, ControllerConformance, ::testing::ValuesIn(AllLaws()),
                          [](const auto& param_info) { return ParamName(param_info.param); });
 
