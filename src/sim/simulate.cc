@@ -236,6 +236,14 @@ class CvodeIntegrator final : public Integrator {
 // ERKStepReset does not reset the counters: AddStats adds what accumulated since the last call.
 constexpr int kErkMaxErrorTestFailures = 50;
 
+// Whether every output point is a stop time of the loop: a hold whose sample grid contains the
+// output grid (output_interval_s a whole multiple of control_period_s).
+bool OutputsAtStops(const SimulationOptions& o) {
+  if (!(o.control_period_s > 0)) return false;
+  const double m = o.output_interval_s / o.control_period_s;
+  return m >= 0.5 && std::abs(m - std::round(m)) <= 1e-12 * m;
+}
+
 class ErkIntegrator final : public Integrator {
  public:
   int Create(SUNContext context, N_Vector y, N_Vector abs_tol, RhsData* data,
@@ -254,6 +262,15 @@ class ErkIntegrator final : public Integrator {
     // shrinking the step at most 0.3x) ends the run before it does. CVODE's 7 suffice there
     // because it also drops to order 1.
     if (flag == ARK_SUCCESS) flag = ERKStepSetMaxErrTestFails(mem, kErkMaxErrorTestFailures);
+    // ARKODE returns the state at a stop time through its interpolant: the step is clipped to
+    // end 4 rounding units short of the stop (arkode.c, arkInitialSetup), and ERKStepEvolve then
+    // evaluates the interpolant there. Its default Hermite degree for this table (4) costs one
+    // right-hand side per evaluation, 1 of the 8 per hold sample. At 4 rounding units past the
+    // step's end every degree returns the step's end state to rounding, so where no output point
+    // lies between stops the cubic (no extra right-hand side) does: measured on the hydraulic
+    // runs of both laws, holds of 0.5, 1 and 2 ms and the tuned gains, the RMSEs are the same
+    // bit for bit with 7 right-hand sides per sample (tests/sim/simulate_test.cc).
+    if (flag == ARK_SUCCESS && OutputsAtStops(options)) flag = ERKStepSetInterpolantDegree(mem, 3);
     return flag;
   }
   int Advance(double tout, N_Vector y, double* t_returned) override {

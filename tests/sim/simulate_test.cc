@@ -352,6 +352,46 @@ TEST(Simulate, ZeroOrderHoldRestartsAtEverySample) {
   }
 }
 
+// Where every output point is a hold sample, ERK returns the state at each stop through a cubic
+// interpolant instead of ARKODE's default (degree 4: one right-hand side more per evaluation).
+// With outputs every 1.5 ms and a 1 ms hold, some output points lie between the samples, so the
+// default degree is kept; the steps are the same (the output grid does not move a stop, and the
+// first step is estimated towards the same first stop), so the states recorded at the common
+// times (every 3 ms) must be the same bit for bit, and the 1 ms grid must cost 6 right-hand
+// sides per step plus one per restart. On the hydraulic axis with the INTSMC (whose integral state
+// moves between the samples) and the NTSMC.
+TEST(Simulate, ErkAtHoldSamplesRecordsTheSameStatesWithOneRhsLessPerSample) {
+  for (const char* law : {"intsmc", "ntsmc"}) {
+    SCOPED_TRACE(law);
+    const auto Run = [&](const char* output_interval) {
+      const auto run = test::PaperRun(
+          "hydraulic_axis", law, "tracking",
+          {"scenario.horizon_s=0.6", "simulation.method=erk", "simulation.control_period_s=0.001",
+           std::string("simulation.output_interval_s=") + output_interval});
+      return test::SimulateRun(run);
+    };
+    const auto at_samples = Run("0.001"), between = Run("0.0015");
+    ASSERT_TRUE(at_samples.ok()) << at_samples.message;
+    ASSERT_TRUE(between.ok()) << between.message;
+    EXPECT_EQ(at_samples.stats.steps, between.stats.steps);
+    EXPECT_EQ(at_samples.stats.control_samples, 600);
+    // 6 stages per step (the 7th is the next step's first, FSAL) and one at every restart, plus
+    // the first step's start and its size estimate (2 at most); the default degree adds one per
+    // interpolation: 600 at the samples of the 1.5 ms grid's run and 200 between them.
+    EXPECT_LE(at_samples.stats.rhs_evals,
+              6 * at_samples.stats.steps + at_samples.stats.restarts + 1 + 2);
+    EXPECT_EQ(between.stats.rhs_evals - at_samples.stats.rhs_evals, 600 + 200);
+    const auto &a = at_samples.trajectory, &b = between.trajectory;
+    ASSERT_EQ(a.num_samples(), 601);
+    ASSERT_EQ(b.num_samples(), 401);
+    for (Eigen::Index k = 0; 3 * k < a.num_samples(); ++k) {
+      for (Eigen::Index j = 0; j < a.states.cols(); ++j) {
+        ASSERT_EQ(a.states(3 * k, j), b.states(2 * k, j)) << "t = " << a.time[3 * k] << ", state " << j;
+      }
+    }
+  }
+}
+
 // u_cmd, the law's command before saturation, is recorded beside the applied input: on the
 // hydraulic axis with the valve limited to 1 V the command leaves the range, the applied input
 // is its clamp at every sample, and both are held between the 1 kHz samples.
