@@ -262,14 +262,15 @@ class ErkIntegrator final : public Integrator {
     // shrinking the step at most 0.3x) ends the run before it does. CVODE's 7 suffice there
     // because it also drops to order 1.
     if (flag == ARK_SUCCESS) flag = ERKStepSetMaxErrTestFails(mem, kErkMaxErrorTestFailures);
-    // ARKODE returns the state at a stop time through its interpolant: the step is clipped to
-    // end 4 rounding units short of the stop (arkode.c, arkInitialSetup), and ERKStepEvolve then
-    // evaluates the interpolant there. Its default Hermite degree for this table (4) costs one
-    // right-hand side per evaluation, 1 of the 8 per hold sample. At 4 rounding units past the
-    // step's end every degree returns the step's end state to rounding, so where no output point
-    // lies between stops the cubic (no extra right-hand side) does: measured on the hydraulic
-    // runs of both laws, holds of 0.5, 1 and 2 ms and the tuned gains, the RMSEs are the same
-    // bit for bit with 7 right-hand sides per sample (tests/sim/simulate_test.cc).
+    // ARKODE returns the state at a stop time through its interpolant: a step towards a stop is
+    // clipped to end 4 rounding units short of it (arkode.c), and ERKStepEvolve then evaluates
+    // the interpolant at the stop. Its default Hermite degree for this table (4) costs one
+    // right-hand side per evaluation, 1 of the 8 per hold sample. So far past the step's end
+    // every degree returns the step's end state to rounding, so where no output point lies
+    // between stops the cubic (no extra right-hand side) is used: measured with both laws on the
+    // hydraulic runs (holds of 1 and 0.5 ms, published and tuned gains) and the robot under a
+    // 1 ms hold, trajectories and RMSEs are the same bit for bit with 7 right-hand sides per
+    // sample (and tests/sim/simulate_test.cc).
     if (flag == ARK_SUCCESS && OutputsAtStops(options)) flag = ERKStepSetInterpolantDegree(mem, 3);
     return flag;
   }
