@@ -133,11 +133,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     if (journal != nullptr) journal->RecordStage(name, event);
   };
   stage("global stage begins");
-  GlobalSearchOptions search = options.global;
-  const auto& explorers = options.explore_controllers;
-  if (!explorers.empty() && std::find(explorers.begin(), explorers.end(), name) == explorers.end()) {
-    search.explore_algorithm.clear();
-  }
+  const GlobalSearchOptions search = options.GlobalSearchFor(name);
   const std::string& explore = search.explore_algorithm;
   watch.OnStageStart(name, TuningStage::kGlobal,
                      (explore.empty() ? "" : explore + " then ") + search.algorithm,

@@ -3,6 +3,7 @@
 // a robust tuning, kept apart in the Ceres manner (Problem / Solver::Options / Summary). The
 // config layer builds both from a tune config; C++ users build them directly.
 
+#include <algorithm>
 #include <map>
 #include <string>
 #include <utility>
@@ -164,6 +165,16 @@ struct TuningOptions {
     tight.rel_tol = local_rel_tol;
     tight.abs_tol = local_abs_tol;
     return tight;
+  }
+  // `global` as controller `name`'s global stage runs it: without the exploration unless
+  // explore_controllers is empty or names it.
+  GlobalSearchOptions GlobalSearchFor(const std::string& name) const {
+    GlobalSearchOptions search = global;
+    const auto& explorers = explore_controllers;
+    if (!explorers.empty() && std::find(explorers.begin(), explorers.end(), name) == explorers.end()) {
+      search.explore_algorithm.clear();
+    }
+    return search;
   }
   // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
   AdversarialOptions adversarial;

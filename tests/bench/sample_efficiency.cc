@@ -4,7 +4,7 @@
 // and PSO (pagmo, a benchmark-only dependency) and the NLopt global search alone, per
 // controller and seed, on a tune config's objective (its tolerances, its scenario set).
 //
-//   smctune_sample_efficiency [PLANT]... [--seeds N] [--budget B]
+//   smctune_sample_efficiency [PLANT]... [--controller NAME]... [--seeds N] [--budget B]
 //
 // PLANT: robot_2dof, hydraulic_axis (default both). Every search stops at the target or at B
 // evaluations (default 3000). The best value known is the seed study's
@@ -38,6 +38,7 @@
 
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
+#include "smctune/core/violations.h"  // FormatNumber
 #include "smctune/optim/global_search.h"
 #include "smctune/report/json_io.h"
 #include "smctune/tuning/scenario_set.h"
@@ -133,7 +134,7 @@ std::string Median(std::vector<long> v, long* value) {
   return *value == std::numeric_limits<long>::max() ? "not reached" : std::to_string(*value);
 }
 
-void Study(const std::string& plant, int seeds, long budget) {
+void Study(const std::string& plant, const std::vector<std::string>& only, int seeds, long budget) {
   const std::string source = std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini";
   const TuneConfig config = LoadTuneConfig(source, {});
   // The best value known per tuned set.
@@ -158,11 +159,20 @@ void Study(const std::string& plant, int seeds, long budget) {
               "best cost at stop, per seed | its cost at 100x tighter tolerances |\n"
               "|---|---|---|---|---|---|---|\n", seeds);
   for (const auto& name : problem.controllers) {
+    if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
     const std::string set_name = "tuned_" + name;
     const double known = best_known.count(set_name) ? best_known[set_name] : std::nan("");
     const auto controller = MakeTuningController(problem, name);
     const Gains published = PresetGains(*problem.plant, *controller);
-    Row pipeline{name, "smctune (NLopt CRS2 -> Ceres)"}, nlopt{name, "NLopt CRS2 alone"},
+    // The controller's global stage as Tune runs it (with the exploration where the config gives
+    // this controller one), named in the rows.
+    const GlobalSearchOptions global = config.options.GlobalSearchFor(name);
+    const std::string stage = (global.explore_algorithm.empty()
+                                   ? ""
+                                   : "NLopt " + global.explore_algorithm + " " +
+                                         FormatNumber(global.explore_fraction) + " then ") +
+                              "NLopt " + global.algorithm;
+    Row pipeline{name, "smctune (" + stage + " -> Ceres)"}, nlopt{name, stage + " alone"},
         cmaes{name, "CMA-ES (pagmo)"}, pso{name, "PSO (pagmo)"};
     // Every best point is evaluated again at 100x tighter tolerances (same method): the costs
     // the searches compare are the tuning's, and a search may exploit integration error.
@@ -208,7 +218,7 @@ void Study(const std::string& plant, int seeds, long budget) {
         auto objective = make();
         objective->set_progress([&](long n, double best) { trace.Record(n, best); });
         objective->set_stop_flag(&trace.stop);
-        GlobalSearchOptions g = config.options.global;
+        GlobalSearchOptions g = global;
         g.max_evaluations = budget;
         g.seed = useed;
         trace.best_x = RunGlobalSearch(*objective, objective->Encode(published), g).x;
@@ -280,7 +290,7 @@ void Study(const std::string& plant, int seeds, long budget) {
 }  // namespace smctune
 
 int main(int argc, char** argv) {
-  std::vector<std::string> plants;
+  std::vector<std::string> plants, controllers;
   int seeds = 5;
   long budget = 3000;
   for (int i = 1; i < argc; ++i) {
@@ -288,6 +298,8 @@ int main(int argc, char** argv) {
       seeds = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--budget") == 0 && i + 1 < argc) {
       budget = std::atol(argv[++i]);
+    } else if (std::strcmp(argv[i], "--controller") == 0 && i + 1 < argc) {
+      controllers.push_back(argv[++i]);
     } else {
       plants.push_back(argv[i]);
     }
@@ -298,7 +310,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    for (const auto& p : plants) smctune::Study(p, seeds, budget);
+    for (const auto& p : plants) smctune::Study(p, controllers, seeds, budget);
   } catch (const smctune::ConfigError& e) {
     std::fprintf(stderr, "smctune_sample_efficiency: %s\n", e.what());
     return 2;
