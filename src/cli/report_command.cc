@@ -57,7 +57,9 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   if (std::filesystem::exists(study_path)) {
     const StoredSeedStudy stored = ParseSeedStudy(
         ReadInputFile(study_path, "seed_study.json", std::size_t{16} << 20), study_path);
-    const std::string mismatch = SeedStudyMismatch(stored.effective_config, result.effective_config);
+    // Both with their defaults: a study (or tuning) written before a key existed lacks it.
+    const std::string mismatch = SeedStudyMismatch(
+        CompletedEffectiveConfig(stored.effective_config, study_path), config.effective);
     if (mismatch.empty()) {
       data.has_seed_study = true;
       data.seed_study = stored.study;

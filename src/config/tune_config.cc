@@ -663,4 +663,13 @@ TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& s
   }
 }
 
+std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,
+                                                  const std::string& source) {
+  try {
+    return TuneLoader(stored).Load().effective;
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
+  }
+}
+
 }  // namespace smctune

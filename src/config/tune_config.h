@@ -26,4 +26,10 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
 // ConfigError naming `source`.
 TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source);
 
+// A stored effective config with every key it lacks at its default: what a run on it used, in
+// the form LoadStoredTuneConfig(...).effective has (a file written before a key existed lacks it,
+// and a new key's default is the behaviour from before it). Throws ConfigError naming `source`.
+std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,
+                                                  const std::string& source);
+
 }  // namespace smctune

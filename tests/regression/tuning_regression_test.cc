@@ -144,7 +144,10 @@ TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) 
   const TuningResult tuned = ParseTuningResult(test::ReadFile(dir + "/gains.json"), "gains.json");
   const StoredSeedStudy stored =
       ParseSeedStudy(test::ReadFile(dir + "/seed_study.json"), "seed_study.json");
-  ASSERT_EQ(SeedStudyMismatch(stored.effective_config, tuned.effective_config), "")
+  // Both completed with their defaults (a file written before a key existed lacks it).
+  ASSERT_EQ(SeedStudyMismatch(CompletedEffectiveConfig(stored.effective_config, "seed_study.json"),
+                              CompletedEffectiveConfig(tuned.effective_config, "gains.json")),
+            "")
       << "results/" << GetParam() << "/seed_study.json: run `smctune seed-study` again";
   const auto doc = Stored(GetParam());
   const double bound =

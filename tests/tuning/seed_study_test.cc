@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/config/tune_config.h"
+#include "smctune/core/config_error.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/markdown.h"
 #include "tests/cli_util.h"
@@ -111,6 +112,26 @@ TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
             "global.max_evaluations = 300 in the study, 600 in the tuning");
   b.pop_back();
   EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("(absent) in the tuning"));
+}
+
+// A study written before a key existed lacks it in its effective config; completed with the
+// defaults (as the report and the regression tests compare them) it applies to a tuning whose
+// value of that key is the default, and not to one with another value.
+TEST(SeedStudyMismatch, AKeyAbsentFromAnOlderFileIsItsDefault) {
+  const TuneConfig tuning = LoadTuneConfig(test::ConfigPath("robot_2dof.tune.ini"), {});
+  std::vector<ConfigEntry> older;
+  for (const auto& e : tuning.effective) {
+    if (e.key != "global.restarts") older.push_back(e);
+  }
+  ASSERT_EQ(older.size() + 1, tuning.effective.size());
+  EXPECT_THAT(SeedStudyMismatch(older, tuning.effective), HasSubstr("global.restarts = (absent)"));
+  EXPECT_EQ(SeedStudyMismatch(CompletedEffectiveConfig(older, "study"), tuning.effective), "");
+  const TuneConfig other =
+      LoadTuneConfig(test::ConfigPath("robot_2dof.tune.ini"), {"global.restarts=2"});
+  EXPECT_EQ(SeedStudyMismatch(CompletedEffectiveConfig(older, "study"), other.effective),
+            "global.restarts = 1 in the study, 2 in the tuning");
+  older.push_back({"global.restarts", "many", true});
+  EXPECT_THROW(CompletedEffectiveConfig(older, "study"), ConfigError);
 }
 
 struct BadStudy {
