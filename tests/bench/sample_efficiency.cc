@@ -152,6 +152,15 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
   if (problem.simulation.method == IntegrationMethod::kAuto) {
     problem.simulation.method = ChooseTuningMethod(problem).method;
   }
+  for (const auto& name : only) {
+    const auto& tuned = problem.controllers;
+    if (std::find(tuned.begin(), tuned.end(), name) == tuned.end()) {
+      std::string names;
+      for (const auto& c : tuned) names += (names.empty() ? "" : " ") + c;
+      throw ConfigError("--controller = " + name + " violates: one of " + source +
+                        "'s tune.controllers (" + names + ")");
+    }
+  }
   const ScenarioSet set = BuildNormalisedScenarioSet(problem, config.options.threads);
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = config.options.threads;
