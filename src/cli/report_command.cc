@@ -57,9 +57,15 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   if (std::filesystem::exists(study_path)) {
     const StoredSeedStudy stored = ParseSeedStudy(
         ReadInputFile(study_path, "seed_study.json", std::size_t{16} << 20), study_path);
-    // Both with their defaults: a study (or tuning) written before a key existed lacks it.
-    const std::string mismatch = SeedStudyMismatch(
-        CompletedEffectiveConfig(stored.effective_config, study_path), config.effective);
+    // Both with their defaults: a study (or tuning) written before a key existed lacks it. A
+    // study whose config is not valid here any more is not shown; the report is still written.
+    std::string mismatch;
+    try {
+      mismatch = SeedStudyMismatch(CompletedEffectiveConfig(stored.effective_config, study_path),
+                                   config.effective);
+    } catch (const ConfigError& e) {
+      mismatch = e.what();
+    }
     if (mismatch.empty()) {
       data.has_seed_study = true;
       data.seed_study = stored.study;

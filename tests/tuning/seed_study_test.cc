@@ -187,6 +187,16 @@ TEST(SeedStudy, TheReportShowsAStudyOfItsConfigAndExplainsAnother) {
   EXPECT_THAT(test::ReadFile(out + "/report.md"),
               HasSubstr("is not shown: it studied another config (global.max_evaluations = 6 in "
                         "the study, 7 in the tuning)"));
+  // A study whose config this version does not accept (a key it no longer has) is not shown,
+  // and the report is still written.
+  nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out + "/seed_study.json"));
+  doc["effective_config"]["global.obsolete_key"] = 1;
+  std::ofstream(out + "/seed_study.json") << doc.dump(1);
+  const auto r = test::RunCliCaptured({"report", out, "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string invalid = test::ReadFile(out + "/report.md");
+  EXPECT_THAT(invalid, HasSubstr("seed_study.json is not shown"));
+  EXPECT_THAT(invalid, HasSubstr("global.obsolete_key"));
 }
 
 }  // namespace
