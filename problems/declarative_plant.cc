@@ -36,6 +36,17 @@ std::vector<double> InOrder(const std::vector<ParamSpec>& specs, const ParamValu
 
 double Sign(double v) { return v >= 0.0 ? 1.0 : -1.0; }
 
+// u = B^-1 w by LU with partial pivoting at the fixed size N: the same algorithm as at the
+// dynamic size, without its run-time loops over the size (the 2-channel robot's inverse spent
+// about 6 % of a run in the dynamic-size factorisation). False if B is singular.
+template <int N>
+bool SolveFixed(const SmallMatrix& b, const SmallVector& w, Eigen::Ref<Eigen::VectorXd> u) {
+  const Eigen::PartialPivLU<Eigen::Matrix<double, N, N>> lu(b);
+  if (!(std::abs(lu.determinant()) > 0.0)) return false;
+  u = lu.solve(Eigen::Matrix<double, N, 1>(w));
+  return true;
+}
+
 std::uint64_t NextInstanceId() {
   static std::atomic<std::uint64_t> next{1};
   return next.fetch_add(1, std::memory_order_relaxed);
@@ -154,12 +165,12 @@ bool DeclarativePlant::DoCalcInput(double t, const Eigen::Ref<const Eigen::Vecto
     }
   }
   if (!b.allFinite() || !w.allFinite()) return false;
-  if (channels == 1) {
-    u[0] = w[0] / b(0, 0);
-  } else {
-    const Eigen::PartialPivLU<SmallMatrix> lu(b);
-    if (!(std::abs(lu.determinant()) > 0.0)) return false;
-    u = lu.solve(w);
+  static_assert(kMaxDeclarativeChannels == 4, "a fixed-size solve per channel count");
+  switch (channels) {
+    case 1: u[0] = w[0] / b(0, 0); break;
+    case 2: if (!SolveFixed<2>(b, w, u)) return false; break;
+    case 3: if (!SolveFixed<3>(b, w, u)) return false; break;
+    default: if (!SolveFixed<4>(b, w, u)) return false; break;
   }
   return u.allFinite();
 }
