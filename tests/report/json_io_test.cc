@@ -6,8 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "smctune/core/config_error.h"
 #include "tests/test_util.h"
@@ -15,11 +18,20 @@
 namespace smctune {
 namespace {
 
-// Writing what was read reproduces the document byte for byte (the fixture and both committed
-// results): every field the report uses survives the round trip.
+// Writing what was read reproduces the document byte for byte (the fixture and every committed
+// result, so that none is left in a format this version no longer reads): every field the
+// report uses survives the round trip.
 TEST(ParseTuningResult, RoundTripsCommittedDocuments) {
-  for (const char* file : {"/tests/data/report_fixture/gains.json",
-                           "/results/robot_2dof/gains.json", "/results/hydraulic_axis/gains.json"}) {
+  std::vector<std::string> files = {"/tests/data/report_fixture/gains.json"};
+  const std::filesystem::path results = std::string(SMCTUNE_SOURCE_DIR) + "/results";
+  for (const auto& entry : std::filesystem::directory_iterator(results)) {
+    if (std::filesystem::exists(entry.path() / "gains.json")) {
+      files.push_back("/results/" + entry.path().filename().string() + "/gains.json");
+    }
+  }
+  std::sort(files.begin() + 1, files.end());
+  EXPECT_GE(files.size(), 1u + 6u);  // the two seed plants and four example plant files
+  for (const std::string& file : files) {
     SCOPED_TRACE(file);
     const std::string text = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + file);
     ASSERT_FALSE(text.empty());

@@ -1,7 +1,12 @@
 # Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — coupled_tanks, tracking (nominal member)
 # Written by smctune report; re-render with `gnuplot tracking_sliding.gp`.
-if (!exists("outfile")) outfile = 'tracking_sliding.png'
-set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_sliding' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid
@@ -10,6 +15,7 @@ set multiplot layout 1,1 title 'Sliding variables (sigma of INTSMC, s of NTSMC; 
 set xlabel 'time (s)'
 set ylabel 'sliding variable of h2'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_sliding.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc (m/s)', \
      'tracking_sliding.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc (m)', \
      'tracking_sliding.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc (m/s)', \

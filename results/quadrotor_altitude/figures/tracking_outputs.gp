@@ -1,7 +1,12 @@
 # Tracked outputs vs reference — quadrotor_altitude, tracking (nominal member)
 # Written by smctune report; re-render with `gnuplot tracking_outputs.gp`.
-if (!exists("outfile")) outfile = 'tracking_outputs.png'
-set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_outputs' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+}
 set output outfile
 set datafile separator ','
 set grid
@@ -10,6 +15,7 @@ set multiplot layout 1,1 title 'Tracked outputs vs reference — quadrotor_altit
 set xlabel 'time (s)'
 set ylabel 'z (m)'
 unset logscale y
+set xrange [*:*]
 plot 'tracking_outputs.csv' using 1:2 with lines lc rgb '#000000' dt 3 lw 2 title 'reference', \
      'tracking_outputs.csv' using 1:3 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
      'tracking_outputs.csv' using 1:4 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
