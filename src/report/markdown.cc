@@ -103,20 +103,25 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     const GainSetResult& best = *tuned_sets.front()->result;
     const bool normalised = data.problem->normalise;
     const std::string aggregation(ToString(data.problem->objective.aggregation));
-    md << "- **Winner: " << best.name << "**: J = " << Sig(std::sqrt(best.evaluation.aggregate))
+    const auto j_text = [&](const GainEvaluation& e) {
+      return ObjectiveSummary(e, tuned.members.size());
+    };
+    md << "- **Winner: " << best.name << "**: J = " << j_text(best.evaluation)
        << " (the " << aggregation << " of the members' scores"
        << (normalised ? "; 1 = the published INTSMC gains on every member" : ", RMSE in SI")
        << "; lower is better)";
     if (tuned_sets.size() > 1) {
       const GainSetResult& second = *tuned_sets[1]->result;
-      md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
-         << " below " << second.name << " (" << Sig(std::sqrt(second.evaluation.aggregate)) << ")";
+      if (best.evaluation.ok && second.evaluation.ok) {
+        md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
+           << " below " << second.name << " (" << j_text(second.evaluation) << ")";
+      } else {
+        md << "; " << second.name << ": " << j_text(second.evaluation);
+      }
     }
     md << ";";
     for (const auto& g : sets) {
-      if (!g.result->tuned) {
-        md << " " << g.result->name << ": " << Sig(std::sqrt(g.result->evaluation.aggregate)) << ";";
-      }
+      if (!g.result->tuned) md << " " << g.result->name << ": " << j_text(g.result->evaluation) << ";";
     }
     md << " worst tracking RMSE over the " << tuned.members.size() << " tuning-set members:";
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
@@ -685,6 +690,12 @@ std::string SensitivityInterpretation(const GainSetResult& g,
          << " while the cost rises by only 1 %.";
   }
   return text.str();
+}
+
+std::string ObjectiveSummary(const GainEvaluation& e, std::size_t members) {
+  return e.ok ? Sig(std::sqrt(e.aggregate))
+              : "fails on " + std::to_string(e.failures.size()) + " of " + std::to_string(members) +
+                    " members";
 }
 
 std::string HeldOutCsv(const ReportData& data) {

@@ -17,6 +17,11 @@ std::string SensitivityInterpretation(const GainSetResult& set,
                                       const std::vector<SearchDimension>& space,
                                       bool max_type_aggregate);
 
+// A gain set's J (sqrt of the aggregate of the members' scores) as the summary prints it, or,
+// where its run fails on a member (no aggregate: the cost is the failure penalty), "fails on N
+// of M members".
+std::string ObjectiveSummary(const GainEvaluation& e, std::size_t members);
+
 // held_out.csv: every held-out case and gain set (score and RMSE per channel).
 std::string HeldOutCsv(const ReportData& data);
 

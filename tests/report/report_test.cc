@@ -276,6 +276,20 @@ TEST(Report, BadInputsExitTwoAndWriteNothing) {
 
 // ---- Helpers ---------------------------------------------------------------------------------
 
+// A set whose run fails on a member has no J (its aggregate is left at 0 and its cost is the
+// failure penalty): the summary says where it fails instead of printing J = 0 ("lower is
+// better" would rank it first).
+TEST(ObjectiveSummary, IsJOrWhereTheRunsFail) {
+  GainEvaluation e;
+  e.ok = true;
+  e.aggregate = 0.25;
+  EXPECT_EQ(ObjectiveSummary(e, 9), "0.5");
+  e.ok = false;
+  e.aggregate = 0;
+  e.failures = {"tracking, m = 1.1: too_much_work", "tracking, m = 0.9: diverged"};
+  EXPECT_EQ(ObjectiveSummary(e, 9), "fails on 2 of 9 members");
+}
+
 TEST(Quantile, IsTypeSevenLinearInterpolation) {
   // numpy.quantile([4, 1, 3, 2], q) = 1 + 3 q.
   for (double q : {0.0, 0.25, 0.5, 0.95, 1.0}) {
