@@ -654,22 +654,25 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
   return TuneLoader(path, overrides).Load();
 }
 
-TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source) {
+namespace {
+
+TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string& source) {
   try {
-    TuneConfig config = TuneLoader(result.effective_config).Load();
-    return config;
+    return TuneLoader(stored).Load();
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
   }
 }
 
+}  // namespace
+
+TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source) {
+  return LoadStored(result.effective_config, source);
+}
+
 std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,
                                                   const std::string& source) {
-  try {
-    return TuneLoader(stored).Load().effective;
-  } catch (const ConfigError& e) {
-    throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
-  }
+  return LoadStored(stored, source).effective;
 }
 
 }  // namespace smctune

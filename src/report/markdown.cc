@@ -103,10 +103,8 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     const GainSetResult& best = *tuned_sets.front()->result;
     const bool normalised = data.problem->normalise;
     const std::string aggregation(ToString(data.problem->objective.aggregation));
-    const auto j_text = [&](const GainEvaluation& e) {
-      return ObjectiveSummary(e, tuned.members.size());
-    };
-    md << "- **Winner: " << best.name << "**: J = " << j_text(best.evaluation)
+    const std::size_t members = tuned.members.size();
+    md << "- **Winner: " << best.name << "**: J = " << ObjectiveSummary(best.evaluation, members)
        << " (the " << aggregation << " of the members' scores"
        << (normalised ? "; 1 = the published INTSMC gains on every member" : ", RMSE in SI")
        << "; lower is better)";
@@ -114,14 +112,14 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
       const GainSetResult& second = *tuned_sets[1]->result;
       if (best.evaluation.ok && second.evaluation.ok) {
         md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
-           << " below " << second.name << " (" << j_text(second.evaluation) << ")";
+           << " below " << second.name << " (" << ObjectiveSummary(second.evaluation, members) << ")";
       } else {
-        md << "; " << second.name << ": " << j_text(second.evaluation);
+        md << "; " << second.name << ": " << ObjectiveSummary(second.evaluation, members);
       }
     }
     md << ";";
     for (const auto& g : sets) {
-      if (!g.result->tuned) md << " " << g.result->name << ": " << j_text(g.result->evaluation) << ";";
+      if (!g.result->tuned) md << " " << g.result->name << ": " << ObjectiveSummary(g.result->evaluation, members) << ";";
     }
     md << " worst tracking RMSE over the " << tuned.members.size() << " tuning-set members:";
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {

@@ -241,7 +241,8 @@ constexpr int kErkMaxErrorTestFailures = 50;
 bool OutputsAtStops(const SimulationOptions& o) {
   if (!(o.control_period_s > 0)) return false;
   const double m = o.output_interval_s / o.control_period_s;
-  return m >= 0.5 && std::abs(m - std::round(m)) <= 1e-12 * m;
+  const double whole = std::round(m);
+  return whole >= 1 && std::abs(m - whole) <= 1e-12 * whole;
 }
 
 class ErkIntegrator final : public Integrator {
