@@ -112,14 +112,17 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
       const GainSetResult& second = *tuned_sets[1]->result;
       if (best.evaluation.ok && second.evaluation.ok) {
         md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
-           << " below " << second.name << " (" << ObjectiveSummary(second.evaluation, members) << ")";
+           << " below " << second.name << " ("
+           << ObjectiveSummary(second.evaluation, members) << ")";
       } else {
         md << "; " << second.name << ": " << ObjectiveSummary(second.evaluation, members);
       }
     }
     md << ";";
     for (const auto& g : sets) {
-      if (!g.result->tuned) md << " " << g.result->name << ": " << ObjectiveSummary(g.result->evaluation, members) << ";";
+      if (!g.result->tuned) {
+        md << " " << g.result->name << ": " << ObjectiveSummary(g.result->evaluation, members) << ";";
+      }
     }
     md << " worst tracking RMSE over the " << tuned.members.size() << " tuning-set members:";
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
