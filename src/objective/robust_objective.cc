@@ -395,6 +395,10 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
     e.response.push_back(run.response);
   }
   e.breaks = Breaks(e.effort);
+  // Requirements on every member that ran (a failed one has no response), also where another
+  // member failed, so that a report lists what the members that ran miss.
+  std::vector<double> requirement_terms;
+  RequirementTerms(e.response, &requirement_terms, &e.requirement_breaks);
   if (!e.failures.empty()) {
     e.ok = false;
     e.cost = options_.failure_penalty * (1.0 + worst_failure);
@@ -403,7 +407,8 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   e.weights = AggregateWeights(squared);
   for (std::size_t s = 0; s < squared.size(); ++s) e.aggregate += e.weights[s] * squared[s];
   e.penalty_residuals = PenaltyResiduals(e.effort);
-  RequirementTerms(e.response, &e.penalty_residuals, &e.requirement_breaks);
+  e.penalty_residuals.insert(e.penalty_residuals.end(), requirement_terms.begin(),
+                             requirement_terms.end());
   double raw = 0;
   for (double p : e.penalty_residuals) raw += 0.5 * p * p;
   e.penalty = CappedPenalty(raw, options_.failure_penalty);

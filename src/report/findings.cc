@@ -64,6 +64,14 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
   bool any = false;
   for (const auto& g : result.gain_sets) {
     const auto& e = g.evaluation;
+    if (!e.failures.empty()) {  // no effort and no response where a run failed: nothing checked
+      any = true;
+      std::string line = "**" + g.name + "'s run fails on " + std::to_string(e.failures.size()) +
+                         " of " + std::to_string(result.members.size()) + " members**, where no "
+                         "limit or requirement can be checked:";
+      for (std::size_t k = 0; k < e.failures.size(); ++k) line += (k ? "; " : " ") + e.failures[k];
+      lines.push_back(line + ".");
+    }
     if (!e.breaks.empty()) {
       any = true;
       std::string line = "**" + g.name + " breaks " + std::to_string(e.breaks.size()) +
@@ -92,12 +100,14 @@ std::vector<std::string> LimitFindings(const TuningResult& result) {
       lines.push_back(line + ".");
     }
     std::string saturated;
-    int count = 0;
+    int count = 0;  // members, each once however many of its inputs saturate
     for (std::size_t s = 0; s < e.effort.size(); ++s) {
+      bool member_saturates = false;
       for (std::size_t j = 0; j < e.effort[s].size(); ++j) {
         const double f = e.effort[s][j].saturated_fraction;
         if (f > 0) {
-          ++count;
+          count += !member_saturates;
+          member_saturates = true;
           saturated += (saturated.empty() ? " " : "; ") + result.input_names[j] + " on " +
                        result.members[s].label + ": " + FormatFixed(100 * f, 2) + " % of the time";
         }
@@ -173,8 +183,10 @@ std::vector<std::string> AccuracyFindings(const std::vector<GuardedNumbers>& gro
     std::string against;
     for (std::size_t k = 0; k < references.size(); ++k) against += (k ? "; " : "") + references[k];
     const AccuracyCheck& a = largest->check;
-    lines.push_back("Accuracy guard: " + std::to_string(compared) + " reported numbers (every "
-                    "gain set's " + covered + ") were simulated again (" + against +
+    // `compared` counts each number once per reference setting.
+    lines.push_back("Accuracy guard: " + std::to_string(compared) + " comparison" +
+                    (compared == 1 ? "" : "s") + " of reported numbers (every gain set's " + covered + ") with the same runs simulated "
+                    "again (" + against + (references.size() > 1 ? ": each number at each" : "") +
                     "); the largest relative difference is " + Sig(a.max_relative_difference, 2) +
                     " (" + a.where + ", " + largest->gain_set + "), within the bound " +
                     Sig(a.bound) + ".");

@@ -25,6 +25,25 @@ std::string Sig(double v, int digits = 4) {
 
 std::string Percent(double fraction) { return FormatFixed(100 * fraction, 1) + " %"; }
 
+// The worst RMSE of channel c over the tuning members, NaN where a member's run failed: its
+// RMSE was not measured, so the worst over the members is not known.
+double WorstRmse(const GainSetResult& g, std::size_t c) {
+  double worst = 0;
+  for (const auto& r : g.evaluation.rmse) {
+    const double v = c < r.size() ? r[c] : HUGE_VAL;
+    if (std::isnan(v)) return v;
+    worst = std::max(worst, v);
+  }
+  return worst;
+}
+
+// WorstRmse as text: the value and unit, or where the set fails.
+std::string WorstRmseText(const GainSetResult& g, std::size_t c, const std::string& unit,
+                          std::size_t members) {
+  const double worst = WorstRmse(g, c);
+  return std::isnan(worst) ? ObjectiveSummary(g.evaluation, members) : Sig(worst) + " " + unit;
+}
+
 std::vector<std::vector<SearchDimension>> Spaces(const ReportData& data) {
   std::vector<std::vector<SearchDimension>> spaces;
   for (const auto& g : data.sets) spaces.push_back(g.space);
@@ -55,12 +74,7 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     return a->result->evaluation.cost < b->result->evaluation.cost;
   });
   const auto held_out_scores = [&](std::size_t g) { return Summarise(data.held_out.evaluations[g].scenario_score); };
-  // The worst RMSE of channel c over the tuning members.
-  const auto worst_rmse = [](const GainSetResult& g, std::size_t c) {
-    double worst = 0;
-    for (const auto& r : g.evaluation.rmse) worst = std::max(worst, c < r.size() ? r[c] : HUGE_VAL);
-    return worst;
-  };
+  const std::size_t members = tuned.members.size();
   if (!tuned_sets.empty()) {
     // The answer first, in the engineer's terms: which gains, how much better in SI, how much of
     // the effort limits they use.
@@ -71,12 +85,17 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
           "Worst-case RMSE over the "
        << tuned.members.size() << " tuning-set members:";
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
-      const double mine = worst_rmse(use, c);
-      md << (c ? ";" : "") << " e_" << tuned.output_names[c] << " " << Sig(mine) << " "
-         << tuned.output_units[c];
+      const double mine = WorstRmse(use, c);
+      md << (c ? ";" : "") << " e_" << tuned.output_names[c] << " "
+         << WorstRmseText(use, c, tuned.output_units[c], members);
       for (const auto& g : sets) {
         if (g.result->tuned) continue;
-        const double theirs = worst_rmse(*g.result, c);
+        const double theirs = WorstRmse(*g.result, c);
+        if (std::isnan(mine) || std::isnan(theirs)) {  // no worst to compare with
+          md << "; " << g.result->name << ": "
+             << WorstRmseText(*g.result, c, tuned.output_units[c], members);
+          continue;
+        }
         md << ", " << (mine <= theirs ? Percent(1 - mine / theirs) + " below "
                                       : Percent(mine / theirs - 1) + " above ")
            << g.result->name << " (" << Sig(theirs) << ")";
@@ -103,7 +122,6 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     const GainSetResult& best = *tuned_sets.front()->result;
     const bool normalised = data.problem->normalise;
     const std::string aggregation(ToString(data.problem->objective.aggregation));
-    const std::size_t members = tuned.members.size();
     md << "- **Winner: " << best.name << "**: J = " << ObjectiveSummary(best.evaluation, members)
        << " (the " << aggregation << " of the members' scores"
        << (normalised ? "; 1 = the published INTSMC gains on every member" : ", RMSE in SI")
@@ -111,9 +129,11 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     if (tuned_sets.size() > 1) {
       const GainSetResult& second = *tuned_sets[1]->result;
       if (best.evaluation.ok && second.evaluation.ok) {
-        md << ", " << Percent(1 - std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate))
-           << " below " << second.name << " ("
-           << ObjectiveSummary(second.evaluation, members) << ")";
+        // Ranked by the robust objective: a lower J may lose on its penalty terms.
+        const double ratio = std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate);
+        md << ", " << (ratio <= 1 ? Percent(1 - ratio) + " below " : Percent(ratio - 1) + " above ")
+           << second.name << " (" << ObjectiveSummary(second.evaluation, members) << ")";
+        if (ratio > 1) md << ", first on the robust objective with its penalty terms";
       } else {
         md << "; " << second.name << ": " << ObjectiveSummary(second.evaluation, members);
       }
@@ -128,11 +148,8 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
       md << (c ? "," : "") << " e_" << tuned.output_names[c];
       for (const auto& g : sets) {
-        double worst = 0;
-        for (const auto& r : g.result->evaluation.rmse) {
-          worst = std::max(worst, c < r.size() ? r[c] : HUGE_VAL);
-        }
-        md << " " << Sig(worst) << " " << tuned.output_units[c] << " (" << g.result->name << ")";
+        md << " " << WorstRmseText(*g.result, c, tuned.output_units[c], members) << " ("
+           << g.result->name << ")";
       }
     }
     md << ". Robust objective (0.5 J² + the penalty terms) " << Sig(best.evaluation.cost) << ".\n";
@@ -185,8 +202,9 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
   for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {
-    md << "- No tuned set is worse than any published gain set on any tuning or "
-          "held-out case.\n";
+    md << "- No tuned set is worse than any published gain set by more than "
+       << FormatSignificant(100 * data.accuracy_bound, 2)
+       << " % (the accuracy bound) on any tuning or held-out case.\n";
   }
   for (const auto& f : flags) md << "- " << f << "\n";
   for (const auto& r : data.nominal) {
@@ -203,8 +221,8 @@ void GainTable(const ReportData& data, std::ostringstream& md) {
   const std::vector<ReportGainSet>& sets = data.sets;
   // Gains.
   md << "\n## Gain sets\n\nFeasible: the member's run succeeds and breaks no effort limit, the "
-        "command u_cmd within the input range included (member numbers as in the scenario "
-        "set).\n\n| gain set | controller | gains | robust objective | feasible members |\n"
+        "command u_cmd within the input range included (members numbered #1.. as in the tuning "
+        "scenario set's table).\n\n| gain set | controller | gains | robust objective | feasible members |\n"
         "|---|---|---|---|---|\n";
   for (const auto& g : sets) {
     const std::vector<bool> feasible = FeasibleMembers(g.result->evaluation);
@@ -214,7 +232,7 @@ void GainTable(const ReportData& data, std::ostringstream& md) {
       if (feasible[s]) {
         ++count;
       } else {
-        infeasible += (infeasible.empty() ? "" : ", ") + std::to_string(s);
+        infeasible += (infeasible.empty() ? "#" : ", #") + std::to_string(s + 1);
       }
     }
     md << "| " << g.result->name << " | " << g.result->controller << " | " << GainValues(*g.result)
@@ -250,8 +268,12 @@ void NominalSections(const ReportData& data, std::ostringstream& md) {
       for (int j = 0; j < p.num_inputs(); ++j) {
         const auto& in = p.shape().inputs[static_cast<std::size_t>(j)];
         const auto& e = r.metrics[g].effort[static_cast<std::size_t>(j)];
-        md << "| " << sets[g].result->name << " | " << in.name << " (" << in.unit << ") | "
-           << Sig(e.max_abs) << " | " << Sig(e.rms) << " | " << Sig(e.total_variation_per_s)
+        md << "| " << sets[g].result->name << " | " << in.name << " (" << in.unit << ") | ";
+        if (!r.results[g].ok()) {  // the partial run's effort is not the case's
+          md << "failed | failed | failed | failed | failed |\n";
+          continue;
+        }
+        md << Sig(e.max_abs) << " | " << Sig(e.rms) << " | " << Sig(e.total_variation_per_s)
            << " | " << Percent(e.saturated_fraction) << " | " << Sig(e.command_excess) << " |\n";
       }
     }
@@ -271,7 +293,7 @@ void TuningSetTable(const ReportData& data, std::ostringstream& md) {
   for (std::size_t g = 0; g < sets.size(); ++g) md << "---|";
   md << "\n";
   for (std::size_t s = 0; s < tuned.members.size(); ++s) {
-    md << "| " << tuned.members[s].label << " |";
+    md << "| #" << s + 1 << " " << tuned.members[s].label << " |";
     for (const auto& g : sets) {
       const auto& scores = g.result->evaluation.scenario_score;
       md << " " << (s < scores.size() ? Sig(scores[s], 4) : "failed") << " |";
@@ -465,6 +487,7 @@ std::string SeedStudyTable(const SeedStudyResult& s) {
   // A cost the accuracy guard flagged is marked, and its note follows the table.
   const auto cell = [&](double cost, const AccuracyCheck& a, const std::string& set,
                         const std::string& run) {
+    if (!a.run) return " " + Sig(cost, 5) + " (unchecked) |";
     if (!a.flagged) return " " + Sig(cost, 5) + " |";
     flags << "- (!) " << set << ", " << run << ": the accuracy guard flagged this cost: " << a.note
           << "\n";
@@ -484,7 +507,8 @@ std::string SeedStudyTable(const SeedStudyResult& s) {
     md << (set.reference_evaluations > 0
                ? cell(set.reference_cost, set.reference_accuracy, set.name, "reference")
                : std::string(" — |"))
-       << " " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5) << " | "
+       << " " << FormatFixed(100 * set.spread(), 2) << " % | " << Sig(set.best(), 5)
+       << (set.best_confirmed() ? "" : " (unconfirmed)") << " | "
        << FormatFixed(100 * set.worst_gap(), 2) << " % |\n";
   }
   if (!flags.str().empty()) md << "\n" << flags.str();
@@ -503,15 +527,20 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
   const SeedStudyResult& s = data.seed_study;
   md << "\n## Dependence on the search seed\n\nThe same config tuned at seeds";
   for (unsigned seed : s.seeds) md << " " << seed;
+  const bool checked = std::all_of(s.sets.begin(), s.sets.end(),
+                                   [](const SeedStudySet& set) { return set.all_checked(); });
   md << " (`smctune seed-study`, adversarial check and Pareto sweep off: they do not change the "
-        "tuned gains; each cost checked by the accuracy guard), ";
+        "tuned gains; "
+     << (checked ? "each cost checked by the accuracy guard"
+                 : "the accuracy guard did not check the costs marked (unchecked)")
+     << "), ";
   if (s.reference_global_evaluations > 0) {
     md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
        << s.global_evaluations << " global evaluations (the reference). ";
   }
   md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs "
-        "that the accuracy guard confirmed; the last column is how far the worst seed ends above "
-        "it.\n\n"
+        "that the accuracy guard confirmed (where it confirmed none: the lowest of all, marked "
+        "(unconfirmed)); the last column is how far the worst seed ends above it.\n\n"
      << SeedStudyTable(s);
 }
 

@@ -141,10 +141,14 @@ HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions&
   return held_out;
 }
 
-// "tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases (worst: ...)".
+}  // namespace
+
 std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
-                                            const std::vector<ReportGainSet>& sets) {
+                                            const std::vector<ReportGainSet>& sets,
+                                            double tolerance) {
   std::vector<std::string> flags;
+  const auto worse_than = [tolerance](double a, double b) { return !(a <= b * (1 + tolerance)); };
+  const std::string by = " by more than " + FormatSignificant(100 * tolerance, 2) + " %";
   for (std::size_t t = 0; t < sets.size(); ++t) {
     const GainSetResult& tuned_set = *sets[t].result;
     if (!tuned_set.tuned) continue;
@@ -156,10 +160,10 @@ std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
       for (std::size_t s = 0; s < tuned_set.evaluation.scenario_score.size(); ++s) {
         const double a = tuned_set.evaluation.scenario_score[s];
         const double b = published.evaluation.scenario_score[s];
-        if (!(a <= b) && !std::isnan(b)) ++worse;
+        if (worse_than(a, b) && !std::isnan(b)) ++worse;
       }
       if (worse > 0) {
-        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + " on " +
+        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + by + " on " +
                         std::to_string(worse) + " of " +
                         std::to_string(tuned_set.evaluation.scenario_score.size()) +
                         " tuning-set members.**");
@@ -172,7 +176,7 @@ std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
         const double a = h.evaluations[t].scenario_score[m];
         const double b = h.evaluations[p].scenario_score[m];
         if (std::isnan(b)) continue;  // the published set failed here
-        if (!(a <= b)) {
+        if (worse_than(a, b)) {
           ++worse;
           const double ratio = std::isnan(a) ? HUGE_VAL : a / b;
           if (ratio > worst_ratio) {
@@ -182,18 +186,16 @@ std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
         }
       }
       if (worse > 0) {
-        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + " on " +
+        flags.push_back("**" + tuned_set.name + " is worse than " + published.name + by + " on " +
                         std::to_string(worse) + " of " + std::to_string(h.members.size()) +
                         " held-out cases** (largest ratio " +
-                        (std::isfinite(worst_ratio) ? Sig(worst_ratio, 3) : std::string("failed")) +
+                        (std::isfinite(worst_ratio) ? Sig(worst_ratio, 4) : std::string("failed")) +
                         " on " + worst_case + ", see held_out.csv).");
       }
     }
   }
   return flags;
 }
-
-}  // namespace
 
 Statistics Summarise(const std::vector<double>& values) {
   Statistics s;
@@ -268,7 +270,8 @@ ReportData BuildReport(const TuningProblem& problem, const TuningOptions& option
     }
   }
   data.held_out = EvaluateHeldOut(problem, o, result, data.sets);
-  data.flags = WorseThanPublished(data.held_out, data.sets);
+  data.accuracy_bound = o.accuracy_bound;
+  data.flags = WorseThanPublished(data.held_out, data.sets, data.accuracy_bound);
   for (const auto& r : data.nominal) {
     for (auto& f : ScenarioFigures(result.plant, r, data.sets)) data.figures.push_back(std::move(f));
   }

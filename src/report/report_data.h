@@ -43,6 +43,15 @@ struct HeldOutResult {
   std::vector<AccuracyCheck> accuracy;      // per gain set (empty: TuningOptions::accuracy_check off)
 };
 
+// One bold line per tuned set and published set (of `sets`) where the tuned one scores worse on
+// a tuning member or held-out case by more than `tolerance` (relative: the accuracy guard's
+// bound, to which the scores are confirmed; a smaller difference is not resolved), e.g.
+// "**tuned_ntsmc is worse than published_ntsmc by more than 0.1 % on 3 of 32 held-out cases**
+// (largest ratio ...)". A case where the published set fails is not compared.
+std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
+                                            const std::vector<ReportGainSet>& sets,
+                                            double tolerance);
+
 // Mean, 95th percentile (type 7) and worst of the finite values, and how many were not.
 struct Statistics {
   int cases = 0, failures = 0;
@@ -63,7 +72,11 @@ struct ReportData {
   HeldOutResult held_out;
   // The accuracy guard's reference settings (AccuracyReferences' labels; empty if it is off).
   std::vector<std::string> accuracy_references;
-  // "**tuned_ntsmc is worse than published_ntsmc on 3 of 32 held-out cases** (...)".
+  // The relative difference below which two scores are not told apart (TuningOptions::
+  // accuracy_bound: the accuracy guard confirms the reported numbers to it).
+  double accuracy_bound = 0;
+  // "**tuned_ntsmc is worse than published_ntsmc by more than 0.1 % on 3 of 32 held-out
+  // cases** (...)".
   std::vector<std::string> flags;
   std::vector<Figure> figures;
   // DIR/seed_study.json (`smctune seed-study`) when it was run on this tuning's config; else

@@ -10,18 +10,43 @@
 
 namespace smctune {
 
-double SeedStudySet::best() const {
-  // The lowest cost the accuracy guard confirmed; the lowest of all if it confirmed none.
-  double confirmed = HUGE_VAL, any = HUGE_VAL;
+namespace {
+
+// Confirmed: the guard checked the cost and did not flag it.
+bool Confirmed(const AccuracyCheck& a) { return a.run && !a.flagged; }
+
+}  // namespace
+
+// The lowest cost the accuracy guard confirmed (HUGE_VAL if none) and the lowest of all.
+void SeedStudySet::Lowest(double* confirmed, double* any) const {
+  *confirmed = *any = HUGE_VAL;
   for (std::size_t k = 0; k < costs.size(); ++k) {
-    any = std::min(any, costs[k]);
-    if (k >= accuracy.size() || !accuracy[k].flagged) confirmed = std::min(confirmed, costs[k]);
+    *any = std::min(*any, costs[k]);
+    if (k < accuracy.size() && Confirmed(accuracy[k])) *confirmed = std::min(*confirmed, costs[k]);
   }
   if (reference_evaluations > 0) {
-    any = std::min(any, reference_cost);
-    if (!reference_accuracy.flagged) confirmed = std::min(confirmed, reference_cost);
+    *any = std::min(*any, reference_cost);
+    if (Confirmed(reference_accuracy)) *confirmed = std::min(*confirmed, reference_cost);
   }
+}
+
+double SeedStudySet::best() const {
+  double confirmed, any;
+  Lowest(&confirmed, &any);
   return confirmed < HUGE_VAL ? confirmed : any;
+}
+
+bool SeedStudySet::best_confirmed() const {
+  double confirmed, any;
+  Lowest(&confirmed, &any);
+  return confirmed < HUGE_VAL;
+}
+
+bool SeedStudySet::all_checked() const {
+  bool all = accuracy.size() == costs.size() &&
+             (reference_evaluations == 0 || reference_accuracy.run);
+  for (const auto& a : accuracy) all = all && a.run;
+  return all;
 }
 
 bool SeedStudySet::flagged() const {
@@ -53,6 +78,11 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
     }
     return std::string("(absent)");
   };
+  // The study's runs have the adversarial loop off; in refine mode it changes the tuned gains.
+  if (value(tuning_config, "adversarial.mode") == "refine") {
+    return "adversarial.mode = refine in the tuning: it re-tunes on the adversary's cases, which "
+           "the study's runs do not";
+  }
   for (const auto* config : {&study_config, &tuning_config}) {
     for (const auto& e : *config) {
       if (ignored(e.key)) continue;

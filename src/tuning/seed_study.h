@@ -32,13 +32,19 @@ struct SeedStudySet {
   std::vector<AccuracyCheck> accuracy;
   AccuracyCheck reference_accuracy;
   bool flagged() const;            // any of them flagged
-  // The lowest of costs and the reference that the accuracy guard did not flag (a cost it could
-  // not confirm does not set the bar); the lowest of all if every one is flagged.
+  // The lowest of costs and the reference that the accuracy guard checked and did not flag (a
+  // cost it could not confirm does not set the bar); the lowest of all if it confirmed none
+  // (best_confirmed() false: every one flagged, or the guard off).
   double best() const;
+  bool best_confirmed() const;
+  bool all_checked() const;        // the guard checked every seed's cost and the reference's
   double spread() const;           // max / min - 1 over the seeds
   // max over the seeds of J_seed / best() - 1: how far the default budget may end above the
   // best value known.
   double worst_gap() const;
+
+ private:
+  void Lowest(double* confirmed, double* any) const;
 };
 
 struct SeedStudyResult {

@@ -341,6 +341,39 @@ TEST(RobustObjective, RequirementsArePenalisedAndReportedOnEveryMemberOfTheScena
   EXPECT_EQ(objective.num_residuals(), f.Make().num_residuals());
 }
 
+// Where one member's run fails, the requirements the members that ran miss are still listed (a
+// report names them; before, a failure left the list empty); the cost is the failure penalty.
+TEST(RobustObjective, RequirementBreaksAreListedWhereAnotherMemberFails) {
+  Fixture f(Aggregation::kWorst, 2);
+  Requirements q;
+  q.max_error = 0;  // every channel that starts off the reference misses it
+  for (auto& m : f.members) m.requirements = q;
+  const GainEvaluation all = f.Make().Evaluate(f.gains);
+  ASSERT_TRUE(all.ok);
+  ASSERT_FALSE(all.requirement_breaks.empty());
+  // The last member driven off by a huge disturbance: its run fails.
+  RunConfig run = test::PaperRun("robot_2dof", "intsmc", "tracking",
+                                 {"scenario.horizon_s=3", "scenario.disturbance_amplitude=1e12",
+                                  "scenario.disturbance_start_s=1", "scenario.disturbance_end_s=2"});
+  f.members.back().plants = std::move(run.plants);
+  f.members.back().scenario = run.scenario;
+  const GainEvaluation e = f.Make().Evaluate(f.gains);
+  ASSERT_FALSE(e.ok);
+  EXPECT_GE(e.cost, f.options.failure_penalty);
+  std::vector<LimitBreak> expected;
+  const int failed = static_cast<int>(f.members.size()) - 1;
+  for (const auto& b : all.requirement_breaks) {
+    if (b.member != failed) expected.push_back(b);
+  }
+  ASSERT_FALSE(expected.empty());
+  ASSERT_EQ(e.requirement_breaks.size(), expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    EXPECT_EQ(e.requirement_breaks[k].member, expected[k].member);
+    EXPECT_EQ(e.requirement_breaks[k].input, expected[k].input);
+    EXPECT_EQ(e.requirement_breaks[k].value, expected[k].value);  // the same runs
+  }
+}
+
 TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {
   Fixture f(Aggregation::kWorst, 2);
   f.simulation.max_num_steps = 300;  // the robot needs ~600: fails part way

@@ -139,9 +139,10 @@ TEST_F(ReportOnFixture, ReportLeadsWithTheSummaryThenTablesThenFigures) {
 TEST_F(ReportOnFixture, AccuracyGuardCoversTheNominalTablesAndTheHeldOutSet) {
   ASSERT_EQ(result_->code, 0) << result_->err;
   const std::string md = test::ReadFile(*dir_ + "/report.md");
-  EXPECT_THAT(md, HasSubstr("reported numbers (every gain set's nominal tables and held-out RMSEs) "
-                            "were simulated again (bdf, rel_tol 1e-08, abs_tol 1e-10; adams, "
-                            "rel_tol 1e-08, abs_tol 1e-10)"));
+  EXPECT_THAT(md, HasSubstr("comparisons of reported numbers (every gain set's nominal tables and "
+                            "held-out RMSEs) with the same runs simulated again (bdf, rel_tol "
+                            "1e-08, abs_tol 1e-10; adams, rel_tol 1e-08, abs_tol 1e-10: each "
+                            "number at each)"));
   EXPECT_THAT(md, HasSubstr("within the bound 0.001"));
 }
 
@@ -160,8 +161,9 @@ TEST(AccuracyFindings, AFlaggedGroupIsABoldLineNamingTheSetTheNumbersAndTheNote)
                                   "confirmed**: RMSE of x on heavy differs by 0.05"));
   const auto quiet = AccuracyFindings({{"tuned_intsmc", "RMSEs on the tuning set", ok}}, {"ref"});
   ASSERT_EQ(quiet.size(), 1u);
-  EXPECT_THAT(quiet[0], HasSubstr("Accuracy guard: 1 reported numbers (every gain set's RMSEs on "
-                                  "the tuning set) were simulated again (ref)"));
+  EXPECT_THAT(quiet[0], HasSubstr("Accuracy guard: 1 comparison of reported numbers (every gain "
+                                  "set's RMSEs on the tuning set) with the same runs simulated "
+                                  "again (ref)"));
 }
 
 // The data beside a figure is the trajectory it plots: the same samples to the CSV's 8
@@ -275,6 +277,68 @@ TEST(Report, BadInputsExitTwoAndWriteNothing) {
 }
 
 // ---- Helpers ---------------------------------------------------------------------------------
+
+// A set whose run fails on a member has nothing measured there: the positive "every gain set is
+// within every limit" sentence is not printed, and a bold line names the failures. A member
+// with both inputs saturated counts once.
+TEST(LimitFindings, AFailedRunIsNamedAndAMemberSaturatingTwoInputsCountsOnce) {
+  TuningResult r;
+  r.input_names = {"tau1", "tau2"};
+  r.input_units = {"N m", "N m"};
+  r.output_names = {"q1", "q2"};
+  r.output_units = {"rad", "rad"};
+  r.members.resize(2);
+  r.members[0].label = "a";
+  r.members[1].label = "b";
+  GainSetResult g;
+  g.name = "published_ntsmc";
+  g.evaluation.effort.assign(2, std::vector<InputEffort>(2));
+  r.gain_sets.push_back(g);
+  std::vector<std::string> lines = LimitFindings(r);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_THAT(lines[0], HasSubstr("Every gain set is within every effort limit"));
+  auto& e = r.gain_sets[0].evaluation;
+  e.failures = {"b: diverged"};
+  e.effort[1].clear();  // a failed run has no effort
+  lines = LimitFindings(r);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0], "**published_ntsmc's run fails on 1 of 2 members**, where no limit or "
+                      "requirement can be checked: b: diverged.");
+  e.failures.clear();
+  e.effort[1].resize(2);
+  e.effort[0][0].saturated_fraction = 0.1;
+  e.effort[0][1].saturated_fraction = 0.2;
+  lines = LimitFindings(r);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_THAT(lines[0], HasSubstr("**published_ntsmc saturates the input on 1 member**: tau1 on "
+                                  "a: 10.00 % of the time; tau2 on a: 20.00 % of the time."));
+}
+
+// Scores are confirmed to the accuracy bound: a tuned set within it of a published one is not
+// flagged as worse; one above it is, on the tuning set and on the held-out cases.
+TEST(WorseThanPublished, ADifferenceWithinTheAccuracyBoundIsNoFlag) {
+  GainSetResult published, tuned;
+  published.name = "published_intsmc";
+  tuned.name = "tuned_intsmc";
+  tuned.tuned = true;
+  published.evaluation.scenario_score = {1.0, 1.0};
+  tuned.evaluation.scenario_score = {1.0005, 0.9};  // 0.05 % above on member 1
+  std::vector<ReportGainSet> sets(2);
+  sets[0].result = &published;
+  sets[1].result = &tuned;
+  HeldOutResult h;
+  h.members.resize(2);
+  h.members[0].label = "#1";
+  h.members[1].label = "#2";
+  h.evaluations.resize(2);
+  h.evaluations[0].scenario_score = {1.0, 2.0};
+  h.evaluations[1].scenario_score = {1.0009, 2.1};  // 0.09 % and 5 % above
+  const std::vector<std::string> flags = WorseThanPublished(h, sets, 1e-3);
+  ASSERT_EQ(flags.size(), 1u);
+  EXPECT_EQ(flags[0], "**tuned_intsmc is worse than published_intsmc by more than 0.1 % on 1 of 2 "
+                      "held-out cases** (largest ratio 1.05 on #2, see held_out.csv).");
+  EXPECT_EQ(WorseThanPublished(h, sets, 0).size(), 2u);  // the tuning member too
+}
 
 // A set whose run fails on a member has no J (its aggregate is left at 0 and its cost is the
 // failure penalty): the summary says where it fails instead of printing J = 0 ("lower is

@@ -38,14 +38,26 @@ TEST(SeedStudySet, SpreadBestAndGapFollowTheirDefinitions) {
   EXPECT_DOUBLE_EQ(s.best(), 0.25);
   EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.25 - 1);
   EXPECT_DOUBLE_EQ(s.spread(), 0.50 / 0.40 - 1);
+  // Without the accuracy guard no cost is confirmed: the best known is the lowest of all.
+  EXPECT_FALSE(s.best_confirmed());
+  EXPECT_FALSE(s.all_checked());
   // A cost the accuracy guard flagged does not set the best known (unless all are flagged).
   s.accuracy.resize(3);
+  for (auto& a : s.accuracy) a.run = true;
+  s.reference_accuracy.run = true;
+  EXPECT_TRUE(s.all_checked());
   s.reference_accuracy.flagged = true;
   s.accuracy[1].flagged = true;
   EXPECT_DOUBLE_EQ(s.best(), 0.44);
+  EXPECT_TRUE(s.best_confirmed());
   EXPECT_DOUBLE_EQ(s.worst_gap(), 0.50 / 0.44 - 1);
-  s.accuracy[0].flagged = s.accuracy[2].flagged = true;
+  // A cost the guard did not check does not set it either.
+  s.accuracy[2].run = false;
+  EXPECT_DOUBLE_EQ(s.best(), 0.50);
+  EXPECT_FALSE(s.all_checked());
+  s.accuracy[0].flagged = true;
   EXPECT_DOUBLE_EQ(s.best(), 0.25);
+  EXPECT_FALSE(s.best_confirmed());
 }
 
 // Seed 1 of the study is the tuning of seed 1: the same cost to the bit; the reference run has
@@ -112,6 +124,10 @@ TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
             "global.max_evaluations = 300 in the study, 600 in the tuning");
   b.pop_back();
   EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("(absent) in the tuning"));
+  // The adversarial loop in refine mode re-tunes: the study's runs (loop off) are not its gains.
+  b = a;
+  b[2].value = "refine";
+  EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("adversarial.mode = refine in the tuning"));
 }
 
 // A study written before a key existed lacks it in its effective config; completed with the
