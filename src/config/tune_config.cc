@@ -221,6 +221,8 @@ void TuneLoader::DeclareStages() {
   table_.Add({"local.polish_evaluations", std::to_string(options.polish_evaluations)});
   table_.Add({"local.polish_algorithm", options.polish_algorithm, false, LocalAlgorithmNames()});
   table_.Add({"local.polish_step", FormatNumber(options.polish_step)});
+  table_.Add({"local.polish_starts", options.polish_every_start ? "every" : "best", false,
+              {"best", "every"}});
   const ParetoOptions pareto;
   table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}});
   table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()});
@@ -519,6 +521,7 @@ void TuneLoader::ReadStages() {
       Whole("local.polish_evaluations", 0, 1000000, options.polish_evaluations);
   config.options.polish_algorithm = Text("local.polish_algorithm");
   config.options.polish_step = Number("local.polish_step");
+  config.options.polish_every_start = Text("local.polish_starts") == "every";
   {
     Violations v;
     v.RequireInRange("local.polish_step", config.options.polish_step, 0.0, 1.0, true, false);

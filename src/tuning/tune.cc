@@ -85,6 +85,33 @@ void Observe(RobustObjective& objective, TuningObserver* observer) {
   }
 }
 
+// The polish from one point (TuningOptions::polish_*): NLopt's derivative-free local search on
+// the true robust cost. Its point is kept only if it is lower and every run there succeeds (a
+// lower failure penalty is no improvement).
+struct Polished {
+  Eigen::VectorXd x;
+  double cost = 0;
+  long evaluations = 0;
+  std::string status;
+  bool accepted = false;
+};
+
+Polished Polish(RobustObjective& objective, const Eigen::VectorXd& from, double from_cost,
+                const TuningOptions& options) {
+  const Eigen::VectorXd step =
+      options.polish_step * (objective.upper_bounds() - objective.lower_bounds());
+  const GlobalSearchResult found = RunDerivativeFreeLocal(
+      objective, from, options.polish_algorithm, options.polish_evaluations, step);
+  Polished p{from, from_cost, found.evaluations, found.status, false};
+  Eigen::VectorXd residuals;
+  if (!found.interrupted && found.cost < from_cost && objective.Residuals(found.x, &residuals)) {
+    p.x = found.x;
+    p.cost = found.cost;
+    p.accepted = true;
+  }
+  return p;
+}
+
 // The local stage from one start point: Ceres, and where failed simulations around the start
 // leave it without a Jacobian, the derivative-free fallback with the same budget.
 LocalRefineResult RefineFrom(RobustObjective& objective, const Eigen::VectorXd& start,
@@ -145,7 +172,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   *interrupted = global.interrupted;
   LocalRefineResult local;
   std::vector<LocalStart> starts;
-  PolishResult polish;
+  PolishResult polished;
   bool local_run = false;
   if (options.local_enabled && !*interrupted) {
     objective.set_simulation(tight);
@@ -156,17 +183,21 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
         std::max(LocalRefineEvaluationBound(n, options.local),
                  2L * n + 2 + (2L * n + 1) * options.local.max_iterations + 1);
     const auto& candidates = global.candidates;
+    const long num_starts = static_cast<long>(std::max<std::size_t>(candidates.size(), 1));
+    const bool polish = options.polish_evaluations > 0;
+    const bool polish_every = polish && options.polish_every_start;
     watch.OnStageStart(name, TuningStage::kLocal,
                        "Ceres at rel_tol " + FormatNumber(options.local_rel_tol),
-                       objective.evaluations() + options.polish_evaluations +
-                           per_start * static_cast<long>(std::max<std::size_t>(candidates.size(), 1)));
+                       objective.evaluations() +
+                           options.polish_evaluations * (polish_every ? num_starts : 1) +
+                           per_start * num_starts);
     // From each distinct global candidate (the best first), all costs at the local stage's
     // tolerances: the lowest cost reached wins, a tie keeps the earlier start, so that one
     // candidate is exactly the single-start stage.
     std::vector<Eigen::VectorXd> points;
     for (const auto& c : candidates) points.push_back(c.x);
     if (points.empty()) points.push_back(best);
-    double lowest = 0;
+    double lowest = 0, lowest_refined = 0;  // after the polish of every start, and before it
     Eigen::VectorXd chosen = best;
     for (std::size_t k = 0; k < points.size() && !objective.StopRequested(); ++k) {
       // A start the journal holds is taken from it; one that a stop cut short is not recorded.
@@ -184,32 +215,45 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
               context, points[k], {one, objective.evaluations() - before, objective.best_cost()});
         }
       }
-      const double reached = one.accepted ? one.final_cost : one.start_cost;
-      starts.push_back({one.start_cost, reached, one.evaluations, one.accepted});
+      Eigen::VectorXd end = one.accepted ? one.x : points[k];
+      const double refined = one.accepted ? one.final_cost : one.start_cost;
+      double reached = refined;
+      long start_evaluations = one.evaluations;
+      std::string status;
+      if (polish_every && !objective.StopRequested()) {
+        const Polished p = Polish(objective, end, refined, options);
+        start_evaluations += p.evaluations;
+        polished.evaluations += p.evaluations;
+        end = p.x;
+        reached = p.cost;
+        status = p.status;
+      }
+      starts.push_back({one.start_cost, reached, start_evaluations, one.accepted});
       const long evaluations = local.evaluations + one.evaluations;
+      if (k == 0 || refined < lowest_refined) lowest_refined = refined;
       if (k == 0 || reached < lowest) {
         lowest = reached;
-        chosen = one.accepted ? one.x : points[k];
+        chosen = end;
         local = std::move(one);
+        polished.status = status;
       }
       local.evaluations = evaluations;
     }
-    if (options.polish_evaluations > 0 && !objective.StopRequested()) {
-      polish.run = true;
-      polish.algorithm = options.polish_algorithm;
-      polish.start_cost = polish.final_cost = lowest;
-      const Eigen::VectorXd step =
-          options.polish_step * (objective.upper_bounds() - objective.lower_bounds());
-      const GlobalSearchResult found = RunDerivativeFreeLocal(
-          objective, chosen, options.polish_algorithm, options.polish_evaluations, step);
-      polish.evaluations = found.evaluations;
-      polish.status = found.status;
-      // A lower failure penalty is no improvement: accept only a point whose runs all succeed.
-      Eigen::VectorXd residuals;
-      if (!found.interrupted && found.cost < lowest && objective.Residuals(found.x, &residuals)) {
-        polish.accepted = true;
-        polish.final_cost = found.cost;
-        chosen = found.x;
+    if (polish && !objective.StopRequested()) {
+      polished.run = true;
+      polished.algorithm = options.polish_algorithm;
+      if (polish_every) {
+        polished.start_cost = lowest_refined;
+        polished.final_cost = lowest;
+        polished.accepted = lowest < lowest_refined;
+      } else {
+        const Polished p = Polish(objective, chosen, lowest, options);
+        polished.start_cost = lowest;
+        polished.final_cost = p.cost;
+        polished.evaluations = p.evaluations;
+        polished.status = p.status;
+        polished.accepted = p.accepted;
+        chosen = p.x;
       }
     }
     watch.OnStageEnd();
@@ -225,7 +269,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
   r.global = std::move(global);
   r.local = std::move(local);
   r.local_starts = std::move(starts);
-  r.polish = std::move(polish);
+  r.polish = std::move(polished);
   r.local_run = local_run;
   r.evaluations = objective.evaluations();
   if (!*interrupted) {

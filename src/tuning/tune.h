@@ -31,12 +31,14 @@ namespace smctune {
 // One start of the local stage (TuningOptions::local_starts).
 struct LocalStart {
   double start_cost = 0;  // Cost at the global candidate (the local stage's tolerances)
-  double final_cost = 0;  // after refinement (= start_cost when not accepted)
-  long evaluations = 0;
-  bool accepted = false;
+  double final_cost = 0;  // after refinement (= start_cost when not accepted) and its polish
+  long evaluations = 0;   // the polish's included
+  bool accepted = false;  // Ceres' result (or the fallback's) was kept
 };
 
-// The polish after the local starts (TuningOptions::polish_evaluations).
+// The polish after the local starts (TuningOptions::polish_evaluations), or of every start's end
+// (polish_every_start): start_cost is the lowest end before the polish, final_cost the lowest
+// after it, evaluations the total, status that of the polish that reached final_cost.
 struct PolishResult {
   bool run = false;
   std::string algorithm;

@@ -154,6 +154,10 @@ struct TuningOptions {
   long polish_evaluations = 0;
   std::string polish_algorithm = "LN_SBPLX";
   double polish_step = 0.02;
+  // false: the polish runs once, from the lowest point of the starts; true: from every start's
+  // end (polish_evaluations each), the lowest polished end wins. A start that Ceres left at a
+  // kink may polish to below another start's end (hydraulic NTSMC, README Seed robustness).
+  bool polish_every_start = false;
   // The local stage's tightened integrator tolerances: central differences of an adaptive
   // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).

@@ -153,7 +153,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"polish_global_algorithm", "local.polish_algorithm=GN_CRS2_LM",
                 "local.polish_algorithm = GN_CRS2_LM violates: valid choices are: LN_BOBYQA"},
         BadTune{"polish_step_zero", "local.polish_step=0",
-                "local.polish_step = 0 violates: 0 < local.polish_step <= 1"}),
+                "local.polish_step = 0 violates: 0 < local.polish_step <= 1"},
+        BadTune{"polish_starts_unknown", "local.polish_starts=all",
+                "local.polish_starts = all violates: valid choices are: best, every"}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // Resource rules from the config alone, before any member is built: the tuning set's size
@@ -457,6 +459,48 @@ TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
   EXPECT_EQ(p["accepted"].get<bool>(), p["final_cost"] < p["start_cost"]);
   EXPECT_LE(with["robust_objective"].get<double>(),
             without["robust_objective"].get<double>() * (1 + test::DefaultToleranceBound("robot_2dof", "adams")));
+}
+
+// local.polish_starts = every: each start's end is polished (the same Ceres runs as without the
+// polish, then at most polish_evaluations more each), and the lowest polished end wins.
+TEST(Tune, ThePolishOfEveryStartPolishesEachEndAndKeepsTheLowest) {
+  std::map<std::string, nlohmann::json> tuned;
+  for (const char* polish : {"0", "15"}) {
+    const std::string out = test::FreshOutputDir(std::string("tune_polish_every_") + polish);
+    const auto r = test::RunCliCaptured(
+        Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
+                    "local.starts=2", "local.start_separation=0.05", "local.polish_starts=every",
+                    std::string("local.polish_evaluations=") + polish}));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = ReadJson(out + "/gains.json");
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") tuned[polish] = g;
+    }
+  }
+  const auto& without = tuned.at("0")["local"]["starts"];
+  const auto& with = tuned.at("15")["local"]["starts"];
+  ASSERT_EQ(without.size(), 2u);
+  ASSERT_EQ(with.size(), 2u);
+  double lowest_before = HUGE_VAL, lowest_after = HUGE_VAL;
+  long polish_evaluations = 0;
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(with[k]["start_cost"], without[k]["start_cost"]) << k;
+    EXPECT_LE(with[k]["final_cost"].get<double>(), without[k]["final_cost"].get<double>()) << k;
+    const long extra = with[k]["evaluations"].get<long>() - without[k]["evaluations"].get<long>();
+    EXPECT_GT(extra, 0) << k;
+    EXPECT_LE(extra, 15) << k;
+    polish_evaluations += extra;
+    lowest_before = std::min(lowest_before, without[k]["final_cost"].get<double>());
+    lowest_after = std::min(lowest_after, with[k]["final_cost"].get<double>());
+  }
+  const auto& p = tuned.at("15")["polish"];
+  EXPECT_EQ(p["start_cost"].get<double>(), lowest_before);
+  EXPECT_EQ(p["final_cost"].get<double>(), lowest_after);
+  EXPECT_EQ(p["evaluations"].get<long>(), polish_evaluations);
+  EXPECT_EQ(p["accepted"].get<bool>(), lowest_after < lowest_before);
+  EXPECT_LE(tuned.at("15")["robust_objective"].get<double>(),
+            tuned.at("0")["robust_objective"].get<double>() *
+                (1 + test::DefaultToleranceBound("robot_2dof", "adams")));
 }
 
 TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
