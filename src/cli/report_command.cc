@@ -59,6 +59,7 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
         ReadInputFile(study_path, "seed_study.json", std::size_t{16} << 20), study_path);
     // Both with their defaults: a study (or tuning) written before a key existed lacks it. A
     // study whose config is not valid here any more is not shown; the report is still written.
+    const std::string inapplicable = SeedStudyInapplicable(config.effective);
     std::string mismatch;
     try {
       mismatch = SeedStudyMismatch(CompletedEffectiveConfig(stored.effective_config, study_path),
@@ -66,7 +67,9 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
     } catch (const ConfigError& e) {
       mismatch = e.what();
     }
-    if (mismatch.empty()) {
+    if (!inapplicable.empty()) {
+      data.seed_study_note = study_path + " is not shown: " + inapplicable;
+    } else if (mismatch.empty()) {
       data.has_seed_study = true;
       data.seed_study = stored.study;
     } else {

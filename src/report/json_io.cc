@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 #include "smctune/core/violations.h"
 
 namespace smctune {
@@ -675,6 +676,29 @@ Eigen::VectorXd ReadPoint(const ordered_json& j) {
 
 constexpr const char* kJournalTypes[] = {"header", "cost", "local_start", "stage"};
 
+
+// {name: value} in the names' order (the gains of seed_study.json, as gains.json writes them).
+ordered_json NamedGains(const std::vector<std::string>& names, const Gains& gains) {
+  ordered_json j = ordered_json::object();
+  for (std::size_t i = 0; i < names.size(); ++i) j[names[i]] = gains[static_cast<Eigen::Index>(i)];
+  return j;
+}
+
+// The values of NamedGains in `names`' order; ConfigError naming `source` and `set` where the
+// names differ.
+Gains ReadNamedGains(const ordered_json& j, const std::vector<std::string>& names,
+                     const std::string& source, const std::string& set) {
+  if (j.size() != names.size()) {
+    throw ConfigError(source + ": " + set + ": every gain set needs the gains " +
+                      JoinNames(names) + ", got " + j.dump());
+  }
+  Gains g(static_cast<Eigen::Index>(names.size()));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    g[static_cast<Eigen::Index>(i)] = j.at(names[i]).get<double>();
+  }
+  return g;
+}
+
 }  // namespace
 
 std::string SeedStudyJson(const SeedStudyResult& study, const std::string& config_source,
@@ -691,6 +715,11 @@ std::string SeedStudyJson(const SeedStudyResult& study, const std::string& confi
     ordered_json set = {{"name", s.name},
                         {"costs", Vector(s.costs)},
                         {"evaluations", s.evaluations}};
+    if (!s.gains.empty()) {
+      ordered_json gains = ordered_json::array();
+      for (const auto& g : s.gains) gains.push_back(NamedGains(s.gain_names, g));
+      set["gains"] = gains;
+    }
     if (!s.accuracy.empty()) {
       ordered_json checks = ordered_json::array();
       for (const auto& a : s.accuracy) checks.push_back(AccuracyJson(a));
@@ -699,6 +728,9 @@ std::string SeedStudyJson(const SeedStudyResult& study, const std::string& confi
     if (s.reference_evaluations > 0) {
       set["reference_cost"] = Number(s.reference_cost);
       set["reference_evaluations"] = s.reference_evaluations;
+      if (s.reference_gains.size() > 0) {
+        set["reference_gains"] = NamedGains(s.gain_names, s.reference_gains);
+      }
       if (s.reference_accuracy.run) set["reference_accuracy"] = AccuracyJson(s.reference_accuracy);
     }
     if (!s.costs.empty()) {
@@ -732,12 +764,24 @@ StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& sourc
       s.name = j.at("name").get<std::string>();
       for (const auto& c : j.at("costs")) s.costs.push_back(ReadNumber(c));
       s.evaluations = j.at("evaluations").get<std::vector<long>>();
+      if (j.contains("gains")) {  // a study written before the gains were recorded has none
+        const auto& all = j.at("gains");
+        for (const auto& [name, value] : all.at(0).items()) s.gain_names.push_back(name);
+        for (const auto& g : all) s.gains.push_back(ReadNamedGains(g, s.gain_names, source, s.name));
+        if (s.gains.size() != r.seeds.size()) {
+          throw ConfigError(source + ": " + s.name + " has " + std::to_string(s.gains.size()) +
+                            " gain sets for " + std::to_string(r.seeds.size()) + " seeds");
+        }
+      }
       if (j.contains("accuracy")) {
         for (const auto& a : j.at("accuracy")) s.accuracy.push_back(ReadAccuracy(a));
       }
       if (j.contains("reference_cost")) {
         s.reference_cost = ReadNumber(j.at("reference_cost"));
         s.reference_evaluations = j.at("reference_evaluations").get<long>();
+        if (j.contains("reference_gains")) {
+          s.reference_gains = ReadNamedGains(j.at("reference_gains"), s.gain_names, source, s.name);
+        }
         if (j.contains("reference_accuracy")) {
           s.reference_accuracy = ReadAccuracy(j.at("reference_accuracy"));
         }

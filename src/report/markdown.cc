@@ -117,7 +117,10 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
       }
       if (ratio >= 0) effort += std::string(effort.empty() ? "" : ", ") + Percent(ratio) + " of its " + names[k] + " limit";
     }
-    if (!effort.empty()) md << " Effort: " << effort << " (the largest over members and inputs).";
+    if (!effort.empty()) {
+      md << " Effort: " << effort << " (the largest over "
+         << (use.evaluation.failures.empty() ? "members" : "the members that ran") << " and inputs).";
+    }
     md << "\n";
     const GainSetResult& best = *tuned_sets.front()->result;
     const bool normalised = data.problem->normalise;
@@ -202,9 +205,12 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
   for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {
-    md << "- No tuned set is worse than any published gain set by more than "
-       << FormatSignificant(100 * data.accuracy_bound, 2)
-       << " % (the accuracy bound) on any tuning or held-out case.\n";
+    md << "- No tuned set is worse than any published gain set"
+       << (data.score_tolerance > 0
+               ? " by more than " + FormatSignificant(100 * data.score_tolerance, 2) +
+                     " % (the accuracy bound, to which the guard confirmed the scores)"
+               : std::string())
+       << " on any tuning or held-out case.\n";
   }
   for (const auto& f : flags) md << "- " << f << "\n";
   for (const auto& r : data.nominal) {

@@ -148,7 +148,8 @@ std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
                                             double tolerance) {
   std::vector<std::string> flags;
   const auto worse_than = [tolerance](double a, double b) { return !(a <= b * (1 + tolerance)); };
-  const std::string by = " by more than " + FormatSignificant(100 * tolerance, 2) + " %";
+  const std::string by =
+      tolerance > 0 ? " by more than " + FormatSignificant(100 * tolerance, 2) + " %" : "";
   for (std::size_t t = 0; t < sets.size(); ++t) {
     const GainSetResult& tuned_set = *sets[t].result;
     if (!tuned_set.tuned) continue;
@@ -270,8 +271,9 @@ ReportData BuildReport(const TuningProblem& problem, const TuningOptions& option
     }
   }
   data.held_out = EvaluateHeldOut(problem, o, result, data.sets);
-  data.accuracy_bound = o.accuracy_bound;
-  data.flags = WorseThanPublished(data.held_out, data.sets, data.accuracy_bound);
+  const bool confirmed = o.accuracy_check && problem.objective.measure == ErrorMeasure::kRmse;
+  data.score_tolerance = confirmed ? o.accuracy_bound : 0;
+  data.flags = WorseThanPublished(data.held_out, data.sets, data.score_tolerance);
   for (const auto& r : data.nominal) {
     for (auto& f : ScenarioFigures(result.plant, r, data.sets)) data.figures.push_back(std::move(f));
   }

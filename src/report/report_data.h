@@ -44,8 +44,8 @@ struct HeldOutResult {
 };
 
 // One bold line per tuned set and published set (of `sets`) where the tuned one scores worse on
-// a tuning member or held-out case by more than `tolerance` (relative: the accuracy guard's
-// bound, to which the scores are confirmed; a smaller difference is not resolved), e.g.
+// a tuning member or held-out case by more than `tolerance` (relative: ReportData::
+// score_tolerance; a smaller difference is not resolved by the confirmed scores), e.g.
 // "**tuned_ntsmc is worse than published_ntsmc by more than 0.1 % on 3 of 32 held-out cases**
 // (largest ratio ...)". A case where the published set fails is not compared.
 std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
@@ -72,9 +72,10 @@ struct ReportData {
   HeldOutResult held_out;
   // The accuracy guard's reference settings (AccuracyReferences' labels; empty if it is off).
   std::vector<std::string> accuracy_references;
-  // The relative difference below which two scores are not told apart (TuningOptions::
-  // accuracy_bound: the accuracy guard confirms the reported numbers to it).
-  double accuracy_bound = 0;
+  // The relative difference below which a tuned set's score is not called worse than a published
+  // one: TuningOptions::accuracy_bound where the accuracy guard confirms the scores to it (guard
+  // on, RMSE scores: it compares RMSEs), else 0.
+  double score_tolerance = 0;
   // "**tuned_ntsmc is worse than published_ntsmc by more than 0.1 % on 3 of 32 held-out
   // cases** (...)".
   std::vector<std::string> flags;

@@ -78,16 +78,22 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
     }
     return std::string("(absent)");
   };
-  // The study's runs have the adversarial loop off; in refine mode it changes the tuned gains.
-  if (value(tuning_config, "adversarial.mode") == "refine") {
-    return "adversarial.mode = refine in the tuning: it re-tunes on the adversary's cases, which "
-           "the study's runs do not";
-  }
   for (const auto* config : {&study_config, &tuning_config}) {
     for (const auto& e : *config) {
       if (ignored(e.key)) continue;
       const std::string a = value(study_config, e.key), b = value(tuning_config, e.key);
       if (a != b) return e.key + " = " + a + " in the study, " + b + " in the tuning";
+    }
+  }
+  return "";
+}
+
+std::string SeedStudyInapplicable(const std::vector<ConfigEntry>& tuning_config) {
+  for (const auto& e : tuning_config) {
+    if (e.key == "adversarial.mode" && e.value == "refine") {
+      return "the tuning has adversarial.mode = refine: it re-tunes on the adversary's cases, and "
+             "a seed study's runs have the adversarial loop off, so no study shows its seed "
+             "dependence";
     }
   }
   return "";
@@ -121,13 +127,16 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
         result.sets.push_back({g.name});
         it = result.sets.end() - 1;
       }
+      it->gain_names = g.gain_names;
       if (reference) {
         it->reference_cost = g.evaluation.cost;
         it->reference_evaluations = g.evaluations;
+        it->reference_gains = g.gains;
         it->reference_accuracy = g.accuracy;
       } else {
         it->costs.push_back(g.evaluation.cost);
         it->evaluations.push_back(g.evaluations);
+        it->gains.push_back(g.gains);
         if (g.accuracy.run) it->accuracy.push_back(g.accuracy);
       }
     }

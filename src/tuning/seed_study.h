@@ -26,8 +26,13 @@ struct SeedStudySet {
   std::string name;                // tuned_intsmc, ...
   std::vector<double> costs;       // robust cost J per seed (seed 1 first)
   std::vector<long> evaluations;   // objective evaluations per seed
+  // The tuned gains per seed, in gain_names' order (empty in a file written before they were
+  // recorded), and the reference run's: where each seed ended, not only how high.
+  std::vector<std::string> gain_names;
+  std::vector<Gains> gains;
   double reference_cost = 0;       // the reference run's J (when run)
   long reference_evaluations = 0;
+  Gains reference_gains;
   // The accuracy guard on each seed's tuned set (empty: not checked) and on the reference's.
   std::vector<AccuracyCheck> accuracy;
   AccuracyCheck reference_accuracy;
@@ -63,6 +68,11 @@ struct SeedStudyResult {
 // set); else the first difference, "KEY = A in the study, B in the tuning".
 std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
                               const std::vector<ConfigEntry>& tuning_config);
+
+// Why no seed study applies to a tuning of `tuning_config` whatever its config ("" if one can):
+// with adversarial.mode = refine the tuning re-tunes on the adversary's cases, and a study's runs
+// have the adversarial loop off.
+std::string SeedStudyInapplicable(const std::vector<ConfigEntry>& tuning_config);
 
 // Throws ConfigError for invalid options. `stop` interrupts (the result says so).
 SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& options,

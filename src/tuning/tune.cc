@@ -103,8 +103,10 @@ Polished Polish(RobustObjective& objective, const Eigen::VectorXd& from, double 
   const GlobalSearchResult found = RunDerivativeFreeLocal(
       objective, from, options.polish_algorithm, options.polish_evaluations, step);
   Polished p{from, from_cost, found.evaluations, found.status, false};
+  if (found.interrupted || !(found.cost < from_cost)) return p;
   Eigen::VectorXd residuals;
-  if (!found.interrupted && found.cost < from_cost && objective.Residuals(found.x, &residuals)) {
+  ++p.evaluations;  // the check that every run succeeds is an evaluation
+  if (objective.Residuals(found.x, &residuals)) {
     p.x = found.x;
     p.cost = found.cost;
     p.accepted = true;
@@ -239,7 +241,8 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
       }
       local.evaluations = evaluations;
     }
-    if (polish && !objective.StopRequested()) {
+    // With every start polished, a stop after some of them still records what they did.
+    if (polish && (polish_every ? polished.evaluations > 0 : !objective.StopRequested())) {
       polished.run = true;
       polished.algorithm = options.polish_algorithm;
       if (polish_every) {

@@ -144,6 +144,7 @@ TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) 
   const TuningResult tuned = ParseTuningResult(test::ReadFile(dir + "/gains.json"), "gains.json");
   const StoredSeedStudy stored =
       ParseSeedStudy(test::ReadFile(dir + "/seed_study.json"), "seed_study.json");
+  ASSERT_EQ(SeedStudyInapplicable(tuned.effective_config), "");
   // Both completed with their defaults (a file written before a key existed lacks it).
   ASSERT_EQ(SeedStudyMismatch(CompletedEffectiveConfig(stored.effective_config, "seed_study.json"),
                               CompletedEffectiveConfig(tuned.effective_config, "gains.json")),

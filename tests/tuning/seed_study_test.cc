@@ -79,9 +79,29 @@ TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
   for (const auto& g : tuned.gain_sets) {
     if (g.name == "tuned_intsmc") {
       EXPECT_EQ(s.costs.front(), g.evaluation.cost);
+      // Where each seed ended: seed 1's gains are the tuning's, bit for bit.
+      EXPECT_EQ(s.gain_names, g.gain_names);
+      ASSERT_EQ(s.gains.size(), 2u);
+      EXPECT_EQ(s.gains.front(), g.gains);
     }
   }
   EXPECT_GT(s.reference_evaluations, s.evaluations.front());
+  EXPECT_EQ(s.reference_gains.size(), static_cast<Eigen::Index>(s.gain_names.size()));
+  // The gains survive seed_study.json exactly; a file with other gain names is refused.
+  const std::string json = SeedStudyJson(study, "robot_2dof.tune.ini", {});
+  const SeedStudySet again = ParseSeedStudy(json, "seed_study.json").study.sets.front();
+  EXPECT_EQ(again.gain_names, s.gain_names);
+  ASSERT_EQ(again.gains.size(), 2u);
+  EXPECT_EQ(again.gains[1], s.gains[1]);
+  EXPECT_EQ(again.reference_gains, s.reference_gains);
+  nlohmann::json doc = nlohmann::json::parse(json);
+  doc["gain_sets"][0]["gains"][1].erase("K");
+  try {
+    ParseSeedStudy(doc.dump(), "seed_study.json");
+    ADD_FAILURE() << "a seed's gains without K were read";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("seed_study.json: tuned_intsmc: every gain set needs the gains"));
+  }
 }
 
 // With the tuning's accuracy guard on, every seed's cost is checked; a flagged one is marked in
@@ -124,10 +144,11 @@ TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
             "global.max_evaluations = 300 in the study, 600 in the tuning");
   b.pop_back();
   EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("(absent) in the tuning"));
-  // The adversarial loop in refine mode re-tunes: the study's runs (loop off) are not its gains.
+  // The adversarial loop in refine mode re-tunes: no study (its runs have the loop off) applies.
+  EXPECT_EQ(SeedStudyInapplicable(a), "");
   b = a;
   b[2].value = "refine";
-  EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("adversarial.mode = refine in the tuning"));
+  EXPECT_THAT(SeedStudyInapplicable(b), HasSubstr("the tuning has adversarial.mode = refine"));
 }
 
 // A study written before a key existed lacks it in its effective config; completed with the

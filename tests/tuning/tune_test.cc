@@ -452,7 +452,8 @@ TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
   ASSERT_TRUE(with.contains("polish"));
   const auto& p = with["polish"];
   EXPECT_EQ(p["algorithm"], "LN_SBPLX");
-  EXPECT_EQ(p["evaluations"], 25);
+  // Its budget, and one more where it found a lower point: the check that every run there succeeds.
+  EXPECT_EQ(p["evaluations"], 25 + (p["accepted"].get<bool>() ? 1 : 0));
   const auto& local = without["local"];
   EXPECT_EQ(p["start_cost"], local["accepted"].get<bool>() ? local["final_cost"] : local["start_cost"]);
   EXPECT_LE(p["final_cost"].get<double>(), p["start_cost"].get<double>());
@@ -462,23 +463,25 @@ TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
 }
 
 // local.polish_starts = every: each start's end is polished (the same Ceres runs as without the
-// polish, then at most polish_evaluations more each), and the lowest polished end wins.
+// polish, then at most polish_evaluations more each, and one to check an improved point), and
+// the lowest polished end wins: here the best start's polish is accepted (the gains move).
 TEST(Tune, ThePolishOfEveryStartPolishesEachEndAndKeepsTheLowest) {
-  std::map<std::string, nlohmann::json> tuned;
-  for (const char* polish : {"0", "15"}) {
-    const std::string out = test::FreshOutputDir(std::string("tune_polish_every_") + polish);
+  constexpr long kPolish = 60;
+  std::map<long, nlohmann::json> tuned;
+  for (const long polish : {0L, kPolish}) {
+    const std::string out = test::FreshOutputDir("tune_polish_every_" + std::to_string(polish));
     const auto r = test::RunCliCaptured(
         Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
                     "local.starts=2", "local.start_separation=0.05", "local.polish_starts=every",
-                    std::string("local.polish_evaluations=") + polish}));
+                    "local.polish_evaluations=" + std::to_string(polish)}));
     ASSERT_EQ(r.code, 0) << r.err;
     const auto doc = ReadJson(out + "/gains.json");
     for (const auto& g : doc["gain_sets"]) {
       if (g["name"] == "tuned_intsmc") tuned[polish] = g;
     }
   }
-  const auto& without = tuned.at("0")["local"]["starts"];
-  const auto& with = tuned.at("15")["local"]["starts"];
+  const auto& without = tuned.at(0)["local"]["starts"];
+  const auto& with = tuned.at(kPolish)["local"]["starts"];
   ASSERT_EQ(without.size(), 2u);
   ASSERT_EQ(with.size(), 2u);
   double lowest_before = HUGE_VAL, lowest_after = HUGE_VAL;
@@ -488,18 +491,22 @@ TEST(Tune, ThePolishOfEveryStartPolishesEachEndAndKeepsTheLowest) {
     EXPECT_LE(with[k]["final_cost"].get<double>(), without[k]["final_cost"].get<double>()) << k;
     const long extra = with[k]["evaluations"].get<long>() - without[k]["evaluations"].get<long>();
     EXPECT_GT(extra, 0) << k;
-    EXPECT_LE(extra, 15) << k;
+    EXPECT_LE(extra, kPolish + 1) << k;
     polish_evaluations += extra;
     lowest_before = std::min(lowest_before, without[k]["final_cost"].get<double>());
     lowest_after = std::min(lowest_after, with[k]["final_cost"].get<double>());
   }
-  const auto& p = tuned.at("15")["polish"];
+  const auto& p = tuned.at(kPolish)["polish"];
   EXPECT_EQ(p["start_cost"].get<double>(), lowest_before);
   EXPECT_EQ(p["final_cost"].get<double>(), lowest_after);
   EXPECT_EQ(p["evaluations"].get<long>(), polish_evaluations);
-  EXPECT_EQ(p["accepted"].get<bool>(), lowest_after < lowest_before);
-  EXPECT_LE(tuned.at("15")["robust_objective"].get<double>(),
-            tuned.at("0")["robust_objective"].get<double>() *
+  EXPECT_EQ(tuned.at(kPolish)["evaluations"].get<long>() - tuned.at(0)["evaluations"].get<long>(),
+            polish_evaluations);
+  ASSERT_TRUE(p["accepted"].get<bool>());  // the case this test is for
+  EXPECT_LT(lowest_after, lowest_before);
+  EXPECT_NE(tuned.at(kPolish)["gains"], tuned.at(0)["gains"]);
+  EXPECT_LE(tuned.at(kPolish)["robust_objective"].get<double>(),
+            tuned.at(0)["robust_objective"].get<double>() *
                 (1 + test::DefaultToleranceBound("robot_2dof", "adams")));
 }
 
