@@ -5,6 +5,7 @@
 // effective config stored in gains.json, so the report needs nothing else. Without gnuplot the
 // report is still written, with its tables, and says which figures were skipped.
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -15,6 +16,7 @@
 #include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
+#include "smctune/core/param_spec.h"
 #include "smctune/core/ini_file.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/markdown.h"
@@ -66,6 +68,21 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
                                    config.effective);
     } catch (const ConfigError& e) {
       mismatch = e.what();
+    }
+    // Each studied set's gains (where the file records them) must be the tuning's set's gains,
+    // in any order (a file re-written by another tool may sort its keys).
+    const auto sorted = [](std::vector<std::string> names) {
+      std::sort(names.begin(), names.end());
+      return names;
+    };
+    for (const auto& set : stored.study.sets) {
+      for (const auto& g : result.gain_sets) {
+        if (mismatch.empty() && g.name == set.name && !set.gain_names.empty() &&
+            sorted(set.gain_names) != sorted(g.gain_names)) {
+          mismatch = set.name + " has the gains " + JoinNames(set.gain_names) +
+                     " in the study, " + JoinNames(g.gain_names) + " in the tuning";
+        }
+      }
     }
     if (!inapplicable.empty()) {
       data.seed_study_note = study_path + " is not shown: " + inapplicable;

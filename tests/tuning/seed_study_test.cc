@@ -217,7 +217,7 @@ TEST(SeedStudy, TheReportShowsAStudyOfItsConfigAndExplainsAnother) {
   ASSERT_EQ(test::RunCliCaptured(tune).code, 0);
   const std::string md = test::ReadFile(out + "/report.md");
   EXPECT_THAT(md, HasSubstr("## Dependence on the search seed"));
-  EXPECT_THAT(md, HasSubstr("| tuned_intsmc |"));
+  EXPECT_THAT(md, HasSubstr("The same config tuned at seeds 1 2"));
   tune.push_back("--set");
   tune.push_back("global.max_evaluations=7");
   ASSERT_EQ(test::RunCliCaptured(tune).code, 0);
@@ -234,6 +234,24 @@ TEST(SeedStudy, TheReportShowsAStudyOfItsConfigAndExplainsAnother) {
   const std::string invalid = test::ReadFile(out + "/report.md");
   EXPECT_THAT(invalid, HasSubstr("seed_study.json is not shown"));
   EXPECT_THAT(invalid, HasSubstr("global.obsolete_key"));
+  // Nor one whose recorded gains are not the tuning set's gains (a hand-edited file).
+  tune.resize(tune.size() - 2);  // the studied config again
+  ASSERT_EQ(test::RunCliCaptured(tune).code, 0);
+  doc["effective_config"].erase("global.obsolete_key");
+  std::ofstream(out + "/seed_study.json") << doc.dump(1);  // its keys sorted: still the same gains
+  ASSERT_EQ(test::RunCliCaptured({"report", out, "--quiet"}).code, 0);
+  const std::string sorted = test::ReadFile(out + "/report.md");
+  EXPECT_THAT(sorted, HasSubstr("The same config tuned at seeds 1 2"));
+  EXPECT_THAT(sorted, Not(HasSubstr("is not shown")));
+  for (auto& g : doc["gain_sets"][0]["gains"]) g.erase("K");
+  std::ofstream(out + "/seed_study.json") << doc.dump(1);
+  ASSERT_EQ(test::RunCliCaptured({"report", out, "--quiet"}).code, 0);
+  // (nlohmann::json sorts the keys: the study names the gains alphabetically, which is no
+  // mismatch by itself.)
+  EXPECT_THAT(test::ReadFile(out + "/report.md"),
+              HasSubstr("is not shown: it studied another config (tuned_intsmc has the gains "
+                        "alpha1, c1, c2, lambda in the study, c1, c2, alpha1, lambda, K in the "
+                        "tuning)"));
 }
 
 }  // namespace
