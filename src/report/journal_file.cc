@@ -99,8 +99,10 @@ std::unique_ptr<JournalFile> JournalFile::Open(const std::string& path) {
 
 void JournalFile::Load(const JournalLine& line) {
   switch (line.type) {
-    case JournalLine::Type::kCost: costs_[Key(line.context, line.x)] = line.cost; break;
-    case JournalLine::Type::kLocalStart: local_starts_[Key(line.context, line.x)] = line.local; break;
+    case JournalLine::Type::kCost: costs_[Key(line.context, line.x)] = {line.cost, true}; break;
+    case JournalLine::Type::kLocalStart:
+      local_starts_[Key(line.context, line.x)] = {line.local, true};
+      break;
     case JournalLine::Type::kStage:
     case JournalLine::Type::kHeader: break;
   }
@@ -123,8 +125,8 @@ bool JournalFile::FindCost(const std::string& context, const Eigen::VectorXd& x,
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = costs_.find(Key(context, x));
   if (it == costs_.end()) return false;
-  *out = it->second;
-  ++found_costs_;
+  *out = it->second.first;
+  found_costs_ += it->second.second;
   return true;
 }
 
@@ -138,7 +140,7 @@ void JournalFile::RecordCost(const std::string& context, const Eigen::VectorXd& 
   line.scores = e.scenario_score;
   std::lock_guard<std::mutex> lock(mutex_);
   Append(JournalLineJson(line), false);
-  costs_[Key(context, x)] = line.cost;
+  costs_[Key(context, x)] = {line.cost, false};
 }
 
 bool JournalFile::FindLocalStart(const std::string& context, const Eigen::VectorXd& start,
@@ -146,8 +148,8 @@ bool JournalFile::FindLocalStart(const std::string& context, const Eigen::Vector
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = local_starts_.find(Key(context, start));
   if (it == local_starts_.end()) return false;
-  *out = it->second;
-  ++found_local_starts_;
+  *out = it->second.first;
+  found_local_starts_ += it->second.second;
   return true;
 }
 
@@ -160,7 +162,7 @@ void JournalFile::RecordLocalStart(const std::string& context, const Eigen::Vect
   line.local = record;
   std::lock_guard<std::mutex> lock(mutex_);
   Append(JournalLineJson(line), true);
-  local_starts_[Key(context, start)] = record;
+  local_starts_[Key(context, start)] = {record, false};
 }
 
 void JournalFile::RecordStage(const std::string& controller, const std::string& event) {

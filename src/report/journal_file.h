@@ -59,7 +59,9 @@ class JournalFile final : public TuningJournal {
   const JournalHeader& header() const { return header_; }
   long recorded_costs() const { return static_cast<long>(costs_.size()); }
   long recorded_local_starts() const { return static_cast<long>(local_starts_.size()); }
-  // How many lookups found a record (what a resumed run did not have to simulate).
+  // How many lookups found a record read from the file (what a resumed run did not have to
+  // simulate); a point this run recorded and asks for again is found too, but not counted here:
+  // a fresh run resumed nothing.
   long found_costs() const { return found_costs_; }
   long found_local_starts() const { return found_local_starts_; }
 
@@ -81,8 +83,9 @@ class JournalFile final : public TuningJournal {
   JournalHeader header_;
   int fd_ = -1;
   std::mutex mutex_;
-  std::unordered_map<std::string, MemoCost> costs_;  // by Key(context, x)
-  std::unordered_map<std::string, LocalStartRecord> local_starts_;
+  // By Key(context, x), with whether the record was read from the file (Open) or written now.
+  std::unordered_map<std::string, std::pair<MemoCost, bool>> costs_;
+  std::unordered_map<std::string, std::pair<LocalStartRecord, bool>> local_starts_;
   long found_costs_ = 0, found_local_starts_ = 0;
 };
 

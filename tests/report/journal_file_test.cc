@@ -97,6 +97,34 @@ TEST(JournalFile, RecordsComeBackBitForBitAndOnlyForTheSameContextAndPoint) {
   EXPECT_EQ(journal->found_local_starts(), 1);
 }
 
+// A point this run recorded and asks for again is found, but it is no resumed work: a fresh run
+// (two local starts evaluate a point twice) must not print "resumed from".
+TEST(JournalFile, OnlyRecordsReadFromTheFileCountAsResumed) {
+  const std::string path = Journal("fresh");
+  const Eigen::VectorXd x = TrickyPoint();
+  LocalStartRecord local;
+  local.result.x = x;
+  {
+    auto journal = JournalFile::Create(path, Header());
+    journal->RecordCost("ctx", x, Evaluation(2.0));
+    journal->RecordLocalStart("ctx, local start 0", x, local);
+    MemoCost cost;
+    LocalStartRecord back;
+    ASSERT_TRUE(journal->FindCost("ctx", x, &cost));
+    EXPECT_EQ(cost.cost, 2.0);
+    ASSERT_TRUE(journal->FindLocalStart("ctx, local start 0", x, &back));
+    EXPECT_EQ(journal->found_costs(), 0);
+    EXPECT_EQ(journal->found_local_starts(), 0);
+  }
+  auto resumed = JournalFile::Open(path);
+  MemoCost cost;
+  LocalStartRecord back;
+  ASSERT_TRUE(resumed->FindCost("ctx", x, &cost));
+  ASSERT_TRUE(resumed->FindLocalStart("ctx, local start 0", x, &back));
+  EXPECT_EQ(resumed->found_costs(), 1);
+  EXPECT_EQ(resumed->found_local_starts(), 1);
+}
+
 TEST(JournalFile, APartialLastLineIsDroppedAndTheJournalContinuesAfterIt) {
   const std::string path = Journal("partial");
   const Eigen::VectorXd x = TrickyPoint();
