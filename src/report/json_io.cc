@@ -41,6 +41,28 @@ std::vector<ConfigEntry> ReadConfigJson(const ordered_json& j) {
 // JSON has no NaN/inf: write null for a metric that is not defined.
 ordered_json Number(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(); }
 
+// {name: value} in the names' order: the gains of gains.json and seed_study.json.
+ordered_json NamedGains(const std::vector<std::string>& names, const Gains& gains) {
+  ordered_json j = ordered_json::object();
+  for (std::size_t i = 0; i < names.size(); ++i) j[names[i]] = gains[static_cast<Eigen::Index>(i)];
+  return j;
+}
+
+// The values of NamedGains in `names`' order; ConfigError naming `source` and `set` where the
+// names differ.
+Gains ReadNamedGains(const ordered_json& j, const std::vector<std::string>& names,
+                     const std::string& source, const std::string& set) {
+  if (j.size() != names.size()) {
+    throw ConfigError(source + ": " + set + ": every gain set needs the gains " +
+                      JoinNames(names) + ", got " + j.dump());
+  }
+  Gains g(static_cast<Eigen::Index>(names.size()));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    g[static_cast<Eigen::Index>(i)] = j.at(names[i]).get<double>();
+  }
+  return g;
+}
+
 }  // namespace
 
 std::string SmctuneVersion() { return "smctune 0.1.0"; }
@@ -266,11 +288,7 @@ std::string TuningResultJson(const TuningResult& r) {
     ordered_json set;
     set["name"] = g.name;
     set["controller"] = g.controller;
-    ordered_json gains = ordered_json::object();
-    for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
-      gains[g.gain_names[i]] = g.gains[static_cast<Eigen::Index>(i)];
-    }
-    set["gains"] = gains;
+    set["gains"] = NamedGains(g.gain_names, g.gains);
     set["gain_units"] = g.gain_units;
     const auto& e = g.evaluation;
     set["ok"] = e.ok;
@@ -676,28 +694,6 @@ Eigen::VectorXd ReadPoint(const ordered_json& j) {
 
 constexpr const char* kJournalTypes[] = {"header", "cost", "local_start", "stage"};
 
-
-// {name: value} in the names' order (the gains of seed_study.json, as gains.json writes them).
-ordered_json NamedGains(const std::vector<std::string>& names, const Gains& gains) {
-  ordered_json j = ordered_json::object();
-  for (std::size_t i = 0; i < names.size(); ++i) j[names[i]] = gains[static_cast<Eigen::Index>(i)];
-  return j;
-}
-
-// The values of NamedGains in `names`' order; ConfigError naming `source` and `set` where the
-// names differ.
-Gains ReadNamedGains(const ordered_json& j, const std::vector<std::string>& names,
-                     const std::string& source, const std::string& set) {
-  if (j.size() != names.size()) {
-    throw ConfigError(source + ": " + set + ": every gain set needs the gains " +
-                      JoinNames(names) + ", got " + j.dump());
-  }
-  Gains g(static_cast<Eigen::Index>(names.size()));
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    g[static_cast<Eigen::Index>(i)] = j.at(names[i]).get<double>();
-  }
-  return g;
-}
 
 }  // namespace
 
