@@ -59,7 +59,7 @@ class TuneLoader : public KeyReader {
   }
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
-            "adversarial", "controller", "global", "local",  "bounds",      "simulation",
+            "adversarial", "controller", "global", "local",  "bounds",      "scale", "simulation",
             "held_out",   "scenario_set", "start", "pareto"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
@@ -221,6 +221,8 @@ void TuneLoader::DeclareStages() {
   table_.Add({"local.polish_evaluations", std::to_string(options.polish_evaluations)});
   table_.Add({"local.polish_algorithm", options.polish_algorithm, false, LocalAlgorithmNames()});
   table_.Add({"local.polish_step", FormatNumber(options.polish_step)});
+  table_.Add({"local.polish_form", options.polish_constrained ? "constrained" : "penalty", false,
+              {"penalty", "constrained"}});
   table_.Add({"local.polish_starts", options.polish_every_start ? "every" : "best", false,
               {"best", "every"}});
   const ParetoOptions pareto;
@@ -245,6 +247,9 @@ void TuneLoader::DeclareBounds(const PlantEntry& plant) {
     for (const auto& g : laws_[std::string(entry.name)]->gain_specs()) {
       table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
                   FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
+      table_.Add({"scale." + std::string(entry.name) + "." + g.name,
+                  std::string(ToString(g.log_scale ? GainScale::kLog : GainScale::kLinear)), false,
+                  GainScaleNames()});
     }
     // Where the law's search starts: "" for its published gains (else the box's centre), or
     // every gain as NAME=VALUE (tune --start-from writes these from a gains.json).
@@ -522,9 +527,15 @@ void TuneLoader::ReadStages() {
   config.options.polish_algorithm = Text("local.polish_algorithm");
   config.options.polish_step = Number("local.polish_step");
   config.options.polish_every_start = Text("local.polish_starts") == "every";
+  config.options.polish_constrained = Text("local.polish_form") == "constrained";
   {
     Violations v;
     v.RequireInRange("local.polish_step", config.options.polish_step, 0.0, 1.0, true, false);
+    if (config.options.polish_constrained && config.options.polish_algorithm != "LN_COBYLA") {
+      v.Add("local.polish_form", "constrained",
+            "local.polish_algorithm = LN_COBYLA (NLopt's derivative-free local method with "
+            "inequality constraints), not " + config.options.polish_algorithm);
+    }
     AddSourced(v);
   }
   config.options.accuracy_check = Text("tune.accuracy_check") == "true";
@@ -547,6 +558,9 @@ void TuneLoader::ReadStages() {
     for (const auto& g : law->gain_specs()) {
       const std::string key = "bounds." + name + "." + g.name;
       config.problem.bounds[name][g.name] = Range(key, false);
+      const std::string scale_key = "scale." + name + "." + g.name;
+      config.problem.scales[name][g.name] = Choice(
+          scale_key, g.log_scale ? GainScale::kLog : GainScale::kLinear, &ParseGainScale);
     }
     ReadStart(name, *law);
   }

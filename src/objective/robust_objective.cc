@@ -131,7 +131,7 @@ Eigen::VectorXd RobustObjective::Bounds(bool upper) const {
   for (int i = 0; i < num_parameters(); ++i) {
     const auto& d = space_[static_cast<std::size_t>(i)];
     const double g = upper ? d.upper : d.lower;
-    v[i] = d.log_scale ? std::log(g) : g;
+    v[i] = d.Coordinate(g);
   }
   return v;
 }
@@ -141,7 +141,7 @@ Gains RobustObjective::Decode(const Eigen::VectorXd& x) const {
   for (int i = 0; i < num_parameters(); ++i) {
     const auto& d = space_[static_cast<std::size_t>(i)];
     // Clamp in gain units: exp(log(upper)) may exceed upper by an ulp.
-    g[i] = std::clamp(d.log_scale ? std::exp(x[i]) : x[i], d.lower, d.upper);
+    g[i] = std::clamp(d.Gain(x[i]), d.lower, d.upper);
   }
   return g;
 }
@@ -151,7 +151,7 @@ Eigen::VectorXd RobustObjective::Encode(const Gains& gains) const {
   for (int i = 0; i < num_parameters(); ++i) {
     const auto& d = space_[static_cast<std::size_t>(i)];
     const double g = std::clamp(gains[i], d.lower, d.upper);
-    x[i] = d.log_scale ? std::log(g) : g;
+    x[i] = d.Coordinate(g);
   }
   return x;
 }
@@ -296,22 +296,47 @@ std::vector<double> RobustObjective::AggregateWeights(const std::vector<double>&
   return w;
 }
 
-std::vector<double> RobustObjective::PenaltyResiduals(
-    const std::vector<std::vector<InputEffort>>& effort) const {
-  // p = weight * max(0, value - limit) / LimitScale; no limit (NaN) gives 0.
-  std::vector<double> p;
+template <typename F>
+void RobustObjective::VisitPenalisedLimits(const std::vector<std::vector<InputEffort>>& effort,
+                                           F visit) const {
   for (std::size_t s = 0; s < scenarios_.size(); ++s) {
     for (std::size_t j = 0; j < effort[s].size(); ++j) {
       for (int which = scenarios_[s].constrained ? 0 : kCommandRange; which < kLimits; ++which) {
         const double limit = LimitOf(scenarios_[s].limits, which, j);
-        const double scale = LimitScale(which, limit);
-        const double value = effort[s][j].*kEffortField[which];
-        p.push_back(std::isfinite(limit)
-                        ? options_.constraint_weight * std::max(0.0, value - limit) / scale
-                        : 0.0);
+        visit(effort[s][j].*kEffortField[which], limit, LimitScale(which, limit));
       }
     }
   }
+}
+
+template <typename F>
+void RobustObjective::VisitRequirements(const std::vector<std::vector<ResponseMetrics>>& response,
+                                        F visit) const {
+  for (std::size_t s = 0; s < scenarios_.size(); ++s) {
+    const Requirements& q = scenarios_[s].requirements;
+    if (!q.any()) continue;
+    const double limit[4] = {q.overshoot, q.settling_time_s, q.max_error, q.final_error};
+    for (std::size_t c = 0; c < response[s].size(); ++c) {
+      const ResponseMetrics& m = response[s][c];
+      const double value[4] = {m.overshoot, m.settling_time_s, m.max_error, m.final_error};
+      for (int k = 0; k < 4; ++k) {
+        // Scale: the limit itself (a zero limit: 1 % of the step for overshoot, else 1 unit).
+        const double scale = limit[k] > 0 ? limit[k] : k == 0 ? 0.01 : 1.0;
+        const bool active = std::isfinite(limit[k]) && std::isfinite(value[k]);
+        visit(s, c, k, value[k], limit[k], scale, active);
+      }
+    }
+  }
+}
+
+std::vector<double> RobustObjective::PenaltyResiduals(
+    const std::vector<std::vector<InputEffort>>& effort) const {
+  // p = weight * max(0, value - limit) / LimitScale; no limit (NaN) gives 0.
+  std::vector<double> p;
+  VisitPenalisedLimits(effort, [&](double value, double limit, double scale) {
+    p.push_back(std::isfinite(limit) ? options_.constraint_weight * std::max(0.0, value - limit) / scale
+                                     : 0.0);
+  });
   return p;
 }
 
@@ -341,26 +366,14 @@ void RobustObjective::RequirementTerms(const std::vector<std::vector<ResponseMet
                                        std::vector<double>* p,
                                        std::vector<LimitBreak>* breaks) const {
   const auto names = RequirementNames();
-  for (std::size_t s = 0; s < scenarios_.size(); ++s) {
-    const Requirements& q = scenarios_[s].requirements;
-    if (!q.any()) continue;
-    const double limit[4] = {q.overshoot, q.settling_time_s, q.max_error, q.final_error};
-    for (std::size_t c = 0; c < response[s].size(); ++c) {
-      const ResponseMetrics& m = response[s][c];
-      const double value[4] = {m.overshoot, m.settling_time_s, m.max_error, m.final_error};
-      for (int k = 0; k < 4; ++k) {
-        // Scale: the limit itself (a zero limit: 1 % of the step for overshoot, else 1 unit).
-        const double scale = limit[k] > 0 ? limit[k] : k == 0 ? 0.01 : 1.0;
-        const bool active = std::isfinite(limit[k]) && std::isfinite(value[k]);
-        p->push_back(active ? options_.constraint_weight * std::max(0.0, value[k] - limit[k]) / scale
-                            : 0.0);
-        if (active && value[k] > limit[k] + options_.limit_tolerance * scale) {
-          breaks->push_back({static_cast<int>(s), static_cast<int>(c),
-                             names[static_cast<std::size_t>(k)], value[k], limit[k]});
-        }
-      }
+  VisitRequirements(response, [&](std::size_t s, std::size_t c, int k, double value, double limit,
+                                  double scale, bool active) {
+    p->push_back(active ? options_.constraint_weight * std::max(0.0, value - limit) / scale : 0.0);
+    if (active && value > limit + options_.limit_tolerance * scale) {
+      breaks->push_back({static_cast<int>(s), static_cast<int>(c),
+                         names[static_cast<std::size_t>(k)], value, limit});
     }
-  }
+  });
 }
 
 GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) const {
@@ -467,6 +480,33 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
   Count(e.cost);
   Track(x, e.ok, e.cost);
   return e.cost;
+}
+
+bool RobustObjective::ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
+                                      std::vector<double>* constraints, double* cost) {
+  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false));
+  Count(e.cost);
+  Track(x, e.ok, e.cost);
+  *cost = e.cost;
+  if (!e.ok) return false;
+  // cost = 0.5 A + penalty, with A = max_s J_s^2 (worst) or the mean / CVaR of the J_s^2 (one
+  // term: their epigraph is not a plain maximum).
+  terms->clear();
+  if (options_.aggregation == Aggregation::kWorst) {
+    for (const double j : e.scenario_score) terms->push_back(j * j);
+  } else {
+    terms->push_back(e.aggregate);
+  }
+  // Every limit the penalty hinges on, as (value - limit) / scale (<= 0: met).
+  constraints->clear();
+  VisitPenalisedLimits(e.effort, [&](double value, double limit, double scale) {
+    if (std::isfinite(limit)) constraints->push_back((value - limit) / scale);
+  });
+  VisitRequirements(e.response, [&](std::size_t, std::size_t, int, double value, double limit,
+                                    double scale, bool active) {
+    if (active) constraints->push_back((value - limit) / scale);
+  });
+  return true;
 }
 
 double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {

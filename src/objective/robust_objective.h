@@ -95,11 +95,19 @@ struct TuningScenario {
   std::string origin = "sampled";     // or "adversarial round k (gain set)"
 };
 
-// One gain of the search: its range and whether the optimiser sees log(g).
+// One gain of the search: its range and the coordinate the optimiser sees, x = g (linear) or
+// x = ln(g - log_origin) (log scale; origin 0 for gains spanning decades, the admissible lower
+// bound for an exponent whose distance from it spans decades, e.g. p/q - 1 in 1e-4 ... 0.9).
 struct SearchDimension {
   std::string name;
   double lower = 0, upper = 0;  // in gain units
   bool log_scale = false;
+  double log_origin = 0;  // in gain units, below lower (log_scale only)
+
+  double Coordinate(double g) const { return log_scale ? std::log(g - log_origin) : g; }
+  double Gain(double x) const { return log_scale ? std::exp(x) + log_origin : x; }
+  // dx / d ln g at g (1 for x = ln g, g for x = g): turns dr/dx into dr/d ln g.
+  double CoordinatePerLogGain(double g) const { return log_scale ? g / (g - log_origin) : g; }
 };
 
 struct RobustObjectiveOptions {
@@ -177,6 +185,10 @@ class RobustObjective final : public LeastSquaresObjective {
   double FreezeWeights(const Eigen::VectorXd& x) override;
   bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override;
   bool StopRequested() const override;
+  // terms: J_s^2 per member (worst) or the aggregate (mean, CVaR); constraints: every effort
+  // limit the cost penalises and every requirement, as (value - limit) / scale.
+  bool ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
+                       std::vector<double>* constraints, double* cost) override;
 
   Gains Decode(const Eigen::VectorXd& x) const;
   Eigen::VectorXd Encode(const Gains& gains) const;
@@ -213,6 +225,13 @@ class RobustObjective final : public LeastSquaresObjective {
   // Penalty residuals of the constrained members' effort; the breaks of every member.
   std::vector<double> PenaltyResiduals(const std::vector<std::vector<InputEffort>>& effort) const;
   std::vector<LimitBreak> Breaks(const std::vector<std::vector<InputEffort>>& effort) const;
+  // visit(value, limit, scale) for each limit slot the cost penalises, in residual order: every
+  // limit of a constrained member, the command range of the others, per input (NaN: no limit).
+  template <typename F>
+  void VisitPenalisedLimits(const std::vector<std::vector<InputEffort>>& effort, F visit) const;
+  // visit(member, channel, k, value, limit, scale, active) for each requirement slot.
+  template <typename F>
+  void VisitRequirements(const std::vector<std::vector<ResponseMetrics>>& response, F visit) const;
   // Requirement penalty residuals (appended to `p`) and breaks.
   void RequirementTerms(const std::vector<std::vector<ResponseMetrics>>& response,
                         std::vector<double>* p, std::vector<LimitBreak>* breaks) const;

@@ -302,6 +302,154 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
   return Run(objective, start, LocalAlgorithms().at(algorithm), options, nullptr);
 }
 
+namespace {
+
+struct ConstrainedData {
+  LeastSquaresObjective* objective;
+  int n = 0;                // gains; y = (x, t) has n + 1 coordinates
+  std::size_t terms = 0;    // the first `terms` constraints are term - t
+  std::size_t count = 0;    // terms + constraints
+  long evaluations = 0;
+  long max_evaluations = 0;
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_x;
+  SearchTrace* trace;
+  std::exception_ptr error;
+  bool interrupted = false;
+  bool budget_spent = false;
+  // The start's evaluation, which COBYLA asks for first: taken once instead of simulated again.
+  Eigen::VectorXd start;
+  std::vector<double> start_terms, start_constraints;
+  bool start_pending = false;
+};
+
+double EpigraphObjective(unsigned /*n*/, const double* y, double* /*gradient*/, void* data_ptr) {
+  return y[static_cast<ConstrainedData*>(data_ptr)->n];  // t
+}
+
+// One evaluation of the constrained form at y's x: term - t, then the constraints (a failed
+// run: every one violated by 1e3, so COBYLA moves away from it).
+void EpigraphConstraints(unsigned m, double* result, unsigned /*n*/, const double* y,
+                         double* /*gradient*/, void* data_ptr) {
+  auto* data = static_cast<ConstrainedData*>(data_ptr);
+  if (data->objective->StopRequested()) {
+    data->interrupted = true;
+    throw nlopt::forced_stop();
+  }
+  if (data->evaluations >= data->max_evaluations) {
+    data->budget_spent = true;
+    throw nlopt::forced_stop();
+  }
+  try {
+    const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(y, data->n);
+    std::vector<double> terms, constraints;
+    bool ok = true;
+    if (data->start_pending && x == data->start) {
+      data->start_pending = false;
+      terms = data->start_terms;
+      constraints = data->start_constraints;
+    } else {
+      double cost = 0;
+      ok = data->objective->ConstrainedForm(x, &terms, &constraints, &cost);
+      ++data->evaluations;
+      if (cost < data->best) {
+        data->best = cost;
+        data->best_x = x;
+      }
+      data->trace->best_cost.push_back(data->best);
+    }
+    SMCTUNE_CHECK(m == data->count);
+    if (!ok || terms.size() != data->terms || terms.size() + constraints.size() != data->count) {
+      std::fill(result, result + m, 1e3);
+      return;
+    }
+    const double t = y[data->n];
+    for (std::size_t i = 0; i < data->terms; ++i) result[i] = terms[i] - t;
+    std::copy(constraints.begin(), constraints.end(), result + data->terms);
+  } catch (...) {
+    data->error = std::current_exception();
+    throw nlopt::forced_stop();
+  }
+}
+
+}  // namespace
+
+GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
+                                       const Eigen::VectorXd& start, long max_evaluations,
+                                       const Eigen::VectorXd& initial_step) {
+  const int n = objective.num_parameters();
+  SMCTUNE_CHECK(start.size() == n && initial_step.size() == n && max_evaluations >= 1);
+  const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
+  GlobalSearchResult result;
+  ConstrainedData data{&objective};
+  data.n = n;
+  data.max_evaluations = max_evaluations;
+  data.trace = &result.trace;
+  Eigen::VectorXd x0 = start.cwiseMax(lower).cwiseMin(upper);
+  std::vector<double> terms, constraints;
+  double cost = std::nan("");  // stays NaN where the objective has no constrained form
+  const bool ok = objective.ConstrainedForm(x0, &terms, &constraints, &cost);
+  result.x = x0;
+  if (std::isnan(cost)) {
+    result.cost = std::numeric_limits<double>::infinity();
+    result.status = "no_constrained_form";
+    return result;
+  }
+  data.evaluations = 1;
+  data.best = cost;
+  data.best_x = x0;
+  result.trace.best_cost.push_back(cost);
+  result.cost = cost;
+  result.evaluations = 1;
+  if (!ok || terms.empty()) {
+    result.status = "start_failed";
+    return result;
+  }
+  data.terms = terms.size();
+  data.count = terms.size() + constraints.size();
+  const double t0 = *std::max_element(terms.begin(), terms.end());
+  data.start = x0;
+  data.start_terms = std::move(terms);
+  data.start_constraints = std::move(constraints);
+  data.start_pending = true;
+
+  nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(n + 1));
+  std::vector<double> lo(lower.data(), lower.data() + n), hi(upper.data(), upper.data() + n);
+  lo.push_back(0.0);
+  hi.push_back(std::max(2.0 * t0, t0 + 1.0));
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_min_objective(EpigraphObjective, &data);
+  opt.add_inequality_mconstraint(EpigraphConstraints, &data, std::vector<double>(data.count, 0.0));
+  // NLopt counts the start again; the callback enforces the budget exactly.
+  opt.set_maxeval(static_cast<int>(max_evaluations));
+  opt.set_xtol_rel(1e-6);
+  std::vector<double> step(initial_step.data(), initial_step.data() + n);
+  step.push_back(t0 > 0 ? 0.05 * t0 : 0.01);
+  opt.set_initial_step(step);
+  std::vector<double> y(x0.data(), x0.data() + n);
+  y.push_back(t0);
+  double f = 0;
+  try {
+    result.status = ResultName(opt.optimize(y, f));
+  } catch (const nlopt::forced_stop&) {
+    result.status = data.interrupted    ? "interrupted"
+                    : data.budget_spent ? "maxeval_reached"
+                                        : "forced_stop";
+  } catch (const nlopt::roundoff_limited&) {
+    result.status = "roundoff_limited";
+  } catch (const std::exception& e) {
+    if (!data.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
+  }
+  if (data.error) std::rethrow_exception(data.error);
+  if (data.interrupted) result.status = "interrupted";
+  result.interrupted = data.interrupted;
+  result.evaluations = data.evaluations;
+  result.x = data.best_x;
+  result.cost = data.best;
+  return result;
+}
+
 std::string NloptVersion() {
   return "NLopt " + std::to_string(nlopt::version_major()) + "." +
          std::to_string(nlopt::version_minor()) + "." + std::to_string(nlopt::version_bugfix());

@@ -108,6 +108,19 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
                                           const std::string& algorithm, long max_evaluations,
                                           const Eigen::VectorXd& initial_step = {});
 
+// NLopt's LN_COBYLA on the objective's constrained form (LeastSquaresObjective::ConstrainedForm):
+// over (x, t), minimise t subject to every term <= t and every constraint <= 0, from (start,
+// the largest term at start), within the bounds, `initial_step` the first step in x (t's is 5 %
+// of its start). A penalised minimax bends at every switch of the worst term and every limit it
+// presses against; this form sees both as constraints, so it can slide along a limit and a tie
+// of terms at once. The result is the evaluated point of lowest Cost(), as for the other runs;
+// evaluations count every point (one ConstrainedForm call each). Status "no_constrained_form"
+// (no evaluation, cost inf) if the objective has none, "start_failed" if a run at the start
+// fails.
+GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
+                                       const Eigen::VectorXd& start, long max_evaluations,
+                                       const Eigen::VectorXd& initial_step);
+
 std::string NloptVersion();
 
 }  // namespace smctune

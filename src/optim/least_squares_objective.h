@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace smctune {
 
@@ -40,6 +41,16 @@ class LeastSquaresObjective {
 
   // Polled by the optimisers between evaluations: true ends the search cleanly (Ctrl-C).
   virtual bool StopRequested() const { return false; }
+
+  // The cost in constrained form, for RunConstrainedLocal: Cost(x) is (up to its penalty) half
+  // the largest of `terms` (a minimax), and `constraints` are signed, <= 0 where met, in units
+  // of each constraint's own scale. Sets *cost to Cost(x) (one evaluation for all three).
+  // Returns false if any run fails, or, leaving *cost alone, if the objective has no such form
+  // (the default).
+  virtual bool ConstrainedForm(const Eigen::VectorXd& /*x*/, std::vector<double>* /*terms*/,
+                               std::vector<double>* /*constraints*/, double* /*cost*/) {
+    return false;
+  }
 };
 
 }  // namespace smctune

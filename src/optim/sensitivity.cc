@@ -9,18 +9,20 @@
 namespace smctune {
 
 bool AnalyseSensitivity(LeastSquaresObjective& objective, const Eigen::VectorXd& x,
-                        const Eigen::VectorXd& gains, const std::vector<bool>& log_coordinates,
+                        const Eigen::VectorXd& gains,
+                        const std::vector<double>& coordinate_per_log_gain,
                         double relative_step, double poorly_determined_ratio,
                         SensitivityResult* result) {
   const int n = objective.num_parameters();
-  SMCTUNE_CHECK(x.size() == n && gains.size() == n && static_cast<int>(log_coordinates.size()) == n);
+  SMCTUNE_CHECK(x.size() == n && gains.size() == n && 
+                static_cast<int>(coordinate_per_log_gain.size()) == n);
   Eigen::VectorXd r;
   if (!ResidualJacobian(objective, x, relative_step, &r, &result->jacobian)) return false;
   result->cost = 0.5 * r.squaredNorm();
-  // dr/d ln g: unchanged for x = ln g, times g for x = g.
+  // dr/d ln g = dr/dx dx/d ln g: unchanged for x = ln g, times g for x = g.
   Eigen::MatrixXd scaled = result->jacobian;
   for (int i = 0; i < n; ++i) {
-    if (!log_coordinates[static_cast<std::size_t>(i)]) scaled.col(i) *= gains[i];
+    scaled.col(i) *= coordinate_per_log_gain[static_cast<std::size_t>(i)];
   }
   result->log_sensitivity = scaled.transpose() * r / result->cost;
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeThinV);

@@ -26,10 +26,12 @@ struct SensitivityResult {
   std::vector<int> poorly_determined;  // indices into singular_values
 };
 
-// `gains` are the parameters in gain units (g), `log_coordinates[i]` says whether x_i = ln g_i.
+// `gains` are the parameters in gain units (g), `coordinate_per_log_gain[i]` is dx_i / d ln g_i
+// at them (1 where x_i = ln g_i, g_i where x_i = g_i; SearchDimension::CoordinatePerLogGain).
 // Returns false if the residuals cannot be evaluated at x.
 bool AnalyseSensitivity(LeastSquaresObjective& objective, const Eigen::VectorXd& x,
-                        const Eigen::VectorXd& gains, const std::vector<bool>& log_coordinates,
+                        const Eigen::VectorXd& gains,
+                        const std::vector<double>& coordinate_per_log_gain,
                         double relative_step, double poorly_determined_ratio,
                         SensitivityResult* result);
 

@@ -239,7 +239,7 @@ std::vector<std::string> BoundFindings(const TuningResult& result,
     for (std::size_t i = 0; i < spaces[g].size(); ++i) {
       const auto& d = spaces[g][i];
       const double v = set.gains[static_cast<Eigen::Index>(i)];
-      auto coordinate = [&](double x) { return d.log_scale ? std::log(x) : x; };
+      auto coordinate = [&](double x) { return d.Coordinate(x); };
       const double width = coordinate(d.upper) - coordinate(d.lower);
       for (const bool upper : {false, true}) {
         const double bound = upper ? d.upper : d.lower;

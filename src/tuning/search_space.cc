@@ -9,6 +9,7 @@ namespace smctune {
 std::vector<SearchDimension> SearchSpace(const Controller& controller, const TuningProblem& c) {
   std::vector<SearchDimension> space;
   const auto bounds = c.bounds.find(std::string(controller.name()));
+  const auto scales = c.scales.find(std::string(controller.name()));
   for (const auto& spec : controller.gain_specs()) {
     SearchDimension d{spec.name, spec.search_lower, spec.search_upper, spec.log_scale};
     if (bounds != c.bounds.end()) {
@@ -16,6 +17,13 @@ std::vector<SearchDimension> SearchSpace(const Controller& controller, const Tun
       if (it != bounds->second.end()) {
         d.lower = it->second.first;
         d.upper = it->second.second;
+      }
+    }
+    if (scales != c.scales.end()) {
+      auto it = scales->second.find(spec.name);
+      if (it != scales->second.end()) {
+        d.log_scale = it->second != GainScale::kLinear;
+        d.log_origin = it->second == GainScale::kLogExcess ? spec.lower : 0.0;
       }
     }
     space.push_back(d);

@@ -100,8 +100,11 @@ Polished Polish(RobustObjective& objective, const Eigen::VectorXd& from, double 
                 const TuningOptions& options) {
   const Eigen::VectorXd step =
       options.polish_step * (objective.upper_bounds() - objective.lower_bounds());
-  const GlobalSearchResult found = RunDerivativeFreeLocal(
-      objective, from, options.polish_algorithm, options.polish_evaluations, step);
+  const GlobalSearchResult found =
+      options.polish_constrained
+          ? RunConstrainedLocal(objective, from, options.polish_evaluations, step)
+          : RunDerivativeFreeLocal(objective, from, options.polish_algorithm,
+                                   options.polish_evaluations, step);
   Polished p{from, from_cost, found.evaluations, found.status, false};
   if (found.interrupted || !(found.cost < from_cost)) return p;
   Eigen::VectorXd residuals;
@@ -244,7 +247,8 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     // With every start polished, a stop after some of them still records what they did.
     if (polish && (polish_every ? polished.evaluations > 0 : !objective.StopRequested())) {
       polished.run = true;
-      polished.algorithm = options.polish_algorithm;
+      polished.algorithm =
+          options.polish_constrained ? "LN_COBYLA (constrained form)" : options.polish_algorithm;
       if (polish_every) {
         polished.start_cost = lowest_refined;
         polished.final_cost = lowest;
@@ -280,10 +284,13 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     // local stage's tolerances (the Jacobian is a difference quotient of the simulations).
     objective.set_simulation(tight);
     objective.FreezeWeights(best);
-    std::vector<bool> log_coordinates;
-    for (const auto& d : SearchSpace(controller, problem)) log_coordinates.push_back(d.log_scale);
+    std::vector<double> per_log_gain;
+    const auto space = SearchSpace(controller, problem);
+    for (std::size_t i = 0; i < space.size(); ++i) {
+      per_log_gain.push_back(space[i].CoordinatePerLogGain(gains[static_cast<Eigen::Index>(i)]));
+    }
     r.sensitivity_run =
-        AnalyseSensitivity(objective, best, gains, log_coordinates, options.local.relative_step,
+        AnalyseSensitivity(objective, best, gains, per_log_gain, options.local.relative_step,
                            kPoorlyDeterminedRatio, &r.sensitivity);
     objective.set_simulation(problem.simulation);
   }

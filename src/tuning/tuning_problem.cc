@@ -26,7 +26,24 @@ constexpr std::initializer_list<Sampling> kSamplings = {Sampling::kCorners, Samp
                                                        Sampling::kRandom, Sampling::kList};
 constexpr std::initializer_list<ConstraintScope> kScopes = {ConstraintScope::kNominal,
                                                            ConstraintScope::kAll};
+constexpr std::initializer_list<GainScale> kScales = {GainScale::kLinear, GainScale::kLog,
+                                                      GainScale::kLogExcess};
 }  // namespace
+
+std::string_view ToString(GainScale scale) {
+  switch (scale) {
+    case GainScale::kLinear: return "linear";
+    case GainScale::kLog: return "log";
+    case GainScale::kLogExcess: return "log_excess";
+  }
+  return "?";
+}
+
+std::vector<std::string> GainScaleNames() { return EnumNames(kScales); }
+
+GainScale ParseGainScale(std::string_view text, const std::string& key) {
+  return ParseEnum(text, key, kScales);
+}
 
 std::vector<std::string> SamplingNames() { return EnumNames(kSamplings); }
 
@@ -177,6 +194,17 @@ void ValidateTuningProblem(const TuningProblem& c, int threads) {
                   IntervalRule(name + "." + d.name, spec.lower, spec.upper, spec.lower_open,
                                spec.upper_open) +
                   (spec.rule_note.empty() ? "" : " (" + spec.rule_note + ")"));
+      }
+      // ln(g - origin) must be finite on the whole box.
+      if (d.log_scale && !(d.lower > d.log_origin && std::isfinite(d.log_origin))) {
+        const std::string scale_key = "scale." + name + "." + d.name;
+        const auto scales = c.scales.find(name);
+        const bool excess = scales != c.scales.end() && scales->second.count(d.name) > 0 &&
+                            scales->second.at(d.name) == GainScale::kLogExcess;
+        v.Add(scale_key, excess ? "log_excess" : "log",
+              excess ? "a finite admissible lower bound below the search range (" + key + " = " +
+                           text + ", admissible lower bound " + FormatNumber(spec.lower) + ")"
+                     : "a search range above 0 (" + key + " = " + text + ")");
       }
     }
   }

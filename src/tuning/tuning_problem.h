@@ -56,6 +56,17 @@ std::string_view ToString(ConstraintScope scope);
 std::vector<std::string> ConstraintScopeNames();
 ConstraintScope ParseConstraintScope(std::string_view text, const std::string& key);
 
+// The coordinate a gain is searched in (SearchDimension): g itself, ln g, or ln(g - lower) with
+// `lower` the gain's admissible lower bound (an exponent near 1: p/q - 1 spans 1e-4 ... 0.9).
+enum class GainScale {
+  kLinear,
+  kLog,
+  kLogExcess,
+};
+std::string_view ToString(GainScale scale);
+std::vector<std::string> GainScaleNames();
+GainScale ParseGainScale(std::string_view text, const std::string& key);
+
 // The held-out evaluation of a tuning (the report's): per named scenario, `members` draws of a
 // Latin hypercube over every varying range (truth deviations and that scenario's settings),
 // seeded, disjoint from the tuning set.
@@ -90,6 +101,9 @@ struct TuningProblem {
   // Search ranges per controller and gain, narrowing the controller's declared search ranges;
   // each must lie inside the gain's admissible range.
   std::map<std::string, std::map<std::string, std::pair<double, double>>> bounds;
+  // Per controller and gain, the search coordinate (config scale.<controller>.<gain>); absent,
+  // the controller's declared one (GainSpec::log_scale).
+  std::map<std::string, std::map<std::string, GainScale>> scales;
   // Per controller, where its search starts (config start.<controller>; tune --start-from):
   // absent, its published gains, else the centre of its box. Inside the bounds.
   std::map<std::string, Gains> start;
@@ -158,6 +172,10 @@ struct TuningOptions {
   // end (polish_evaluations each), the lowest polished end wins. A start that Ceres left at a
   // kink may polish to below another start's end (hydraulic NTSMC, README Seed robustness).
   bool polish_every_start = false;
+  // true: the polish runs LN_COBYLA on the constrained form (RunConstrainedLocal: minimise t
+  // subject to every member's J_s^2 <= t and every effort limit and requirement met) instead of
+  // polish_algorithm on the penalised cost; config local.polish_form = constrained | penalty.
+  bool polish_constrained = false;
   // The local stage's tightened integrator tolerances: central differences of an adaptive
   // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
@@ -194,6 +195,47 @@ TEST(RobustObjective, LimitsArePenalisedOnEveryConstrainedMemberAndReportedOnEve
   EXPECT_NEAR(every.penalty, CappedPenalty(expected_all, fp), 1e-12 * expected_all);
   // 5 penalty residuals per input per constrained member, 1 (the command range) per other one.
   EXPECT_EQ(f.Make(true).num_residuals() - f.Make(false).num_residuals(), 3 * (5 - 1) * 2);
+}
+
+// The constrained form: terms are J_s^2 per member under worst (the aggregate under mean), the
+// constraints are (value - limit) / limit of every finite limit the cost penalises, in its
+// residual order (so w max(0, c) is the penalty residual), and the cost is Cost()'s.
+TEST(RobustObjective, TheConstrainedFormIsThePenalisedCostsTermsAndSignedLimits) {
+  for (auto aggregation : {Aggregation::kWorst, Aggregation::kMean}) {
+    SCOPED_TRACE(std::string(ToString(aggregation)));
+    Fixture f(aggregation, 2);
+    f.options.constraint_weight = 10;
+    const GainEvaluation free = f.Make().Evaluate(f.gains);
+    // Broken on member 0 (nominal), met on the others (whose limit is above their RMS).
+    f.limits.rms = {0.5 * free.effort[0][0].rms, std::nan("")};
+    RobustObjective objective = f.Make(true);
+    const Eigen::VectorXd x = objective.Encode(f.gains);
+    const GainEvaluation e = objective.Evaluate(objective.Decode(x));
+    std::vector<double> terms, constraints;
+    double cost = 0;
+    ASSERT_TRUE(objective.ConstrainedForm(x, &terms, &constraints, &cost));
+    EXPECT_EQ(cost, objective.Cost(x));
+    if (aggregation == Aggregation::kWorst) {
+      ASSERT_EQ(terms.size(), 4u);
+      for (std::size_t s = 0; s < 4; ++s) {
+        EXPECT_DOUBLE_EQ(terms[s], e.scenario_score[s] * e.scenario_score[s]);
+      }
+      EXPECT_DOUBLE_EQ(*std::max_element(terms.begin(), terms.end()), e.aggregate);
+    } else {
+      ASSERT_EQ(terms.size(), 1u);
+      EXPECT_DOUBLE_EQ(terms[0], e.aggregate);
+    }
+    // One finite limit (rms of input 0) per member, plus no command range on the robot.
+    ASSERT_EQ(constraints.size(), 4u);
+    for (std::size_t s = 0; s < 4; ++s) {
+      const double limit = f.limits.rms[0];
+      EXPECT_DOUBLE_EQ(constraints[s], (e.effort[s][0].rms - limit) / limit);
+    }
+    EXPECT_GT(constraints[0], 0.0);
+    double raw = 0;
+    for (const double c : constraints) raw += 0.5 * std::pow(10 * std::max(0.0, c), 2);
+    EXPECT_NEAR(e.penalty, CappedPenalty(raw, f.options.failure_penalty), 1e-12 * e.penalty);
+  }
 }
 
 // Cost() runs the members whose effort it does not penalise without the law at the output
@@ -398,6 +440,26 @@ TEST(RobustObjective, SearchCoordinatesAreLogForLogScaleGains) {
   EXPECT_DOUBLE_EQ(x[2], 1.001);           // alpha1, linear
   EXPECT_TRUE(objective.Decode(x).isApprox(f.gains, 1e-15));
   EXPECT_DOUBLE_EQ(objective.lower_bounds()[4], std::log(0.1));  // K
+}
+
+// scale = log_excess: x = ln(g - origin) with the origin the admissible lower bound (alpha1 - 1
+// spans decades near 1); dx/d ln g = g / (g - origin) turns dr/dx into dr/d ln g.
+TEST(RobustObjective, AnExcessScaleSearchesTheLogOfTheDistanceFromTheOrigin) {
+  Fixture f(Aggregation::kWorst, 1);
+  f.space[2].log_scale = true;
+  f.space[2].log_origin = 1.0;
+  const RobustObjective objective = f.Make();
+  const Eigen::VectorXd x = objective.Encode(f.gains);
+  EXPECT_EQ(x[2], std::log(f.gains[2] - 1.0));
+  EXPECT_EQ(x[0], std::log(0.1));  // c1: origin 0, as before
+  // exp(ln(d)) = d (1 + O(eps)), then + 1: the round trip is within a few ulp of alpha1.
+  EXPECT_NEAR(objective.Decode(x)[2], f.gains[2], 4 * std::numeric_limits<double>::epsilon());
+  EXPECT_EQ(objective.lower_bounds()[2], std::log(f.space[2].lower - 1.0));
+  EXPECT_EQ(objective.upper_bounds()[2], std::log(f.space[2].upper - 1.0));
+  EXPECT_DOUBLE_EQ(f.space[2].CoordinatePerLogGain(1.001), 1.001 / (1.001 - 1.0));
+  EXPECT_EQ(f.space[0].CoordinatePerLogGain(0.1), 1.0);
+  const SearchDimension linear{"g", 1, 2, false};
+  EXPECT_EQ(linear.CoordinatePerLogGain(1.5), 1.5);
 }
 
 }  // namespace

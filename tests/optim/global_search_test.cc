@@ -313,5 +313,44 @@ TEST(DerivativeFreeLocal, LeavesAFailedRegionAndConverges) {
   EXPECT_EQ(LocalAlgorithmNames().size(), 4u);
 }
 
+// The constrained form reaches the corner where the two terms tie on the active limit, from a
+// start away from it; the point it returns is its lowest Cost(). The penalised optimum lies
+// inside the limit by about slope / w^2 (0.5 / 100^2 in c, cost 1.25/2 - ~3e-5), so Cost() at
+// x* within 1e-4 of 0.625 is the constrained minimum to COBYLA's own tolerance.
+TEST(ConstrainedLocal, FindsTheTieOnTheActiveLimit) {
+  test::PenalisedMinimax f;
+  const auto r = RunConstrainedLocal(f, Eigen::Vector2d(1.5, 1.5), 300, Eigen::Vector2d(0.2, 0.2));
+  EXPECT_LE(r.evaluations, 300);
+  EXPECT_EQ(f.evaluations, r.evaluations);
+  EXPECT_NEAR(r.x[0], 0.0, 1e-3);
+  EXPECT_NEAR(r.x[1], 0.5, 1e-3);
+  EXPECT_NEAR(r.cost, 0.625, 1e-4);
+  EXPECT_EQ(r.cost, f.Cost(r.x));
+}
+
+TEST(ConstrainedLocal, TheBudgetIsExactAndAStopEndsIt) {
+  test::PenalisedMinimax f;
+  const auto r = RunConstrainedLocal(f, Eigen::Vector2d(1.5, 1.5), 12, Eigen::Vector2d(0.2, 0.2));
+  EXPECT_EQ(r.evaluations, 12);
+  EXPECT_EQ(f.evaluations, 12);
+  EXPECT_EQ(r.status, "maxeval_reached");
+  test::PenalisedMinimax g;
+  g.stop_after = 7;
+  const auto s = RunConstrainedLocal(g, Eigen::Vector2d(1.5, 1.5), 300, Eigen::Vector2d(0.2, 0.2));
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_EQ(s.status, "interrupted");
+  EXPECT_EQ(s.evaluations, 7);
+}
+
+TEST(ConstrainedLocal, AnObjectiveWithoutTheFormKeepsItsStart) {
+  test::Rosenbrock f;  // LeastSquaresObjective's default: no constrained form
+  const auto r = RunConstrainedLocal(f, Eigen::Vector2d(-1.2, 1), 100, Eigen::Vector2d(0.1, 0.1));
+  EXPECT_EQ(r.status, "no_constrained_form");
+  EXPECT_EQ(r.evaluations, 0);
+  EXPECT_EQ(f.evaluations, 0);
+  EXPECT_FALSE(std::isfinite(r.cost));
+  EXPECT_EQ(r.x, Eigen::Vector2d(-1.2, 1));
+}
+
 }  // namespace
 }  // namespace smctune

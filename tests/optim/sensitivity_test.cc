@@ -34,7 +34,7 @@ TEST(Sensitivity, MatchesTheAnalyticJacobianAndLogSensitivities) {
   const double g0 = 1.7, g1 = 0.8;
   const Eigen::Vector2d x(std::log(g0), g1), gains(g0, g1);
   SensitivityResult s;
-  ASSERT_TRUE(AnalyseSensitivity(f, x, gains, {true, false}, 1e-6, 1e-3, &s));
+  ASSERT_TRUE(AnalyseSensitivity(f, x, gains, {1.0, gains[1]}, 1e-6, 1e-3, &s));
   const Eigen::Vector3d r = g0 * f.a + g1 * g1 * f.b - f.c;
   const double cost = 0.5 * r.squaredNorm();
   const Eigen::Vector3d dr_dx0 = g0 * f.a, dr_dg1 = 2 * g1 * f.b;
@@ -74,7 +74,7 @@ TEST(Sensitivity, FindsThePoorlyDeterminedDirection) {
   Collinear f;
   const Eigen::Vector2d x(0.5, 2.0);
   SensitivityResult s;
-  ASSERT_TRUE(AnalyseSensitivity(f, x, x, {false, false}, 1e-6, 1e-3, &s));
+  ASSERT_TRUE(AnalyseSensitivity(f, x, x, {x[0], x[1]}, 1e-6, 1e-3, &s));
   ASSERT_EQ(s.poorly_determined.size(), 1u);
   EXPECT_EQ(s.poorly_determined[0], 1);
   EXPECT_GT(s.condition_number, 1e8);

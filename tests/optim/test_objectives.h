@@ -1,7 +1,10 @@
 #pragma once
 // Known-optimum least-squares problems for the optimiser tests (no ODE).
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "smctune/optim/least_squares_objective.h"
 
@@ -78,6 +81,43 @@ class BoundedQuadratic : public LeastSquaresObjective {
     return 0.5 * r.squaredNorm();
   }
   bool outside = false;
+};
+
+// A penalised minimax: cost = 0.5 max(f1, f2) + 0.5 (w max(0, c))^2 with f1 = (x0 - 1)^2 + x1^2,
+// f2 = (x0 + 1)^2 + x1^2 and the limit c = (0.5 - x1) / 0.5 <= 0, w = 100, on [-2, 2]^2. The
+// constrained minimum is x* = (0, 0.5), max(f1, f2) = 1.25, where the two terms tie and the
+// limit is active; its constrained form is terms (f1, f2) and constraints (c).
+class PenalisedMinimax : public LeastSquaresObjective {
+ public:
+  int num_parameters() const override { return 2; }
+  int num_residuals() const override { return 2; }
+  Eigen::VectorXd lower_bounds() const override { return Eigen::Vector2d(-2, -2); }
+  Eigen::VectorXd upper_bounds() const override { return Eigen::Vector2d(2, 2); }
+  static double F1(const Eigen::VectorXd& x) { return (x[0] - 1) * (x[0] - 1) + x[1] * x[1]; }
+  static double F2(const Eigen::VectorXd& x) { return (x[0] + 1) * (x[0] + 1) + x[1] * x[1]; }
+  static double C(const Eigen::VectorXd& x) { return (0.5 - x[1]) / 0.5; }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    ++evaluations;
+    r->resize(2);
+    (*r)[0] = std::sqrt(std::max(F1(x), F2(x)));
+    (*r)[1] = 100 * std::max(0.0, C(x));
+    return true;
+  }
+  double Cost(const Eigen::VectorXd& x) override {
+    Eigen::VectorXd r;
+    Residuals(x, &r);
+    return 0.5 * r.squaredNorm();
+  }
+  bool ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
+                       std::vector<double>* constraints, double* cost) override {
+    *cost = Cost(x);
+    *terms = {F1(x), F2(x)};
+    *constraints = {C(x)};
+    return true;
+  }
+  bool StopRequested() const override { return stop_after > 0 && evaluations >= stop_after; }
+  long evaluations = 0;
+  long stop_after = 0;
 };
 
 }  // namespace smctune::test

@@ -155,7 +155,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"polish_step_zero", "local.polish_step=0",
                 "local.polish_step = 0 violates: 0 < local.polish_step <= 1"},
         BadTune{"polish_starts_unknown", "local.polish_starts=all",
-                "local.polish_starts = all violates: valid choices are: best, every"}),
+                "local.polish_starts = all violates: valid choices are: best, every"},
+        BadTune{"scale_unknown", "scale.ntsmc.p_over_q=log2",
+                "scale.ntsmc.p_over_q = log2 violates: valid choices are: linear, log, log_excess"}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // Resource rules from the config alone, before any member is built: the tuning set's size
@@ -305,6 +307,31 @@ TEST(Tune, TheEffectiveConfigStoresTextAsTextAndLoadsAgain) {
   EXPECT_EQ(again.options.global.explore_algorithm, "GN_ESCH");
   EXPECT_EQ(again.options.global.restarts, 2);
   EXPECT_EQ(again.options.global.explore_fraction, 0.3);
+}
+
+TEST(Tune, EachGainsSearchScaleIsAKeyThatDefaultsToTheControllersOwn) {
+  const TuneConfig config = LoadTuneConfig(RobotConfig(), {"scale.ntsmc.p_over_q=log_excess",
+                                                           "scale.ntsmc.K=linear"});
+  std::map<std::string, std::string> effective;
+  for (const auto& e : config.effective) effective[e.key] = e.value;
+  EXPECT_EQ(effective.at("scale.ntsmc.p_over_q"), "log_excess");
+  EXPECT_EQ(effective.at("scale.ntsmc.beta"), "log");       // declared log scale
+  EXPECT_EQ(effective.at("scale.intsmc.alpha1"), "linear");  // declared linear
+  const auto controller = MakeTuningController(config.problem, "ntsmc");
+  const auto space = SearchSpace(*controller, config.problem);
+  ASSERT_EQ(space.size(), 3u);  // beta, p/q, K (2nd order)
+  EXPECT_TRUE(space[0].log_scale);
+  EXPECT_EQ(space[0].log_origin, 0.0);
+  EXPECT_TRUE(space[1].log_scale);
+  EXPECT_EQ(space[1].log_origin, 1.0);  // the admissible lower bound of p/q
+  EXPECT_FALSE(space[2].log_scale);
+  // The default config's spaces are the controllers' declared ones.
+  const TuneConfig plain = LoadTuneConfig(RobotConfig(), {});
+  const auto declared = SearchSpace(*controller, plain.problem);
+  for (std::size_t i = 0; i < declared.size(); ++i) {
+    EXPECT_EQ(declared[i].log_scale, controller->gain_specs()[i].log_scale);
+    EXPECT_EQ(declared[i].log_origin, 0.0);
+  }
 }
 
 TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
