@@ -27,43 +27,57 @@ const std::map<std::string, nlopt::algorithm>& Algorithms() {
   return table;
 }
 
-struct CallbackData {
-  LeastSquaresObjective* objective;
+// What every NLopt run's callback keeps: the exact budget, the stop request, its best point, and
+// how it ended the run (it throws nlopt::forced_stop, which NLopt passes on).
+struct RunState {
   long evaluations = 0;
   long max_evaluations = 0;
   double best = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x;
+  SearchTrace* trace = nullptr;
+  std::exception_ptr error;   // the callback's own exception (NLopt replaces its message)
+  bool interrupted = false;   // StopRequested
+  bool budget_spent = false;  // the exact evaluation budget
+
+  // Before an evaluation. NLopt checks maxeval only between some steps (CRS2 evaluates a
+  // trial's points, ISRES and ESCH a whole population, before looking): the budget is enforced
+  // here, exactly.
+  void CheckStop(const LeastSquaresObjective& objective) {
+    if (objective.StopRequested()) {
+      interrupted = true;
+      throw nlopt::forced_stop();
+    }
+    if (evaluations >= max_evaluations) {
+      budget_spent = true;
+      throw nlopt::forced_stop();
+    }
+  }
+  // After an evaluation of Cost() at x.
+  void Record(const Eigen::VectorXd& x, double cost) {
+    ++evaluations;
+    if (cost < best) {
+      best = cost;
+      best_x = x;
+    }
+    trace->best_cost.push_back(best);
+  }
+};
+
+struct CallbackData : RunState {
+  LeastSquaresObjective* objective = nullptr;
   std::vector<SearchCandidate> evaluated;  // every point, for the candidates
-  SearchTrace* trace;
-  std::exception_ptr error;
-  bool interrupted = false;
-  bool budget_spent = false;
 };
 
 // NLopt replaces an exception's message by "nlopt failure": keep our own and rethrow it later.
 double Trampoline(unsigned n, const double* x, double* gradient, void* data_ptr) {
   auto* data = static_cast<CallbackData*>(data_ptr);
   (void)gradient;  // derivative-free algorithms only
-  if (data->objective->StopRequested()) {
-    data->interrupted = true;
-    throw nlopt::forced_stop();
-  }
-  // NLopt checks maxeval only between some steps (CRS2 evaluates a trial's points, ISRES and
-  // ESCH a whole population, before looking): the budget is enforced here, exactly.
-  if (data->evaluations >= data->max_evaluations) {
-    data->budget_spent = true;
-    throw nlopt::forced_stop();
-  }
+  data->CheckStop(*data->objective);
   try {
     const Eigen::VectorXd point = Eigen::Map<const Eigen::VectorXd>(x, n);
     const double cost = data->objective->Cost(point);
-    ++data->evaluations;
+    data->Record(point, cost);
     data->evaluated.push_back({point, cost});
-    if (cost < data->best) {
-      data->best = cost;
-      data->best_x = point;
-    }
-    data->trace->best_cost.push_back(data->best);
     return std::isfinite(cost) ? cost : std::numeric_limits<double>::max();
   } catch (...) {
     data->error = std::current_exception();
@@ -90,6 +104,26 @@ std::string ResultName(nlopt::result r) {
     case nlopt::MAXTIME_REACHED: return "maxtime_reached";
     default: return "nlopt_result_" + std::to_string(static_cast<int>(r));
   }
+}
+
+// opt.optimize from *x: NLopt's result name, or "interrupted" / "maxeval_reached" /
+// "forced_stop" where a callback stopped it; the callback's own exception is rethrown.
+std::string Optimize(nlopt::opt& opt, std::vector<double>* x, const RunState& flags) {
+  std::string status;
+  double f = 0;
+  try {
+    status = ResultName(opt.optimize(*x, f));
+  } catch (const nlopt::forced_stop&) {
+    status = flags.interrupted ? "interrupted" : flags.budget_spent ? "maxeval_reached" : "forced_stop";
+  } catch (const nlopt::roundoff_limited&) {
+    status = "roundoff_limited";
+  } catch (const std::exception& e) {
+    if (!flags.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
+  }
+  if (flags.error) std::rethrow_exception(flags.error);
+  // NLopt may still end with its own status after a forced stop (CRS2 counts the calls that
+  // threw towards maxeval, and returns MAXEVAL_REACHED): an interruption is one whatever it says.
+  return flags.interrupted ? "interrupted" : status;
 }
 
 // The best points of `evaluated` that are pairwise `separation` apart in box-normalised
@@ -171,7 +205,8 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   SMCTUNE_CHECK(start.size() == n && (lower.array() < upper.array()).all());
 
   GlobalSearchResult result;
-  CallbackData data{&objective};
+  CallbackData data;
+  data.objective = &objective;
   data.max_evaluations = options.max_evaluations;
   data.trace = &result.trace;
 
@@ -186,24 +221,18 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   if (!options.initial_step.empty()) opt.set_initial_step(options.initial_step);
   std::vector<double> x(start.data(), start.data() + n);
   for (int i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
-  double f = 0;
   nlopt::srand(options.seed);  // process-global RNG: one seeded search at a time
-  try {
-    if (evaluate_start) Trampoline(static_cast<unsigned>(n), x.data(), nullptr, &data);
-    result.status = ResultName(opt.optimize(x, f));
-  } catch (const nlopt::forced_stop&) {
-    result.status = data.interrupted    ? "interrupted"
-                    : data.budget_spent ? "maxeval_reached"
-                                        : "forced_stop";
-  } catch (const nlopt::roundoff_limited&) {
-    result.status = "roundoff_limited";
-  } catch (const std::exception& e) {
-    if (!data.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
+  bool started = true;
+  if (evaluate_start) {
+    try {
+      Trampoline(static_cast<unsigned>(n), x.data(), nullptr, &data);
+    } catch (const nlopt::forced_stop&) {
+      started = false;  // stopped (or the callback failed) at the start itself
+    }
   }
   if (data.error) std::rethrow_exception(data.error);
-  // NLopt may still end with its own status after a forced stop (CRS2 counts the calls that
-  // threw towards maxeval, and returns MAXEVAL_REACHED): an interruption is one whatever it says.
-  if (data.interrupted) result.status = "interrupted";
+  result.status = started ? Optimize(opt, &x, data)
+                          : data.interrupted ? "interrupted" : "maxeval_reached";
   result.interrupted = data.interrupted;
   result.evaluations = data.evaluations;
   if (data.best_x.size() == n) {
@@ -304,19 +333,11 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
 
 namespace {
 
-struct ConstrainedData {
-  LeastSquaresObjective* objective;
+struct ConstrainedData : RunState {
+  LeastSquaresObjective* objective = nullptr;
   int n = 0;                // gains; y = (x, t) has n + 1 coordinates
   std::size_t terms = 0;    // the first `terms` constraints are term - t
   std::size_t count = 0;    // terms + constraints
-  long evaluations = 0;
-  long max_evaluations = 0;
-  double best = std::numeric_limits<double>::infinity();
-  Eigen::VectorXd best_x;
-  SearchTrace* trace;
-  std::exception_ptr error;
-  bool interrupted = false;
-  bool budget_spent = false;
   // The start's evaluation, which COBYLA asks for first: taken once instead of simulated again.
   Eigen::VectorXd start;
   std::vector<double> start_terms, start_constraints;
@@ -332,14 +353,7 @@ double EpigraphObjective(unsigned /*n*/, const double* y, double* /*gradient*/, 
 void EpigraphConstraints(unsigned m, double* result, unsigned /*n*/, const double* y,
                          double* /*gradient*/, void* data_ptr) {
   auto* data = static_cast<ConstrainedData*>(data_ptr);
-  if (data->objective->StopRequested()) {
-    data->interrupted = true;
-    throw nlopt::forced_stop();
-  }
-  if (data->evaluations >= data->max_evaluations) {
-    data->budget_spent = true;
-    throw nlopt::forced_stop();
-  }
+  data->CheckStop(*data->objective);
   try {
     const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(y, data->n);
     std::vector<double> terms, constraints;
@@ -351,12 +365,7 @@ void EpigraphConstraints(unsigned m, double* result, unsigned /*n*/, const doubl
     } else {
       double cost = 0;
       ok = data->objective->ConstrainedForm(x, &terms, &constraints, &cost);
-      ++data->evaluations;
-      if (cost < data->best) {
-        data->best = cost;
-        data->best_x = x;
-      }
-      data->trace->best_cost.push_back(data->best);
+      data->Record(x, cost);
     }
     SMCTUNE_CHECK(m == data->count);
     if (!ok || terms.size() != data->terms || terms.size() + constraints.size() != data->count) {
@@ -381,7 +390,8 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   SMCTUNE_CHECK(start.size() == n && initial_step.size() == n && max_evaluations >= 1);
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   GlobalSearchResult result;
-  ConstrainedData data{&objective};
+  ConstrainedData data;
+  data.objective = &objective;
   data.n = n;
   data.max_evaluations = max_evaluations;
   data.trace = &result.trace;
@@ -395,10 +405,7 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
     result.status = "no_constrained_form";
     return result;
   }
-  data.evaluations = 1;
-  data.best = cost;
-  data.best_x = x0;
-  result.trace.best_cost.push_back(cost);
+  data.Record(x0, cost);
   result.cost = cost;
   result.evaluations = 1;
   if (!ok || terms.empty()) {
@@ -429,20 +436,7 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   opt.set_initial_step(step);
   std::vector<double> y(x0.data(), x0.data() + n);
   y.push_back(t0);
-  double f = 0;
-  try {
-    result.status = ResultName(opt.optimize(y, f));
-  } catch (const nlopt::forced_stop&) {
-    result.status = data.interrupted    ? "interrupted"
-                    : data.budget_spent ? "maxeval_reached"
-                                        : "forced_stop";
-  } catch (const nlopt::roundoff_limited&) {
-    result.status = "roundoff_limited";
-  } catch (const std::exception& e) {
-    if (!data.error) throw std::runtime_error(std::string("NLopt failed: ") + e.what());
-  }
-  if (data.error) std::rethrow_exception(data.error);
-  if (data.interrupted) result.status = "interrupted";
+  result.status = Optimize(opt, &y, data);
   result.interrupted = data.interrupted;
   result.evaluations = data.evaluations;
   result.x = data.best_x;

@@ -484,6 +484,18 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
     }
     md << ".\n";
   }
+  // The polish (included in the local columns above): where it started, where it ended.
+  first = true;
+  for (const auto& g : sets) {
+    const GainSetResult& r = *g.result;
+    if (!r.tuned || !r.polish.run) continue;
+    if (first) md << "\n";
+    first = false;
+    md << "- " << r.name << ": polish by " << r.polish.algorithm << ", " << r.polish.evaluations
+       << " evaluations (" << r.polish.status << "): the lowest local end "
+       << Sig(r.polish.start_cost, 5) << " → " << Sig(r.polish.final_cost, 5)
+       << (r.polish.accepted ? " (kept)" : " (not lower: the local end is kept)") << ".\n";
+  }
 }
 
 }  // namespace

@@ -156,6 +156,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "local.polish_step = 0 violates: 0 < local.polish_step <= 1"},
         BadTune{"polish_starts_unknown", "local.polish_starts=all",
                 "local.polish_starts = all violates: valid choices are: best, every"},
+        BadTune{"constrained_polish_needs_cobyla", "local.polish_form=constrained",
+                "local.polish_form = constrained violates: local.polish_algorithm = LN_COBYLA"},
         BadTune{"scale_unknown", "scale.ntsmc.p_over_q=log2",
                 "scale.ntsmc.p_over_q = log2 violates: valid choices are: linear, log, log_excess"}),
     [](const auto& param_info) { return param_info.param.name; });
@@ -487,6 +489,34 @@ TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
   EXPECT_EQ(p["accepted"].get<bool>(), p["final_cost"] < p["start_cost"]);
   EXPECT_LE(with["robust_objective"].get<double>(),
             without["robust_objective"].get<double>() * (1 + test::DefaultToleranceBound("robot_2dof", "adams")));
+}
+
+// local.polish_form = constrained: COBYLA on the constrained form from the same point, within
+// its budget (plus the check of an improved point), never raising the cost, named in gains.json
+// and in the report's Convergence section.
+TEST(Tune, TheConstrainedPolishIsRecordedAndReportedAndNeverRaisesTheCost) {
+  const std::string out = test::FreshOutputDir("tune_polish_constrained");
+  const auto r = test::RunCliCaptured(
+      Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
+                  "local.polish_evaluations=25", "local.polish_form=constrained",
+                  "local.polish_algorithm=LN_COBYLA"},
+            true));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = ReadJson(out + "/gains.json");
+  EXPECT_EQ(doc["effective_config"]["local.polish_form"], "constrained");
+  for (const auto& g : doc["gain_sets"]) {
+    if (g["name"] != "tuned_intsmc") continue;
+    ASSERT_TRUE(g.contains("polish"));
+    const auto& p = g["polish"];
+    EXPECT_EQ(p["algorithm"], "LN_COBYLA (constrained form)");
+    EXPECT_GE(p["evaluations"].get<long>(), 2);
+    EXPECT_LE(p["evaluations"].get<long>(), 25 + 1);
+    EXPECT_LE(p["final_cost"].get<double>(), p["start_cost"].get<double>());
+    std::ifstream in(out + "/report.md");
+    const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_THAT(report, HasSubstr("- tuned_intsmc: polish by LN_COBYLA (constrained form), " +
+                                  std::to_string(p["evaluations"].get<long>()) + " evaluations ("));
+  }
 }
 
 // local.polish_starts = every: each start's end is polished (the same Ceres runs as without the
