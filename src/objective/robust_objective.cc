@@ -497,14 +497,18 @@ bool RobustObjective::ConstrainedForm(const Eigen::VectorXd& x, std::vector<doub
   } else {
     terms->push_back(e.aggregate);
   }
-  // Every limit the penalty hinges on, as (value - limit) / scale (<= 0: met).
+  // Every limit the penalty hinges on, as (value - limit) / scale (<= 0: met), one slot per
+  // finite limit whatever the point (COBYLA needs a fixed count). Where the penalty counts a
+  // value as met (NaN effort, a requirement whose value is undefined, e.g. the overshoot of a
+  // zero step), the slot says met (-1); an infinite excess is capped at 1e3.
   constraints->clear();
+  const auto slot = [](double c) { return std::isnan(c) ? -1.0 : std::min(c, 1e3); };
   VisitPenalisedLimits(e.effort, [&](double value, double limit, double scale) {
-    if (std::isfinite(limit)) constraints->push_back((value - limit) / scale);
+    if (std::isfinite(limit)) constraints->push_back(slot((value - limit) / scale));
   });
   VisitRequirements(e.response, [&](std::size_t, std::size_t, int, double value, double limit,
                                     double scale, bool active) {
-    if (active) constraints->push_back((value - limit) / scale);
+    if (std::isfinite(limit)) constraints->push_back(active ? slot((value - limit) / scale) : -1.0);
   });
   return true;
 }

@@ -338,10 +338,13 @@ struct ConstrainedData : RunState {
   int n = 0;                // gains; y = (x, t) has n + 1 coordinates
   std::size_t terms = 0;    // the first `terms` constraints are term - t
   std::size_t count = 0;    // terms + constraints
-  // The start's evaluation, which COBYLA asks for first: taken once instead of simulated again.
-  Eigen::VectorXd start;
-  std::vector<double> start_terms, start_constraints;
-  bool start_pending = false;
+  // Every x evaluated (the start first): COBYLA also asks for points that differ from one only
+  // in t (its first steps, and later ones), which need no simulation.
+  struct Evaluated {
+    bool ok = false;
+    std::vector<double> terms, constraints;
+  };
+  std::map<std::vector<double>, Evaluated> evaluated;
 };
 
 double EpigraphObjective(unsigned /*n*/, const double* y, double* /*gradient*/, void* data_ptr) {
@@ -353,28 +356,28 @@ double EpigraphObjective(unsigned /*n*/, const double* y, double* /*gradient*/, 
 void EpigraphConstraints(unsigned m, double* result, unsigned /*n*/, const double* y,
                          double* /*gradient*/, void* data_ptr) {
   auto* data = static_cast<ConstrainedData*>(data_ptr);
-  data->CheckStop(*data->objective);
+  SMCTUNE_CHECK(m == data->count);
+  std::vector<double> key(y, y + data->n);
+  auto known = data->evaluated.find(key);
+  if (known == data->evaluated.end()) data->CheckStop(*data->objective);  // only a new x costs
   try {
-    const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(y, data->n);
-    std::vector<double> terms, constraints;
-    bool ok = true;
-    if (data->start_pending && x == data->start) {
-      data->start_pending = false;
-      terms = data->start_terms;
-      constraints = data->start_constraints;
-    } else {
+    if (known == data->evaluated.end()) {
+      const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(y, data->n);
+      ConstrainedData::Evaluated e;
       double cost = 0;
-      ok = data->objective->ConstrainedForm(x, &terms, &constraints, &cost);
+      e.ok = data->objective->ConstrainedForm(x, &e.terms, &e.constraints, &cost);
       data->Record(x, cost);
+      known = data->evaluated.emplace(std::move(key), std::move(e)).first;
     }
-    SMCTUNE_CHECK(m == data->count);
-    if (!ok || terms.size() != data->terms || terms.size() + constraints.size() != data->count) {
+    const ConstrainedData::Evaluated& e = known->second;
+    if (!e.ok || e.terms.size() != data->terms ||
+        e.terms.size() + e.constraints.size() != data->count) {
       std::fill(result, result + m, 1e3);
       return;
     }
     const double t = y[data->n];
-    for (std::size_t i = 0; i < data->terms; ++i) result[i] = terms[i] - t;
-    std::copy(constraints.begin(), constraints.end(), result + data->terms);
+    for (std::size_t i = 0; i < data->terms; ++i) result[i] = e.terms[i] - t;
+    std::copy(e.constraints.begin(), e.constraints.end(), result + data->terms);
   } catch (...) {
     data->error = std::current_exception();
     throw nlopt::forced_stop();
@@ -390,6 +393,13 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   SMCTUNE_CHECK(start.size() == n && initial_step.size() == n && max_evaluations >= 1);
   const Eigen::VectorXd lower = objective.lower_bounds(), upper = objective.upper_bounds();
   GlobalSearchResult result;
+  if (objective.StopRequested()) {
+    result.x = start;
+    result.cost = std::numeric_limits<double>::infinity();
+    result.status = "interrupted";
+    result.interrupted = true;
+    return result;
+  }
   ConstrainedData data;
   data.objective = &objective;
   data.n = n;
@@ -415,10 +425,8 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   data.terms = terms.size();
   data.count = terms.size() + constraints.size();
   const double t0 = *std::max_element(terms.begin(), terms.end());
-  data.start = x0;
-  data.start_terms = std::move(terms);
-  data.start_constraints = std::move(constraints);
-  data.start_pending = true;
+  data.evaluated[std::vector<double>(x0.data(), x0.data() + n)] = {true, std::move(terms),
+                                                                    std::move(constraints)};
 
   nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(n + 1));
   std::vector<double> lo(lower.data(), lower.data() + n), hi(upper.data(), upper.data() + n);
@@ -428,8 +436,9 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   opt.set_upper_bounds(hi);
   opt.set_min_objective(EpigraphObjective, &data);
   opt.add_inequality_mconstraint(EpigraphConstraints, &data, std::vector<double>(data.count, 0.0));
-  // NLopt counts the start again; the callback enforces the budget exactly.
-  opt.set_maxeval(static_cast<int>(max_evaluations));
+  // The callback enforces the budget of simulations exactly; NLopt's own count includes the
+  // points taken from `evaluated`, so its limit is only a guard against an endless run.
+  opt.set_maxeval(static_cast<int>(std::min<long>(10 * max_evaluations + 100, 1L << 30)));
   opt.set_xtol_rel(1e-6);
   std::vector<double> step(initial_step.data(), initial_step.data() + n);
   step.push_back(t0 > 0 ? 0.05 * t0 : 0.01);
@@ -439,8 +448,10 @@ GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,
   result.status = Optimize(opt, &y, data);
   result.interrupted = data.interrupted;
   result.evaluations = data.evaluations;
-  result.x = data.best_x;
-  result.cost = data.best;
+  if (data.best_x.size() == n) {
+    result.x = data.best_x;
+    result.cost = data.best;
+  }
   return result;
 }
 

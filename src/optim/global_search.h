@@ -114,7 +114,8 @@ GlobalSearchResult RunDerivativeFreeLocal(LeastSquaresObjective& objective,
 // of its start). A penalised minimax bends at every switch of the worst term and every limit it
 // presses against; this form sees both as constraints, so it can slide along a limit and a tie
 // of terms at once. The result is the evaluated point of lowest Cost(), as for the other runs;
-// evaluations count every point (one ConstrainedForm call each). Status "no_constrained_form"
+// evaluations count every x simulated (one ConstrainedForm call each; a point that differs from
+// an earlier one only in t reuses it). Status "no_constrained_form"
 // (no evaluation, cost inf) if the objective has none, "start_failed" if a run at the start
 // fails.
 GlobalSearchResult RunConstrainedLocal(LeastSquaresObjective& objective,

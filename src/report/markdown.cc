@@ -484,7 +484,9 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
     }
     md << ".\n";
   }
-  // The polish (included in the local columns above): where it started, where it ended.
+  // The polish after the local stage (not in the local columns above): its evaluations in all
+  // (over every start's end with local.polish_starts = every), the status of the polish that
+  // reached its best, and the lowest local end before and after it.
   first = true;
   for (const auto& g : sets) {
     const GainSetResult& r = *g.result;
@@ -492,9 +494,11 @@ void ConvergenceTable(const ReportData& data, std::ostringstream& md) {
     if (first) md << "\n";
     first = false;
     md << "- " << r.name << ": polish by " << r.polish.algorithm << ", " << r.polish.evaluations
-       << " evaluations (" << r.polish.status << "): the lowest local end "
+       << " evaluations in all (" << r.polish.status << "): the lowest local end "
        << Sig(r.polish.start_cost, 5) << " → " << Sig(r.polish.final_cost, 5)
-       << (r.polish.accepted ? " (kept)" : " (not lower: the local end is kept)") << ".\n";
+       << (r.polish.accepted ? " (kept)"
+                             : " (kept the local end: no lower point whose runs all succeed)")
+       << ".\n";
   }
 }
 

@@ -326,6 +326,11 @@ TEST(ConstrainedLocal, FindsTheTieOnTheActiveLimit) {
   EXPECT_NEAR(r.x[1], 0.5, 1e-3);
   EXPECT_NEAR(r.cost, 0.625, 1e-4);
   EXPECT_EQ(r.cost, f.Cost(r.x));
+  // No x is simulated twice: COBYLA's steps in t alone (its first ones among them) reuse one.
+  auto xs = f.simulated;
+  std::sort(xs.begin(), xs.end());
+  EXPECT_EQ(std::adjacent_find(xs.begin(), xs.end()), xs.end());
+  EXPECT_EQ(static_cast<long>(xs.size()), r.evaluations);
 }
 
 TEST(ConstrainedLocal, TheBudgetIsExactAndAStopEndsIt) {

@@ -110,6 +110,7 @@ class PenalisedMinimax : public LeastSquaresObjective {
   }
   bool ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
                        std::vector<double>* constraints, double* cost) override {
+    simulated.emplace_back(x.data(), x.data() + x.size());
     *cost = Cost(x);
     *terms = {F1(x), F2(x)};
     *constraints = {C(x)};
@@ -118,6 +119,7 @@ class PenalisedMinimax : public LeastSquaresObjective {
   bool StopRequested() const override { return stop_after > 0 && evaluations >= stop_after; }
   long evaluations = 0;
   long stop_after = 0;
+  std::vector<std::vector<double>> simulated;  // every x ConstrainedForm was asked for
 };
 
 }  // namespace smctune::test

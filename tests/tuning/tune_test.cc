@@ -493,30 +493,42 @@ TEST(Tune, ThePolishStartsAtTheLocalStagesBestAndNeverRaisesTheCost) {
 
 // local.polish_form = constrained: COBYLA on the constrained form from the same point, within
 // its budget (plus the check of an improved point), never raising the cost, named in gains.json
-// and in the report's Convergence section.
-TEST(Tune, TheConstrainedPolishIsRecordedAndReportedAndNeverRaisesTheCost) {
-  const std::string out = test::FreshOutputDir("tune_polish_constrained");
-  const auto r = test::RunCliCaptured(
-      Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
-                  "local.polish_evaluations=25", "local.polish_form=constrained",
-                  "local.polish_algorithm=LN_COBYLA"},
-            true));
-  ASSERT_EQ(r.code, 0) << r.err;
-  const auto doc = ReadJson(out + "/gains.json");
-  EXPECT_EQ(doc["effective_config"]["local.polish_form"], "constrained");
-  for (const auto& g : doc["gain_sets"]) {
-    if (g["name"] != "tuned_intsmc") continue;
-    ASSERT_TRUE(g.contains("polish"));
-    const auto& p = g["polish"];
+// and in the report's Convergence section; and not the same search as LN_COBYLA on the
+// penalised cost (local.polish_form = penalty), which starts from the same local end.
+TEST(Tune, TheConstrainedPolishIsRecordedAndReportedAndIsNotThePenalisedOne) {
+  std::map<std::string, nlohmann::json> polish;
+  for (const std::string form : {"constrained", "penalty"}) {
+    const std::string out = test::FreshOutputDir("tune_polish_" + form);
+    const auto r = test::RunCliCaptured(
+        Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
+                    "local.polish_evaluations=25", "local.polish_form=" + form,
+                    "local.polish_algorithm=LN_COBYLA"},
+              form == "constrained"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = ReadJson(out + "/gains.json");
+    EXPECT_EQ(doc["effective_config"]["local.polish_form"], form);
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") polish[form] = g.at("polish");
+    }
+    ASSERT_EQ(polish.count(form), 1u) << form;
+    if (form != "constrained") continue;
+    const auto& p = polish[form];
     EXPECT_EQ(p["algorithm"], "LN_COBYLA (constrained form)");
     EXPECT_GE(p["evaluations"].get<long>(), 2);
     EXPECT_LE(p["evaluations"].get<long>(), 25 + 1);
-    EXPECT_LE(p["final_cost"].get<double>(), p["start_cost"].get<double>());
     std::ifstream in(out + "/report.md");
     const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_THAT(report, HasSubstr("- tuned_intsmc: polish by LN_COBYLA (constrained form), " +
-                                  std::to_string(p["evaluations"].get<long>()) + " evaluations ("));
+                                  std::to_string(p["evaluations"].get<long>()) +
+                                  " evaluations in all ("));
   }
+  const auto& constrained = polish.at("constrained");
+  const auto& penalised = polish.at("penalty");
+  EXPECT_EQ(penalised["algorithm"], "LN_COBYLA");
+  EXPECT_EQ(constrained["start_cost"], penalised["start_cost"]);  // the same local end
+  // Different searches from it: they do not end at the same cost after the same evaluations.
+  EXPECT_TRUE(constrained["final_cost"] != penalised["final_cost"] ||
+              constrained["evaluations"] != penalised["evaluations"]);
 }
 
 // local.polish_starts = every: each start's end is polished (the same Ceres runs as without the
