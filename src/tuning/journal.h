@@ -7,9 +7,10 @@
 // costs (seeded NLopt, Ceres, results independent of the thread count), the resumed run makes
 // the same calls, finds them recorded up to where the first run stopped, and ends with the
 // same result. A local start in progress when the run stopped is evaluated again: its residual
-// vectors (one per output sample and member) are too large to record. What follows the
-// searches (final evaluations, sensitivity, adversarial check, accuracy guard) is simulated
-// again too; it is a small part of a tuning.
+// vectors (one per output sample and member) are too large to record. The constrained polish
+// (local.polish_form = constrained: RobustObjective::ConstrainedForm, not Cost) is simulated
+// again, deterministically, as is what follows the searches (final evaluations, sensitivity,
+// adversarial check, accuracy guard).
 //
 // The file format and its writing are the report layer's (report/journal_file.h).
 
