@@ -14,7 +14,7 @@ bool AnalyseSensitivity(LeastSquaresObjective& objective, const Eigen::VectorXd&
                         double relative_step, double poorly_determined_ratio,
                         SensitivityResult* result) {
   const int n = objective.num_parameters();
-  SMCTUNE_CHECK(x.size() == n && gains.size() == n && 
+  SMCTUNE_CHECK(x.size() == n && gains.size() == n &&
                 static_cast<int>(coordinate_per_log_gain.size()) == n);
   Eigen::VectorXd r;
   if (!ResidualJacobian(objective, x, relative_step, &r, &result->jacobian)) return false;
