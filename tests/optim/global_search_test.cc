@@ -315,8 +315,9 @@ TEST(DerivativeFreeLocal, LeavesAFailedRegionAndConverges) {
 
 // The constrained form reaches the corner where the two terms tie on the active limit, from a
 // start away from it; the point it returns is its lowest Cost(). The penalised optimum lies
-// inside the limit by about slope / w^2 (0.5 / 100^2 in c, cost 1.25/2 - ~3e-5), so Cost() at
-// x* within 1e-4 of 0.625 is the constrained minimum to COBYLA's own tolerance.
+// past the limit by c = 2.5e-5 (x1 = 0.5 - 1.25e-5: the slope 0.5 of 0.5 max f against the
+// hinge's 2e4 c^2 / 4), 3.1e-6 below 0.625, so a Cost() within 1e-4 of 0.625 at a point within
+// 1e-3 of x* is the constrained minimum to COBYLA's own tolerance.
 TEST(ConstrainedLocal, FindsTheTieOnTheActiveLimit) {
   test::PenalisedMinimax f;
   const auto r = RunConstrainedLocal(f, Eigen::Vector2d(1.5, 1.5), 300, Eigen::Vector2d(0.2, 0.2));
