@@ -48,8 +48,14 @@ void KeyReader::CheckKnownKeys() {
       violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid sections are: " +
                              JoinNames(sections_));
     } else {
-      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid keys in [" + section +
-                             "] are: " + JoinNames(table_.KeysOfSection(section)));
+      // The valid keys of the narrowest group that has any (search.ntsmc.global: its 8 keys,
+      // not every controller's of [search]).
+      std::string group = key.substr(0, key.rfind('.'));
+      while (group.find('.') != std::string::npos && table_.KeysOfSection(group).empty()) {
+        group = group.substr(0, group.rfind('.'));
+      }
+      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid keys in [" + group +
+                             "] are: " + JoinNames(table_.KeysOfSection(group)));
     }
   }
   for (const auto& decl : table_.keys()) {

@@ -30,6 +30,9 @@ struct KeyDecl {
   std::string default_text;  // "" = no default (the key is required)
   bool numeric = true;
   std::vector<std::string> choices;  // non-numeric keys with a fixed set of values
+  // A key whose default is another key's value (a per-controller replacement): in the effective
+  // config only when given, so that an unset one keeps following the key it defaults to.
+  bool inherited = false;
 };
 
 class KeyTable {
@@ -238,7 +241,10 @@ class KeyReader {
   }
   std::vector<ConfigEntry> Effective() const {
     std::vector<ConfigEntry> entries;
-    for (const auto& decl : table_.keys()) entries.push_back({decl.key, Text(decl.key), decl.numeric});
+    for (const auto& decl : table_.keys()) {
+      if (decl.inherited && given_.count(decl.key) == 0) continue;
+      entries.push_back({decl.key, Text(decl.key), decl.numeric});
+    }
     return entries;
   }
 

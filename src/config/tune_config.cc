@@ -44,6 +44,8 @@ class TuneLoader : public KeyReader {
   void ReadPlantAndScenarios(const PlantEntry& plant);
   void ReadTuning();
   void ReadStages();
+  void DeclareControllerStages();
+  void ReadSearchStages(const std::string& prefix, SearchStages* stages);
   void ReadSimulationAndHeldOut(const PlantEntry& plant);
   void ReadScenarioList();
   void ReadStart(const std::string& name, const Controller& law);
@@ -60,7 +62,7 @@ class TuneLoader : public KeyReader {
   static std::vector<std::string> Sections() {
     return {"plant",      "scenario", "uncertainty", "tune",   "constraints", "requirements",
             "adversarial", "controller", "global", "local",  "bounds",      "scale", "simulation",
-            "held_out",   "scenario_set", "start", "pareto"};
+            "held_out",   "scenario_set", "start", "pareto", "search"};
   }
   std::vector<std::string> Words(const std::string& key) const { return smctune::Words(Text(key)); }
   // "lo hi" (or one number for a fixed value).
@@ -448,20 +450,126 @@ void TuneLoader::ReadTuning() {
   }
 }
 
+// The keys of the search stages that [search.<controller>] may replace: every global.* and
+// local.* key but global.explore_controllers (itself a choice per controller) and the local
+// stage's tolerances (the tuned and published sets are compared at them).
+bool IsStageKey(const std::string& key) {
+  return (key.rfind("global.", 0) == 0 || key.rfind("local.", 0) == 0) &&
+         key != "global.explore_controllers" && key != "local.rel_tol" && key != "local.abs_tol";
+}
+
+std::string StagePrefix(const std::string& controller) { return "search." + controller + "."; }
+
+// search.<law>.<stage key>, for every law and stage key, defaulting to the stage key's value.
+void TuneLoader::DeclareControllerStages() {
+  std::vector<KeyDecl> stage_keys;
+  for (const auto& decl : table_.keys()) {
+    if (IsStageKey(decl.key)) stage_keys.push_back(decl);
+  }
+  for (const auto& [name, law] : laws_) {
+    for (KeyDecl decl : stage_keys) {
+      decl.default_text = Text(decl.key);
+      decl.key = StagePrefix(name) + decl.key;
+      decl.inherited = true;
+      table_.Add(std::move(decl));
+    }
+  }
+}
+
+// The search stages, from the keys KEY(k) (k itself, or its per-controller replacement).
+void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stages) {
+  const auto key = [&](const std::string& k) { return IsStageKey(k) ? prefix + k : k; };
+  const SearchStages defaults;
+  GlobalSearchOptions& global = stages->global;
+  global.algorithm = Text(key("global.algorithm"));
+  global.max_evaluations =
+      Whole(key("global.max_evaluations"), 1, 100000000, defaults.global.max_evaluations);
+  global.max_time_s = Number(key("global.max_time_s"));
+  global.xtol_rel = Number(key("global.xtol_rel"));
+  global.population = Whole(key("global.population"), 0, 100000, defaults.global.population);
+  global.restarts =
+      static_cast<int>(Whole(key("global.restarts"), 1, 1000, defaults.global.restarts));
+  global.explore_algorithm =
+      Text(key("global.explore")) == "none" ? std::string() : Text(key("global.explore"));
+  global.explore_fraction = Number(key("global.explore_fraction"));
+  global.candidates =
+      static_cast<int>(Whole(key("local.starts"), 1, 100, defaults.global.candidates));
+  global.candidate_separation = Number(key("local.start_separation"));
+  {
+    Violations v = FindViolations(global, prefix + "global");
+    Violations kept;  // the algorithm names were checked with the key table, the candidates
+                      // are the local.starts keys (checked here)
+    for (const auto& m : v.messages()) {
+      if (m.rfind(prefix + "global.algorithm", 0) != 0 &&
+          m.rfind(prefix + "global.explore =", 0) != 0 &&
+          m.rfind(prefix + "global.candidate", 0) != 0) {
+        kept.AddMessage(m);
+      }
+    }
+    kept.RequireInRange(key("local.start_separation"), global.candidate_separation, 0.0, 1.0,
+                        true, false);
+    AddSourced(kept);
+  }
+  stages->local_enabled = Text(key("local.enabled")) == "true";
+  stages->local.max_iterations = static_cast<int>(
+      Whole(key("local.max_iterations"), 1, 10000, defaults.local.max_iterations));
+  stages->local.function_tolerance = Number(key("local.function_tolerance"));
+  stages->local.relative_step = Number(key("local.relative_step"));
+  stages->local_rel_tol = Number(key("local.rel_tol"));
+  stages->local_abs_tol = Number(key("local.abs_tol"));
+  stages->local_fallback = Text(key("local.fallback"));
+  stages->polish_evaluations =
+      Whole(key("local.polish_evaluations"), 0, 1000000, defaults.polish_evaluations);
+  stages->polish_algorithm = Text(key("local.polish_algorithm"));
+  stages->polish_step = Number(key("local.polish_step"));
+  stages->polish_every_start = Text(key("local.polish_starts")) == "every";
+  stages->polish_constrained = Text(key("local.polish_form")) == "constrained";
+  {
+    Violations v;
+    v.RequireInRange(key("local.polish_step"), stages->polish_step, 0.0, 1.0, true, false);
+    if (stages->polish_constrained && stages->polish_algorithm != "LN_COBYLA") {
+      v.Add(key("local.polish_form"), "constrained",
+            key("local.polish_algorithm") +
+                " = LN_COBYLA (NLopt's derivative-free local method with inequality "
+                "constraints), not " + stages->polish_algorithm);
+    }
+    AddSourced(v);
+  }
+  AddSourced(FindViolations(stages->local, prefix + "local"));
+  {
+    Violations v;
+    v.RequireInRange("local.rel_tol", stages->local_rel_tol, 0.0, 1.0, true, true);
+    v.RequirePositive("local.abs_tol", stages->local_abs_tol);
+    AddSourced(v);
+  }
+}
+
 void TuneLoader::ReadStages() {
   TuneConfig& config = *config_;
-  const TuningOptions options;
-  const GlobalSearchOptions global;
   config.problem.controller_options = ReadControllerOptions();
-  config.options.global.algorithm = Text("global.algorithm");
-  config.options.global.max_evaluations = Whole("global.max_evaluations", 1, 100000000, global.max_evaluations);
-  config.options.global.max_time_s = Number("global.max_time_s");
-  config.options.global.xtol_rel = Number("global.xtol_rel");
-  config.options.global.population = Whole("global.population", 0, 100000, global.population);
-  config.options.global.restarts = static_cast<int>(Whole("global.restarts", 1, 1000, global.restarts));
-  config.options.global.explore_algorithm =
-      Text("global.explore") == "none" ? std::string() : Text("global.explore");
-  config.options.global.explore_fraction = Number("global.explore_fraction");
+  ReadSearchStages("", &config.options);  // (the seed is tune.seed: ReadTuning)
+  // Per controller, where any of its search.<law>.* keys is given. A rule broken by a value it
+  // inherits was reported under the default key's name above; only what names one of its own
+  // given keys is kept.
+  for (const auto& [name, law] : laws_) {
+    const std::string prefix = StagePrefix(name);
+    std::vector<std::string> own;
+    for (const auto& [key, value] : given_) {
+      if (key.rfind(prefix, 0) == 0) own.push_back(key);
+    }
+    if (own.empty()) continue;
+    Violations before = std::move(violations_);
+    violations_ = Violations();
+    SearchStages stages = config.options;
+    ReadSearchStages(prefix, &stages);
+    for (const auto& m : violations_.messages()) {
+      bool names_own = false;
+      for (const auto& k : own) names_own = names_own || m.find(k + " ") != std::string::npos;
+      if (names_own) before.AddMessage(m);
+    }
+    violations_ = std::move(before);
+    config.options.controller_stages[name] = stages;
+  }
   if (Text("global.explore_controllers") != "all") {
     config.options.explore_controllers = Words("global.explore_controllers");
     // Names of controllers this run does not tune are allowed (the config may be run with
@@ -476,23 +584,6 @@ void TuneLoader::ReadStages() {
       }
     }
   }
-  config.options.global.candidates = static_cast<int>(Whole("local.starts", 1, 100, global.candidates));
-  config.options.global.candidate_separation = Number("local.start_separation");
-  {
-    Violations v = FindViolations(config.options.global, "global");
-    Violations kept;  // the algorithm names were checked with the key table, the candidates
-                      // are the local.starts keys (checked here)
-    for (const auto& m : v.messages()) {
-      if (m.rfind("global.algorithm", 0) != 0 && m.rfind("global.explore =", 0) != 0 &&
-          m.rfind("global.candidate", 0) != 0) {
-        kept.AddMessage(m);
-      }
-    }
-    kept.RequireInRange("local.start_separation", config.options.global.candidate_separation, 0.0,
-                        1.0, true, false);
-    AddSourced(kept);
-  }
-  config.options.local_enabled = Text("local.enabled") == "true";
   {
     ParetoOptions& pareto = config.options.pareto;
     pareto.enabled = Text("pareto.enabled") == "true";
@@ -515,29 +606,6 @@ void TuneLoader::ReadStages() {
                              " violates: one or more numbers > 0 (limit / reference value)");
     }
   }
-  config.options.local.max_iterations =
-      static_cast<int>(Whole("local.max_iterations", 1, 10000, options.local.max_iterations));
-  config.options.local.function_tolerance = Number("local.function_tolerance");
-  config.options.local.relative_step = Number("local.relative_step");
-  config.options.local_rel_tol = Number("local.rel_tol");
-  config.options.local_abs_tol = Number("local.abs_tol");
-  config.options.local_fallback = Text("local.fallback");
-  config.options.polish_evaluations =
-      Whole("local.polish_evaluations", 0, 1000000, options.polish_evaluations);
-  config.options.polish_algorithm = Text("local.polish_algorithm");
-  config.options.polish_step = Number("local.polish_step");
-  config.options.polish_every_start = Text("local.polish_starts") == "every";
-  config.options.polish_constrained = Text("local.polish_form") == "constrained";
-  {
-    Violations v;
-    v.RequireInRange("local.polish_step", config.options.polish_step, 0.0, 1.0, true, false);
-    if (config.options.polish_constrained && config.options.polish_algorithm != "LN_COBYLA") {
-      v.Add("local.polish_form", "constrained",
-            "local.polish_algorithm = LN_COBYLA (NLopt's derivative-free local method with "
-            "inequality constraints), not " + config.options.polish_algorithm);
-    }
-    AddSourced(v);
-  }
   config.options.accuracy_check = Text("tune.accuracy_check") == "true";
   config.options.accuracy_factor = Number("tune.accuracy_factor");
   config.options.accuracy_bound = Number("tune.accuracy_bound");
@@ -545,13 +613,6 @@ void TuneLoader::ReadStages() {
     Violations v;
     v.RequireInRange("tune.accuracy_factor", config.options.accuracy_factor, 0.0, 1.0, true, true);
     v.RequirePositive("tune.accuracy_bound", config.options.accuracy_bound);
-    AddSourced(v);
-  }
-  AddSourced(FindViolations(config.options.local, "local"));
-  {
-    Violations v;
-    v.RequireInRange("local.rel_tol", config.options.local_rel_tol, 0.0, 1.0, true, true);
-    v.RequirePositive("local.abs_tol", config.options.local_abs_tol);
     AddSourced(v);
   }
   for (const auto& [name, law] : laws_) {
@@ -649,6 +710,7 @@ TuneConfig TuneLoader::Load() {
   DeclareTuning(plant);
   DeclareStages();
   DeclareBounds(plant);
+  DeclareControllerStages();
   DeclareSimulationAndHeldOut(plant);
   CheckKnownKeys();
   ReadPlantAndScenarios(plant);

@@ -710,7 +710,8 @@ std::string SeedStudyJson(const SeedStudyResult& study, const std::string& confi
   for (const auto& s : study.sets) {
     ordered_json set = {{"name", s.name},
                         {"costs", Vector(s.costs)},
-                        {"evaluations", s.evaluations}};
+                        {"evaluations", s.evaluations},
+                        {"global_evaluations", s.global_evaluations}};
     if (!s.gains.empty()) {
       ordered_json gains = ordered_json::array();
       for (const auto& g : s.gains) gains.push_back(NamedGains(s.gain_names, g));
@@ -724,6 +725,7 @@ std::string SeedStudyJson(const SeedStudyResult& study, const std::string& confi
     if (s.reference_evaluations > 0) {
       set["reference_cost"] = Number(s.reference_cost);
       set["reference_evaluations"] = s.reference_evaluations;
+      set["reference_global_evaluations"] = s.reference_global_evaluations;
       if (s.reference_gains.size() > 0) {
         set["reference_gains"] = NamedGains(s.gain_names, s.reference_gains);
       }
@@ -760,6 +762,12 @@ StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& sourc
       s.name = j.at("name").get<std::string>();
       for (const auto& c : j.at("costs")) s.costs.push_back(ReadNumber(c));
       s.evaluations = j.at("evaluations").get<std::vector<long>>();
+      s.global_evaluations = j.contains("global_evaluations")
+                                 ? j.at("global_evaluations").get<long>()
+                                 : r.global_evaluations;
+      s.reference_global_evaluations = j.contains("reference_global_evaluations")
+                                           ? j.at("reference_global_evaluations").get<long>()
+                                           : r.reference_global_evaluations;
       if (j.contains("gains")) {  // a study written before the gains were recorded has none
         const auto& all = j.at("gains");
         for (const auto& [name, value] : all.at(0).items()) s.gain_names.push_back(name);

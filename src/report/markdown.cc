@@ -557,8 +557,22 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
                  : "the accuracy guard did not check the costs marked (unchecked)")
      << "), ";
   if (s.reference_global_evaluations > 0) {
-    md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
-       << s.global_evaluations << " global evaluations (the reference). ";
+    const bool shared = std::all_of(s.sets.begin(), s.sets.end(), [&](const SeedStudySet& set) {
+      return set.global_evaluations == s.global_evaluations &&
+             set.reference_global_evaluations == s.reference_global_evaluations;
+    });
+    if (shared) {
+      md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
+         << s.global_evaluations << " global evaluations (the reference). ";
+    } else {  // controllers with their own stages ([search.<controller>])
+      md << "and once at seed 1 with more global evaluations (the reference:";
+      for (std::size_t i = 0; i < s.sets.size(); ++i) {
+        md << (i ? ";" : "") << " " << s.sets[i].name << " "
+           << s.sets[i].reference_global_evaluations << " instead of "
+           << s.sets[i].global_evaluations;
+      }
+      md << "). ";
+    }
   }
   md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs "
         "that the accuracy guard confirmed (where it confirmed none: the lowest of all, marked "

@@ -118,7 +118,7 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
   SeedStudyResult result;
   result.plant = problem.plant->name;
   result.global_evaluations = options.global.max_evaluations;
-  const auto add = [&](const TuningResult& run, bool reference) {
+  const auto add = [&](const TuningResult& run, const TuningOptions& run_options, bool reference) {
     for (const auto& g : run.gain_sets) {
       if (!g.tuned) continue;
       auto it = std::find_if(result.sets.begin(), result.sets.end(),
@@ -128,12 +128,15 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
         it = result.sets.end() - 1;
       }
       it->gain_names = g.gain_names;
+      const long budget = run_options.For(g.controller).global.max_evaluations;
       if (reference) {
+        it->reference_global_evaluations = budget;
         it->reference_cost = g.evaluation.cost;
         it->reference_evaluations = g.evaluations;
         it->reference_gains = g.gains;
         it->reference_accuracy = g.accuracy;
       } else {
+        it->global_evaluations = budget;
         it->costs.push_back(g.evaluation.cost);
         it->evaluations.push_back(g.evaluations);
         it->gains.push_back(g.gains);
@@ -149,21 +152,26 @@ SeedStudyResult RunSeedStudy(const TuningProblem& problem, const TuningOptions& 
     result.interrupted = run.interrupted;
     if (!run.interrupted) {
       result.seeds.push_back(static_cast<unsigned>(seed));
-      add(run, false);
+      add(run, o, false);
     }
   }
   if (study.reference_factor > 0 && !result.interrupted) {
     TuningProblem p = problem;
     TuningOptions o = base;
     p.sampling_seed = o.global.seed = 1;
-    // (The exploration's share, a fraction of the budget, grows with it.)
-    o.global.max_evaluations = static_cast<long>(
-        std::llround(study.reference_factor * static_cast<double>(options.global.max_evaluations)));
+    // Every controller's budget, its own stages' too. (The exploration's share, a fraction of
+    // the budget, grows with it.)
+    const auto scale = [&](SearchStages* stages) {
+      stages->global.max_evaluations = static_cast<long>(std::llround(
+          study.reference_factor * static_cast<double>(stages->global.max_evaluations)));
+    };
+    scale(&o);
+    for (auto& [name, stages] : o.controller_stages) scale(&stages);
     const TuningResult run = Tune(p, o, observer, stop);
     result.interrupted = run.interrupted;
     if (!run.interrupted) {
       result.reference_global_evaluations = o.global.max_evaluations;
-      add(run, true);
+      add(run, o, true);
     }
   }
   result.wall_time_s =

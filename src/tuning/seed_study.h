@@ -18,7 +18,8 @@ namespace smctune {
 
 struct SeedStudyOptions {
   int seeds = 5;  // seeds 1..seeds, >= 2
-  // The reference run: seed 1 with global.max_evaluations x this factor (>= 1); 0: none.
+  // The reference run: seed 1 with every controller's global.max_evaluations x this factor
+  // (>= 1); 0: none.
   double reference_factor = 10;
 };
 
@@ -26,6 +27,10 @@ struct SeedStudySet {
   std::string name;                // tuned_intsmc, ...
   std::vector<double> costs;       // robust cost J per seed (seed 1 first)
   std::vector<long> evaluations;   // objective evaluations per seed
+  // This set's global budget (its controller's global.max_evaluations) and the reference run's
+  // (0: none); a file written before they were recorded gives the study's.
+  long global_evaluations = 0;
+  long reference_global_evaluations = 0;
   // The tuned gains per seed, in gain_names' order (empty in a file written before they were
   // recorded), and the reference run's: where each seed ended, not only how high.
   std::vector<std::string> gain_names;
@@ -55,8 +60,10 @@ struct SeedStudySet {
 struct SeedStudyResult {
   std::string plant;
   std::vector<unsigned> seeds;
-  long global_evaluations = 0;            // the budget studied (global.max_evaluations)
-  long reference_global_evaluations = 0;  // 0: no reference run
+  // The default stages' budget studied (global.max_evaluations) and the reference run's (0:
+  // none); a controller with its own stages has its own (SeedStudySet).
+  long global_evaluations = 0;
+  long reference_global_evaluations = 0;
   std::vector<SeedStudySet> sets;
   double wall_time_s = 0;                 // not reproducible
   bool interrupted = false;

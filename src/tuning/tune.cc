@@ -386,17 +386,18 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
       result->interrupted = result->interrupted || stopped;
       return;
     }
-    // Re-tune on the enlarged set, warm-started from the current gains.
-    TuningOptions retune = options;
-    retune.global.max_evaluations = a.refine_evaluations > 0
-                                        ? a.refine_evaluations
-                                        : std::max(1L, options.global.max_evaluations / 2);
-    // The re-tuning refines from the current gains: no exploration of the whole box, and no
-    // more restarts than evaluations.
-    retune.global.explore_algorithm.clear();
-    retune.global.restarts = static_cast<int>(
-        std::min<long>(retune.global.restarts, retune.global.max_evaluations));
     for (auto& g : *sets) {
+      // Re-tune on the enlarged set, warm-started from the current gains, with the
+      // controller's stages.
+      TuningOptions retune = options.For(g.controller);
+      retune.global.max_evaluations = a.refine_evaluations > 0
+                                          ? a.refine_evaluations
+                                          : std::max(1L, retune.global.max_evaluations / 2);
+      // The re-tuning refines from the current gains: no exploration of the whole box, and no
+      // more restarts than evaluations.
+      retune.global.explore_algorithm.clear();
+      retune.global.restarts = static_cast<int>(
+          std::min<long>(retune.global.restarts, retune.global.max_evaluations));
       const Controller& controller = *controllers.at(g.controller);
       RobustObjective objective(controller, *members, SearchSpace(controller, problem),
                                 problem.simulation, objective_options);
@@ -528,8 +529,8 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
           Describe("published_" + name, *controller, preset, objective.Evaluate(preset)));
     }
     bool interrupted = false;
-    tuned.push_back(TuneController(problem, options, *controller, objective, start_gains,
-                                   observer, &interrupted, journal));
+    tuned.push_back(TuneController(problem, options.For(name), *controller, objective,
+                                   start_gains, observer, &interrupted, journal));
     // A tuned set is never worse than the published one it started from (compared where the
     // local stage chose it: ComparableCosts): where the search found nothing better, its point
     // is the start up to the rounding of the search coordinates (ln g), which may cost a few

@@ -143,14 +143,14 @@ struct ParetoOptions {
   int max_iterations = 8;  // Ceres iterations per point, >= 1
 };
 
-struct TuningOptions {
-  // NLopt stage: algorithm, evaluation and time budgets, seed (nlopt::srand).
+// The search stages of one controller's tuning: the global stage, the local starts and the
+// polish. TuningOptions holds the default ones and, per controller, replacements (config
+// [search.<controller>]: on the hydraulic axis the NTSMC needs restarts and polished starts that
+// the INTSMC, whose global stage ends at its published set on every seed, does not).
+struct SearchStages {
+  // NLopt stage: algorithm, evaluation and time budgets, seed (nlopt::srand; a controller's
+  // stages always take TuningOptions::global.seed, the tuning's seed).
   GlobalSearchOptions global;
-  // The controllers whose global stage runs global.explore_algorithm (empty: every one); the
-  // others search without it. On the robot the exploration finds the INTSMC's better basin on
-  // every seed, but leads the NTSMC's CRS2 into stiff corners where BDF needs ~5x the steps
-  // (README, Seed robustness).
-  std::vector<std::string> explore_controllers;
   // Ceres stage. Its result is kept only if the true robust objective improves.
   LocalRefineOptions local;
   bool local_enabled = true;
@@ -179,6 +179,7 @@ struct TuningOptions {
   // The local stage's tightened integrator tolerances: central differences of an adaptive
   // integrator are noisy at its tolerance, so the stage needs rel_tol well below its relative
   // step (1e-3): 1e-8 / 1e-10 keep the noise 1e-5 of the step (build notes, Ceres pitfalls).
+  // Not replaced per controller: the tuned and published sets are compared at these.
   double local_rel_tol = 1e-8;
   double local_abs_tol = 1e-10;
   // `simulation` with the local stage's tolerances.
@@ -188,6 +189,28 @@ struct TuningOptions {
     tight.abs_tol = local_abs_tol;
     return tight;
   }
+};
+
+struct TuningOptions : SearchStages {
+  // Per controller, the search stages that replace the default ones (the base SearchStages)
+  // for its tuning and its adversarial re-tunings; absent: the default ones.
+  std::map<std::string, SearchStages> controller_stages;
+  // These options with controller `name`'s stages (its entry of controller_stages, if any, with
+  // the tuning's seed).
+  TuningOptions For(const std::string& name) const {
+    TuningOptions options = *this;
+    const auto it = controller_stages.find(name);
+    if (it != controller_stages.end()) {
+      static_cast<SearchStages&>(options) = it->second;
+      options.global.seed = global.seed;
+    }
+    return options;
+  }
+  // The controllers whose global stage runs global.explore_algorithm (empty: every one); the
+  // others search without it. On the robot the exploration finds the INTSMC's better basin on
+  // every seed, but leads the NTSMC's CRS2 into stiff corners where BDF needs ~5x the steps
+  // (README, Seed robustness).
+  std::vector<std::string> explore_controllers;
   // `global` as controller `name`'s global stage runs it: without the exploration unless
   // explore_controllers is empty or names it.
   GlobalSearchOptions GlobalSearchFor(const std::string& name) const {

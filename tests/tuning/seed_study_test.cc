@@ -61,9 +61,10 @@ TEST(SeedStudySet, SpreadBestAndGapFollowTheirDefinitions) {
 }
 
 // Seed 1 of the study is the tuning of seed 1: the same cost to the bit; the reference run has
-// the larger budget.
+// the larger budget, a controller with its own stages its own budget times the factor.
 TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
   auto keys = kSmall;
+  keys.push_back("search.intsmc.global.max_evaluations=5");
   keys.push_back("adversarial.mode=off");
   keys.push_back("pareto.enabled=false");
   keys.push_back("tune.accuracy_check=false");
@@ -76,6 +77,8 @@ TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
   ASSERT_EQ(study.sets.size(), 1u);
   const SeedStudySet& s = study.sets.front();
   EXPECT_EQ(s.name, "tuned_intsmc");
+  EXPECT_EQ(s.global_evaluations, 5);
+  EXPECT_EQ(s.reference_global_evaluations, 10);
   for (const auto& g : tuned.gain_sets) {
     if (g.name == "tuned_intsmc") {
       EXPECT_EQ(s.costs.front(), g.evaluation.cost);
@@ -94,6 +97,8 @@ TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
   ASSERT_EQ(again.gains.size(), 2u);
   EXPECT_EQ(again.gains[1], s.gains[1]);
   EXPECT_EQ(again.reference_gains, s.reference_gains);
+  EXPECT_EQ(again.global_evaluations, 5);
+  EXPECT_EQ(again.reference_global_evaluations, 10);
   nlohmann::json doc = nlohmann::json::parse(json);
   doc["gain_sets"][0]["gains"][1].erase("K");
   try {

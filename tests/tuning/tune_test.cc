@@ -311,6 +311,80 @@ TEST(Tune, TheEffectiveConfigStoresTextAsTextAndLoadsAgain) {
   EXPECT_EQ(again.options.global.explore_fraction, 0.3);
 }
 
+// [search.<controller>] replaces the default search stages for that controller alone; the keys
+// it does not give follow the defaults, and only the given ones are in the effective config.
+TEST(Tune, AControllersOwnSearchStagesReplaceTheDefaultsForItAlone) {
+  const TuneConfig config = LoadTuneConfig(
+      RobotConfig(), {"global.max_evaluations=40", "search.ntsmc.global.restarts=2",
+                      "search.ntsmc.local.starts=2", "search.ntsmc.global.max_evaluations=30"});
+  const TuningOptions ntsmc = config.options.For("ntsmc");
+  const TuningOptions intsmc = config.options.For("intsmc");
+  EXPECT_EQ(ntsmc.global.restarts, 2);
+  EXPECT_EQ(ntsmc.global.candidates, 2);
+  EXPECT_EQ(ntsmc.global.max_evaluations, 30);
+  EXPECT_EQ(ntsmc.local.max_iterations, config.options.local.max_iterations);  // inherited
+  EXPECT_EQ(intsmc.global.restarts, config.options.global.restarts);
+  EXPECT_EQ(intsmc.global.max_evaluations, 40);
+  EXPECT_EQ(config.options.controller_stages.count("intsmc"), 0u);
+  // The seed is the tuning's, whatever the stages were read with (a seed study sets it).
+  TuningOptions reseeded = config.options;
+  reseeded.global.seed = 7;
+  EXPECT_EQ(reseeded.For("ntsmc").global.seed, 7u);
+  std::map<std::string, std::string> effective;
+  for (const auto& e : config.effective) effective[e.key] = e.value;
+  EXPECT_EQ(effective.at("search.ntsmc.global.restarts"), "2");
+  EXPECT_EQ(effective.count("search.ntsmc.local.max_iterations"), 0u);
+  EXPECT_EQ(effective.count("search.intsmc.global.restarts"), 0u);
+  TuningResult stored;
+  stored.effective_config = config.effective;
+  const TuneConfig again = LoadStoredTuneConfig(
+      ParseTuningResult(TuningResultJson(stored), "x/gains.json"), "x/gains.json");
+  EXPECT_EQ(again.options.For("ntsmc").global.restarts, 2);
+  EXPECT_EQ(again.options.For("intsmc").global.restarts, 1);
+
+  // A run: the NTSMC's global stage is two CRS2 restarts sharing its 30 evaluations, the
+  // INTSMC's the default 20 (its DIRECT-L exploration, then one CRS2 run).
+  const std::string out = test::FreshOutputDir("tune_controller_stages");
+  const auto r = test::RunCliCaptured(
+      Small(out, {"search.ntsmc.global.restarts=2", "search.ntsmc.global.max_evaluations=30"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = ReadJson(out + "/gains.json");
+  const auto crs2_runs = [](const nlohmann::json& global) {
+    int n = 0;
+    for (const auto& run : global.at("runs")) n += run.at("algorithm") == "GN_CRS2_LM";
+    return n;
+  };
+  int seen = 0;
+  for (const auto& g : doc.at("gain_sets")) {
+    if (g.at("name") == "tuned_ntsmc") {
+      ++seen;
+      EXPECT_EQ(crs2_runs(g.at("global")), 2);
+      EXPECT_EQ(g.at("global").at("evaluations").get<long>(), 30);
+    } else if (g.at("name") == "tuned_intsmc") {
+      ++seen;
+      EXPECT_EQ(crs2_runs(g.at("global")), 1);
+      EXPECT_EQ(g.at("global").at("evaluations").get<long>(), 20);
+    }
+  }
+  EXPECT_EQ(seen, 2);
+
+  // A bad value of a controller's own key is named by that key; one it inherits only once, by
+  // the default key.
+  const auto bad = test::RunCliCaptured(
+      Small(out, {"search.ntsmc.local.starts=0", "global.restarts=x",
+                  "search.ntsmc.local.max_iterations=2"}));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("search.ntsmc.local.starts = 0 violates: a whole number in [1, 100]"),
+            std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("global.restarts = x violates"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.err.find("search.ntsmc.global.restarts"), std::string::npos) << bad.err;
+  const auto unknown = test::RunCliCaptured(Small(out, {"search.ntsmc.global.restrats=2"}));
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.err.find("unknown key search.ntsmc.global.restrats; valid keys in "
+                             "[search.ntsmc.global] are: search.ntsmc.global.algorithm"),
+            std::string::npos) << unknown.err;
+}
+
 TEST(Tune, EachGainsSearchScaleIsAKeyThatDefaultsToTheControllersOwn) {
   const TuneConfig config = LoadTuneConfig(RobotConfig(), {"scale.ntsmc.p_over_q=log_excess",
                                                            "scale.ntsmc.K=linear"});
