@@ -16,8 +16,8 @@
 #include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
-#include "smctune/core/param_spec.h"
 #include "smctune/core/ini_file.h"
+#include "smctune/core/param_spec.h"
 #include "smctune/report/json_io.h"
 #include "smctune/report/markdown.h"
 

@@ -527,7 +527,9 @@ void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stage
   {
     Violations v;
     v.RequireInRange(key("local.polish_step"), stages->polish_step, 0.0, 1.0, true, false);
-    if (stages->polish_constrained && stages->polish_algorithm != "LN_COBYLA") {
+    // (Only where the polish runs: a config may keep the form with the polish off.)
+    if (stages->polish_constrained && stages->polish_evaluations > 0 &&
+        stages->polish_algorithm != "LN_COBYLA") {
       v.Add(key("local.polish_form"), "constrained",
             key("local.polish_algorithm") +
                 " = LN_COBYLA (NLopt's derivative-free local method with inequality "

@@ -348,6 +348,38 @@ TEST(ConstrainedLocal, TheBudgetIsExactAndAStopEndsIt) {
   EXPECT_EQ(s.evaluations, 7);
 }
 
+// A failed run (every constraint violated by 1e3) turns COBYLA away: it ends at the constrained
+// minimum, short of the failed region x0 > 0.01 it stepped into, and never at a failed point.
+// A start that fails keeps the start; the objective's own exception reaches the caller.
+TEST(ConstrainedLocal, AFailedRunTurnsItAwayAndAnExceptionReachesTheCaller) {
+  test::PenalisedMinimax f;
+  f.fail_above = 0.01;
+  const auto r = RunConstrainedLocal(f, Eigen::Vector2d(-0.5, 1.5), 300, Eigen::Vector2d(0.4, 0.2));
+  long failed = 0;
+  for (const auto& x : f.simulated) failed += x[0] > f.fail_above;
+  EXPECT_GT(failed, 0);  // the test exercises failures
+  EXPECT_LE(r.x[0], f.fail_above);
+  EXPECT_NEAR(r.cost, 0.625, 1e-3);
+  EXPECT_EQ(r.cost, f.Cost(r.x));
+
+  test::PenalisedMinimax starts_failed;
+  starts_failed.fail_above = -1;
+  const auto s =
+      RunConstrainedLocal(starts_failed, Eigen::Vector2d(0, 1), 300, Eigen::Vector2d(0.2, 0.2));
+  EXPECT_EQ(s.status, "start_failed");
+  EXPECT_EQ(s.evaluations, 1);
+  EXPECT_EQ(s.x, Eigen::Vector2d(0, 1));
+
+  test::PenalisedMinimax throws;
+  throws.throw_at = 5;
+  try {
+    RunConstrainedLocal(throws, Eigen::Vector2d(1.5, 1.5), 300, Eigen::Vector2d(0.2, 0.2));
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "planted failure in the objective");
+  }
+}
+
 TEST(ConstrainedLocal, AnObjectiveWithoutTheFormKeepsItsStart) {
   test::Rosenbrock f;  // LeastSquaresObjective's default: no constrained form
   const auto r = RunConstrainedLocal(f, Eigen::Vector2d(-1.2, 1), 100, Eigen::Vector2d(0.1, 0.1));

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -111,6 +112,16 @@ class PenalisedMinimax : public LeastSquaresObjective {
   bool ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
                        std::vector<double>* constraints, double* cost) override {
     simulated.emplace_back(x.data(), x.data() + x.size());
+    if (throw_at > 0 && static_cast<long>(simulated.size()) == throw_at) {
+      throw std::runtime_error("planted failure in the objective");
+    }
+    if (x[0] > fail_above) {  // a failed run: the penalty as its cost, no terms
+      ++evaluations;
+      *cost = 1e4;
+      terms->clear();
+      constraints->clear();
+      return false;
+    }
     *cost = Cost(x);
     *terms = {F1(x), F2(x)};
     *constraints = {C(x)};
@@ -119,6 +130,8 @@ class PenalisedMinimax : public LeastSquaresObjective {
   bool StopRequested() const override { return stop_after > 0 && evaluations >= stop_after; }
   long evaluations = 0;
   long stop_after = 0;
+  double fail_above = std::numeric_limits<double>::infinity();  // runs fail where x0 > this
+  long throw_at = 0;  // > 0: the throw_at-th ConstrainedForm call throws
   std::vector<std::vector<double>> simulated;  // every x ConstrainedForm was asked for
 };
 

@@ -56,8 +56,13 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
   for (const char* name : {"tuned_intsmc", "tuned_ntsmc"}) {
     const auto& set = GainSet(doc, name);
     const std::string controller = set["controller"];
+    // (A controller's own stages, [search.<controller>], win over [global] and [local]: pinned
+    // too.)
+    const std::string own = "search." + controller + ".";
     std::vector<std::string> pins = {"tune.controllers=" + controller, "local.enabled=false",
-                                     "global.max_evaluations=1", "pareto.enabled=false"};
+                                     "global.max_evaluations=1", "pareto.enabled=false",
+                                     own + "local.enabled=false", own + "global.max_evaluations=1",
+                                     own + "global.restarts=1", own + "global.explore=none"};
     for (const auto& [gain, value] : set["gains"].items()) {
       const double g = value.get<double>();
       pins.push_back("bounds." + controller + "." + gain + "=" + FormatNumber(g) + " " +

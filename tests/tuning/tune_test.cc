@@ -66,6 +66,7 @@ struct BadTune {
   std::string name;
   std::string set;
   std::string expected;
+  std::string also = "";  // a second --set KEY=VALUE, if any
 };
 void PrintTo(const BadTune& b, std::ostream* os) { *os << b.name; }
 
@@ -74,7 +75,9 @@ class BadTuneInputs : public ::testing::TestWithParam<BadTune> {};
 TEST_P(BadTuneInputs, ExitTwoNamingKeyValueAndRuleAndNothingWritten) {
   const auto& c = GetParam();
   const std::string out = test::FreshOutputDir("tune_bad/" + c.name);
-  const auto r = test::RunCliCaptured({"tune", RobotConfig(), "--out", out, "--set", c.set});
+  std::vector<std::string> args = {"tune", RobotConfig(), "--out", out, "--set", c.set};
+  if (!c.also.empty()) args.insert(args.end(), {"--set", c.also});
+  const auto r = test::RunCliCaptured(args);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr(c.expected));
   EXPECT_FALSE(fs::exists(out));
@@ -157,7 +160,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"polish_starts_unknown", "local.polish_starts=all",
                 "local.polish_starts = all violates: valid choices are: best, every"},
         BadTune{"constrained_polish_needs_cobyla", "local.polish_form=constrained",
-                "local.polish_form = constrained violates: local.polish_algorithm = LN_COBYLA"},
+                "local.polish_form = constrained violates: local.polish_algorithm = LN_COBYLA",
+                "local.polish_evaluations=10"},
+        BadTune{"controller_constrained_polish_needs_cobyla",
+                "search.ntsmc.local.polish_form=constrained",
+                "search.ntsmc.local.polish_form = constrained violates: "
+                "search.ntsmc.local.polish_algorithm = LN_COBYLA",
+                "search.ntsmc.local.polish_evaluations=10"},
         BadTune{"scale_unknown", "scale.ntsmc.p_over_q=log2",
                 "scale.ntsmc.p_over_q = log2 violates: valid choices are: linear, log, log_excess"}),
     [](const auto& param_info) { return param_info.param.name; });
