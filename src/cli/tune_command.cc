@@ -81,10 +81,21 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
     out << g.name << ": global " << g.global.evaluations << " evaluations -> "
         << FormatSignificant(g.global.cost, 6) << " (" << g.global.status << ")";
     if (g.local_run) {
-      out << "; local " << g.local.iterations << " iterations, " << g.local.evaluations
-          << " evaluations, " << FormatSignificant(g.local.start_cost, 6) << " -> "
+      // With several starts: all of their evaluations, and the kept start's iterations and costs.
+      const std::size_t starts = g.local_starts.size();
+      const std::string evaluations = std::to_string(g.local.evaluations) + " evaluations, ";
+      out << "; local ";
+      if (starts > 1) out << starts << " starts, " << evaluations << "the kept one ";
+      out << g.local.iterations << " iterations, " << (starts > 1 ? "" : evaluations)
+          << FormatSignificant(g.local.start_cost, 6) << " -> "
           << FormatSignificant(g.local.final_cost, 6)
           << (g.local.accepted ? " (accepted)" : " (rejected: no improvement)");
+    }
+    if (g.polish.run) {
+      out << "; polish " << g.polish.algorithm << " " << g.polish.evaluations << " evaluations, "
+          << FormatSignificant(g.polish.start_cost, 6) << " -> "
+          << FormatSignificant(g.polish.final_cost, 6)
+          << (g.polish.accepted ? " (accepted)" : " (rejected: no improvement)");
     }
     out << "; " << FormatSignificant(g.wall_time_s, 3) << " s\n";
   }
