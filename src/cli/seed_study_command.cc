@@ -30,11 +30,7 @@ extern "C" void OnStudySigint(int) { g_stop = true; }
 void PrintStudy(const SeedStudyResult& r, std::ostream& out) {
   out << "\n## " << r.plant << ": seeds";
   for (unsigned s : r.seeds) out << " " << s;
-  out << ", " << r.global_evaluations << " global evaluations";
-  if (r.reference_global_evaluations > 0) {
-    out << "; reference " << r.reference_global_evaluations;
-  }
-  out << "\n\n" << SeedStudyTable(r);
+  out << ", " << SeedStudyBudgets(r) << "\n\n" << SeedStudyTable(r);
 }
 
 }  // namespace

@@ -537,6 +537,26 @@ std::string SeedStudyTable(const SeedStudyResult& s) {
   return md.str();
 }
 
+std::string SeedStudyBudgets(const SeedStudyResult& s) {
+  const auto reference = [](long evaluations) {
+    return evaluations > 0 ? ", the reference " + std::to_string(evaluations) : std::string();
+  };
+  const bool shared = std::all_of(s.sets.begin(), s.sets.end(), [&](const SeedStudySet& set) {
+    return set.global_evaluations == s.global_evaluations &&
+           set.reference_global_evaluations == s.reference_global_evaluations;
+  });
+  if (shared) {
+    return std::to_string(s.global_evaluations) + " global evaluations" +
+           reference(s.reference_global_evaluations);
+  }
+  std::string text;  // controllers with their own stages ([search.<controller>])
+  for (const auto& set : s.sets) {
+    text += (text.empty() ? "" : "; ") + set.name + " " + std::to_string(set.global_evaluations) +
+            reference(set.reference_global_evaluations);
+  }
+  return text + " global evaluations";
+}
+
 namespace {
 
 // DIR/seed_study.json of the same config: the tuned cost at seeds 1..N and the reference run.
@@ -557,22 +577,8 @@ void SeedStudySection(const ReportData& data, std::ostringstream& md) {
                  : "the accuracy guard did not check the costs marked (unchecked)")
      << "), ";
   if (s.reference_global_evaluations > 0) {
-    const bool shared = std::all_of(s.sets.begin(), s.sets.end(), [&](const SeedStudySet& set) {
-      return set.global_evaluations == s.global_evaluations &&
-             set.reference_global_evaluations == s.reference_global_evaluations;
-    });
-    if (shared) {
-      md << "and once at seed 1 with " << s.reference_global_evaluations << " instead of "
-         << s.global_evaluations << " global evaluations (the reference). ";
-    } else {  // controllers with their own stages ([search.<controller>])
-      md << "and once at seed 1 with more global evaluations (the reference:";
-      for (std::size_t i = 0; i < s.sets.size(); ++i) {
-        md << (i ? ";" : "") << " " << s.sets[i].name << " "
-           << s.sets[i].reference_global_evaluations << " instead of "
-           << s.sets[i].global_evaluations;
-      }
-      md << "). ";
-    }
+    md << "and once at seed 1 with a larger global budget (the reference; " << SeedStudyBudgets(s)
+       << "). ";
   }
   md << "Spread = max / min − 1 over the seeds; best known = the lowest cost of all these runs "
         "that the accuracy guard confirmed (where it confirmed none: the lowest of all, marked "

@@ -28,6 +28,10 @@ std::string HeldOutCsv(const ReportData& data);
 // The markdown table of a seed study: cost per seed, reference, spread, best known, worst gap
 // (the report's section and `smctune seed-study`'s output).
 std::string SeedStudyTable(const SeedStudyResult& study);
+// The global budgets a study compared: "250 global evaluations; the reference 2500", or per set
+// where a controller has its own stages ("tuned_intsmc 250, the reference 2500; tuned_ntsmc
+// 750, the reference 7500 global evaluations").
+std::string SeedStudyBudgets(const SeedStudyResult& study);
 
 struct RenderedFigures {
   std::vector<RenderResult> results;  // per ReportData::figures

@@ -91,23 +91,26 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
   }
 }
 
-// 2. The stored optimum came from the default budget; a tenth of it plus two local iterations
-// must come within a margin of it. Measured when the results were committed: robot 0.4785 vs
-// stored 0.4569 (ratio 1.047), hydraulic 0.3181 vs 0.1809 (ratio 1.76: the first 25
-// evaluations are CRS2's random initial population, and the stored basin is reached only after
-// ~150 evaluations, so for the hydraulic axis this test catches gross regressions only). The
-// margins leave about 5 % above those ratios.
-double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.10 : 1.85; }
+// 2. The stored optimum came from the default budget; a tenth of its global and polish budgets
+// plus two local iterations must come within a margin of it. Measured when the results were
+// committed: robot 0.4785 vs stored 0.4569 (ratio 1.047); hydraulic 0.46902 vs 0.45786 (ratio
+// 1.024: 25 global evaluations end at the published set, as the full 250 do, and 30 of the
+// constrained polish's 300 get a quarter of its way). The margins leave about 5 % above those
+// ratios.
+double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.10 : 1.08; }
 
 TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
   const auto doc = Stored(GetParam());
   const double stored = GainSet(doc, "tuned_intsmc")["robust_objective"];
   const std::string out = test::FreshOutputDir("regression_reduced_" + GetParam());
-  const long budget = doc["effective_config"]["global.max_evaluations"].get<long>() / 10;
+  const auto& effective = doc["effective_config"];
+  const long budget = effective["global.max_evaluations"].get<long>() / 10;
+  const long polish = effective["local.polish_evaluations"].get<long>() / 10;
   const auto r = test::RunCliCaptured(
       {"tune", ConfigOf(GetParam()), "--out", out, "--quiet", "--set", "tune.controllers=intsmc",
        "--set", "global.max_evaluations=" + std::to_string(budget), "--set",
-       "local.max_iterations=2", "--set", "pareto.enabled=false"});
+       "local.polish_evaluations=" + std::to_string(polish), "--set", "local.max_iterations=2",
+       "--set", "pareto.enabled=false"});
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(out + "/gains.json");
   const double reduced = GainSet(nlohmann::json::parse(in), "tuned_intsmc")["robust_objective"];

@@ -79,6 +79,11 @@ TEST(SeedStudy, SeedOneIsTheTuningAtSeedOneAndTheReferenceHasTheLargerBudget) {
   EXPECT_EQ(s.name, "tuned_intsmc");
   EXPECT_EQ(s.global_evaluations, 5);
   EXPECT_EQ(s.reference_global_evaluations, 10);
+  EXPECT_EQ(SeedStudyBudgets(study), "tuned_intsmc 5, the reference 10 global evaluations");
+  SeedStudyResult shared = study;
+  shared.sets.front().global_evaluations = 6;
+  shared.sets.front().reference_global_evaluations = 12;
+  EXPECT_EQ(SeedStudyBudgets(shared), "6 global evaluations, the reference 12");
   for (const auto& g : tuned.gain_sets) {
     if (g.name == "tuned_intsmc") {
       EXPECT_EQ(s.costs.front(), g.evaluation.cost);
