@@ -59,7 +59,8 @@ void KeyReader::CheckKnownKeys() {
     }
   }
   for (const auto& decl : table_.keys()) {
-    if (decl.choices.empty()) continue;
+    // An inherited key that is not given has the value of the key it follows, checked there.
+    if (decl.choices.empty() || (decl.inherited && given_.count(decl.key) == 0)) continue;
     const std::string text = Text(decl.key);
     bool valid = false;
     for (const auto& c : decl.choices) valid = valid || c == text;

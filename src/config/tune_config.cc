@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "smctune/config/key_reader.h"
@@ -550,24 +551,32 @@ void TuneLoader::ReadStages() {
   TuneConfig& config = *config_;
   config.problem.controller_options = ReadControllerOptions();
   ReadSearchStages("", &config.options);  // (the seed is tune.seed: ReadTuning)
-  // Per controller, where any of its search.<law>.* keys is given. A rule broken by a value it
-  // inherits was reported under the default key's name above; only what names one of its own
-  // given keys is kept.
+  // Per controller, where any of its search.<law>.* keys is given. A rule that only its inherited
+  // values break was reported under the default keys above: a message that is the same with the
+  // prefix taken out (and its source, which may differ) is dropped, every other one kept (also
+  // one that an own key switches on, e.g. local.polish_evaluations for local.polish_form).
+  const auto rule = [](const std::string& message, const std::string& prefix) {
+    std::string text = message.substr(message.find(": ") + 2);
+    for (auto at = text.find(prefix); !prefix.empty() && at != std::string::npos;
+         at = text.find(prefix)) {
+      text.erase(at, prefix.size());
+    }
+    return text;
+  };
+  std::set<std::string> reported;
+  for (const auto& m : violations_.messages()) reported.insert(rule(m, ""));
   for (const auto& [name, law] : laws_) {
     const std::string prefix = StagePrefix(name);
-    std::vector<std::string> own;
-    for (const auto& [key, value] : given_) {
-      if (key.rfind(prefix, 0) == 0) own.push_back(key);
-    }
-    if (own.empty()) continue;
+    const bool any_given = std::any_of(given_.begin(), given_.end(), [&](const auto& entry) {
+      return entry.first.rfind(prefix, 0) == 0;
+    });
+    if (!any_given) continue;
     Violations before = std::move(violations_);
     violations_ = Violations();
     SearchStages stages = config.options;
     ReadSearchStages(prefix, &stages);
     for (const auto& m : violations_.messages()) {
-      bool names_own = false;
-      for (const auto& k : own) names_own = names_own || m.find(k + " ") != std::string::npos;
-      if (names_own) before.AddMessage(m);
+      if (reported.count(rule(m, prefix)) == 0) before.AddMessage(m);
     }
     violations_ = std::move(before);
     config.options.controller_stages[name] = stages;

@@ -144,14 +144,16 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
   RobustObjectiveOptions objective_options = problem.objective;
   objective_options.threads = options.threads;
   const SimulationOptions tight = options.LocalSimulation(problem.simulation);
-  LocalRefineOptions local = options.local;
-  local.max_iterations = po.max_iterations;
   std::vector<double> factors = po.factors;
   std::sort(factors.begin(), factors.end(), std::greater<double>());
   const auto stopped = [&] { return stop != nullptr && stop->load(); };
   SweepLimits limits(members);
   for (const auto& tuned : sets) {
     if (!tuned.tuned || stopped()) continue;
+    // The controller's own local stage (its [search.<controller>] keys), with the sweep's
+    // iterations.
+    LocalRefineOptions local = options.For(tuned.controller).local;
+    local.max_iterations = po.max_iterations;
     const auto controller = MakeTuningController(problem, tuned.controller);
     const auto space = SearchSpace(*controller, problem);
     const EffortReference reference =

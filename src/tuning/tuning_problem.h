@@ -196,13 +196,15 @@ struct TuningOptions : SearchStages {
   // for its tuning and its adversarial re-tunings; absent: the default ones.
   std::map<std::string, SearchStages> controller_stages;
   // These options with controller `name`'s stages (its entry of controller_stages, if any, with
-  // the tuning's seed).
+  // the tuning's seed and local tolerances).
   TuningOptions For(const std::string& name) const {
     TuningOptions options = *this;
     const auto it = controller_stages.find(name);
     if (it != controller_stages.end()) {
       static_cast<SearchStages&>(options) = it->second;
-      options.global.seed = global.seed;
+      options.global.seed = global.seed;  // not replaced per controller (see above)
+      options.local_rel_tol = local_rel_tol;
+      options.local_abs_tol = local_abs_tol;
     }
     return options;
   }

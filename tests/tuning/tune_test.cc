@@ -387,6 +387,22 @@ TEST(Tune, AControllersOwnSearchStagesReplaceTheDefaultsForItAlone) {
             std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("global.restarts = x violates"), std::string::npos) << bad.err;
   EXPECT_EQ(bad.err.find("search.ntsmc.global.restarts"), std::string::npos) << bad.err;
+  // A bad choice it inherits is reported once, under the default key (not once per controller).
+  const auto choice = test::RunCliCaptured(
+      Small(out, {"global.algorithm=FOO", "search.ntsmc.local.starts=2"}));
+  EXPECT_EQ(choice.code, 2);
+  EXPECT_NE(choice.err.find("--set: global.algorithm = FOO violates"), std::string::npos)
+      << choice.err;
+  EXPECT_EQ(choice.err.find("search."), std::string::npos) << choice.err;
+  // A rule that only its own key switches on is reported, naming its keys: the constrained form
+  // of [local] with the default algorithm is valid while the polish is off, not for the NTSMC's
+  // own polish.
+  const auto rule = test::RunCliCaptured(
+      Small(out, {"local.polish_form=constrained", "search.ntsmc.local.polish_evaluations=10"}));
+  EXPECT_EQ(rule.code, 2);
+  EXPECT_NE(rule.err.find("search.ntsmc.local.polish_form = constrained violates: "
+                          "search.ntsmc.local.polish_algorithm = LN_COBYLA"),
+            std::string::npos) << rule.err;
   const auto unknown = test::RunCliCaptured(Small(out, {"search.ntsmc.global.restrats=2"}));
   EXPECT_EQ(unknown.code, 2);
   EXPECT_NE(unknown.err.find("unknown key search.ntsmc.global.restrats; valid keys in "
