@@ -477,7 +477,8 @@ void TuneLoader::DeclareControllerStages() {
   }
 }
 
-// The search stages, from the keys KEY(k) (k itself, or its per-controller replacement).
+// The search stages, from the keys KEY(k) (k itself, or its per-controller replacement); the
+// local tolerances, which are not replaced per controller, are ReadStages'.
 void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stages) {
   const auto key = [&](const std::string& k) { return IsStageKey(k) ? prefix + k : k; };
   const SearchStages defaults;
@@ -516,8 +517,6 @@ void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stage
       Whole(key("local.max_iterations"), 1, 10000, defaults.local.max_iterations));
   stages->local.function_tolerance = Number(key("local.function_tolerance"));
   stages->local.relative_step = Number(key("local.relative_step"));
-  stages->local_rel_tol = Number(key("local.rel_tol"));
-  stages->local_abs_tol = Number(key("local.abs_tol"));
   stages->local_fallback = Text(key("local.fallback"));
   stages->polish_evaluations =
       Whole(key("local.polish_evaluations"), 0, 1000000, defaults.polish_evaluations);
@@ -539,18 +538,20 @@ void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stage
     AddSourced(v);
   }
   AddSourced(FindViolations(stages->local, prefix + "local"));
-  {
-    Violations v;
-    v.RequireInRange("local.rel_tol", stages->local_rel_tol, 0.0, 1.0, true, true);
-    v.RequirePositive("local.abs_tol", stages->local_abs_tol);
-    AddSourced(v);
-  }
 }
 
 void TuneLoader::ReadStages() {
   TuneConfig& config = *config_;
   config.problem.controller_options = ReadControllerOptions();
   ReadSearchStages("", &config.options);  // (the seed is tune.seed: ReadTuning)
+  config.options.local_rel_tol = Number("local.rel_tol");
+  config.options.local_abs_tol = Number("local.abs_tol");
+  {
+    Violations v;
+    v.RequireInRange("local.rel_tol", config.options.local_rel_tol, 0.0, 1.0, true, true);
+    v.RequirePositive("local.abs_tol", config.options.local_abs_tol);
+    AddSourced(v);
+  }
   // Per controller, where any of its search.<law>.* keys is given. A rule that only its inherited
   // values break was reported under the default keys above: a message that is the same with the
   // prefix taken out (and its source, which may differ) is dropped, every other one kept (also
