@@ -6,6 +6,7 @@
 // report is still written, with its tables, and says which figures were skipped.
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -25,6 +26,7 @@ namespace smctune {
 
 int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err,
                     const std::vector<std::string>& imports) {
+  const auto start = std::chrono::steady_clock::now();
   const std::string path = dir + "/gains.json";
   if (!std::filesystem::exists(path)) {
     throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");
@@ -105,7 +107,10 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   if (!quiet) {
     out << "wrote " << dir << "/report.md, " << dir << "/held_out.csv and " << data.figures.size()
         << " figures in " << dir << "/figures (" << data.figures.size() - skipped.size()
-        << " rendered)\n";
+        << " rendered) in "
+        << FormatSignificant(
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 3)
+        << " s\n";
   }
   return data.all_nominal_ok() ? kExitOk : kExitFailure;
 }

@@ -99,6 +99,11 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
     }
     out << "; " << FormatSignificant(g.wall_time_s, 3) << " s\n";
   }
+  const auto& t = report.phase_wall_time;
+  out << "wall time " << FormatSignificant(report.wall_time_s, 3) << " s: tuning "
+      << FormatSignificant(t.tuning_s, 3) << " s, adversarial " << FormatSignificant(t.adversarial_s, 3)
+      << " s, accuracy guard " << FormatSignificant(t.accuracy_s, 3) << " s, Pareto sweep "
+      << FormatSignificant(t.pareto_s, 3) << " s\n";
 }
 
 // Tunes one config with its journal, writes DIR/gains.json and prints the comparison table.

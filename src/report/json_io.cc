@@ -398,6 +398,13 @@ std::string TuningResultJson(const TuningResult& r) {
                      {"nlopt", NloptVersion()},
                      {"ceres", CeresVersion()}};
   timing["total_wall_time_s"] = r.wall_time_s;
+  // Absent from documents written before the phases were timed (their tuning_s is 0).
+  if (r.phase_wall_time.tuning_s > 0) {
+    timing["phases_s"] = {{"tuning", r.phase_wall_time.tuning_s},
+                          {"adversarial", r.phase_wall_time.adversarial_s},
+                          {"accuracy_guard", r.phase_wall_time.accuracy_s},
+                          {"pareto", r.phase_wall_time.pareto_s}};
+  }
   doc["timing"] = timing;
   return doc.dump(2) + "\n";
 }
@@ -670,6 +677,13 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
     const auto& timing = doc.at("timing");
     r.wall_time_s = timing.value("total_wall_time_s", 0.0);
     for (auto& g : r.gain_sets) g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);
+    if (timing.contains("phases_s")) {  // absent before the phases were timed
+      const auto& phases = timing.at("phases_s");
+      r.phase_wall_time.tuning_s = phases.value("tuning", 0.0);
+      r.phase_wall_time.adversarial_s = phases.value("adversarial", 0.0);
+      r.phase_wall_time.accuracy_s = phases.value("accuracy_guard", 0.0);
+      r.phase_wall_time.pareto_s = phases.value("pareto", 0.0);
+    }
   } catch (const nlohmann::json::exception& e) {
     throw ConfigError(source + ": not a gains.json written by smctune tune: " + e.what());
   }

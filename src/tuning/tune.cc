@@ -552,13 +552,21 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
   }
   result.gain_sets = std::move(published);
   for (auto& t : tuned) result.gain_sets.push_back(std::move(t));
+  auto phase_start = start;  // the tuning phase includes the method choice and the set
+  const auto phase_end = [&phase_start](double* seconds) {
+    *seconds = Seconds(phase_start);
+    phase_start = Clock::now();
+  };
+  phase_end(&result.phase_wall_time.tuning_s);
   if (!result.interrupted) {
     AdversarialLoop(problem, options, &set.members, &result.gain_sets, observer, stop, journal,
                     &result);
   }
+  phase_end(&result.phase_wall_time.adversarial_s);
   if (options.accuracy_check && !result.interrupted) {
     for (auto& g : result.gain_sets) g.accuracy = CheckAccuracy(problem, options, set.members, g);
   }
+  phase_end(&result.phase_wall_time.accuracy_s);
   if (options.pareto.enabled && !result.interrupted) {
     // The reference is the published INTSMC on the final set (the adversarial loop re-evaluated
     // it on the members it added).
@@ -570,6 +578,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
         TraceParetoFront(problem, options, set.members, reference, result.gain_sets, stop);
     result.interrupted = stop != nullptr && stop->load();
   }
+  phase_end(&result.phase_wall_time.pareto_s);
   for (const auto& m : set.members) result.members.push_back(Record(m));
   result.wall_time_s = Seconds(start);
   return result;

@@ -101,7 +101,15 @@ struct TuningResult {
   IntegrationMethod simulation_method = IntegrationMethod::kAdams;
   std::string method_choice;
   unsigned seed = 0;
-  double wall_time_s = 0;
+  double wall_time_s = 0;  // of Tune, the phases below included (not reproducible)
+  // Wall time of each phase of Tune (not reproducible): the searches of every controller, the
+  // adversarial loop (its re-tunings included), the accuracy guard, the Pareto sweep.
+  struct PhaseTimes {
+    double tuning_s = 0;
+    double adversarial_s = 0;
+    double accuracy_s = 0;
+    double pareto_s = 0;
+  } phase_wall_time;
 };
 
 enum class TuningStage { kGlobal, kLocal };

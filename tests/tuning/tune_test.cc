@@ -443,6 +443,12 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
     const auto r = test::RunCliCaptured(Small(out, {std::string("tune.threads=") + threads}));
     ASSERT_EQ(r.code, 0) << r.err;
     auto doc = ReadJson(out + "/gains.json");
+    // The phases of the run, one after the other: within its wall time.
+    const auto& timing = doc.at("timing");
+    double phases = 0;
+    for (const auto& [name, seconds] : timing.at("phases_s").items()) phases += seconds.get<double>();
+    EXPECT_GT(timing.at("phases_s").at("tuning").get<double>(), 0.0);
+    EXPECT_LE(phases, timing.at("total_wall_time_s").get<double>() * (1 + 1e-12));
     doc.erase("timing");
     doc["effective_config"].erase("tune.threads");
     docs.push_back(doc);
