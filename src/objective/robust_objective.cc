@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 #include "smctune/core/config_error.h"
@@ -97,6 +98,13 @@ struct RobustObjective::ScenarioRun {
   std::vector<ResponseMetrics> response;  // per channel
   std::vector<InputEffort> effort;
 };
+
+struct RobustObjective::PrefetchedPoint {
+  Eigen::VectorXd x;
+  std::vector<ScenarioRun> runs;
+};
+
+RobustObjective::~RobustObjective() = default;
 
 RobustObjective::RobustObjective(const Controller& controller,
                                  const std::vector<TuningScenario>& scenarios,
@@ -235,44 +243,51 @@ std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& g
                                                                   bool all_effort) const {
   std::vector<ScenarioRun> runs(scenarios_.size());
   ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int i) {
-    const TuningScenario& s = scenarios_[static_cast<std::size_t>(i)];
-    const Plant& truth = *s.plants.truth;
-    const int channels = truth.num_channels();
-    const bool effort = all_effort || CostNeedsEffort(s);
-    WindowRecorder recorder(s.window, channels, truth.chain_order(),
-                            samples_[static_cast<std::size_t>(i)], effort, s.requirements.any());
-    const SimulationResult result =
-        Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_, recorder);
-    ScenarioRun& run = runs[static_cast<std::size_t>(i)];
-    run.ok = result.ok();
-    run.message = result.message;
-    run.fraction_reached = result.t_reached / s.scenario.horizon_s;
-    if (!run.ok) return;
-    const long rows = recorder.rows();
-    SMCTUNE_CHECK(rows == samples_[static_cast<std::size_t>(i)]);
-    if (keep_errors) run.errors = recorder.Errors();
-    for (int c = 0; c < channels; ++c) {
-      const auto e = recorder.errors(c);
-      run.rmse.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(rows)));
-      run.measure.push_back(options_.measure == ErrorMeasure::kRmse
-                                ? run.rmse.back()
-                                : MeasureError(options_.measure, recorder.time(), e, s.window));
-      if (s.requirements.any()) {
-        const Eigen::VectorXd y = recorder.reference(c) + e;
-        run.response.push_back(ComputeResponse(recorder.time(), y, recorder.reference(c),
-                                               s.window, s.requirements.settling_band,
-                                               s.requirements.max_error_after_s));
-      }
-    }
-    if (!effort) return;
-    const auto& shape = truth.shape();
-    for (int j = 0; j < truth.num_inputs(); ++j) {
-      run.effort.push_back(ComputeInputEffort(recorder.time(), recorder.input(j),
-                                              recorder.command(j), shape.input_lower[j],
-                                              shape.input_upper[j], s.window));
-    }
+    runs[static_cast<std::size_t>(i)] =
+        RunMember(gains, static_cast<std::size_t>(i), keep_errors, all_effort);
   });
   return runs;
+}
+
+RobustObjective::ScenarioRun RobustObjective::RunMember(const Gains& gains, std::size_t i,
+                                                        bool keep_errors, bool all_effort) const {
+  ScenarioRun run;
+  const TuningScenario& s = scenarios_[i];
+  const Plant& truth = *s.plants.truth;
+  const int channels = truth.num_channels();
+  const bool effort = all_effort || CostNeedsEffort(s);
+  WindowRecorder recorder(s.window, channels, truth.chain_order(), samples_[i], effort,
+                          s.requirements.any());
+  const SimulationResult result =
+      Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_, recorder);
+  run.ok = result.ok();
+  run.message = result.message;
+  run.fraction_reached = result.t_reached / s.scenario.horizon_s;
+  if (!run.ok) return run;
+  const long rows = recorder.rows();
+  SMCTUNE_CHECK(rows == samples_[i]);
+  if (keep_errors) run.errors = recorder.Errors();
+  for (int c = 0; c < channels; ++c) {
+    const auto e = recorder.errors(c);
+    run.rmse.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(rows)));
+    run.measure.push_back(options_.measure == ErrorMeasure::kRmse
+                              ? run.rmse.back()
+                              : MeasureError(options_.measure, recorder.time(), e, s.window));
+    if (s.requirements.any()) {
+      const Eigen::VectorXd y = recorder.reference(c) + e;
+      run.response.push_back(ComputeResponse(recorder.time(), y, recorder.reference(c), s.window,
+                                             s.requirements.settling_band,
+                                             s.requirements.max_error_after_s));
+    }
+  }
+  if (!effort) return run;
+  const auto& shape = truth.shape();
+  for (int j = 0; j < truth.num_inputs(); ++j) {
+    run.effort.push_back(ComputeInputEffort(recorder.time(), recorder.input(j),
+                                            recorder.command(j), shape.input_lower[j],
+                                            shape.input_upper[j], s.window));
+  }
+  return run;
 }
 
 std::vector<double> RobustObjective::AggregateWeights(const std::vector<double>& scores) const {
@@ -530,8 +545,41 @@ bool RobustObjective::LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const 
   return true;
 }
 
+void RobustObjective::set_simulation(const SimulationOptions& simulation) {
+  simulation_ = simulation;
+  prefetched_.clear();  // simulated at the previous settings
+}
+
+void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) {
+  prefetched_.clear();
+  if (options_.threads <= 1 || xs.empty()) return;
+  const std::size_t members = scenarios_.size();
+  std::vector<Gains> gains;
+  for (const auto& x : xs) {
+    gains.push_back(Decode(x));
+    prefetched_.push_back({x, std::vector<ScenarioRun>(members)});
+  }
+  ParallelFor(static_cast<int>(xs.size() * members), options_.threads, [&](int k) {
+    const std::size_t point = static_cast<std::size_t>(k) / members;
+    const std::size_t member = static_cast<std::size_t>(k) % members;
+    prefetched_[point].runs[member] = RunMember(gains[point], member, true, true);
+  });
+}
+
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
-  const auto runs = RunAll(Decode(x), true, true);
+  // A prefetched point is the same x to the bit (the runs are a function of it alone).
+  std::vector<ScenarioRun> runs;
+  const auto same = [&x](const PrefetchedPoint& p) {
+    return p.x.size() == x.size() &&
+           std::memcmp(p.x.data(), x.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+  };
+  const auto found = std::find_if(prefetched_.begin(), prefetched_.end(), same);
+  if (found != prefetched_.end()) {
+    runs = std::move(found->runs);
+    prefetched_.erase(found);
+  } else {
+    runs = RunAll(Decode(x), true, true);
+  }
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
   Track(x, e.ok, e.cost);

@@ -175,6 +175,7 @@ class RobustObjective final : public LeastSquaresObjective {
   RobustObjective(const Controller& controller, const std::vector<TuningScenario>& scenarios,
                   std::vector<SearchDimension> space, SimulationOptions simulation,
                   RobustObjectiveOptions options);
+  ~RobustObjective() override;
 
   int num_parameters() const override { return static_cast<int>(space_.size()); }
   int num_residuals() const override { return num_residuals_; }
@@ -182,6 +183,10 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd upper_bounds() const override { return Bounds(true); }
   double Cost(const Eigen::VectorXd& x) override;
   bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override;
+  // With threads > 1: simulates every member at every point of `xs` in one parallel loop (a
+  // Jacobian's 2n + 1 points x the members keep every thread busy, where one point's members
+  // alone leave threads idle at its end); Residuals at those points then uses the runs.
+  void PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) override;
   double FreezeWeights(const Eigen::VectorXd& x) override;
   bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override;
   bool StopRequested() const override;
@@ -194,7 +199,7 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd Encode(const Gains& gains) const;
   GainEvaluation Evaluate(const Gains& gains) const;
 
-  void set_simulation(const SimulationOptions& simulation) { simulation_ = simulation; }
+  void set_simulation(const SimulationOptions& simulation);
   const SimulationOptions& simulation() const { return simulation_; }
   long evaluations() const { return evaluations_; }
   void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
@@ -218,6 +223,8 @@ class RobustObjective final : public LeastSquaresObjective {
   // Simulates every member. keep_errors: ScenarioRun::errors (the residuals); all_effort: every
   // member's effort (for breaks), else only where the cost penalises it (CostNeedsEffort).
   std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors, bool all_effort) const;
+  ScenarioRun RunMember(const Gains& gains, std::size_t member, bool keep_errors,
+                        bool all_effort) const;
   bool CostNeedsEffort(const TuningScenario& s) const;
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates
@@ -257,6 +264,9 @@ class RobustObjective final : public LeastSquaresObjective {
   CostMemo* memo_ = nullptr;
   std::string memo_context_;
   std::function<void(long, double)> progress_;
+  // PrefetchResiduals: the runs of each point not yet asked for (keep_errors, all_effort).
+  struct PrefetchedPoint;
+  std::vector<PrefetchedPoint> prefetched_;
 };
 
 }  // namespace smctune

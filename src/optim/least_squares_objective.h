@@ -29,6 +29,14 @@ class LeastSquaresObjective {
   // Residuals of the (frozen) weighted sum of squares; false if the evaluation failed.
   virtual bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) = 0;
 
+  // A hint that Residuals is about to be asked for at the points `xs` (the columns of a
+  // finite-difference Jacobian): an objective may evaluate them all at once, in parallel, and
+  // answer those calls from the results. Each call of Residuals still returns, counts and tracks
+  // exactly what it would without the hint, in the order of the calls; the hint only moves the
+  // work. It holds until the next call (an empty `xs` drops what was not asked for). The default
+  // ignores it.
+  virtual void PrefetchResiduals(const std::vector<Eigen::VectorXd>& /*xs*/) {}
+
   // Fixes the aggregate's weights at x for a local refinement and returns Cost(x) (one
   // evaluation for both); the default is a plain sum of squares with nothing to freeze.
   virtual double FreezeWeights(const Eigen::VectorXd& x) { return Cost(x); }

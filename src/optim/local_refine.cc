@@ -15,6 +15,9 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "smctune/core/config_error.h"
 
@@ -39,11 +42,32 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
                 double** jacobians) const override {
     const int n = objective_->num_parameters(), m = objective_->num_residuals();
     const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(parameters[0], n);
+    const bool jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+    // With a Jacobian: x and every first-try neighbour (Column's, shrink 0) at once; the calls
+    // below then read their results (a shrunk retry is simulated when it is asked for).
+    struct DropPrefetched {
+      explicit DropPrefetched(LeastSquaresObjective* o) : objective(o) {}
+      DropPrefetched(const DropPrefetched&) = delete;
+      DropPrefetched& operator=(const DropPrefetched&) = delete;
+      ~DropPrefetched() { objective->PrefetchResiduals({}); }
+      LeastSquaresObjective* objective;
+    };
+    std::optional<DropPrefetched> drop;
+    if (jacobian) {
+      std::vector<Eigen::VectorXd> points = {x};
+      for (int j = 0; j < n; ++j) {
+        const auto [xp, xm] = Neighbours(x, j, FirstStep(x, j));
+        if (xp[j] > x[j]) points.push_back(xp);
+        if (xm[j] < x[j]) points.push_back(xm);
+      }
+      objective_->PrefetchResiduals(points);
+      drop.emplace(objective_);
+    }
     Eigen::VectorXd r(m);
     ++*evaluations_;
     if (!objective_->Residuals(x, &r)) return false;  // Ceres rejects the step
     Eigen::Map<Eigen::VectorXd>(residuals, m) = r;
-    if (jacobians == nullptr || jacobians[0] == nullptr) return true;
+    if (!jacobian) return true;
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(
         jacobians[0], m, n);
     for (int j = 0; j < n; ++j) {
@@ -60,11 +84,9 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
   bool Column(const Eigen::VectorXd& x, const Eigen::VectorXd& r, int j, ColumnRef&& column) const {
     const int m = objective_->num_residuals();
     Eigen::VectorXd r_plus(m), r_minus(m);
-    double h = relative_step_ * std::max(std::abs(x[j]), 1.0);
+    double h = FirstStep(x, j);
     for (int shrink = 0; shrink <= kShrinks; ++shrink, h *= 0.25) {
-      Eigen::VectorXd xp = x, xm = x;
-      xp[j] = std::min(x[j] + h, upper_[j]);
-      xm[j] = std::max(x[j] - h, lower_[j]);
+      const auto [xp, xm] = Neighbours(x, j, h);
       *evaluations_ += 2;
       const bool plus = xp[j] > x[j] && objective_->Residuals(xp, &r_plus);
       const bool minus = xm[j] < x[j] && objective_->Residuals(xm, &r_minus);
@@ -82,9 +104,19 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
     return false;
   }
 
- public:
+  double FirstStep(const Eigen::VectorXd& x, int j) const {
+    return relative_step_ * std::max(std::abs(x[j]), 1.0);
+  }
 
- private:
+  // x moved by +h and -h along coordinate j, each clipped to its bound.
+  std::pair<Eigen::VectorXd, Eigen::VectorXd> Neighbours(const Eigen::VectorXd& x, int j,
+                                                          double h) const {
+    std::pair<Eigen::VectorXd, Eigen::VectorXd> n = {x, x};
+    n.first[j] = std::min(x[j] + h, upper_[j]);
+    n.second[j] = std::max(x[j] - h, lower_[j]);
+    return n;
+  }
+
   LeastSquaresObjective* objective_;
   double relative_step_;
   Eigen::VectorXd lower_, upper_;

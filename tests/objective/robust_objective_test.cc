@@ -140,6 +140,47 @@ TEST(RobustObjective, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(a.rmse, b.rmse);
 }
 
+// PrefetchResiduals only moves the work: every Residuals call returns, counts and tracks what it
+// does without the hint, in any order of the calls, for hinted points, points asked twice and a
+// point never hinted; a change of the integrator drops the hinted runs.
+TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
+  Fixture f(Aggregation::kWorst, 2);
+  RobustObjective hinted = f.Make(true), plain = f.Make(true);
+  const Eigen::VectorXd x0 = hinted.Encode(f.gains);
+  Eigen::VectorXd x1 = x0, x2 = x0, x3 = x0;
+  x1[0] += 0.05;
+  x2[1] -= 0.05;
+  x3[2] += 0.02;
+  hinted.FreezeWeights(x0);
+  plain.FreezeWeights(x0);
+  hinted.PrefetchResiduals({x0, x1, x2});
+  const std::vector<const Eigen::VectorXd*> order = {&x2, &x0, &x3, &x1, &x1};
+  for (const Eigen::VectorXd* x : order) {
+    Eigen::VectorXd a, b;
+    ASSERT_EQ(hinted.Residuals(*x, &a), plain.Residuals(*x, &b));
+    EXPECT_TRUE(a == b);
+  }
+  EXPECT_EQ(hinted.evaluations(), plain.evaluations());
+  EXPECT_EQ(hinted.best_cost(), plain.best_cost());
+  Eigen::VectorXd lowest_a, lowest_b;
+  double cost_a = 0, cost_b = 0;
+  ASSERT_TRUE(hinted.LowestSinceFreeze(&lowest_a, &cost_a));
+  ASSERT_TRUE(plain.LowestSinceFreeze(&lowest_b, &cost_b));
+  EXPECT_EQ(lowest_a, lowest_b);
+  EXPECT_EQ(cost_a, cost_b);
+
+  SimulationOptions tighter = f.simulation;
+  tighter.rel_tol *= 1e-2;
+  tighter.abs_tol *= 1e-2;
+  hinted.PrefetchResiduals({x0});
+  hinted.set_simulation(tighter);
+  plain.set_simulation(tighter);
+  Eigen::VectorXd a, b;
+  ASSERT_TRUE(hinted.Residuals(x0, &a));
+  ASSERT_TRUE(plain.Residuals(x0, &b));
+  EXPECT_TRUE(a == b) << "a run at the previous tolerances was used";
+}
+
 TEST(RobustObjective, EffortPenaltyIsASmoothHinge) {
   Fixture f(Aggregation::kMean, 2);
   f.options.constraint_weight = 10;

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include "tests/optim/test_objectives.h"
 
@@ -124,6 +126,57 @@ TEST(LocalRefine, AFailedStartIsReportedAndKept) {
   EXPECT_TRUE(r.evaluation_failed);
   EXPECT_FALSE(r.accepted);
   EXPECT_EQ(r.x, Eigen::VectorXd(start));
+}
+
+// The failing Rosenbrock that records every PrefetchResiduals hint and every Residuals call.
+class PrefetchRecorder : public test::FailingRosenbrock {
+ public:
+  void PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) override {
+    hints.push_back(xs);
+    pending = xs;
+  }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override {
+    bool hinted = false;
+    for (const auto& p : pending) {
+      hinted = hinted || std::memcmp(p.data(), x.data(), sizeof(double) * 2) == 0;
+    }
+    hinted_calls += hinted ? 1 : 0;
+    calls.push_back(x);
+    return FailingRosenbrock::Residuals(x, r);
+  }
+  std::vector<std::vector<Eigen::VectorXd>> hints;
+  std::vector<Eigen::VectorXd> pending, calls;
+  long hinted_calls = 0;
+};
+
+// Before each Jacobian the stage hints x and its 2n first-try neighbours (the objective may
+// simulate them at once, RobustObjective in parallel), asks for each of them, and drops the hint
+// after; a failed neighbour's shrunk retries are asked without a hint. The hint changes nothing
+// the stage computes: the same calls, in the same order, as the objective without one.
+TEST(LocalRefine, HintsEveryJacobiansPointsAndAsksForThemInTheSameOrder) {
+  LocalRefineOptions o;
+  o.max_iterations = 100;
+  o.function_tolerance = 1e-15;
+  PrefetchRecorder hinted;
+  const auto a = RunLocalRefine(hinted, Eigen::Vector2d(-1.2, 1), o);
+  test::FailingRosenbrock plain;
+  const auto b = RunLocalRefine(plain, Eigen::Vector2d(-1.2, 1), o);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.final_cost, b.final_cost);
+  EXPECT_EQ(hinted.evaluations, plain.evaluations);
+  ASSERT_GE(hinted.hints.size(), 4u);
+  long hinted_points = 0;
+  for (std::size_t k = 0; k < hinted.hints.size(); k += 2) {
+    const auto& points = hinted.hints[k];
+    ASSERT_GE(points.size(), 3u) << "hint " << k;  // x and at least one neighbour per coordinate
+    EXPECT_LE(points.size(), 5u) << "hint " << k;
+    hinted_points += static_cast<long>(points.size());
+    ASSERT_LT(k + 1, hinted.hints.size());
+    EXPECT_TRUE(hinted.hints[k + 1].empty()) << "the hint after Jacobian " << k / 2 << " is dropped";
+  }
+  // Every hinted point is asked for (the failures near (1, 1) add unhinted retries).
+  EXPECT_EQ(hinted.hinted_calls, hinted_points);
+  EXPECT_GT(hinted.failures, 0);
 }
 
 }  // namespace
