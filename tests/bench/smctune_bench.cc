@@ -34,6 +34,7 @@
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/objective/metrics.h"
+#include "smctune/optim/local_refine.h"
 #include "smctune/report/gnuplot.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
@@ -238,7 +239,67 @@ void ObjectivePath(benchmark::State& state, const std::string& plant, const std:
   state.counters["members"] = static_cast<double>(set.members.size());
 }
 
+// The objective with PrefetchResiduals ignored (the local stage before the hint existed): every
+// other call is forwarded.
+class Unhinted final : public LeastSquaresObjective {
+ public:
+  explicit Unhinted(LeastSquaresObjective& o) : o_(o) {}
+  int num_parameters() const override { return o_.num_parameters(); }
+  int num_residuals() const override { return o_.num_residuals(); }
+  Eigen::VectorXd lower_bounds() const override { return o_.lower_bounds(); }
+  Eigen::VectorXd upper_bounds() const override { return o_.upper_bounds(); }
+  double Cost(const Eigen::VectorXd& x) override { return o_.Cost(x); }
+  bool Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) override { return o_.Residuals(x, r); }
+  double FreezeWeights(const Eigen::VectorXd& x) override { return o_.FreezeWeights(x); }
+  bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override {
+    return o_.LowestSinceFreeze(x, cost);
+  }
+
+ private:
+  LeastSquaresObjective& o_;
+};
+
+// The local stage as Tune runs it (the config's local options and tolerances, its threads) from
+// the published INTSMC gains, cut to 2 Ceres iterations; `hinted` false ignores the hint that
+// lets the objective simulate a Jacobian's points x members in one parallel loop. Both give the
+// same point to the bit (counter final_cost).
+void LocalStage(benchmark::State& state, const std::string& plant, bool hinted) {
+  TuneConfig config = LoadTune(plant);
+  if (config.problem.simulation.method == IntegrationMethod::kAuto) {
+    config.problem.simulation.method = ChooseTuningMethod(config.problem).method;
+  }
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, config.options.threads);
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
+                            config.options.LocalSimulation(config.problem.simulation),
+                            ObjectiveOptions(config));
+  const Eigen::VectorXd x = objective.Encode(PresetGains(*config.problem.plant, *controller));
+  LocalRefineOptions local = config.options.local;
+  local.max_iterations = 2;
+  Unhinted unhinted(objective);
+  double final_cost = 0;
+  long evaluations = 0;
+  for (auto _ : state) {
+    const LocalRefineResult r =
+        hinted ? RunLocalRefine(objective, x, local) : RunLocalRefine(unhinted, x, local);
+    final_cost = r.final_cost;
+    evaluations = r.evaluations;
+  }
+  state.counters["final_cost"] = final_cost;
+  state.counters["evaluations"] = static_cast<double>(evaluations);
+  state.counters["threads"] = config.options.threads;
+}
+
 void RegisterObjective() {
+  for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
+    for (const bool hinted : {false, true}) {
+      const std::string label =
+          std::string("LocalStage/") + plant + (hinted ? "/hinted" : "/unhinted");
+      benchmark::RegisterBenchmark(label.c_str(), LocalStage, std::string(plant), hinted)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
+  }
   for (const char* plant : {"robot_2dof", "hydraulic_axis"}) {
     for (const char* mode : {"stored", "evaluate", "cost"}) {
       const std::string label = std::string("ObjectivePath/") + plant + "/" + mode;
