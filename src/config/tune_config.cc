@@ -235,6 +235,8 @@ void TuneLoader::DeclareStages() {
   for (double f : pareto.factors) factors.push_back(FormatNumber(f));
   table_.Add({"pareto.factors", JoinWords(factors), false});
   table_.Add({"pareto.max_iterations", std::to_string(pareto.max_iterations)});
+  table_.Add({"pareto.on_unreached", pareto.stop_at_unreached ? "stop" : "continue", false,
+              {"stop", "continue"}});
 }
 
 // Search ranges of every controller that can drive this plant's chain order.
@@ -605,6 +607,7 @@ void TuneLoader::ReadStages() {
     }
     pareto.max_iterations =
         static_cast<int>(Whole("pareto.max_iterations", 1, 1000, pareto.max_iterations));
+    pareto.stop_at_unreached = Text("pareto.on_unreached") == "stop";
     pareto.factors.clear();
     bool valid = !Words("pareto.factors").empty();
     for (const auto& word : Words("pareto.factors")) {

@@ -249,9 +249,21 @@ ordered_json ParetoJson(const TuningResult& r) {
                       {"evaluations", p.evaluations},
                       {"accuracy", AccuracyJson(p.accuracy)}});
   }
-  return {{"measure", std::string(ToString(r.pareto.measure))},
-          {"reference", r.pareto.reference},
-          {"points", points}};
+  ordered_json front = {{"measure", std::string(ToString(r.pareto.measure))},
+                        {"reference", r.pareto.reference},
+                        {"points", points}};
+  // Absent where no factor was skipped (and in documents from before pareto.on_unreached).
+  if (!r.pareto.skipped.empty()) {
+    ordered_json skipped = ordered_json::array();
+    for (const auto& k : r.pareto.skipped) {
+      skipped.push_back({{"controller", k.controller},
+                         {"factor", k.factor},
+                         {"unreached_factor", k.unreached_factor},
+                         {"unreached_effort", Number(k.unreached_effort)}});
+    }
+    front["skipped"] = skipped;
+  }
+  return front;
 }
 
 }  // namespace
@@ -661,6 +673,12 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
         p.evaluations = j.at("evaluations").get<long>();
         p.accuracy = ReadAccuracy(j.at("accuracy"));
         r.pareto.points.push_back(std::move(p));
+      }
+      for (const auto& j : front.value("skipped", nlohmann::json::array())) {
+        r.pareto.skipped.push_back({j.at("controller").get<std::string>(),
+                                    j.at("factor").get<double>(),
+                                    j.at("unreached_factor").get<double>(),
+                                    ReadNumber(j.at("unreached_effort"))});
       }
     }
     r.effective_config = ReadConfigJson(doc.at("effective_config"));

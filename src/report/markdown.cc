@@ -632,6 +632,16 @@ void ParetoSection(const ReportData& data, std::ostringstream& md) {
                                    : std::string("—"))
        << " |\n";
   }
+  if (front.skipped.empty()) return;
+  md << "\nNot run (`pareto.on_unreached = stop`: a branch ends at its first point not within "
+        "its limit, since the next one would start there under a tighter limit still):\n\n";
+  for (const auto& k : front.skipped) {
+    md << "- " << k.controller << ", factor " << Sig(k.factor) << ": the " << Sig(k.unreached_factor)
+       << " point "
+       << (std::isnan(k.unreached_effort) ? std::string("failed")
+                                          : "ended at effort " + Sig(k.unreached_effort))
+       << ".\n";
+  }
 }
 
 void FigureSection(const ReportData& data, const RenderedFigures& rendered, const std::string& dir,

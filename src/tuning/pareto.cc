@@ -185,7 +185,8 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
     std::reverse(looser.begin(), looser.end());
     for (const auto* branch : {&looser, &tighter}) {
       Eigen::VectorXd neighbour;
-      for (double factor : *branch) {
+      for (std::size_t k = 0; k < branch->size(); ++k) {
+        const double factor = (*branch)[k];
         if (stopped()) break;
         limits.Set(po.measure, factor, reference);
         RobustObjective objective(*controller, members, space, tight, objective_options);
@@ -208,7 +209,15 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
         if (options.accuracy_check) {
           p.accuracy = CheckEvaluationAccuracy(problem, options, *controller, members, gains, e);
         }
+        const bool unreached = !p.within_limit;
+        const double effort = e.ok ? p.effort : std::nan("");
         front.points.push_back(std::move(p));
+        if (unreached && po.stop_at_unreached) {
+          for (std::size_t rest = k + 1; rest < branch->size(); ++rest) {
+            front.skipped.push_back({tuned.controller, (*branch)[rest], factor, effort});
+          }
+          break;
+        }
       }
     }
   }

@@ -11,7 +11,9 @@
 // (which is a point at its own effort): the factors above its effort ascending, those below
 // descending; each point starts from its neighbour or the tuned gains, whichever costs less
 // under its limit. Each point is then evaluated at the problem's simulation settings. The
-// published sets are points too (no limit); dominated points are marked.
+// published sets are points too (no limit); dominated points are marked. A branch ends at its
+// first point that does not get within its limit (unless ParetoOptions::stop_at_unreached is
+// false); its remaining factors are listed as skipped.
 //
 // A point is a local optimum from its neighbour, not a global search per point: the front is
 // the trade-off reachable from the tuned gains. It is an upper bound on the true front.
@@ -44,11 +46,21 @@ struct ParetoPoint {
   AccuracyCheck accuracy;             // the accuracy guard of its RMSEs (if accuracy_check)
 };
 
+// A factor of the sweep not run (ParetoOptions::stop_at_unreached): its branch's previous point
+// did not get within its own limit.
+struct ParetoSkip {
+  std::string controller;
+  double factor = 0;
+  double unreached_factor = 0;  // the point that ended the branch: its limit factor
+  double unreached_effort = 0;  // and the effort it ended at (NaN if a run failed)
+};
+
 struct ParetoFront {
   EffortMeasure measure = EffortMeasure::kRms;
   std::string reference;  // "published_intsmc" or, without one, "tuned_<controller>" per point
   // Per controller: the published set, the tuned set, then the sweep (looser, then tighter).
   std::vector<ParetoPoint> points;
+  std::vector<ParetoSkip> skipped;  // in sweep order
 };
 
 struct GainSetResult;

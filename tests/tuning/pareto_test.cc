@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "smctune/config/tune_config.h"
 #include "smctune/tuning/scenario_set.h"
@@ -20,12 +22,15 @@ namespace {
 
 // The robot tune config with a tiny search (the start is the committed tuned set) and a
 // two-point sweep of RMS u.
-TuneConfig SmallFront() {
+TuneConfig SmallFront(const std::string& factors = "1.2 0.95",
+                      const std::string& on_unreached = "stop", int iterations = 2) {
   return LoadTuneConfig(test::ConfigPath("robot_2dof.tune.ini"),
                         {"tune.controllers=intsmc", "global.max_evaluations=1",
                          "local.enabled=false", "adversarial.mode=off",
                          "tune.accuracy_check=false", "pareto.enabled=true",
-                         "pareto.factors=1.2 0.95", "pareto.max_iterations=2",
+                         "pareto.factors=" + factors,
+                         "pareto.max_iterations=" + std::to_string(iterations),
+                         "pareto.on_unreached=" + on_unreached,
                          // The committed tuned INTSMC (results/robot_2dof/gains.json).
                          "start.intsmc=c1=0.015869856010178138 c2=0.06474417335617184 "
                          "alpha1=1.0001 lambda=9.277998162286167 K=49.50137396651965"});
@@ -77,6 +82,37 @@ TEST(ParetoFront, EffortsLooserLimitsAndRestoredMembers) {
     EXPECT_EQ(result.members[s].constrained, set.members[s].constrained);
     EXPECT_EQ(result.members[s].limits.rms, set.members[s].limits.rms);
     EXPECT_EQ(result.members[s].limits.max_abs, set.members[s].limits.max_abs);
+  }
+}
+
+// A branch ends at its first point not within its limit (pareto.on_unreached = stop): half the
+// published RMS torque is out of reach from the tuned set (the committed sweep's lowest is 0.86),
+// so 0.45 would start there under a tighter limit still; it is listed as skipped, not run.
+// `continue` runs it.
+TEST(ParetoFront, ABranchEndsAtItsFirstPointNotWithinItsLimit) {
+  for (const std::string mode : {"stop", "continue"}) {
+    const TuneConfig config = SmallFront("0.5 0.45", mode, 1);
+    const ParetoFront front = Tune(config.problem, config.options).pareto;
+    std::vector<double> factors;
+    for (const auto& p : front.points) {
+      if (p.gain_set.empty()) factors.push_back(p.factor);
+    }
+    ASSERT_GE(factors.size(), 1u) << mode;
+    EXPECT_EQ(factors[0], 0.5);
+    ASSERT_GE(front.points.size(), 3u);  // published, tuned, 0.5
+    EXPECT_FALSE(front.points[2].within_limit) << mode;
+    EXPECT_GT(front.points[2].effort, 0.5 * 1.01) << mode;
+    if (mode == "stop") {
+      EXPECT_EQ(factors.size(), 1u);
+      ASSERT_EQ(front.skipped.size(), 1u);
+      EXPECT_EQ(front.skipped[0].controller, "intsmc");
+      EXPECT_EQ(front.skipped[0].factor, 0.45);
+      EXPECT_EQ(front.skipped[0].unreached_factor, 0.5);
+      EXPECT_EQ(front.skipped[0].unreached_effort, front.points[2].effort);
+    } else {
+      EXPECT_EQ(factors.size(), 2u);
+      EXPECT_TRUE(front.skipped.empty());
+    }
   }
 }
 

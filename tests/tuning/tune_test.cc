@@ -146,6 +146,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "violates: beta needs a finite number (\"beta=x\")"},
         BadTune{"pareto_factors", "pareto.factors=1.2 -1",
                 "pareto.factors = 1.2 -1 violates: one or more numbers > 0"},
+        BadTune{"pareto_on_unreached", "pareto.on_unreached=skip",
+                "pareto.on_unreached = skip violates: valid choices are: stop, continue"},
         BadTune{"pareto_measure", "pareto.measure=peak",
                 "pareto.measure = peak violates: valid choices are: max_abs, rms, "
                 "total_variation_per_s"},
