@@ -54,7 +54,8 @@ void KeyReader::CheckKnownKeys() {
       while (group.find('.') != std::string::npos && table_.KeysOfSection(group).empty()) {
         group = group.substr(0, group.rfind('.'));
       }
-      violations_.AddMessage(Where(key) + ": unknown key " + key + "; valid keys in [" + group +
+      violations_.AddMessage(Where(key) + ": unknown key " + key + UnknownKeyHint(key) +
+                             "; valid keys in [" + group +
                              "] are: " + JoinNames(table_.KeysOfSection(group)));
     }
   }

@@ -81,6 +81,11 @@ class KeyReader {
  public:
   virtual ~KeyReader() = default;
 
+ protected:
+  // Appended to the "unknown key" message of `key` (e.g. why a key that exists elsewhere cannot
+  // be given here); "" by default.
+  virtual std::string UnknownKeyHint(const std::string& /*key*/) const { return ""; }
+
  public:
   KeyReader(const std::string& path, const std::vector<std::string>& overrides,
             std::vector<std::string> sections)

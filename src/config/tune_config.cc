@@ -46,6 +46,7 @@ class TuneLoader : public KeyReader {
   void ReadTuning();
   void ReadStages();
   void DeclareControllerStages();
+  std::string UnknownKeyHint(const std::string& key) const override;
   void ReadSearchStages(const std::string& prefix, SearchStages* stages);
   void ReadSimulationAndHeldOut(const PlantEntry& plant);
   void ReadScenarioList();
@@ -462,6 +463,22 @@ bool IsStageKey(const std::string& key) {
 }
 
 std::string StagePrefix(const std::string& controller) { return "search." + controller + "."; }
+
+// search.<controller>.<a global or local key that is not a stage key>: why it is not one.
+std::string TuneLoader::UnknownKeyHint(const std::string& key) const {
+  if (key.rfind("search.", 0) != 0) return "";
+  const std::size_t dot = key.find('.', 7);
+  if (dot == std::string::npos) return "";
+  const std::string base = key.substr(dot + 1);
+  if (base == "local.rel_tol" || base == "local.abs_tol") {
+    return " (" + base + " is shared by every controller: the tuned and published sets are "
+           "compared at the local tolerances; give it in [local])";
+  }
+  if (base == "global.explore_controllers") {
+    return " (give the controllers to explore in [global] explore_controllers)";
+  }
+  return "";
+}
 
 // search.<law>.<stage key>, for every law and stage key, defaulting to the stage key's value.
 void TuneLoader::DeclareControllerStages() {

@@ -146,6 +146,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "violates: beta needs a finite number (\"beta=x\")"},
         BadTune{"pareto_factors", "pareto.factors=1.2 -1",
                 "pareto.factors = 1.2 -1 violates: one or more numbers > 0"},
+        BadTune{"search_local_tolerance", "search.ntsmc.local.rel_tol=1e-9",
+                "unknown key search.ntsmc.local.rel_tol (local.rel_tol is shared by every "
+                "controller: the tuned and published sets are compared at the local tolerances; "
+                "give it in [local]); valid keys in [search.ntsmc.local] are:"},
         BadTune{"pareto_on_unreached", "pareto.on_unreached=skip",
                 "pareto.on_unreached = skip violates: valid choices are: stop, continue"},
         BadTune{"pareto_measure", "pareto.measure=peak",
