@@ -1,6 +1,8 @@
 #include "smctune/objective/robust_objective.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -132,6 +134,8 @@ RobustObjective::RobustObjective(const Controller& controller,
     if (s.requirements.any()) num_residuals_ += 4 * channels;
   }
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
+  member_ns_ = std::make_unique<std::atomic<long long>[]>(scenarios_.size());
+  for (std::size_t i = 0; i < scenarios_.size(); ++i) member_ns_[i].store(0);
 }
 
 Eigen::VectorXd RobustObjective::Bounds(bool upper) const {
@@ -242,16 +246,38 @@ std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& g
                                                                   bool keep_errors,
                                                                   bool all_effort) const {
   std::vector<ScenarioRun> runs(scenarios_.size());
-  ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int i) {
-    runs[static_cast<std::size_t>(i)] =
-        RunMember(gains, static_cast<std::size_t>(i), keep_errors, all_effort);
+  const std::vector<std::size_t> order = CostliestFirst();
+  ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int k) {
+    const std::size_t i = order[static_cast<std::size_t>(k)];
+    runs[i] = RunMember(gains, i, keep_errors, all_effort);
   });
   return runs;
+}
+
+std::vector<std::size_t> RobustObjective::CostliestFirst() const {
+  std::vector<std::size_t> order(scenarios_.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::vector<long long> ns(order.size());
+  for (std::size_t i = 0; i < ns.size(); ++i) ns[i] = member_ns_[i].load(std::memory_order_relaxed);
+  std::stable_sort(order.begin(), order.end(),
+                   [&ns](std::size_t a, std::size_t b) { return ns[a] > ns[b]; });
+  return order;
 }
 
 RobustObjective::ScenarioRun RobustObjective::RunMember(const Gains& gains, std::size_t i,
                                                         bool keep_errors, bool all_effort) const {
   ScenarioRun run;
+  const auto start = std::chrono::steady_clock::now();
+  struct Timed {  // the run's wall time, whichever way it returns
+    std::atomic<long long>& ns;
+    std::chrono::steady_clock::time_point start;
+    ~Timed() {
+      ns.store(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                   std::chrono::steady_clock::now() - start)
+                   .count(),
+               std::memory_order_relaxed);
+    }
+  } timed{member_ns_[i], start};
   const TuningScenario& s = scenarios_[i];
   const Plant& truth = *s.plants.truth;
   const int channels = truth.num_channels();
@@ -559,9 +585,11 @@ void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) 
     gains.push_back(Decode(x));
     prefetched_.push_back({x, std::vector<ScenarioRun>(members)});
   }
+  // Every point's run of the costliest member first, then the next member's.
+  const std::vector<std::size_t> order = CostliestFirst();
   ParallelFor(static_cast<int>(xs.size() * members), options_.threads, [&](int k) {
-    const std::size_t point = static_cast<std::size_t>(k) / members;
-    const std::size_t member = static_cast<std::size_t>(k) % members;
+    const std::size_t point = static_cast<std::size_t>(k) % xs.size();
+    const std::size_t member = order[static_cast<std::size_t>(k) / xs.size()];
     prefetched_[point].runs[member] = RunMember(gains[point], member, true, true);
   });
 }

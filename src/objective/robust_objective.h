@@ -267,6 +267,11 @@ class RobustObjective final : public LeastSquaresObjective {
   // PrefetchResiduals: the runs of each point not yet asked for (keep_errors, all_effort).
   struct PrefetchedPoint;
   std::vector<PrefetchedPoint> prefetched_;
+  // The wall time of each member's last run (ns). RunAll and PrefetchResiduals hand the members
+  // out costliest first, so that a long run does not start last while the other threads idle
+  // (members differ by up to several times in cost). The results do not depend on the order.
+  std::unique_ptr<std::atomic<long long>[]> member_ns_;
+  std::vector<std::size_t> CostliestFirst() const;
 };
 
 }  // namespace smctune
