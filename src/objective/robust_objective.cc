@@ -576,6 +576,8 @@ void RobustObjective::set_simulation(const SimulationOptions& simulation) {
   prefetched_.clear();  // simulated at the previous settings
 }
 
+std::size_t RobustObjective::prefetched() const { return prefetched_.size(); }
+
 void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) {
   prefetched_.clear();
   if (options_.threads <= 1 || xs.empty()) return;
@@ -587,11 +589,16 @@ void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) 
   }
   // Every point's run of the costliest member first, then the next member's.
   const std::vector<std::size_t> order = CostliestFirst();
-  ParallelFor(static_cast<int>(xs.size() * members), options_.threads, [&](int k) {
-    const std::size_t point = static_cast<std::size_t>(k) % xs.size();
-    const std::size_t member = order[static_cast<std::size_t>(k) / xs.size()];
-    prefetched_[point].runs[member] = RunMember(gains[point], member, true, true);
-  });
+  try {
+    ParallelFor(static_cast<int>(xs.size() * members), options_.threads, [&](int k) {
+      const std::size_t point = static_cast<std::size_t>(k) % xs.size();
+      const std::size_t member = order[static_cast<std::size_t>(k) / xs.size()];
+      prefetched_[point].runs[member] = RunMember(gains[point], member, true, true);
+    });
+  } catch (...) {
+    prefetched_.clear();  // runs left unmade must never be read as results
+    throw;
+  }
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {

@@ -187,6 +187,8 @@ class RobustObjective final : public LeastSquaresObjective {
   // Jacobian's 2n + 1 points x the members keep every thread busy, where one point's members
   // alone leave threads idle at its end); Residuals at those points then uses the runs.
   void PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) override;
+  // Points hinted and not yet asked for (0 with threads = 1: nothing is simulated ahead).
+  std::size_t prefetched() const;
   double FreezeWeights(const Eigen::VectorXd& x) override;
   bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override;
   bool StopRequested() const override;

@@ -52,6 +52,8 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
       ~DropPrefetched() { objective->PrefetchResiduals({}); }
       LeastSquaresObjective* objective;
     };
+    // (If x itself fails, its neighbours' runs were made for nothing: rare, at a start point that
+    // cannot be evaluated, which then goes to the fallback search.)
     std::optional<DropPrefetched> drop;
     if (jacobian) {
       std::vector<Eigen::VectorXd> points = {x};
@@ -60,8 +62,8 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
         if (xp[j] > x[j]) points.push_back(xp);
         if (xm[j] < x[j]) points.push_back(xm);
       }
+      drop.emplace(objective_);  // first: the hint is dropped however this call ends
       objective_->PrefetchResiduals(points);
-      drop.emplace(objective_);
     }
     Eigen::VectorXd r(m);
     ++*evaluations_;

@@ -674,7 +674,7 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
         p.accuracy = ReadAccuracy(j.at("accuracy"));
         r.pareto.points.push_back(std::move(p));
       }
-      for (const auto& j : front.value("skipped", nlohmann::json::array())) {
+      for (const auto& j : front.value("skipped", ordered_json::array())) {
         r.pareto.skipped.push_back({j.at("controller").get<std::string>(),
                                     j.at("factor").get<double>(),
                                     j.at("unreached_factor").get<double>(),

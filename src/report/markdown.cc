@@ -633,13 +633,13 @@ void ParetoSection(const ReportData& data, std::ostringstream& md) {
        << " |\n";
   }
   if (front.skipped.empty()) return;
-  md << "\nNot run (`pareto.on_unreached = stop`: a branch ends at its first point not within "
-        "its limit, since the next one would start there under a tighter limit still):\n\n";
+  md << "\nNot run (`pareto.on_unreached = stop`: the branch of tighter limits ends at its first "
+        "point not within its limit; a tighter one, started there, may or may not get lower):\n\n";
   for (const auto& k : front.skipped) {
     md << "- " << k.controller << ", factor " << Sig(k.factor) << ": the " << Sig(k.unreached_factor)
-       << " point "
-       << (std::isnan(k.unreached_effort) ? std::string("failed")
-                                          : "ended at effort " + Sig(k.unreached_effort))
+       << " point ended "
+       << (std::isnan(k.unreached_effort) ? std::string("without a defined effort (a run failed)")
+                                          : "at effort " + Sig(k.unreached_effort))
        << ".\n";
   }
 }

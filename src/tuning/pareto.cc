@@ -212,7 +212,9 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
         const bool unreached = !p.within_limit;
         const double effort = e.ok ? p.effort : std::nan("");
         front.points.push_back(std::move(p));
-        if (unreached && po.stop_at_unreached) {
+        // Only tighter limits: a looser one than an unreached limit is a different question. A
+        // stop request is not an unreached limit (the loop ends on it without skipping).
+        if (unreached && po.stop_at_unreached && branch == &tighter && !stopped()) {
           for (std::size_t rest = k + 1; rest < branch->size(); ++rest) {
             front.skipped.push_back({tuned.controller, (*branch)[rest], factor, effort});
           }

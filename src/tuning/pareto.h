@@ -11,9 +11,9 @@
 // (which is a point at its own effort): the factors above its effort ascending, those below
 // descending; each point starts from its neighbour or the tuned gains, whichever costs less
 // under its limit. Each point is then evaluated at the problem's simulation settings. The
-// published sets are points too (no limit); dominated points are marked. A branch ends at its
-// first point that does not get within its limit (unless ParetoOptions::stop_at_unreached is
-// false); its remaining factors are listed as skipped.
+// published sets are points too (no limit); dominated points are marked. With
+// ParetoOptions::stop_at_unreached the tighter branch ends at its first point that does not get
+// within its limit; its remaining factors are listed as skipped.
 //
 // A point is a local optimum from its neighbour, not a global search per point: the front is
 // the trade-off reachable from the tuned gains. It is an upper bound on the true front.
@@ -46,13 +46,13 @@ struct ParetoPoint {
   AccuracyCheck accuracy;             // the accuracy guard of its RMSEs (if accuracy_check)
 };
 
-// A factor of the sweep not run (ParetoOptions::stop_at_unreached): its branch's previous point
-// did not get within its own limit.
+// A tighter factor of the sweep not run (ParetoOptions::stop_at_unreached): a looser point of
+// its branch did not get within its own limit.
 struct ParetoSkip {
   std::string controller;
   double factor = 0;
   double unreached_factor = 0;  // the point that ended the branch: its limit factor
-  double unreached_effort = 0;  // and the effort it ended at (NaN if a run failed)
+  double unreached_effort = 0;  // and the effort it ended at (NaN: undefined, a run failed)
 };
 
 struct ParetoFront {

@@ -141,11 +141,12 @@ struct ParetoOptions {
   // Limit / reference value, each > 0 (swept outwards from the tuned set's own effort).
   std::vector<double> factors = {0.7, 0.8, 0.9, 1.1, 1.25, 1.5};
   int max_iterations = 8;  // Ceres iterations per point, >= 1
-  // A branch ends at its first point whose effort stays above its limit: the next factor would
-  // start from that point, under a tighter limit still (the rest are listed as skipped). On the
-  // robot the NTSMC's 0.7 point after an unreached 0.8 cost 100-190 s of a 170-270 s sweep and
-  // ended where 0.8 had (effort 0.817). false runs every factor.
-  bool stop_at_unreached = true;
+  // true: the branch of tighter limits ends at its first point whose effort stays above its
+  // limit (the rest are listed as skipped), trading the points below it for time. The next point
+  // would start there under a tighter limit still; it may get lower (robot INTSMC: 0.8 ended at
+  // effort 0.859, 0.7 at 0.765) or not (robot NTSMC: 0.817 at both, its 0.7 point 100-190 s of
+  // a 170-270 s sweep in the stiff regime of p/q 1.62). false (the default) runs every factor.
+  bool stop_at_unreached = false;
 };
 
 // The search stages of one controller's tuning: the global stage, the local starts and the

@@ -254,6 +254,11 @@ class Unhinted final : public LeastSquaresObjective {
   bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override {
     return o_.LowestSinceFreeze(x, cost);
   }
+  bool StopRequested() const override { return o_.StopRequested(); }
+  bool ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
+                       std::vector<double>* constraints, double* cost) override {
+    return o_.ConstrainedForm(x, terms, constraints, cost);
+  }
 
  private:
   LeastSquaresObjective& o_;

@@ -154,11 +154,16 @@ TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
   hinted.FreezeWeights(x0);
   plain.FreezeWeights(x0);
   hinted.PrefetchResiduals({x0, x1, x2});
+  EXPECT_EQ(hinted.prefetched(), 3u);
+  // x2, x0 and x1 come from the hinted runs (each once: the count falls), x3 and x1 again are
+  // simulated when asked for.
   const std::vector<const Eigen::VectorXd*> order = {&x2, &x0, &x3, &x1, &x1};
-  for (const Eigen::VectorXd* x : order) {
+  const std::vector<std::size_t> left = {2, 1, 1, 0, 0};
+  for (std::size_t k = 0; k < order.size(); ++k) {
     Eigen::VectorXd a, b;
-    ASSERT_EQ(hinted.Residuals(*x, &a), plain.Residuals(*x, &b));
-    EXPECT_TRUE(a == b);
+    ASSERT_EQ(hinted.Residuals(*order[k], &a), plain.Residuals(*order[k], &b));
+    EXPECT_TRUE(a == b) << "call " << k;
+    EXPECT_EQ(hinted.prefetched(), left[k]) << "call " << k;
   }
   EXPECT_EQ(hinted.evaluations(), plain.evaluations());
   EXPECT_EQ(hinted.best_cost(), plain.best_cost());
@@ -174,11 +179,19 @@ TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
   tighter.abs_tol *= 1e-2;
   hinted.PrefetchResiduals({x0});
   hinted.set_simulation(tighter);
+  EXPECT_EQ(hinted.prefetched(), 0u);
   plain.set_simulation(tighter);
   Eigen::VectorXd a, b;
   ASSERT_TRUE(hinted.Residuals(x0, &a));
   ASSERT_TRUE(plain.Residuals(x0, &b));
   EXPECT_TRUE(a == b) << "a run at the previous tolerances was used";
+}
+
+TEST(RobustObjective, OneThreadSimulatesNothingAhead) {
+  Fixture f(Aggregation::kWorst, 1);
+  RobustObjective objective = f.Make();
+  objective.PrefetchResiduals({objective.Encode(f.gains)});
+  EXPECT_EQ(objective.prefetched(), 0u);
 }
 
 TEST(RobustObjective, EffortPenaltyIsASmoothHinge) {
