@@ -72,9 +72,20 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
     }
     return key == "tune.seed" || key == "tune.threads";
   };
-  const auto value = [](const std::vector<ConfigEntry>& config, const std::string& key) {
+  const auto given = [](const std::vector<ConfigEntry>& config,
+                         const std::string& key) -> const std::string* {
     for (const auto& e : config) {
-      if (e.key == key) return e.value;
+      if (e.key == key) return &e.value;
+    }
+    return nullptr;
+  };
+  // A controller's stage key (search.<controller>.<key>) that a config does not give has the
+  // value of the key it follows there: given with that same value, it is no difference.
+  const auto value = [&given](const std::vector<ConfigEntry>& config, const std::string& key) {
+    if (const std::string* v = given(config, key)) return *v;
+    const std::size_t dot = key.rfind("search.", 0) == 0 ? key.find('.', 7) : std::string::npos;
+    if (dot != std::string::npos) {
+      if (const std::string* v = given(config, key.substr(dot + 1))) return *v;
     }
     return std::string("(absent)");
   };

@@ -154,6 +154,13 @@ TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
             "global.max_evaluations = 300 in the study, 600 in the tuning");
   b.pop_back();
   EXPECT_THAT(SeedStudyMismatch(a, b), HasSubstr("(absent) in the tuning"));
+  // A controller's stage key given with the value it inherits is no difference; another is.
+  b = a;
+  b.push_back({"search.ntsmc.global.max_evaluations", "300"});
+  EXPECT_EQ(SeedStudyMismatch(a, b), "");
+  b.back().value = "750";
+  EXPECT_EQ(SeedStudyMismatch(a, b),
+            "search.ntsmc.global.max_evaluations = 300 in the study, 750 in the tuning");
   // The adversarial loop in refine mode re-tunes: no study (its runs have the loop off) applies.
   EXPECT_EQ(SeedStudyInapplicable(a), "");
   b = a;
