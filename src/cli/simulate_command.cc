@@ -1,5 +1,6 @@
 // `smctune simulate CONFIG`: one closed-loop run.
 
+#include <cmath>
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
@@ -46,7 +47,9 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
     }
     const auto& st = result.stats;
     out << "CVODE: " << st.steps << " steps, " << st.total_rhs_evals() << " RHS evaluations, "
-        << st.restarts << " restarts, " << Sig(1e3 * st.wall_time_s, 3) << " ms\n";
+        << st.restarts << " restarts, " << Sig(1e3 * st.wall_time_s, 3) << " ms";
+    if (std::isfinite(st.bdf_from_s)) out << ", BDF from t = " << Sig(st.bdf_from_s) << " s";
+    out << "\n";
     out << "wrote " << dir << "/trajectory.csv, " << dir << "/summary.json\n";
   }
   if (!result.ok()) {

@@ -210,6 +210,7 @@ class KeyReader {
              {"newton_coef", defaults.newton_coef},
              {"max_step_s", defaults.max_step_s},
              {"max_num_steps", static_cast<double>(defaults.max_num_steps)},
+             {"stiff_switch_steps", static_cast<double>(defaults.stiff_switch_steps)},
              {"control_period_s", defaults.control_period_s},
              {"output_interval_s", defaults.output_interval_s},
              {"divergence_bound", defaults.divergence_bound}}) {
@@ -224,6 +225,8 @@ class KeyReader {
     o.newton_coef = Number("simulation.newton_coef");
     o.max_step_s = Number("simulation.max_step_s");
     o.max_num_steps = Whole("simulation.max_num_steps", 1, 1L << 50, o.max_num_steps);
+    o.stiff_switch_steps =
+        Whole("simulation.stiff_switch_steps", 0, 1L << 50, o.stiff_switch_steps);
     o.control_period_s = Number("simulation.control_period_s");
     o.output_interval_s = Number("simulation.output_interval_s");
     o.divergence_bound = Number("simulation.divergence_bound");

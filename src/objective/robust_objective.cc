@@ -500,9 +500,14 @@ void RobustObjective::Track(const Eigen::VectorXd& x, bool ok, double cost) {
 
 std::string RobustObjective::MemoContext() const {
   // FormatNumber is the shortest exact decimal: two different settings never print alike.
-  return memo_context_ + ", " + std::string(ToString(simulation_.method)) + " rel_tol " +
-         FormatNumber(simulation_.rel_tol) + " abs_tol " + FormatNumber(simulation_.abs_tol) +
-         " newton_coef " + FormatNumber(simulation_.newton_coef);
+  std::string context = memo_context_ + ", " + std::string(ToString(simulation_.method)) +
+                        " rel_tol " + FormatNumber(simulation_.rel_tol) + " abs_tol " +
+                        FormatNumber(simulation_.abs_tol) + " newton_coef " +
+                        FormatNumber(simulation_.newton_coef);
+  if (simulation_.method == IntegrationMethod::kErk) {
+    context += " stiff_switch_steps " + std::to_string(simulation_.stiff_switch_steps);
+  }
+  return context;
 }
 
 double RobustObjective::Cost(const Eigen::VectorXd& x) {

@@ -122,6 +122,8 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
                        {"nonlinear_failures", st.nonlinear_failures},
                        {"restarts", st.restarts},
                        {"control_samples", st.control_samples},
+                       {"max_call_steps", st.max_call_steps},
+                       {"bdf_from_s", Number(st.bdf_from_s)},
                        {"output_samples", result.trajectory.num_samples()}};
   doc["effective_config"] = ConfigJson(effective_config);
   doc["versions"] = {{"smctune", SmctuneVersion()}, {"sundials", SundialsVersion()}};

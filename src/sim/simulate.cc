@@ -160,13 +160,14 @@ std::string OwnedName(char* name, const char* unknown) {
 class CvodeIntegrator final : public Integrator {
  public:
   // Returns the first failing flag (CV_SUCCESS when set up).
+  // The run starts at t0 with state y.
   int Create(bool bdf, SUNContext context, N_Vector y, N_Vector abs_tol, RhsData* data,
-             const SimulationOptions& options) {
+             const SimulationOptions& options, double t0) {
     bdf_ = bdf;
     mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context));
     if (!mem_) return CV_MEM_FAIL;
     void* mem = mem_.get();
-    int flag = CVodeInit(mem, Rhs, 0.0, y);
+    int flag = CVodeInit(mem, Rhs, t0, y);
     if (flag == CV_SUCCESS) flag = CVodeSetUserData(mem, data);
     if (flag == CV_SUCCESS) flag = CVodeSetErrHandlerFn(mem, SilentErrorHandler, data);
     if (flag == CV_SUCCESS) flag = CVodeSVtolerances(mem, options.rel_tol, abs_tol);
@@ -256,7 +257,12 @@ class ErkIntegrator final : public Integrator {
     if (flag == ARK_SUCCESS) flag = ERKStepSetErrHandlerFn(mem, SilentErrorHandler, data);
     if (flag == ARK_SUCCESS) flag = ERKStepSVtolerances(mem, options.rel_tol, abs_tol);
     if (flag == ARK_SUCCESS) flag = ERKStepSetTableNum(mem, ARKODE_DORMAND_PRINCE_7_4_5);
-    if (flag == ARK_SUCCESS) flag = ERKStepSetMaxNumSteps(mem, options.max_num_steps);
+    // Per call: with stiff_switch_steps, a call that needs more returns ARK_TOO_MUCH_WORK with
+    // the state at the last accepted step (arkEvolve), from where Run::Execute goes on with BDF.
+    const long per_call = options.stiff_switch_steps > 0
+                              ? std::min(options.stiff_switch_steps, options.max_num_steps)
+                              : options.max_num_steps;
+    if (flag == ARK_SUCCESS) flag = ERKStepSetMaxNumSteps(mem, per_call);
     if (flag == ARK_SUCCESS && options.max_step_s > 0) flag = ERKStepSetMaxStep(mem, options.max_step_s);
     // Where the right-hand side jumps (|x|^(alpha-1) at x = 0, spec §9; a switching plant) the
     // step must shrink by orders of magnitude to pass; ARKODE's default of 7 failures (each
@@ -419,6 +425,7 @@ class Run {
 
  private:
   bool Setup();
+  bool SwitchToBdf(double t, double stop);
   bool Record(double t, const double* y);
   bool Sample(double t, const double* y);
   bool CheckState(double t, const double* y);
@@ -437,6 +444,7 @@ class Run {
   VectorPtr y_;
   VectorPtr abs_tol_;
   std::unique_ptr<Integrator> integrator_;
+  bool erk_ = false;  // integrator_ is ERK (before any switch to BDF)
   Eigen::VectorXd u_held_, u_row_, command_held_, reference_row_, scales_;
   std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
   std::size_t next_switch_ = 0;
@@ -586,16 +594,34 @@ bool Run::Setup() {
     auto erk = std::make_unique<ErkIntegrator>();
     flag = erk->Create(context_.get(), y_.get(), abs_tol_.get(), &data_, options_);
     integrator_ = std::move(erk);
+    erk_ = true;
   } else {
     auto cvode = std::make_unique<CvodeIntegrator>();
     flag = cvode->Create(options_.method == IntegrationMethod::kBdf, context_.get(), y_.get(),
-                         abs_tol_.get(), &data_, options_);
+                         abs_tol_.get(), &data_, options_, 0.0);
     integrator_ = std::move(cvode);
   }
   if (flag != CV_SUCCESS) {
     FailFromFlag(flag, 0);
     return false;
   }
+  return true;
+}
+
+// The rest of the run with BDF, from y_ at t (ERK's last accepted step), towards `stop`.
+bool Run::SwitchToBdf(double t, double stop) {
+  integrator_->AddStats(&result_.stats);
+  data_.non_finite = false;  // ERK's call ended on its step count, not on a non-finite state
+  auto bdf = std::make_unique<CvodeIntegrator>();
+  int flag = bdf->Create(true, context_.get(), y_.get(), abs_tol_.get(), &data_, options_, t);
+  integrator_ = std::move(bdf);
+  erk_ = false;
+  if (flag == CV_SUCCESS) flag = integrator_->SetStopTime(stop);
+  if (flag != CV_SUCCESS) {
+    FailFromFlag(flag, t);
+    return false;
+  }
+  result_.stats.bdf_from_s = t;
   return true;
 }
 
@@ -634,10 +660,19 @@ SimulationResult Run::Execute() {
     double t_returned = target;
     // Output points inside the step CVODE has already taken are interpolated directly, which
     // skips CVode's per-call bookkeeping (the robot has ~10 outputs per step).
-    const int flag = !reaches_event && t_out <= integrator_->CurrentTime()
-                         ? integrator_->Interpolate(t_out, y_.get())
-                         : integrator_->Advance(target, y_.get(), &t_returned);
+    const bool interpolated = !reaches_event && t_out <= integrator_->CurrentTime();
+    const long steps_before = integrator_->Steps();
+    const int flag = interpolated ? integrator_->Interpolate(t_out, y_.get())
+                                  : integrator_->Advance(target, y_.get(), &t_returned);
     law_current_t_ = std::numeric_limits<double>::quiet_NaN();
+    result_.stats.max_call_steps =
+        std::max(result_.stats.max_call_steps, integrator_->Steps() - steps_before);
+    if (flag == CV_TOO_MUCH_WORK && erk_ && options_.stiff_switch_steps > 0 &&
+        result_.stats.steps + integrator_->Steps() < options_.max_num_steps) {
+      // ERK's per-call limit (stiff_switch_steps), not the run's: go on from t_returned with BDF.
+      if (!SwitchToBdf(t_returned, segment_end)) break;
+      continue;
+    }
     if (flag < 0) {
       FailFromFlag(flag, t_returned);
       break;
@@ -680,6 +715,11 @@ SimulationResult Run::Execute() {
     }
   }
   if (integrator_) integrator_->AddStats(&result_.stats);
+  if (std::isfinite(result_.stats.bdf_from_s) && result_.status != SimulationStatus::kNotRun) {
+    result_.message += " (BDF from t = " + FormatNumber(result_.stats.bdf_from_s) +
+                       " s, where one ERK call took more than simulation.stiff_switch_steps = " +
+                       std::to_string(options_.stiff_switch_steps) + " steps)";
+  }
   if (result_.status == SimulationStatus::kNotRun && ok) {
     result_.status = SimulationStatus::kOk;
     result_.t_reached = last_recorded_t_;

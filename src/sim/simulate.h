@@ -8,6 +8,7 @@
 // window).
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <string_view>
 
@@ -41,6 +42,9 @@ struct SimulationStats {
   long jacobian_evals = 0;
   long restarts = 0;              // restarts (samples and plant switching times)
   long control_samples = 0;       // zero-order-hold updates (0 for continuous control)
+  long max_call_steps = 0;        // most steps in one integrator call (one output interval or stop)
+  // Where ERK handed the run to BDF (SimulationOptions::stiff_switch_steps), s; NaN: it did not.
+  double bdf_from_s = std::numeric_limits<double>::quiet_NaN();
   double wall_time_s = 0;         // not reproducible; kept apart in reports
   long total_rhs_evals() const { return rhs_evals + jacobian_rhs_evals; }
 };

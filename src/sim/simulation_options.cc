@@ -15,6 +15,10 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
     v.Add(section + ".max_num_steps", static_cast<double>(o.max_num_steps),
           section + ".max_num_steps >= 1");
   }
+  if (o.stiff_switch_steps < 0) {
+    v.Add(section + ".stiff_switch_steps", static_cast<double>(o.stiff_switch_steps),
+          section + ".stiff_switch_steps >= 0 (0: never switch)");
+  }
   v.RequireNonNegative(section + ".control_period_s", o.control_period_s);
   v.RequirePositive(section + ".output_interval_s", o.output_interval_s);
   v.RequirePositive(section + ".divergence_bound", o.divergence_bound);

@@ -45,6 +45,15 @@ struct SimulationOptions {
   // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws; the
   // seed cases need 2e3 (robot) to 1.5e5 (hydraulic, BDF at 1e-8) steps.
   long max_num_steps = 500000;
+  // ERK only: once one call of the integrator (one output interval, or up to the next hold sample
+  // or switching time) takes more than this many steps, the rest of the run is integrated with
+  // BDF from where ERK stopped; 0 = never. ERK's step is bounded by stability where the loop is
+  // stiff: on the hydraulic axis under the 1 kHz hold a chamber pressure that approaches a supply
+  // or tank pressure (the valve's inverse turning singular) took ERK 500 000 steps, 1.5-3 s per
+  // trial point, to fail with too_much_work just before the instant at which BDF reaches the
+  // singular law in 0.2-0.5 s; a run that is not stiff takes 1 ERK step per sample and never
+  // switches, so its trajectory is unchanged to the bit (README, Integrator). Must be >= 0.
+  long stiff_switch_steps = 1000;
   // Control sample period in s for a zero-order hold (the integrator restarts at every sample);
   // 0 = continuous control evaluated in the right-hand side. Must be >= 0.
   double control_period_s = 0;

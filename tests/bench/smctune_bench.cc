@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <random>
 
@@ -36,6 +37,8 @@
 #include "smctune/objective/metrics.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/report/gnuplot.h"
+#include "smctune/report/journal_file.h"
+#include "smctune/report/json_io.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
@@ -594,6 +597,125 @@ void ScalingStudy(const std::vector<std::string>& plants, const std::string& dir
               r.rendered ? ", scaling.png, scaling.svg" : (" (" + r.message + ")").c_str());
 }
 
+
+// --replay PLANT [CONTROLLER] [CSV]: every point of the committed tuning's journal (its global
+// stages' trial points, results/PLANT/journal.jsonl) evaluated again on one thread, with ERK
+// without and with the stiff switch (simulation.stiff_switch_steps), BDF, and ERK at 100x
+// tighter tolerances (the reference); per controller, each setting's time over all points and
+// over the tenth where ERK without the switch is slowest, each cost's largest difference from
+// the reference, and the most ERK steps one integrator call took in a run that succeeds (what
+// the switch must stay above). CSV: one row per point. Where the time of a tuning goes.
+void ReplayStudy(const std::string& plant, const std::string& only, const std::string& csv) {
+  const std::string journal =
+      std::string(SMCTUNE_SOURCE_DIR) + "/results/" + plant + "/journal.jsonl";
+  TuneConfig config = LoadTune(plant, {"tune.threads=1"});
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 1);
+  std::ifstream in(journal);
+  std::map<std::string, std::vector<Eigen::VectorXd>> points;
+  for (std::string text; std::getline(in, text);) {
+    const JournalLine line = ParseJournalLine(text);
+    if (line.type != JournalLine::Type::kCost) continue;
+    const std::string name = line.context.substr(0, line.context.find(' '));
+    if (only.empty() || name == only) points[name].push_back(line.x);
+  }
+  struct Setting {
+    const char* label;
+    IntegrationMethod method;
+    double tolerance_factor;
+    long stiff_switch_steps;
+  };
+  const long switch_default = SimulationOptions().stiff_switch_steps;
+  const std::vector<Setting> settings = {{"erk_no_switch", IntegrationMethod::kErk, 1, 0},
+                                         {"erk", IntegrationMethod::kErk, 1, switch_default},
+                                         {"bdf", IntegrationMethod::kBdf, 1, 0},
+                                         {"erk_ref", IntegrationMethod::kErk, 0.01, 0}};
+  std::FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
+  if (out != nullptr) {
+    std::fprintf(out, "controller,point");
+    for (const auto& st : settings) std::fprintf(out, ",%s_s,%s_cost", st.label, st.label);
+    std::fprintf(out, "\n");
+  }
+  for (const auto& [name, xs] : points) {
+    const auto controller = MakeTuningController(config.problem, name);
+    const std::size_t k = settings.size();
+    std::vector<std::vector<double>> seconds(k), costs(k);
+    for (std::size_t m = 0; m < k; ++m) {
+      SimulationOptions sim = config.problem.simulation;
+      sim.method = settings[m].method;
+      sim.rel_tol *= settings[m].tolerance_factor;
+      sim.abs_tol *= settings[m].tolerance_factor;
+      sim.stiff_switch_steps = settings[m].stiff_switch_steps;
+      RobustObjective objective(*controller, set.members, SearchSpace(*controller, config.problem),
+                                sim, ObjectiveOptions(config));
+      for (const Eigen::VectorXd& x : xs) {
+        const auto start = std::chrono::steady_clock::now();
+        costs[m].push_back(objective.Cost(x));
+        seconds[m].push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      }
+    }
+    std::vector<std::size_t> order(xs.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return seconds[0][a] > seconds[0][b]; });
+    std::printf("%s, %zu points: s over all points, s over the tenth slowest under ERK, "
+                "largest relative difference from erk_ref (points of cost < 10)\n",
+                name.c_str(), xs.size());
+    for (std::size_t m = 0; m < k; ++m) {
+      double all = 0, slow = 0, diff = 0;
+      for (std::size_t r = 0; r < order.size(); ++r) {
+        const std::size_t i = order[r];
+        all += seconds[m][i];
+        if (r < order.size() / 10) slow += seconds[m][i];
+        if (costs[k - 1][i] < 10) diff = std::max(diff, std::abs(costs[m][i] / costs[k - 1][i] - 1));
+      }
+      std::printf("  %-13s %8.2f s %8.2f s %.2e\n", settings[m].label, all, slow, diff);
+    }
+    double failed_s = 0;
+    std::size_t failed = 0;
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      if (costs[0][i] >= config.problem.objective.failure_penalty) {
+        ++failed;
+        failed_s += seconds[0][i];
+      }
+    }
+    std::printf("  points with a failed run: %zu, %.2f s of erk_no_switch's time\n", failed, failed_s);
+    // The most ERK steps one call took (no switch), over the members, by the point's outcome.
+    {
+      SimulationOptions sim = config.problem.simulation;
+      sim.method = IntegrationMethod::kErk;
+      sim.stiff_switch_steps = 0;
+      long most_ok = 0, least_failed = std::numeric_limits<long>::max();
+      const RobustObjective objective(*controller, set.members,
+                                      SearchSpace(*controller, config.problem), sim,
+                                      ObjectiveOptions(config));
+      for (const Eigen::VectorXd& x : xs) {
+        const Gains gains = objective.Decode(x);
+        for (const auto& member : set.members) {
+          const SimulationResult run = Simulate(*member.plants.truth, *member.plants.nominal,
+                                                *controller, gains, member.scenario, sim);
+          if (run.ok()) {
+            most_ok = std::max(most_ok, run.stats.max_call_steps);
+          } else {
+            least_failed = std::min(least_failed, run.stats.max_call_steps);
+          }
+        }
+      }
+      std::printf("  most ERK steps in one call of a run that succeeds: %ld; least in one that "
+                  "fails: %ld\n", most_ok, least_failed);
+    }
+    std::fflush(stdout);
+    if (out != nullptr) {
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        std::fprintf(out, "%s,%zu", name.c_str(), i);
+        for (std::size_t m = 0; m < k; ++m) std::fprintf(out, ",%.6g,%.17g", seconds[m][i], costs[m][i]);
+        std::fprintf(out, "\n");
+      }
+    }
+  }
+  if (out != nullptr) std::fclose(out);
+}
+
 }  // namespace
 }  // namespace smctune
 
@@ -603,6 +725,10 @@ int main(int argc, char** argv) {
         argc >= 3 ? std::vector<std::string>{argv[2]}
                   : std::vector<std::string>{"robot_2dof", "hydraulic_axis"};
     for (const auto& p : plants) smctune::TuningStudy(p);
+    return 0;
+  }
+  if (argc >= 3 && std::strcmp(argv[1], "--replay") == 0) {
+    smctune::ReplayStudy(argv[2], argc >= 4 ? argv[3] : "", argc >= 5 ? argv[4] : "");
     return 0;
   }
   if (argc >= 2 && std::strcmp(argv[1], "--scaling") == 0) {

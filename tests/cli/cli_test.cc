@@ -172,6 +172,8 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--set: unknown key simulation.tolerance", "simulation.rel_tol"}},
         BadInput{"set_bad_value", kRobot, {"--set", "simulation.max_num_steps=2.5"},
                  {"--set: simulation.max_num_steps = 2.5 violates: a whole number in [1, "}},
+        BadInput{"negative_stiff_switch", kRobot, {"--set", "simulation.stiff_switch_steps=-1"},
+                 {"--set: simulation.stiff_switch_steps = -1 violates: a whole number in [0, "}},
         BadInput{"nan_whole_number", std::string(kRobot) + "[simulation]\nmax_num_steps = nan\n", {},
                  {"simulation.max_num_steps = nan violates: a whole number in [1, "}},
         BadInput{"horizon_beyond_memory", std::string(kRobot) + "[scenario]\nhorizon_s = 1e9\n", {},

@@ -392,6 +392,98 @@ TEST(Simulate, ErkAtHoldSamplesRecordsTheSameStatesWithOneRhsLessPerSample) {
   }
 }
 
+// simulation.stiff_switch_steps: a hydraulic run that is not stiff takes one ERK step per 1 ms
+// sample, never switches, and so is the same to the bit with the switch on (the default) and off.
+TEST(Simulate, ARunThatIsNotStiffNeverLeavesErk) {
+  for (const char* law : {"intsmc", "ntsmc"}) {
+    SCOPED_TRACE(law);
+    const auto Run = [&](const char* switch_steps) {
+      return test::SimulateRun(test::PaperRun(
+          "hydraulic_axis", law, "tracking",
+          {"scenario.horizon_s=0.6", "simulation.method=erk", "simulation.control_period_s=0.001",
+           std::string("simulation.stiff_switch_steps=") + switch_steps}));
+    };
+    const auto on = Run(std::to_string(SimulationOptions().stiff_switch_steps).c_str()), off = Run("0");
+    ASSERT_TRUE(on.ok()) << on.message;
+    ASSERT_TRUE(off.ok()) << off.message;
+    EXPECT_TRUE(std::isnan(on.stats.bdf_from_s));
+    // Measured: 8 (INTSMC) and 5 (NTSMC) steps in the first sample, whose step is estimated
+    // afresh, 1 in every later one; the default threshold is 1000.
+    EXPECT_LT(10 * on.stats.max_call_steps, SimulationOptions().stiff_switch_steps);
+    EXPECT_EQ(on.stats.steps, off.stats.steps);
+    EXPECT_EQ(on.stats.rhs_evals, off.stats.rhs_evals);
+    ASSERT_EQ(on.trajectory.states.rows(), off.trajectory.states.rows());
+    EXPECT_TRUE((on.trajectory.states.array() == off.trajectory.states.array()).all());
+    EXPECT_TRUE((on.trajectory.inputs.array() == off.trajectory.inputs.array()).all());
+  }
+}
+
+// A trial point of the committed hydraulic tuning's global stage (INTSMC, tracking at the nominal
+// mass, 1 kHz hold, the tune config's tolerances): a chamber pressure runs into the valve's
+// singular inverse at t = 2.03 s. ERK alone spends simulation.max_num_steps = 500 000 steps
+// getting there and ends with too_much_work; with the switch it hands over to BDF once one
+// sample takes more than 1000 steps and ends, like BDF alone, with the singular law, at the same
+// hold sample, in a small fraction of the steps.
+TEST(Simulate, AStiffRunIsHandedToBdfAndEndsAtTheSingularLawAsBdfDoes) {
+  const std::vector<std::string> sets = {
+      "controller.c1=28.70236746366843", "controller.c2=0.19530977843660458",
+      "controller.c3=4.821200169416288", "controller.alpha1=1.0451423062476937",
+      "controller.lambda=1.4005810825400784", "controller.K=4.397900502214843",
+      "scenario.horizon_s=3", "simulation.control_period_s=0.001", "simulation.rel_tol=1e-7",
+      "simulation.abs_tol=1e-9"};
+  const auto Run = [&](const char* method, const char* switch_steps) {
+    std::vector<std::string> s = sets;
+    s.push_back(std::string("simulation.method=") + method);
+    s.push_back(std::string("simulation.stiff_switch_steps=") + switch_steps);
+    return test::SimulateRun(test::PaperRun("hydraulic_axis", "intsmc", "tracking", s));
+  };
+  const auto erk = Run("erk", "0"), switched = Run("erk", "1000"), bdf = Run("bdf", "0");
+  EXPECT_EQ(erk.status, SimulationStatus::kTooMuchWork) << erk.message;
+  EXPECT_EQ(bdf.status, SimulationStatus::kSingularControl) << bdf.message;
+  EXPECT_EQ(switched.status, SimulationStatus::kSingularControl) << switched.message;
+  EXPECT_THAT(switched.message, HasSubstr("BDF from t = "));
+  EXPECT_THAT(switched.message, HasSubstr("simulation.stiff_switch_steps = 1000"));
+  // The singular law is found at a hold sample: the same one as BDF's.
+  EXPECT_EQ(switched.t_reached, bdf.t_reached);
+  EXPECT_GT(switched.stats.bdf_from_s, 1.0);
+  EXPECT_LT(switched.stats.bdf_from_s, switched.t_reached);
+  EXPECT_GT(erk.stats.steps, 10 * switched.stats.steps);
+  EXPECT_NEAR(erk.t_reached, bdf.t_reached, 0.01);
+}
+
+// On a stiff plant file (w' = (u - w) / 1e-4) under a 1 ms hold ERK needs several steps in every
+// sample; with stiff_switch_steps = 2 the first such sample hands the run to BDF. The switched
+// run must agree with BDF alone and with Adams at 100x tighter tolerances on every error RMSE to
+// the accuracy guard's bound (1e-3, which the auto choice on this plant meets: test above).
+TEST(Simulate, ASwitchedRunAgreesWithTheOtherMethods) {
+  const std::string dir = test::FreshOutputDir("stiff_switch_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/stiff.plant.ini") << kStiffPlant;
+  std::ofstream(dir + "/stiff.ini") << "[plant]\nfile = stiff.plant.ini\n[controller]\n"
+                                       "name = intsmc\n[scenario]\nname = tracking\n";
+  const auto Load = [&](std::vector<std::string> sets) {
+    sets.push_back("simulation.control_period_s=0.001");
+    return LoadRunConfig(dir + "/stiff.ini", sets);
+  };
+  const RunConfig run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=2"});
+  const RunConfig bdf_run = Load({"simulation.method=bdf"});
+  const RunConfig ref_run = Load({"simulation.method=adams", "simulation.rel_tol=1e-8",
+                                  "simulation.abs_tol=1e-10"});
+  const SimulationResult switched = test::SimulateRun(run), bdf = test::SimulateRun(bdf_run),
+                         ref = test::SimulateRun(ref_run);
+  ASSERT_TRUE(switched.ok()) << switched.message;
+  ASSERT_TRUE(bdf.ok()) << bdf.message;
+  ASSERT_TRUE(ref.ok()) << ref.message;
+  EXPECT_LT(switched.stats.bdf_from_s, 0.01);
+  for (const char* signal : {"e_x", "de_x", "dde_x"}) {
+    const double a = test::ErrorRmse(run, switched, signal, 0, 5);
+    const double b = test::ErrorRmse(bdf_run, bdf, signal, 0, 5);
+    const double c = test::ErrorRmse(ref_run, ref, signal, 0, 5);
+    EXPECT_LT(std::abs(a - c) / c, 1e-3) << signal << ": " << a << " vs " << c;
+    EXPECT_LT(std::abs(a - b) / c, 1e-3) << signal << ": " << a << " vs " << b;
+  }
+}
+
 // u_cmd, the law's command before saturation, is recorded beside the applied input: on the
 // hydraulic axis with the valve limited to 1 V the command leaves the range, the applied input
 // is its clamp at every sample, and both are held between the 1 kHz samples.
