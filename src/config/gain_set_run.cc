@@ -1,7 +1,10 @@
 #include "smctune/config/gain_set_run.h"
 
+#include <algorithm>
+
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
+#include "smctune/sim/simulation_options.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 
@@ -127,6 +130,10 @@ std::vector<std::string> NominalRunKeys(const TuningResult& result, const std::s
     if (starts(e.key, "plant.") || simulation || option) {
       keys.push_back(e.key + "=" + e.value);
     }
+  }
+  if (std::none_of(result.effective_config.begin(), result.effective_config.end(),
+                   [](const ConfigEntry& e) { return e.key == kStiffSwitchKey; })) {
+    keys.push_back(std::string(kStiffSwitchKey) + "=" + kStiffSwitchBeforeTheKey);  // an older file
   }
   keys.push_back("simulation.method=" + std::string(ToString(result.simulation_method)));
   keys.push_back("scenario.name=" + member->scenario);

@@ -767,7 +767,12 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
 
 namespace {
 
-TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string& source) {
+TuneConfig LoadStored(std::vector<ConfigEntry> stored, const std::string& source) {
+  const auto has = [&stored](const char* key) {
+    return std::any_of(stored.begin(), stored.end(), [key](const ConfigEntry& e) { return e.key == key; });
+  };
+  // A key whose default is not the behaviour from before it (every other one is).
+  if (!has(kStiffSwitchKey)) stored.push_back({kStiffSwitchKey, kStiffSwitchBeforeTheKey, true});
   try {
     return TuneLoader(stored).Load();
   } catch (const ConfigError& e) {

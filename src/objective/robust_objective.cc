@@ -504,7 +504,7 @@ std::string RobustObjective::MemoContext() const {
                         " rel_tol " + FormatNumber(simulation_.rel_tol) + " abs_tol " +
                         FormatNumber(simulation_.abs_tol) + " newton_coef " +
                         FormatNumber(simulation_.newton_coef);
-  if (simulation_.method == IntegrationMethod::kErk) {
+  if (simulation_.method == IntegrationMethod::kErk && simulation_.stiff_switch_steps > 0) {
     context += " stiff_switch_steps " + std::to_string(simulation_.stiff_switch_steps);
   }
   return context;

@@ -612,16 +612,21 @@ bool Run::Setup() {
 bool Run::SwitchToBdf(double t, double stop) {
   integrator_->AddStats(&result_.stats);
   data_.non_finite = false;  // ERK's call ended on its step count, not on a non-finite state
+  data_.cvode_message.clear();
+  result_.stats.bdf_from_s = t;
+  // BDF's per-call limit is what is left of the run's (the loop checks the total after each call).
+  SimulationOptions rest = options_;
+  rest.max_num_steps = options_.max_num_steps - result_.stats.steps;
   auto bdf = std::make_unique<CvodeIntegrator>();
-  int flag = bdf->Create(true, context_.get(), y_.get(), abs_tol_.get(), &data_, options_, t);
+  int flag = bdf->Create(true, context_.get(), y_.get(), abs_tol_.get(), &data_, rest, t);
   integrator_ = std::move(bdf);
   erk_ = false;
   if (flag == CV_SUCCESS) flag = integrator_->SetStopTime(stop);
   if (flag != CV_SUCCESS) {
-    FailFromFlag(flag, t);
+    Fail(SimulationStatus::kSolverFailure, t,
+         "the switch to BDF failed (" + integrator_->FlagName(flag) + "): " + data_.cvode_message);
     return false;
   }
-  result_.stats.bdf_from_s = t;
   return true;
 }
 
@@ -853,6 +858,11 @@ MethodChoice ChooseMethod(const SimulationResult& nonstiff, const SimulationResu
   if (!nonstiff.ok() && bdf.ok()) {
     c.method = IntegrationMethod::kBdf;
     why = name + " fails";
+  } else if (std::isfinite(nonstiff.stats.bdf_from_s) && bdf.ok()) {
+    // Most of that run was BDF's already (simulation.stiff_switch_steps).
+    c.method = IntegrationMethod::kBdf;
+    why = "stiff: " + name + " handed over to BDF at t = " + FormatNumber(nonstiff.stats.bdf_from_s) +
+          " s";
   } else if (nonstiff.ok() && bdf.ok() && kStiffnessRatio * static_cast<double>(c.bdf_rhs) <
                                               static_cast<double>(c.nonstiff_rhs)) {
     c.method = IntegrationMethod::kBdf;

@@ -105,7 +105,8 @@ class OutputSink {
 // rel_tol 1e-6), Adams under continuous control (ERK needs 10x its right-hand sides on the
 // robot, whose law is evaluated in them). It is kept unless it fails where BDF succeeds or BDF
 // needs fewer than 1 / kStiffnessRatio of its right-hand sides (difference-quotient Jacobians
-// included): the plant is stiff. The non-stiff method is preferred at equal cost because BDF's
+// included), or the ERK run handed over to BDF (SimulationOptions::stiff_switch_steps) where BDF
+// succeeds: the plant is stiff. The non-stiff method is preferred at equal cost because BDF's
 // Newton iteration relies on difference-quotient Jacobians, which the |x|^(alpha-1) terms of
 // the laws can spoil (spec §9); the accuracy guard cross-checks BDF and ERK with Adams.
 inline constexpr double kStiffnessRatio = 3;

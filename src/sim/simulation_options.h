@@ -63,6 +63,11 @@ struct SimulationOptions {
   double divergence_bound = 1e4;
 };
 
+// A config stored before simulation.stiff_switch_steps existed (gains.json, a journal, a seed
+// study) ran without the switch: read again, its missing key has this value, not the default.
+inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
+inline constexpr const char* kStiffSwitchBeforeTheKey = "0";
+
 Violations FindViolations(const SimulationOptions& options, const std::string& section);
 
 std::string_view ToString(IntegrationMethod method);

@@ -7,6 +7,7 @@
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
 #include "smctune/core/violations.h"
+#include "smctune/sim/simulation_options.h"
 
 namespace smctune {
 
@@ -89,9 +90,16 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
     }
     return std::string("(absent)");
   };
+  // The stiff switch acts on ERK runs only: with the same method named adams or bdf in both
+  // (the robot's config), its value is no difference.
+  const auto implicit_method = [&value](const std::vector<ConfigEntry>& config) {
+    const std::string m = value(config, "simulation.method");
+    return m == "adams" || m == "bdf";
+  };
+  const bool switch_idle = implicit_method(study_config) && implicit_method(tuning_config);
   for (const auto* config : {&study_config, &tuning_config}) {
     for (const auto& e : *config) {
-      if (ignored(e.key)) continue;
+      if (ignored(e.key) || (switch_idle && e.key == kStiffSwitchKey)) continue;
       const std::string a = value(study_config, e.key), b = value(tuning_config, e.key);
       if (a != b) return e.key + " = " + a + " in the study, " + b + " in the tuning";
     }

@@ -162,6 +162,13 @@ TEST(ChooseMethod, NonStiffUnlessItFailsOrBdfIsMuchCheaper) {
   EXPECT_EQ(ChooseMethod(run(ok, 3000, 0, erk), run(ok, 900, 100, bdf)).method, erk);
   EXPECT_THAT(ChooseMethod(run(failed, 10, 0, erk), run(ok, 900, 100, bdf)).reason,
               HasSubstr("bdf (simulation.method = auto, erk fails"));
+  // An ERK run that handed over to BDF was stiff, however few right-hand sides it took.
+  SimulationResult switched = run(ok, 2000, 0, erk);
+  switched.stats.bdf_from_s = 0.25;
+  EXPECT_EQ(ChooseMethod(switched, run(ok, 900, 100, bdf)).method, bdf);
+  EXPECT_THAT(ChooseMethod(switched, run(ok, 900, 100, bdf)).reason,
+              HasSubstr("stiff: erk handed over to BDF at t = 0.25 s"));
+  EXPECT_EQ(ChooseMethod(switched, run(failed, 9, 1, bdf)).method, erk);
 }
 
 // The non-stiff candidate: ERK under a zero-order hold, Adams under continuous control.
@@ -410,6 +417,8 @@ TEST(Simulate, ARunThatIsNotStiffNeverLeavesErk) {
     // Measured: 8 (INTSMC) and 5 (NTSMC) steps in the first sample, whose step is estimated
     // afresh, 1 in every later one; the default threshold is 1000.
     EXPECT_LT(10 * on.stats.max_call_steps, SimulationOptions().stiff_switch_steps);
+    EXPECT_GE(on.stats.max_call_steps, 1);
+    EXPECT_EQ(on.stats.max_call_steps, off.stats.max_call_steps);
     EXPECT_EQ(on.stats.steps, off.stats.steps);
     EXPECT_EQ(on.stats.rhs_evals, off.stats.rhs_evals);
     ASSERT_EQ(on.trajectory.states.rows(), off.trajectory.states.rows());
@@ -451,37 +460,132 @@ TEST(Simulate, AStiffRunIsHandedToBdfAndEndsAtTheSingularLawAsBdfDoes) {
   EXPECT_NEAR(erk.t_reached, bdf.t_reached, 0.01);
 }
 
-// On a stiff plant file (w' = (u - w) / 1e-4) under a 1 ms hold ERK needs several steps in every
-// sample; with stiff_switch_steps = 2 the first such sample hands the run to BDF. The switched
-// run must agree with BDF alone and with Adams at 100x tighter tolerances on every error RMSE to
-// the accuracy guard's bound (1e-3, which the auto choice on this plant meets: test above).
-TEST(Simulate, ASwitchedRunAgreesWithTheOtherMethods) {
+// A triple integrator behind an actuator lag of 1e-2 s until t = 1 s and 1e-6 s after: ERK takes
+// a few steps per millisecond until then (at most 20, in the first one, whose step is estimated
+// afresh) and about 300 after, so with stiff_switch_steps = 100 it hands over to BDF within the
+// millisecond around t = 1 s. Under a 1 ms hold with outputs at the samples, under the hold with
+// outputs between them (a call ends at an output point inside a segment), and under continuous
+// control (calls of one output interval, no restarts), the switched run's error RMSEs, against
+// ERK at 100x tighter tolerances, must be no larger than twice the larger of ERK's and BDF's own
+// at the default tolerances: it is ERK's run up to t = 1 s and BDF's after, so a handover at the
+// wrong time or state would show as an error far above either. Measured: under the hold 1.8e-6
+// to 6.0e-6 (ERK alone 2e-13 to 1e-12, BDF alone 1.2e-5 to 2.0e-5: its restarts at order 1);
+// continuous, 6.6e-9 to 9.0e-8 (ERK 7e-12 to 5e-9, BDF 2.3e-8 to 2.9e-7).
+constexpr const char* kLateStiffPlant = R"(
+[plant]
+name = late_stiff
+summary = triple integrator behind an actuator lag that turns stiff at t = 1 s (test plant)
+order = 3
+[states]
+names = x v a w
+units = m m/s m/s^2 m/s^3
+scales = 1 1 1 1
+[inputs]
+names = u
+units = m/s^3
+[outputs]
+names = x
+units = m
+[parameters]
+tau = 1e-6 s positive
+stiff_from_s = 1 s positive
+[dynamics]
+x = v
+v = a
+a = w
+w = (u - w)/(t < stiff_from_s ? 1e-2 : tau)
+[events]
+times = stiff_from_s
+[chain]
+x.0 = x
+x.1 = v
+x.2 = a
+[control]
+f.x = 0
+b.x.u = 1
+[scenario.tracking]
+horizon_s = 1.5 s positive
+[reference]
+x.0 = 0.2*sin(t)
+x.1 = 0.2*cos(t)
+x.2 = -0.2*sin(t)
+x.3 = -0.2*cos(t)
+[initial]
+x = 0.1
+v = 0
+a = 0
+w = 0
+[preset.intsmc]
+c1 = 2
+c2 = 4
+c3 = 1.5
+alpha1 = 1.001
+lambda = 3
+K = 5
+)";
+
+TEST(Simulate, ASwitchedRunIsAsAccurateAsErkAndBdfAlone) {
   const std::string dir = test::FreshOutputDir("stiff_switch_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/stiff.plant.ini") << kStiffPlant;
-  std::ofstream(dir + "/stiff.ini") << "[plant]\nfile = stiff.plant.ini\n[controller]\n"
-                                       "name = intsmc\n[scenario]\nname = tracking\n";
-  const auto Load = [&](std::vector<std::string> sets) {
-    sets.push_back("simulation.control_period_s=0.001");
-    return LoadRunConfig(dir + "/stiff.ini", sets);
-  };
-  const RunConfig run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=2"});
-  const RunConfig bdf_run = Load({"simulation.method=bdf"});
-  const RunConfig ref_run = Load({"simulation.method=adams", "simulation.rel_tol=1e-8",
-                                  "simulation.abs_tol=1e-10"});
-  const SimulationResult switched = test::SimulateRun(run), bdf = test::SimulateRun(bdf_run),
-                         ref = test::SimulateRun(ref_run);
-  ASSERT_TRUE(switched.ok()) << switched.message;
-  ASSERT_TRUE(bdf.ok()) << bdf.message;
-  ASSERT_TRUE(ref.ok()) << ref.message;
-  EXPECT_LT(switched.stats.bdf_from_s, 0.01);
-  for (const char* signal : {"e_x", "de_x", "dde_x"}) {
-    const double a = test::ErrorRmse(run, switched, signal, 0, 5);
-    const double b = test::ErrorRmse(bdf_run, bdf, signal, 0, 5);
-    const double c = test::ErrorRmse(ref_run, ref, signal, 0, 5);
-    EXPECT_LT(std::abs(a - c) / c, 1e-3) << signal << ": " << a << " vs " << c;
-    EXPECT_LT(std::abs(a - b) / c, 1e-3) << signal << ": " << a << " vs " << b;
+  std::ofstream(dir + "/late_stiff.plant.ini") << kLateStiffPlant;
+  std::ofstream(dir + "/late_stiff.ini") << "[plant]\nfile = late_stiff.plant.ini\n[controller]\n"
+                                            "name = intsmc\n[scenario]\nname = tracking\n";
+  const std::vector<std::pair<const char*, const char*>> layouts = {
+      {"0.001", "0.001"}, {"0.001", "0.0005"}, {"0", "0.001"}};
+  for (const auto& [period, output] : layouts) {
+    SCOPED_TRACE(std::string("control_period_s = ") + period + ", output_interval_s = " + output);
+    const auto Load = [&](std::vector<std::string> sets) {
+      sets.push_back(std::string("simulation.control_period_s=") + period);
+      sets.push_back(std::string("simulation.output_interval_s=") + output);
+      return LoadRunConfig(dir + "/late_stiff.ini", sets);
+    };
+    const RunConfig run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=100"});
+    const RunConfig erk_run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=0"});
+    const RunConfig bdf_run = Load({"simulation.method=bdf"});
+    const RunConfig ref_run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=0",
+                                    "simulation.rel_tol=1e-8", "simulation.abs_tol=1e-10"});
+    const SimulationResult switched = test::SimulateRun(run), erk = test::SimulateRun(erk_run),
+                           bdf = test::SimulateRun(bdf_run), ref = test::SimulateRun(ref_run);
+    for (const auto* r : {&switched, &erk, &bdf, &ref}) ASSERT_TRUE(r->ok()) << r->message;
+    EXPECT_GE(switched.stats.bdf_from_s, 0.999);
+    EXPECT_LT(switched.stats.bdf_from_s, 1.001);
+    EXPECT_TRUE(std::isnan(erk.stats.bdf_from_s));
+    EXPECT_GT(erk.stats.max_call_steps, 100);  // ERK alone would have switched
+    for (const char* signal : {"e_x", "de_x", "dde_x"}) {
+      const double c = test::ErrorRmse(ref_run, ref, signal, 0, 1.5);
+      const double a = std::abs(test::ErrorRmse(run, switched, signal, 0, 1.5) / c - 1);
+      const double e = std::abs(test::ErrorRmse(erk_run, erk, signal, 0, 1.5) / c - 1);
+      const double b = std::abs(test::ErrorRmse(bdf_run, bdf, signal, 0, 1.5) / c - 1);
+      EXPECT_LE(a, 2 * std::max(e, b)) << signal << ": switched " << a << ", ERK " << e << ", BDF " << b;
+    }
   }
+}
+
+// The switch spends no more than the run's budget: a call that reaches max_num_steps ends the
+// run with too_much_work, switch or not, and a threshold above the budget never switches.
+TEST(Simulate, TheSwitchKeepsTheRunsStepBudget) {
+  const std::string dir = test::FreshOutputDir("stiff_budget_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/late_stiff.plant.ini") << kLateStiffPlant;
+  std::ofstream(dir + "/late_stiff.ini") << "[plant]\nfile = late_stiff.plant.ini\n[controller]\n"
+                                            "name = intsmc\n[scenario]\nname = tracking\n";
+  const auto Run = [&](const char* max_steps, const char* switch_steps) {
+    return test::SimulateRun(LoadRunConfig(
+        dir + "/late_stiff.ini",
+        {"simulation.method=erk", "simulation.control_period_s=0.001",
+         std::string("simulation.max_num_steps=") + max_steps,
+         std::string("simulation.stiff_switch_steps=") + switch_steps}));
+  };
+  const SimulationResult unbounded = Run("500000", "5");
+  ASSERT_TRUE(unbounded.ok()) << unbounded.message;
+  // Fewer steps than the switched run needs in all: it must stop at the budget.
+  const long budget = unbounded.stats.steps / 2;
+  const SimulationResult capped = Run(std::to_string(budget).c_str(), "5");
+  EXPECT_EQ(capped.status, SimulationStatus::kTooMuchWork) << capped.message;
+  EXPECT_LE(capped.stats.steps, budget + capped.stats.max_call_steps);  // checked after each call
+  const SimulationResult above = Run("100", "1000");
+  EXPECT_EQ(above.status, SimulationStatus::kTooMuchWork) << above.message;
+  EXPECT_TRUE(std::isnan(above.stats.bdf_from_s));
 }
 
 // u_cmd, the law's command before saturation, is recorded beside the applied input: on the

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -186,6 +187,31 @@ TEST(SeedStudyMismatch, AKeyAbsentFromAnOlderFileIsItsDefault) {
             "global.restarts = 1 in the study, 2 in the tuning");
   older.push_back({"global.restarts", "many", true});
   EXPECT_THROW(CompletedEffectiveConfig(older, "study"), ConfigError);
+}
+
+// simulation.stiff_switch_steps is the one key whose default is not the behaviour from before
+// it: a file without it ran with no switch, and is completed so. It acts on ERK runs only, so it
+// is no difference where both configs name adams or bdf (the robot's), and one elsewhere.
+TEST(SeedStudyMismatch, TheStiffSwitchIsZeroInAnOlderFileAndMattersUnderErkOnly) {
+  for (const char* plant : {"robot_2dof.tune.ini", "hydraulic_axis.tune.ini"}) {
+    SCOPED_TRACE(plant);
+    const TuneConfig tuning = LoadTuneConfig(test::ConfigPath(plant), {});
+    std::vector<ConfigEntry> older;
+    for (const auto& e : tuning.effective) {
+      if (e.key != "simulation.stiff_switch_steps") older.push_back(e);
+    }
+    ASSERT_EQ(older.size() + 1, tuning.effective.size());
+    const std::vector<ConfigEntry> completed = CompletedEffectiveConfig(older, "study");
+    const auto it = std::find_if(completed.begin(), completed.end(), [](const ConfigEntry& e) {
+      return e.key == "simulation.stiff_switch_steps";
+    });
+    ASSERT_NE(it, completed.end());
+    EXPECT_EQ(it->value, "0");
+    const bool erk_possible = tuning.problem.simulation.method != IntegrationMethod::kBdf &&
+                              tuning.problem.simulation.method != IntegrationMethod::kAdams;
+    EXPECT_EQ(SeedStudyMismatch(completed, tuning.effective).empty(), !erk_possible)
+        << SeedStudyMismatch(completed, tuning.effective);
+  }
 }
 
 struct BadStudy {
