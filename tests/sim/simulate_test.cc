@@ -460,10 +460,10 @@ TEST(Simulate, AStiffRunIsHandedToBdfAndEndsAtTheSingularLawAsBdfDoes) {
   EXPECT_NEAR(erk.t_reached, bdf.t_reached, 0.01);
 }
 
-// A triple integrator behind an actuator lag of 1e-2 s until t = 1 s and 1e-6 s after: ERK takes
-// a few steps per millisecond until then (at most 20, in the first one, whose step is estimated
-// afresh) and about 300 after, so with stiff_switch_steps = 100 it hands over to BDF within the
-// millisecond around t = 1 s. Under a 1 ms hold with outputs at the samples, under the hold with
+// A triple integrator behind an actuator lag of 1e-2 s until t = 1 s and 1e-6 s after
+// (LateStiffPlant): ERK takes fewer than 100 steps in every call before t = 1 s and up to 163
+// (outputs every 0.5 ms) or 314 (every 1 ms) after, so with stiff_switch_steps = 100 it hands
+// over to BDF within the millisecond around t = 1 s. Under a 1 ms hold with outputs at the samples, under the hold with
 // outputs between them (a call ends at an output point inside a segment), and under continuous
 // control (calls of one output interval, no restarts), the switched run's error RMSEs, against
 // ERK at 100x tighter tolerances, must be no larger than twice the larger of ERK's and BDF's own
@@ -471,65 +471,34 @@ TEST(Simulate, AStiffRunIsHandedToBdfAndEndsAtTheSingularLawAsBdfDoes) {
 // wrong time or state would show as an error far above either. Measured: under the hold 1.8e-6
 // to 6.0e-6 (ERK alone 2e-13 to 1e-12, BDF alone 1.2e-5 to 2.0e-5: its restarts at order 1);
 // continuous, 6.6e-9 to 9.0e-8 (ERK 7e-12 to 5e-9, BDF 2.3e-8 to 2.9e-7).
-constexpr const char* kLateStiffPlant = R"(
-[plant]
-name = late_stiff
-summary = triple integrator behind an actuator lag that turns stiff at t = 1 s (test plant)
-order = 3
-[states]
-names = x v a w
-units = m m/s m/s^2 m/s^3
-scales = 1 1 1 1
-[inputs]
-names = u
-units = m/s^3
-[outputs]
-names = x
-units = m
-[parameters]
-tau = 1e-6 s positive
-stiff_from_s = 1 s positive
-[dynamics]
-x = v
-v = a
-a = w
-w = (u - w)/(t < stiff_from_s ? 1e-2 : tau)
-[events]
-times = stiff_from_s
-[chain]
-x.0 = x
-x.1 = v
-x.2 = a
-[control]
-f.x = 0
-b.x.u = 1
-[scenario.tracking]
-horizon_s = 1.5 s positive
-[reference]
-x.0 = 0.2*sin(t)
-x.1 = 0.2*cos(t)
-x.2 = -0.2*sin(t)
-x.3 = -0.2*cos(t)
-[initial]
-x = 0.1
-v = 0
-a = 0
-w = 0
-[preset.intsmc]
-c1 = 2
-c2 = 4
-c3 = 1.5
-alpha1 = 1.001
-lambda = 3
-K = 5
-)";
+// kStiffPlant with the lag 1e-2 s before t = 1 s (an event) and 1e-6 s after, over 1.5 s.
+std::string LateStiffPlant() {
+  std::string text = kStiffPlant;
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    if (at == std::string::npos) throw std::logic_error("kStiffPlant has no " + from);
+    text.replace(at, from.size(), to);
+  };
+  replace("name = lagged_triple_integrator", "name = late_stiff");
+  replace("tau = 1e-4 s positive", "tau = 1e-6 s positive\nstiff_from_s = 1 s positive");
+  replace("w = (u - w)/tau\n", "w = (u - w)/(t < stiff_from_s ? 1e-2 : tau)\n[events]\n"
+                               "times = stiff_from_s\n");
+  replace("horizon_s = 5 s", "horizon_s = 1.5 s");
+  return text;
+}
 
-TEST(Simulate, ASwitchedRunIsAsAccurateAsErkAndBdfAlone) {
-  const std::string dir = test::FreshOutputDir("stiff_switch_" + std::to_string(::getpid()));
+// A run config of LateStiffPlant (INTSMC, its preset) in a fresh folder `name`; its path.
+std::string LateStiffConfig(const std::string& name) {
+  const std::string dir = test::FreshOutputDir(name + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/late_stiff.plant.ini") << kLateStiffPlant;
+  std::ofstream(dir + "/late_stiff.plant.ini") << LateStiffPlant();
   std::ofstream(dir + "/late_stiff.ini") << "[plant]\nfile = late_stiff.plant.ini\n[controller]\n"
                                             "name = intsmc\n[scenario]\nname = tracking\n";
+  return dir + "/late_stiff.ini";
+}
+
+TEST(Simulate, ASwitchedRunIsAsAccurateAsErkAndBdfAlone) {
+  const std::string config = LateStiffConfig("stiff_switch");
   const std::vector<std::pair<const char*, const char*>> layouts = {
       {"0.001", "0.001"}, {"0.001", "0.0005"}, {"0", "0.001"}};
   for (const auto& [period, output] : layouts) {
@@ -537,7 +506,7 @@ TEST(Simulate, ASwitchedRunIsAsAccurateAsErkAndBdfAlone) {
     const auto Load = [&](std::vector<std::string> sets) {
       sets.push_back(std::string("simulation.control_period_s=") + period);
       sets.push_back(std::string("simulation.output_interval_s=") + output);
-      return LoadRunConfig(dir + "/late_stiff.ini", sets);
+      return LoadRunConfig(config, sets);
     };
     const RunConfig run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=100"});
     const RunConfig erk_run = Load({"simulation.method=erk", "simulation.stiff_switch_steps=0"});
@@ -564,14 +533,10 @@ TEST(Simulate, ASwitchedRunIsAsAccurateAsErkAndBdfAlone) {
 // The switch spends no more than the run's budget: a call that reaches max_num_steps ends the
 // run with too_much_work, switch or not, and a threshold above the budget never switches.
 TEST(Simulate, TheSwitchKeepsTheRunsStepBudget) {
-  const std::string dir = test::FreshOutputDir("stiff_budget_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/late_stiff.plant.ini") << kLateStiffPlant;
-  std::ofstream(dir + "/late_stiff.ini") << "[plant]\nfile = late_stiff.plant.ini\n[controller]\n"
-                                            "name = intsmc\n[scenario]\nname = tracking\n";
+  const std::string config = LateStiffConfig("stiff_budget");
   const auto Run = [&](const char* max_steps, const char* switch_steps) {
     return test::SimulateRun(LoadRunConfig(
-        dir + "/late_stiff.ini",
+        config,
         {"simulation.method=erk", "simulation.control_period_s=0.001",
          std::string("simulation.max_num_steps=") + max_steps,
          std::string("simulation.stiff_switch_steps=") + switch_steps}));
