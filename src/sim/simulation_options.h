@@ -51,8 +51,9 @@ struct SimulationOptions {
   // stiff: on the hydraulic axis under the 1 kHz hold a chamber pressure that approaches a supply
   // or tank pressure (the valve's inverse turning singular) took ERK 500 000 steps, 1.5-3 s per
   // trial point, to fail with too_much_work just before the instant at which BDF reaches the
-  // singular law in 0.2-0.5 s; a run that is not stiff takes 1 ERK step per sample and never
-  // switches, so its trajectory is unchanged to the bit (README, Integrator). Must be >= 0.
+  // singular law in 0.2-0.5 s. A run none of whose calls takes more is unchanged to the bit (the
+  // hydraulic runs that succeed take at most 31 steps in one sample; README, Integrator). The
+  // count is per call, so under continuous control it depends on output_interval_s. Must be >= 0.
   long stiff_switch_steps = 1000;
   // Control sample period in s for a zero-order hold (the integrator restarts at every sample);
   // 0 = continuous control evaluated in the right-hand side. Must be >= 0.

@@ -92,11 +92,11 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
   };
   // The stiff switch acts on ERK runs only: with the same method named adams or bdf in both
   // (the robot's config), its value is no difference.
-  const auto implicit_method = [&value](const std::vector<ConfigEntry>& config) {
+  const auto cvode_only = [&value](const std::vector<ConfigEntry>& config) {
     const std::string m = value(config, "simulation.method");
     return m == "adams" || m == "bdf";
   };
-  const bool switch_idle = implicit_method(study_config) && implicit_method(tuning_config);
+  const bool switch_idle = cvode_only(study_config) && cvode_only(tuning_config);
   for (const auto* config : {&study_config, &tuning_config}) {
     for (const auto& e : *config) {
       if (ignored(e.key) || (switch_idle && e.key == kStiffSwitchKey)) continue;
