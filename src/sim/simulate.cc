@@ -665,13 +665,16 @@ SimulationResult Run::Execute() {
     double t_returned = target;
     // Output points inside the step CVODE has already taken are interpolated directly, which
     // skips CVode's per-call bookkeeping (the robot has ~10 outputs per step).
-    const bool interpolated = !reaches_event && t_out <= integrator_->CurrentTime();
-    const long steps_before = integrator_->Steps();
-    const int flag = interpolated ? integrator_->Interpolate(t_out, y_.get())
-                                  : integrator_->Advance(target, y_.get(), &t_returned);
+    int flag = CV_SUCCESS;
+    if (!reaches_event && t_out <= integrator_->CurrentTime()) {
+      flag = integrator_->Interpolate(t_out, y_.get());  // no step: nothing to count
+    } else {
+      const long steps_before = integrator_->Steps();
+      flag = integrator_->Advance(target, y_.get(), &t_returned);
+      result_.stats.max_call_steps =
+          std::max(result_.stats.max_call_steps, integrator_->Steps() - steps_before);
+    }
     law_current_t_ = std::numeric_limits<double>::quiet_NaN();
-    result_.stats.max_call_steps =
-        std::max(result_.stats.max_call_steps, integrator_->Steps() - steps_before);
     if (flag == CV_TOO_MUCH_WORK && erk_ && options_.stiff_switch_steps > 0 &&
         result_.stats.steps + integrator_->Steps() < options_.max_num_steps) {
       // ERK's per-call limit (stiff_switch_steps), not the run's: go on from t_returned with BDF.
