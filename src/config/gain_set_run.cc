@@ -1,7 +1,5 @@
 #include "smctune/config/gain_set_run.h"
 
-#include <algorithm>
-
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
 #include "smctune/sim/simulation_options.h"
@@ -123,17 +121,13 @@ std::vector<std::string> NominalRunKeys(const TuningResult& result, const std::s
   const auto starts = [](const std::string& key, const char* prefix) {
     return key.rfind(prefix, 0) == 0;
   };
-  for (const auto& e : result.effective_config) {
+  for (const auto& e : WithStiffSwitchOfOlderFiles(result.effective_config)) {
     const bool option = e.key == "controller.smoothing_width" ||
                         e.key == "controller.singularity_guard" || e.key == "controller.surface";
     const bool simulation = starts(e.key, "simulation.") && e.key != "simulation.method";
     if (starts(e.key, "plant.") || simulation || option) {
       keys.push_back(e.key + "=" + e.value);
     }
-  }
-  if (std::none_of(result.effective_config.begin(), result.effective_config.end(),
-                   [](const ConfigEntry& e) { return e.key == kStiffSwitchKey; })) {
-    keys.push_back(std::string(kStiffSwitchKey) + "=" + kStiffSwitchBeforeTheKey);  // an older file
   }
   keys.push_back("simulation.method=" + std::string(ToString(result.simulation_method)));
   keys.push_back("scenario.name=" + member->scenario);

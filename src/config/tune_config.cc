@@ -767,14 +767,9 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
 
 namespace {
 
-TuneConfig LoadStored(std::vector<ConfigEntry> stored, const std::string& source) {
-  const auto has = [&stored](const char* key) {
-    return std::any_of(stored.begin(), stored.end(), [key](const ConfigEntry& e) { return e.key == key; });
-  };
-  // A key whose default is not the behaviour from before it (every other one is).
-  if (!has(kStiffSwitchKey)) stored.push_back({kStiffSwitchKey, kStiffSwitchBeforeTheKey, true});
+TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string& source) {
   try {
-    return TuneLoader(stored).Load();
+    return TuneLoader(WithStiffSwitchOfOlderFiles(stored)).Load();
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
   }

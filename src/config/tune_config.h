@@ -29,7 +29,7 @@ TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& s
 // A stored effective config with every key it lacks at its default: what a run on it used, in
 // the form LoadStoredTuneConfig(...).effective has (a file written before a key existed lacks it,
 // and a new key's default is the behaviour from before it, but for simulation.stiff_switch_steps,
-// which such a file ran without: kStiffSwitchBeforeTheKey). Throws ConfigError naming `source`.
+// which such a file ran without: WithStiffSwitchOfOlderFiles). Throws ConfigError naming `source`.
 std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,
                                                   const std::string& source);
 

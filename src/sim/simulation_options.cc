@@ -1,5 +1,7 @@
 #include "smctune/sim/simulation_options.h"
 
+#include <algorithm>
+
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
 
@@ -23,6 +25,13 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
   v.RequirePositive(section + ".output_interval_s", o.output_interval_s);
   v.RequirePositive(section + ".divergence_bound", o.divergence_bound);
   return v;
+}
+
+std::vector<ConfigEntry> WithStiffSwitchOfOlderFiles(std::vector<ConfigEntry> stored) {
+  const bool has = std::any_of(stored.begin(), stored.end(),
+                               [](const ConfigEntry& e) { return e.key == kStiffSwitchKey; });
+  if (!has) stored.push_back({kStiffSwitchKey, "0", true});
+  return stored;
 }
 
 std::string_view ToString(IntegrationMethod method) {

@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "smctune/core/config_entry.h"
 #include "smctune/core/violations.h"
 
 namespace smctune {
@@ -64,10 +65,11 @@ struct SimulationOptions {
   double divergence_bound = 1e4;
 };
 
-// A config stored before simulation.stiff_switch_steps existed (gains.json, a journal, a seed
-// study) ran without the switch: read again, its missing key has this value, not the default.
 inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
-inline constexpr const char* kStiffSwitchBeforeTheKey = "0";
+// A config stored before simulation.stiff_switch_steps existed (gains.json, a journal, a seed
+// study) ran without the switch: `stored` with that key at 0 where it lacks it (the one key whose
+// default is not the behaviour from before it). What every reader of a stored config reads.
+std::vector<ConfigEntry> WithStiffSwitchOfOlderFiles(std::vector<ConfigEntry> stored);
 
 Violations FindViolations(const SimulationOptions& options, const std::string& section);
 
