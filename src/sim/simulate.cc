@@ -34,6 +34,7 @@
 #include "smctune/core/config_error.h"
 #include "smctune/core/violations.h"
 #include "smctune/sim/closed_loop.h"
+#include "smctune/sim/linear_combination.h"
 
 namespace smctune {
 namespace {
@@ -68,6 +69,18 @@ using NonlinearSolverPtr =
     std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinearSolverDeleter>;
 using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
 using ErkPtr = std::unique_ptr<void, ErkDeleter>;
+
+// ---- Vector kernel ---------------------------------------------------------------------------
+// The serial vectors' fused linear combination (sim/linear_combination.h): the same arithmetic
+// in the same order as N_VLinearCombination_Serial, which does the cases it leaves.
+int LinearCombination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  const double* x[kMaxLinearCombination];
+  if (nvec <= kMaxLinearCombination) {
+    for (int i = 0; i < nvec; ++i) x[i] = NV_DATA_S(X[i]);
+    if (LinearCombinationInOrder(nvec, c, x, NV_LENGTH_S(z), NV_DATA_S(z))) return 0;
+  }
+  return N_VLinearCombination_Serial(nvec, c, X, z);
+}
 
 // ---- Callbacks ------------------------------------------------------------------------------
 struct RhsData {
@@ -579,7 +592,12 @@ bool Run::Setup() {
   abs_tol_.reset(N_VNew_Serial(n, context_.get()));
   // Fused vector kernels (off by default for serial vectors): CVODE's vectors are cloned from y,
   // and the interpolation at each output point is one linear combination of the Nordsieck array.
-  if (y_) N_VEnableFusedOps_Serial(y_.get(), SUNTRUE);
+  // Its linear combination is smctune's kernel, the serial one's arithmetic without its loop
+  // overheads on these short vectors (the integrators' clones copy the operation table).
+  if (y_) {
+    N_VEnableFusedOps_Serial(y_.get(), SUNTRUE);
+    y_->ops->nvlinearcombination = LinearCombination;
+  }
   if (!y_ || !abs_tol_) {
     Fail(SimulationStatus::kSolverFailure, 0, "SUNDIALS vector allocation failed");
     return false;
