@@ -1,6 +1,10 @@
 #include "smctune/model/reference.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 
@@ -25,6 +29,51 @@ void SinusoidReference::Evaluate(double t, int order, double* out) const {
     }
     out[i * (order + 1)] += c.offset;
   }
+}
+
+TabulatedReference::TabulatedReference(std::shared_ptr<const Reference> base, double dt,
+                                       long rows, int order)
+    : base_(std::move(base)),
+      dt_(dt),
+      rows_(rows),
+      order_(order),
+      width_(base_->num_channels() * (order + 1)) {
+  SMCTUNE_CHECK(dt > 0 && rows > 0 && order >= 0);
+  auto table = std::make_shared<std::vector<double>>(static_cast<std::size_t>(rows * width_));
+  for (long k = 0; k < rows; ++k) {
+    base_->Evaluate(static_cast<double>(k) * dt_, order_, table->data() + k * width_);
+  }
+  table_ = std::move(table);
+}
+
+TabulatedReference::TabulatedReference(std::shared_ptr<const Reference> base,
+                                       const TabulatedReference& same)
+    : base_(std::move(base)),
+      dt_(same.dt_),
+      rows_(same.rows_),
+      order_(same.order_),
+      width_(same.width_),
+      table_(same.table_) {
+  SMCTUNE_CHECK(base_->num_channels() == same.num_channels());
+}
+
+void TabulatedReference::Evaluate(double t, int order, double* out) const {
+  if (order == order_) {
+    const double k = std::nearbyint(t / dt_);
+    if (k >= 0 && k < static_cast<double>(rows_) && k * dt_ == t) {
+      const double* row = table_->data() + static_cast<long>(k) * width_;
+      std::copy(row, row + width_, out);
+      return;
+    }
+  }
+  base_->Evaluate(t, order, out);
+}
+
+bool TabulatedReference::SameValues(const TabulatedReference& other) const {
+  return dt_ == other.dt_ && rows_ == other.rows_ && order_ == other.order_ &&
+         width_ == other.width_ &&
+         (table_ == other.table_ ||
+          std::memcmp(table_->data(), other.table_->data(), table_bytes()) == 0);
 }
 
 }  // namespace smctune

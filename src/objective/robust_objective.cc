@@ -134,8 +134,35 @@ RobustObjective::RobustObjective(const Controller& controller,
     if (s.requirements.any()) num_residuals_ += 4 * channels;
   }
   frozen_weights_.assign(scenarios_.size(), 1.0 / static_cast<double>(scenarios_.size()));
+  TabulateReferences();
   member_ns_ = std::make_unique<std::atomic<long long>[]>(scenarios_.size());
   for (std::size_t i = 0; i < scenarios_.size(); ++i) member_ns_[i].store(0);
+}
+
+void RobustObjective::TabulateReferences() {
+  // At most this much memory in distinct tables; members beyond it evaluate their reference
+  // directly (a held-out set of members with different references, say).
+  constexpr std::size_t kMaxTableBytes = std::size_t{64} << 20;
+  std::size_t bytes = 0;
+  std::vector<std::shared_ptr<const TabulatedReference>> distinct;
+  member_scenarios_.clear();
+  const double dt = simulation_.output_interval_s;
+  for (const auto& s : scenarios_) {
+    member_scenarios_.push_back(s.scenario);
+    if (s.scenario.reference == nullptr || bytes >= kMaxTableBytes) continue;
+    const long rows = static_cast<long>(std::floor(s.scenario.horizon_s / dt + 1e-9)) + 1;
+    auto table = std::make_shared<const TabulatedReference>(s.scenario.reference, dt, rows,
+                                                            s.plants.truth->chain_order());
+    const auto same = std::find_if(distinct.begin(), distinct.end(),
+                                   [&table](const auto& d) { return d->SameValues(*table); });
+    if (same != distinct.end()) {
+      table = std::make_shared<const TabulatedReference>(s.scenario.reference, **same);
+    } else {
+      bytes += table->table_bytes();
+      distinct.push_back(table);
+    }
+    member_scenarios_.back().reference = std::move(table);
+  }
 }
 
 Eigen::VectorXd RobustObjective::Bounds(bool upper) const {
@@ -285,7 +312,8 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(const Gains& gains, std:
   WindowRecorder recorder(s.window, channels, truth.chain_order(), samples_[i], effort,
                           s.requirements.any());
   const SimulationResult result =
-      Simulate(truth, *s.plants.nominal, controller_, gains, s.scenario, simulation_, recorder);
+      Simulate(truth, *s.plants.nominal, controller_, gains, member_scenarios_[i], simulation_,
+               recorder);
   run.ok = result.ok();
   run.message = result.message;
   run.fraction_reached = result.t_reached / s.scenario.horizon_s;
@@ -577,7 +605,9 @@ bool RobustObjective::LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const 
 }
 
 void RobustObjective::set_simulation(const SimulationOptions& simulation) {
+  const bool same_grid = simulation.output_interval_s == simulation_.output_interval_s;
   simulation_ = simulation;
+  if (!same_grid) TabulateReferences();
   prefetched_.clear();  // simulated at the previous settings
 }
 

@@ -249,6 +249,10 @@ class RobustObjective final : public LeastSquaresObjective {
 
   const Controller& controller_;
   const std::vector<TuningScenario>& scenarios_;
+  // The members' scenarios as simulated: each reference tabulated on the output grid
+  // (TabulatedReference: the same values, computed once instead of in every run).
+  std::vector<Scenario> member_scenarios_;
+  void TabulateReferences();
   std::vector<SearchDimension> space_;
   SimulationOptions simulation_;
   RobustObjectiveOptions options_;

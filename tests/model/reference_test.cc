@@ -3,6 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "smctune/config/run_config.h"
+#include "smctune/sim/simulate.h"
+#include "tests/test_util.h"
 
 namespace smctune {
 namespace {
@@ -34,6 +41,71 @@ TEST(SinusoidReference, ConstantWhenAmplitudeIsZero) {
   double out[4];
   ref.Evaluate(1.0, 3, out);
   for (double v : out) EXPECT_EQ(v, 0.0);
+}
+
+// The table must be invisible: on the grid and off it, every value is the base's to the bit.
+TEST(TabulatedReference, GivesTheBaseValuesBitForBitOnAndOffTheGrid) {
+  const auto base = std::make_shared<const SinusoidReference>(
+      std::vector<Sinusoid>{{0.3, 0.15, 2.0, 0.0}, {-0.6, -0.92, 0.5, 0.31}});
+  constexpr double kDt = 1e-3;
+  constexpr long kRows = 20001;
+  constexpr int kOrder = 2;
+  const TabulatedReference table(base, kDt, kRows, kOrder);
+  double tabulated[6], direct[6];
+  const auto same = [&](double t, int order) {
+    table.Evaluate(t, order, tabulated);
+    base->Evaluate(t, order, direct);
+    const int n = 2 * (order + 1);
+    return std::memcmp(tabulated, direct, sizeof(double) * static_cast<std::size_t>(n)) == 0;
+  };
+  for (long k = 0; k < kRows; ++k) {
+    const double t = static_cast<double>(k) * kDt;  // the simulator's output times
+    ASSERT_TRUE(same(t, kOrder)) << "grid point " << k;
+  }
+  // Off the grid: between points, one ulp beside a grid time, beyond its end, another order.
+  for (double t : {0.00049, 1.2345678, std::nextafter(5.0, 6.0), std::nextafter(5.0, 4.0),
+                   20.001, 25.0}) {
+    EXPECT_TRUE(same(t, kOrder)) << "t = " << t;
+  }
+  EXPECT_TRUE(same(3.0, 1));
+  // A shared table gives the same values; SameValues tells equal tables from others.
+  const TabulatedReference shared(base, table);
+  shared.Evaluate(7.0, kOrder, tabulated);
+  base->Evaluate(7.0, kOrder, direct);
+  EXPECT_EQ(std::memcmp(tabulated, direct, sizeof(direct)), 0);
+  EXPECT_TRUE(shared.SameValues(table));
+  EXPECT_TRUE(TabulatedReference(base, kDt, kRows, kOrder).SameValues(table));
+  const auto other = std::make_shared<const SinusoidReference>(
+      std::vector<Sinusoid>{{0.3, 0.15, 2.0, 0.0}, {-0.6, -0.92, 0.5, 0.32}});
+  EXPECT_FALSE(TabulatedReference(other, kDt, kRows, kOrder).SameValues(table));
+  EXPECT_FALSE(TabulatedReference(base, kDt, kRows - 1, kOrder).SameValues(table));
+}
+
+// What the objective relies on: a closed loop simulated with its reference tabulated on the
+// output grid is the same run, every signal of every sample to the bit.
+TEST(TabulatedReference, LeavesAClosedLoopRunBitForBit) {
+  for (const std::string plant : {"robot_2dof", "hydraulic_axis"}) {
+    RunConfig run = test::PaperRun(plant, "intsmc", "tracking");
+    const SimulationResult direct = test::SimulateRun(run);
+    const long rows = direct.trajectory.num_samples();
+    run.scenario.reference = std::make_shared<const TabulatedReference>(
+        run.scenario.reference, run.simulation.output_interval_s, rows,
+        run.plants.truth->chain_order());
+    const SimulationResult tabulated = test::SimulateRun(run);
+    ASSERT_TRUE(direct.ok() && tabulated.ok()) << plant;
+    const auto equal = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      return a.rows() == b.rows() && a.cols() == b.cols() &&
+             std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+    };
+    const Trajectory& a = direct.trajectory;
+    const Trajectory& b = tabulated.trajectory;
+    EXPECT_TRUE(equal(a.time, b.time) && equal(a.states, b.states) &&
+                equal(a.reference, b.reference) && equal(a.errors, b.errors) &&
+                equal(a.inputs, b.inputs) && equal(a.commands, b.commands) &&
+                equal(a.sliding, b.sliding))
+        << plant;
+    EXPECT_EQ(direct.stats.steps, tabulated.stats.steps) << plant;
+  }
 }
 
 }  // namespace
