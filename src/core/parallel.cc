@@ -14,15 +14,19 @@ namespace {
 
 thread_local bool inside_parallel_for = false;
 
-// One loop being run: the shared index counter and what the caller waits for.
+// One loop being run: the shared index counter and what its caller waits for.
 struct Job {
   const std::function<void(int)>* fn = nullptr;
   int n = 0;
   std::atomic<int> next{0};
-  int helpers_left = 0;         // workers still attached to this job (guarded by Pool::mutex_)
-  std::exception_ptr error;     // the first exception (guarded by Pool::mutex_)
+  int wanted = 0;            // helpers that may still attach (guarded by Pool::mutex_)
+  int attached = 0;          // helpers working on it now (guarded by Pool::mutex_)
+  std::exception_ptr error;  // the first exception (guarded by Pool::mutex_)
 };
 
+// Loops of several callers (e.g. tunings of several configs on their own threads) run at once:
+// each caller works on its own loop, and a free worker joins the oldest loop that still has
+// indices and wants helpers, so that no core idles while any loop has work.
 class Pool {
  public:
   static Pool& Instance() {
@@ -31,8 +35,6 @@ class Pool {
   }
 
   void Run(int n, int threads, const std::function<void(int)>& fn) {
-    // One job at a time: a second caller (another thread's ParallelFor) waits its turn.
-    std::lock_guard<std::mutex> run_lock(run_mutex_);
     auto job = std::make_shared<Job>();
     job->fn = &fn;
     job->n = n;
@@ -42,16 +44,15 @@ class Pool {
       while (static_cast<int>(workers_.size()) < helpers) {
         workers_.emplace_back([this] { WorkerLoop(); });
       }
-      job->helpers_left = helpers;
-      job_ = job;
-      wanted_ = helpers;
-      ++generation_;
+      job->wanted = helpers;
+      jobs_.push_back(job);
     }
     wake_.notify_all();
     Work(*job);
     std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return job->helpers_left == 0; });
-    job_.reset();
+    job->wanted = 0;  // every index is taken: no helper joins any more
+    jobs_.erase(std::find(jobs_.begin(), jobs_.end(), job));
+    done_.wait(lock, [&] { return job->attached == 0; });
     if (job->error) std::rethrow_exception(job->error);
   }
 
@@ -72,33 +73,36 @@ class Pool {
     inside_parallel_for = false;
   }
 
+  // The oldest loop a worker may join (null: none). Called with mutex_ held.
+  std::shared_ptr<Job> Joinable() const {
+    for (const auto& job : jobs_) {
+      if (job->wanted > 0 && job->next.load() < job->n) return job;
+    }
+    return nullptr;
+  }
+
   void WorkerLoop() {
-    long seen = 0;
     for (;;) {
       std::shared_ptr<Job> job;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return generation_ != seen && wanted_ > 0; });
-        seen = generation_;
-        --wanted_;
-        job = job_;
+        wake_.wait(lock, [&] { return (job = Joinable()) != nullptr; });
+        --job->wanted;
+        ++job->attached;
       }
       Work(*job);
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        --job->helpers_left;
+        --job->attached;
       }
       done_.notify_all();
     }
   }
 
-  std::mutex run_mutex_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
-  std::vector<std::thread> workers_;  // detached at exit (the pool is never destroyed)
-  std::shared_ptr<Job> job_;
-  int wanted_ = 0;       // workers still to attach to the current job
-  long generation_ = 0;  // incremented per job
+  std::vector<std::thread> workers_;          // detached at exit (the pool is never destroyed)
+  std::vector<std::shared_ptr<Job>> jobs_;    // loops in progress, oldest first
 };
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -77,6 +78,32 @@ TEST(ParallelFor, CallsFromSeveralThreadsAtOnceEachComplete) {
   }
   for (auto& t : callers) t.join();
   EXPECT_EQ(total, 4 * 50 * 7);
+}
+
+// Two callers' loops run at the same time: the first loop's index waits for the second loop to
+// begin (up to 5 s), which it never sees if the pool runs one loop after the other.
+TEST(ParallelFor, LoopsOfTwoCallersRunAtTheSameTime) {
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool second_began = false, first_saw_it = false;
+  std::thread first([&] {
+    ParallelFor(2, 2, [&](int i) {
+      if (i != 0) return;
+      std::unique_lock<std::mutex> lock(mutex);
+      first_saw_it = changed.wait_for(lock, std::chrono::seconds(5), [&] { return second_began; });
+    });
+  });
+  std::thread second([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the first loop begin
+    ParallelFor(2, 2, [&](int) {
+      std::lock_guard<std::mutex> lock(mutex);
+      second_began = true;
+      changed.notify_all();
+    });
+  });
+  first.join();
+  second.join();
+  EXPECT_TRUE(first_saw_it);
 }
 
 }  // namespace
