@@ -8,8 +8,12 @@
 
 namespace smctune {
 
-Progress::Progress(std::ostream& err, std::string plant, bool quiet)
-    : err_(err), plant_(std::move(plant)), quiet_(quiet), tty_(isatty(STDERR_FILENO)) {}
+Progress::Progress(std::ostream& err, std::string plant, bool quiet, std::mutex* shared)
+    : err_(err),
+      plant_(std::move(plant)),
+      quiet_(quiet),
+      shared_(shared),
+      in_place_(shared == nullptr && isatty(STDERR_FILENO)) {}
 
 void Progress::OnStageStart(const std::string& controller, TuningStage stage,
                             const std::string& method, long budget) {
@@ -23,7 +27,7 @@ void Progress::OnStageStart(const std::string& controller, TuningStage stage,
 void Progress::OnEvaluation(long done, double best) {
   if (quiet_) return;
   const auto now = Clock::now();
-  if (now - last_ < (tty_ ? std::chrono::milliseconds(200) : std::chrono::seconds(10))) return;
+  if (now - last_ < (in_place_ ? std::chrono::milliseconds(200) : std::chrono::seconds(10))) return;
   last_ = now;
   budget_ = std::max(budget_, done);  // steps shrunk beside failed runs may pass the bound
   const double elapsed = std::chrono::duration<double>(now - start_).count();
@@ -31,15 +35,17 @@ void Progress::OnEvaluation(long done, double best) {
   char line[256];
   std::snprintf(line, sizeof(line), "%s: %ld/%ld evaluations, best cost %.6g, %.0f s, ETA %.0f s",
                 stage_.c_str(), done, budget_, best, elapsed, eta);
-  if (tty_) {
+  std::unique_lock<std::mutex> lock;
+  if (shared_ != nullptr) lock = std::unique_lock<std::mutex>(*shared_);
+  if (in_place_) {
     err_ << "\r" << line << "\033[K" << std::flush;
   } else {
-    err_ << line << "\n";
+    err_ << line << "\n" << std::flush;
   }
 }
 
 void Progress::OnStageEnd() {
-  if (!quiet_ && tty_) err_ << "\n";
+  if (!quiet_ && in_place_) err_ << "\n";
 }
 
 }  // namespace smctune

@@ -1,9 +1,10 @@
 #pragma once
 // Progress of a tuning on stderr: one line updated in place on a terminal, plain lines every
-// 10 s otherwise.
+// 10 s otherwise or when several tunings share the stream.
 
 #include <chrono>
 #include <iosfwd>
+#include <mutex>
 #include <string>
 
 #include "smctune/tuning/tune.h"
@@ -12,8 +13,9 @@ namespace smctune {
 
 class Progress final : public TuningObserver {
  public:
-  // `plant` prefixes every line; `quiet` prints nothing.
-  Progress(std::ostream& err, std::string plant, bool quiet);
+  // `plant` prefixes every line; `quiet` prints nothing. With `shared` (tunings running at
+  // once on one stream), every line is written under that lock and none in place.
+  Progress(std::ostream& err, std::string plant, bool quiet, std::mutex* shared = nullptr);
   void OnStageStart(const std::string& controller, TuningStage stage, const std::string& method,
                     long budget) override;
   void OnEvaluation(long evaluations, double best_cost) override;
@@ -23,7 +25,9 @@ class Progress final : public TuningObserver {
   using Clock = std::chrono::steady_clock;
   std::ostream& err_;
   std::string plant_;
-  bool quiet_, tty_;
+  bool quiet_;
+  std::mutex* shared_;
+  bool in_place_;
   std::string stage_;
   long budget_ = 0;
   Clock::time_point start_, last_;

@@ -6,8 +6,14 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <ostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "smctune/cli/command_line.h"
 #include "smctune/core/config_error.h"
@@ -108,9 +114,10 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
 
 // Tunes one config with its journal, writes DIR/gains.json and prints the comparison table.
 // Returns 0, or 130 if interrupted (best-so-far written, marked "interrupted").
+// `shared`: the lock of err when several configs are tuned at once (Progress).
 int TuneOne(const TuneConfig& config, const std::string& dir, JournalFile& journal, bool quiet,
-            std::ostream& out, std::ostream& err) {
-  Progress progress(err, config.problem.plant->name, quiet);
+            std::ostream& out, std::ostream& err, std::mutex* shared) {
+  Progress progress(err, config.problem.plant->name, quiet, shared);
   TuningResult result =
       Tune(config.problem, config.options, &progress, &g_stop_requested, &journal);
   result.config_source = config.source;
@@ -124,6 +131,56 @@ int TuneOne(const TuneConfig& config, const std::string& dir, JournalFile& journ
   }
   out << "wrote " << dir << "/gains.json\n";
   return result.interrupted ? kExitInterrupted : kExitOk;
+}
+
+// One config's tuning as TuneAll ran it: TuneOne's exit code and table, or its exception.
+struct TuneOutcome {
+  bool started = false;
+  int code = kExitOk;
+  std::string out;
+  std::exception_ptr error;
+};
+
+// Tunes the configs, as many at once as the largest tune.threads (each on a thread of its own,
+// their members on the one pool of core/parallel.h): then one plant's serial stretches (the
+// searches' own work, the last member of an evaluation) leave no core idle while another plant
+// has members to simulate. Every tuning is deterministic and writes only its own folder, so the
+// results are those of one config after the other (NLopt's random numbers are per thread:
+// global_search_test). A config that throws stops the others as Ctrl-C does (resumable); no
+// config starts after a stop.
+std::vector<TuneOutcome> TuneAll(const std::vector<TuneConfig>& loaded,
+                                 const std::vector<std::string>& dirs,
+                                 const std::vector<std::unique_ptr<JournalFile>>& journals,
+                                 bool quiet, std::ostream& err) {
+  std::size_t at_once = 1;
+  for (const auto& config : loaded) {
+    at_once = std::max(at_once, static_cast<std::size_t>(std::max(config.options.threads, 1)));
+  }
+  at_once = std::min(at_once, loaded.size());
+  std::vector<TuneOutcome> outcomes(loaded.size());
+  std::mutex err_lock;
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < loaded.size(); i = next++) {
+      if (g_stop_requested) return;
+      TuneOutcome& o = outcomes[i];
+      o.started = true;
+      std::ostringstream table;
+      try {
+        o.code = TuneOne(loaded[i], dirs[i], *journals[i], quiet, table, err,
+                         at_once > 1 ? &err_lock : nullptr);
+      } catch (...) {
+        o.error = std::current_exception();
+        g_stop_requested = true;
+      }
+      o.out = table.str();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (std::size_t k = 1; k < at_once; ++k) threads.emplace_back(work);
+  work();
+  for (auto& t : threads) t.join();
+  return outcomes;
 }
 
 // What `--resume DIR` continues: the config stored in DIR/journal.jsonl, with tune.threads from
@@ -271,24 +328,31 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;
   auto previous = std::signal(SIGINT, OnSigint);
+  const std::vector<TuneOutcome> outcomes = TuneAll(loaded, dirs, journals, quiet, err);
+  for (const auto& o : outcomes) {
+    if (o.error) std::rethrow_exception(o.error);
+  }
   int code = kExitOk;
-  for (std::size_t i = 0; i < loaded.size(); ++i) {
+  for (std::size_t i = 0; i < loaded.size() && outcomes[i].started; ++i) {
     const std::string& dir = dirs[i];
-    code = TuneOne(loaded[i], dir, *journals[i], quiet, out, err);
-    if (code == kExitInterrupted) {
+    out << outcomes[i].out;
+    if (outcomes[i].code == kExitInterrupted) {
       // The report of what finished; a second Ctrl-C ends it at once (its files are atomic).
+      code = kExitInterrupted;
       std::signal(SIGINT, SIG_DFL);
       if (!no_report) {
         err << "smctune tune: interrupted; writing the report of what finished (resume with "
                "`smctune tune --resume " << dir << "`)\n";
         ReportDirectory(dir, quiet, out, err);
       }
+      continue;
+    }
+    if (no_report) continue;
+    const int report = ReportDirectory(dir, quiet, out, err);
+    if (report != kExitOk) {
+      code = report;
       break;
     }
-    if (code != kExitOk) break;
-    if (no_report) continue;  // the next config still runs
-    code = ReportDirectory(dir, quiet, out, err);
-    if (code != kExitOk) break;
   }
   std::signal(SIGINT, previous);
   return code;

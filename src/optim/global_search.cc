@@ -221,7 +221,10 @@ GlobalSearchResult Run(LeastSquaresObjective& objective, const Eigen::VectorXd& 
   if (!options.initial_step.empty()) opt.set_initial_step(options.initial_step);
   std::vector<double> x(start.data(), start.data() + n);
   for (int i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
-  nlopt::srand(options.seed);  // process-global RNG: one seeded search at a time
+  // NLopt's random numbers are per thread (thread-local state in its build), so searches on
+  // other threads (configs tuned at once) neither draw from nor reseed this one's sequence
+  // (tests/cli/concurrent_tune_test.cc: each ends as it does alone).
+  nlopt::srand(options.seed);
   bool started = true;
   if (evaluate_start) {
     try {
