@@ -92,6 +92,9 @@ std::vector<bool> FeasibleMembers(const GainEvaluation& e) {
 
 struct RobustObjective::ScenarioRun {
   bool ok = false;
+  // Not run to its end because it could not change the cost (RunAll with may_abandon): another
+  // member failed, at a larger fraction of its horizon lost than this one could still lose.
+  bool abandoned = false;
   double fraction_reached = 0;  // t_fail / T
   std::string message;
   Eigen::MatrixXd errors;       // samples x channels, e_y inside the window (if kept)
@@ -203,10 +206,12 @@ namespace {
 // nothing per run (a stored 20 s robot trajectory is 2.6 MB, first touched on every run).
 class WindowRecorder final : public OutputSink {
  public:
+  // worst_lost (may be null): the largest fraction of its horizon that a failed member of the
+  // same evaluation lost so far (-1: none); the run is no longer wanted once it cannot lose more.
   WindowRecorder(const TimeWindow& window, int channels, int order, long rows, bool effort,
-                 bool reference)
+                 bool reference, double horizon_s, const std::atomic<double>* worst_lost)
       : window_(window), channels_(channels), order_(order), effort_(effort),
-        reference_(reference), b_(Buffers()) {
+        reference_(reference), horizon_s_(horizon_s), worst_lost_(worst_lost), b_(Buffers()) {
     Reserve(b_.errors, rows, channels);
     if (reference_) Reserve(b_.reference, rows, channels);
     if (effort_) {
@@ -230,6 +235,13 @@ class WindowRecorder final : public OutputSink {
       }
     }
     ++rows_;
+  }
+  // A failure at or after t loses at most 1 - t / T of the horizon (the same arithmetic as the
+  // cost's 1 - t_fail / T): once that is no more than a failure already lost, nothing this run
+  // does can raise the cost, failure_penalty * (1 + the largest fraction lost).
+  bool Wanted(double t) const override {
+    return worst_lost_ == nullptr ||
+           1.0 - t / horizon_s_ > worst_lost_->load(std::memory_order_relaxed);
   }
   long rows() const { return rows_; }
   auto time() const { return b_.time.head(rows_); }
@@ -255,6 +267,8 @@ class WindowRecorder final : public OutputSink {
   TimeWindow window_;
   int channels_, order_;
   bool effort_, reference_;
+  double horizon_s_;
+  const std::atomic<double>* worst_lost_;
   Storage& b_;
   long capacity_ = 0, rows_ = 0;
 };
@@ -271,12 +285,19 @@ bool RobustObjective::CostNeedsEffort(const TuningScenario& s) const {
 
 std::vector<RobustObjective::ScenarioRun> RobustObjective::RunAll(const Gains& gains,
                                                                   bool keep_errors,
-                                                                  bool all_effort) const {
+                                                                  bool all_effort,
+                                                                  bool may_abandon) const {
   std::vector<ScenarioRun> runs(scenarios_.size());
   const std::vector<std::size_t> order = CostliestFirst();
+  std::atomic<double> worst_lost{-1.0};  // of the failed members so far
   ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int k) {
     const std::size_t i = order[static_cast<std::size_t>(k)];
-    runs[i] = RunMember(gains, i, keep_errors, all_effort);
+    runs[i] = RunMember(gains, i, keep_errors, all_effort, may_abandon ? &worst_lost : nullptr);
+    if (runs[i].ok || runs[i].abandoned) return;
+    const double lost = 1.0 - runs[i].fraction_reached;
+    double seen = worst_lost.load();
+    while (lost > seen && !worst_lost.compare_exchange_weak(seen, lost)) {
+    }
   });
   return runs;
 }
@@ -291,8 +312,9 @@ std::vector<std::size_t> RobustObjective::CostliestFirst() const {
   return order;
 }
 
-RobustObjective::ScenarioRun RobustObjective::RunMember(const Gains& gains, std::size_t i,
-                                                        bool keep_errors, bool all_effort) const {
+RobustObjective::ScenarioRun RobustObjective::RunMember(
+    const Gains& gains, std::size_t i, bool keep_errors, bool all_effort,
+    const std::atomic<double>* worst_lost) const {
   ScenarioRun run;
   const auto start = std::chrono::steady_clock::now();
   struct Timed {  // the run's wall time, whichever way it returns
@@ -310,11 +332,12 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(const Gains& gains, std:
   const int channels = truth.num_channels();
   const bool effort = all_effort || CostNeedsEffort(s);
   WindowRecorder recorder(s.window, channels, truth.chain_order(), samples_[i], effort,
-                          s.requirements.any());
+                          s.requirements.any(), s.scenario.horizon_s, worst_lost);
   const SimulationResult result =
       Simulate(truth, *s.plants.nominal, controller_, gains, member_scenarios_[i], simulation_,
                recorder);
   run.ok = result.ok();
+  run.abandoned = result.status == SimulationStatus::kAbandoned;
   run.message = result.message;
   run.fraction_reached = result.t_reached / s.scenario.horizon_s;
   if (!run.ok) return run;
@@ -454,11 +477,13 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   const double nan = std::nan("");
   for (std::size_t s = 0; s < runs.size(); ++s) {
     if (!runs[s].ok) {
-      e.failures.push_back(scenarios_[s].label + ": " + runs[s].message);
-      worst_failure = std::max(worst_failure, 1.0 - runs[s].fraction_reached);
+      // An abandoned member is no failure: it was stopped because another one failed.
+      if (!runs[s].abandoned) e.failures.push_back(scenarios_[s].label + ": " + runs[s].message);
       squared.push_back(nan);
       e.scenario_score.push_back(nan);
       e.rmse.emplace_back(scenarios_[s].normalisation.size(), nan);
+      if (runs[s].abandoned) continue;
+      worst_failure = std::max(worst_failure, 1.0 - runs[s].fraction_reached);
       continue;
     }
     double mean_sq = 0;
@@ -481,6 +506,8 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   // member failed, so that a report lists what the members that ran miss.
   std::vector<double> requirement_terms;
   RequirementTerms(e.response, &requirement_terms, &e.requirement_breaks);
+  const bool abandoned = std::any_of(runs.begin(), runs.end(), [](const ScenarioRun& r) { return r.abandoned; });
+  SMCTUNE_CHECK(!abandoned || !e.failures.empty());  // only a failure abandons
   if (!e.failures.empty()) {
     e.ok = false;
     e.cost = options_.failure_penalty * (1.0 + worst_failure);
@@ -549,7 +576,9 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
   }
   // The members whose effort the cost does not penalise are run without it (their breaks are
   // reported by Evaluate); the cost is the same.
-  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false));
+  // Beside a failed member the others' runs are abandoned once they cannot change the failure
+  // penalty (RunAll: may_abandon), which is the cost there.
+  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false, true));
   if (memo_ != nullptr) memo_->RecordCost(MemoContext(), x, e);  // (a stop never cuts one short)
   Count(e.cost);
   Track(x, e.ok, e.cost);
@@ -558,7 +587,7 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
 
 bool RobustObjective::ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
                                       std::vector<double>* constraints, double* cost) {
-  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false));
+  const GainEvaluation e = Summarise(RunAll(Decode(x), false, false, true));
   Count(e.cost);
   Track(x, e.ok, e.cost);
   *cost = e.cost;

@@ -224,9 +224,13 @@ class RobustObjective final : public LeastSquaresObjective {
   struct ScenarioRun;
   // Simulates every member. keep_errors: ScenarioRun::errors (the residuals); all_effort: every
   // member's effort (for breaks), else only where the cost penalises it (CostNeedsEffort).
-  std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors, bool all_effort) const;
+  // may_abandon: once a member fails, the runs of the others end where they can no longer lose
+  // a larger fraction of their horizon (ScenarioRun::abandoned): the cost, the failure penalty,
+  // is the same to the bit, the other members' scores are not computed (Cost, ConstrainedForm).
+  std::vector<ScenarioRun> RunAll(const Gains& gains, bool keep_errors, bool all_effort,
+                                  bool may_abandon = false) const;
   ScenarioRun RunMember(const Gains& gains, std::size_t member, bool keep_errors,
-                        bool all_effort) const;
+                        bool all_effort, const std::atomic<double>* worst_lost = nullptr) const;
   bool CostNeedsEffort(const TuningScenario& s) const;
   GainEvaluation Summarise(const std::vector<ScenarioRun>& runs) const;
   Eigen::VectorXd Bounds(bool upper) const;  // in search coordinates

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -137,7 +138,11 @@ void JournalFile::RecordCost(const std::string& context, const Eigen::VectorXd& 
   line.context = context;
   line.x = x;
   line.cost = {e.cost, e.ok};
-  line.scores = e.scenario_score;
+  // Where a run failed the cost is the failure penalty alone, and Cost() abandons the other
+  // members' runs once they cannot change it (which ones depends on the threads' timing): the
+  // line records no member scores there, so that a rerun writes the same journal.
+  line.scores = e.ok ? e.scenario_score
+                     : std::vector<double>(e.scenario_score.size(), std::nan(""));
   std::lock_guard<std::mutex> lock(mutex_);
   Append(JournalLineJson(line), false);
   costs_[Key(context, x)] = {line.cost, false};

@@ -565,6 +565,10 @@ bool Run::Record(double t, const double* y) {
   sample.errors = loop_.errors().data();
   sink_.Record(sample);
   last_recorded_t_ = t;
+  if (!sink_.Wanted(t)) {
+    Fail(SimulationStatus::kAbandoned, t, "the caller wanted no more of the run");
+    return false;
+  }
   return true;
 }
 
@@ -805,6 +809,7 @@ std::string_view ToString(SimulationStatus status) {
     case SimulationStatus::kNonFiniteState: return "non_finite_state";
     case SimulationStatus::kSingularControl: return "singular_control";
     case SimulationStatus::kStateLimit: return "state_limit";
+    case SimulationStatus::kAbandoned: return "abandoned";
     case SimulationStatus::kNotRun: return "not_run";
   }
   return "unknown";

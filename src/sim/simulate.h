@@ -28,6 +28,7 @@ enum class SimulationStatus {
   kNonFiniteState,   // the right-hand side or the state became NaN/inf
   kSingularControl,  // the law or the nominal inverse is singular (e.g. Eq. 14 unguarded)
   kStateLimit,       // a state left the plant's failure limits (PlantShape::state_limit_*)
+  kAbandoned,        // the caller's sink wanted no more of the run (OutputSink::Wanted)
   kNotRun,
 };
 std::string_view ToString(SimulationStatus status);
@@ -96,6 +97,11 @@ class OutputSink {
   // right-hand side, which still catches a singular law or inverse wherever it is integrated.
   virtual bool ReadsLaw() const = 0;
   virtual void Record(const OutputSample& sample) = 0;
+  // Whether the rest of the run is still wanted after the output point at t (asked after each
+  // Record): false ends the run there, status kAbandoned with t_reached = t. A caller that knows
+  // the rest cannot change what it computes saves it (RobustObjective::Cost beside a failed
+  // member). Simulate with method auto completes its runs whatever this says.
+  virtual bool Wanted(double /*t*/) const { return true; }
 };
 
 // The rule of simulation.method = auto, from one run with each of two methods at the same

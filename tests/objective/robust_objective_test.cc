@@ -486,6 +486,48 @@ TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {
   EXPECT_THAT(late.failures.front(), ::testing::HasSubstr("too_much_work"));
 }
 
+// Records what Cost() evaluated (a CostMemo that finds nothing).
+class EvaluationSpy final : public CostMemo {
+ public:
+  bool FindCost(const std::string&, const Eigen::VectorXd&, MemoCost*) override { return false; }
+  void RecordCost(const std::string&, const Eigen::VectorXd&, const GainEvaluation& e) override {
+    last = e;
+  }
+  GainEvaluation last;
+};
+
+// Beside a failed member, Cost() abandons the runs that can no longer fail earlier (relative to
+// their horizon): the cost, the failure penalty, is Evaluate's to the bit, on any thread count,
+// and the members it abandoned are no failures. (A fresh objective hands its members out in
+// order, the later ones after the first failure; members of equal failure fractions fail
+// side by side, whatever is abandoned.)
+TEST(RobustObjective, BesideAFailedRunCostAbandonsTheRestAndEqualsEvaluateToTheBit) {
+  long fewer_failures = 0;
+  for (int threads : {1, 2}) {
+    for (long steps : {40L, 80L, 120L, 160L, 200L}) {
+      Fixture f(Aggregation::kWorst, threads);
+      f.simulation.max_num_steps = steps;  // every member fails part way, each at its own time
+      f.simulation.method = IntegrationMethod::kBdf;  // as Tune resolves auto (auto runs all out)
+      RobustObjective objective = f.Make();
+      EvaluationSpy spy;
+      objective.set_memo(&spy, "spy");
+      const double cost = objective.Cost(objective.Encode(f.gains));
+      const GainEvaluation full = f.Make().Evaluate(f.gains);
+      ASSERT_FALSE(full.ok);
+      EXPECT_EQ(cost, full.cost) << steps << " " << threads;
+      EXPECT_FALSE(spy.last.ok);
+      EXPECT_GE(spy.last.failures.size(), 1u);
+      EXPECT_LE(spy.last.failures.size(), full.failures.size());
+      for (const auto& failure : spy.last.failures) {  // a subset of the true failures
+        EXPECT_NE(std::find(full.failures.begin(), full.failures.end(), failure),
+                  full.failures.end()) << failure;
+      }
+      fewer_failures += spy.last.failures.size() < full.failures.size();
+    }
+  }
+  EXPECT_GT(fewer_failures, 0);  // some run was abandoned
+}
+
 TEST(RobustObjective, SearchCoordinatesAreLogForLogScaleGains) {
   Fixture f(Aggregation::kWorst, 1);
   const RobustObjective objective = f.Make();

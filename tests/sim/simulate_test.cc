@@ -342,6 +342,42 @@ TEST(Simulate, ASinkReceivesExactlyTheStoredSamples) {
   }
 }
 
+// A sink that wants no more after its output point at t = 2 s ends the run there, with every
+// sample up to it the stored run's, under each method and under a hold; auto runs it out.
+TEST(Simulate, ASinkThatWantsNoMoreEndsTheRunAtItsOutputPoint) {
+  class UntilTwoSeconds final : public OutputSink {
+   public:
+    bool ReadsLaw() const override { return false; }
+    void Record(const OutputSample& s) override { time.push_back(s.t); }
+    bool Wanted(double t) const override { return t < 2.0; }
+    std::vector<double> time;
+  };
+  const Fixture f;
+  for (double period : {0.0, 0.05}) {
+    for (auto method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf, IntegrationMethod::kErk}) {
+      SCOPED_TRACE(std::string(ToString(method)) + " period " + std::to_string(period));
+      SimulationOptions o;
+      o.output_interval_s = 0.01;
+      o.control_period_s = period;
+      o.method = method;
+      const auto stored = f.Run(o);
+      UntilTwoSeconds sink;
+      const auto cut = Simulate(f.truth, f.nominal, f.law, f.gains, f.scenario, o, sink);
+      EXPECT_EQ(cut.status, SimulationStatus::kAbandoned);
+      EXPECT_EQ(cut.t_reached, 2.0);
+      ASSERT_EQ(sink.time.size(), 201u);  // t = 0, 0.01, ..., 2
+      for (std::size_t k = 0; k < sink.time.size(); ++k) {
+        ASSERT_EQ(sink.time[k], stored.trajectory.time[static_cast<Eigen::Index>(k)]);
+      }
+    }
+  }
+  SimulationOptions o;
+  o.output_interval_s = 0.01;
+  o.method = IntegrationMethod::kAuto;
+  UntilTwoSeconds sink;
+  EXPECT_TRUE(Simulate(f.truth, f.nominal, f.law, f.gains, f.scenario, o, sink).ok());
+}
+
 // A zero-order hold restarts CVODE at every sample and holds u in between.
 TEST(Simulate, ZeroOrderHoldRestartsAtEverySample) {
   const Fixture f;
