@@ -13,6 +13,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <mutex>
 #include <optional>
@@ -129,18 +130,19 @@ class BoundedDifferenceCost final : public ceres::CostFunction {
 // InitGoogleLogging()" and every warning of a rejected step. Initialised once and silent unless
 // SetOptimiserLogging(true): Ceres' errors (e.g. "Residual and Jacobian evaluation failed")
 // reach the user as LocalRefineResult::message, in the tuner's own words.
-bool& VerboseLogging() {
-  static bool verbose = false;
-  return verbose;
-}
+// The level is written here and by SetOptimiserLogging only, not by every refinement: local
+// stages of configs tuned at once run on several threads, which glog's flags do not guard.
+std::atomic<bool> g_verbose_logging{false};
+
+int LogLevel() { return g_verbose_logging ? google::GLOG_INFO : google::GLOG_FATAL; }
 
 void InitialiseLogging() {
   static std::once_flag once;
   std::call_once(once, [] {
     if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("smctune");
     FLAGS_logtostderr = true;
+    FLAGS_minloglevel = LogLevel();
   });
-  FLAGS_minloglevel = VerboseLogging() ? google::GLOG_INFO : google::GLOG_FATAL;
 }
 
 // Records the cost trace and stops the solver cleanly when the objective asks to (Ctrl-C).
@@ -259,7 +261,10 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
   return result;
 }
 
-void SetOptimiserLogging(bool verbose) { VerboseLogging() = verbose; }
+void SetOptimiserLogging(bool verbose) {
+  g_verbose_logging = verbose;
+  FLAGS_minloglevel = LogLevel();
+}
 
 std::string CeresVersion() { return std::string("Ceres ") + CERES_VERSION_STRING; }
 

@@ -49,7 +49,8 @@ LocalRefineResult RunLocalRefine(LeastSquaresObjective& objective, const Eigen::
 // per Jacobian column) come on top.
 long LocalRefineEvaluationBound(int n, const LocalRefineOptions& options);
 
-// Ceres' own log (glog, to stderr): silent by default, everything with verbose = true.
+// Ceres' own log (glog, to stderr): silent by default, everything with verbose = true. Set it
+// before tuning, not while a local stage runs (glog's flags are plain globals).
 void SetOptimiserLogging(bool verbose);
 
 std::string CeresVersion();
