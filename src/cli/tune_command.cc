@@ -146,8 +146,9 @@ struct TuneOutcome {
 // searches' own work, the last member of an evaluation) leave no core idle while another plant
 // has members to simulate. Every tuning is deterministic and writes only its own folder, so the
 // results are those of one config after the other (NLopt's random numbers are per thread:
-// global_search_test). A config that throws stops the others as Ctrl-C does (resumable); no
-// config starts after a stop.
+// tests/cli/concurrent_tune_test.cc), unless a config sets global.max_time_s, whose cut
+// depends on the machine's load anyway. A config that throws stops the others as Ctrl-C does
+// (resumable); no config starts after a stop.
 std::vector<TuneOutcome> TuneAll(const std::vector<TuneConfig>& loaded,
                                  const std::vector<std::string>& dirs,
                                  const std::vector<std::unique_ptr<JournalFile>>& journals,
@@ -327,14 +328,29 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
   g_stop_requested = false;
-  auto previous = std::signal(SIGINT, OnSigint);
+  struct RestoreSigint {
+    void (*previous)(int);
+    ~RestoreSigint() { std::signal(SIGINT, previous); }
+  } restore{std::signal(SIGINT, OnSigint)};
   const std::vector<TuneOutcome> outcomes = TuneAll(loaded, dirs, journals, quiet, err);
-  for (const auto& o : outcomes) {
-    if (o.error) std::rethrow_exception(o.error);
-  }
+  // What every config did, in config order: its table and report (the report of what finished
+  // where it was stopped), a line for each config a stop kept from starting, then the first
+  // config's exception, if any.
   int code = kExitOk;
-  for (std::size_t i = 0; i < loaded.size() && outcomes[i].started; ++i) {
+  bool report_failed = false;  // no report after one that failed
+  std::exception_ptr error;
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
     const std::string& dir = dirs[i];
+    if (outcomes[i].error) {
+      if (!error) error = outcomes[i].error;
+      continue;
+    }
+    if (!outcomes[i].started) {
+      code = kExitInterrupted;
+      err << "smctune tune: stopped before " << configs[i] << " began (resume with `smctune "
+          << "tune --resume " << dir << "`)\n";
+      continue;
+    }
     out << outcomes[i].out;
     if (outcomes[i].code == kExitInterrupted) {
       // The report of what finished; a second Ctrl-C ends it at once (its files are atomic).
@@ -347,14 +363,14 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       }
       continue;
     }
-    if (no_report) continue;
+    if (no_report || report_failed) continue;
     const int report = ReportDirectory(dir, quiet, out, err);
     if (report != kExitOk) {
       code = report;
-      break;
+      report_failed = true;
     }
   }
-  std::signal(SIGINT, previous);
+  if (error) std::rethrow_exception(error);
   return code;
 }
 

@@ -143,8 +143,9 @@ RobustObjective::RobustObjective(const Controller& controller,
 }
 
 void RobustObjective::TabulateReferences() {
-  // At most this much memory in distinct tables; members beyond it evaluate their reference
-  // directly (a held-out set of members with different references, say).
+  // At most this much memory in distinct tables per objective; a member whose table would
+  // exceed it evaluates its reference directly (a held-out set of members with different
+  // references, say). Each table is computed once to compare it with the others.
   constexpr std::size_t kMaxTableBytes = std::size_t{64} << 20;
   std::size_t bytes = 0;
   std::vector<std::shared_ptr<const TabulatedReference>> distinct;
@@ -152,7 +153,7 @@ void RobustObjective::TabulateReferences() {
   const double dt = simulation_.output_interval_s;
   for (const auto& s : scenarios_) {
     member_scenarios_.push_back(s.scenario);
-    if (s.scenario.reference == nullptr || bytes >= kMaxTableBytes) continue;
+    if (s.scenario.reference == nullptr) continue;
     const long rows = static_cast<long>(std::floor(s.scenario.horizon_s / dt + 1e-9)) + 1;
     auto table = std::make_shared<const TabulatedReference>(s.scenario.reference, dt, rows,
                                                             s.plants.truth->chain_order());
@@ -160,9 +161,11 @@ void RobustObjective::TabulateReferences() {
                                    [&table](const auto& d) { return d->SameValues(*table); });
     if (same != distinct.end()) {
       table = std::make_shared<const TabulatedReference>(s.scenario.reference, **same);
-    } else {
+    } else if (bytes + table->table_bytes() <= kMaxTableBytes) {
       bytes += table->table_bytes();
       distinct.push_back(table);
+    } else {
+      continue;  // over the cap: this member evaluates its reference directly
     }
     member_scenarios_.back().reference = std::move(table);
   }
@@ -506,7 +509,8 @@ GainEvaluation RobustObjective::Summarise(const std::vector<ScenarioRun>& runs) 
   // member failed, so that a report lists what the members that ran miss.
   std::vector<double> requirement_terms;
   RequirementTerms(e.response, &requirement_terms, &e.requirement_breaks);
-  const bool abandoned = std::any_of(runs.begin(), runs.end(), [](const ScenarioRun& r) { return r.abandoned; });
+  const bool abandoned =
+      std::any_of(runs.begin(), runs.end(), [](const ScenarioRun& r) { return r.abandoned; });
   SMCTUNE_CHECK(!abandoned || !e.failures.empty());  // only a failure abandons
   if (!e.failures.empty()) {
     e.ok = false;

@@ -23,7 +23,7 @@ struct GlobalSearchOptions {
   // evaluation budget is spent (CRS2 and ESCH would otherwise stop at different points on
   // different seeds).
   double xtol_rel = 0;
-  unsigned seed = 1;           // nlopt::srand before the run (the RNG is process-global)
+  unsigned seed = 1;           // nlopt::srand before the run (NLopt's RNG is per thread)
   // Independent runs of `algorithm` that share max_evaluations less the exploration's (the
   // first ones take the remainder), each from `start` (with an exploration: from its best
   // point), with seeds RestartSeed(seed, r): the first is `seed` itself,

@@ -565,7 +565,7 @@ bool Run::Record(double t, const double* y) {
   sample.errors = loop_.errors().data();
   sink_.Record(sample);
   last_recorded_t_ = t;
-  if (!sink_.Wanted(t)) {
+  if (t < scenario_.horizon_s - time_eps_ && !sink_.Wanted(t)) {  // the last row ends it anyway
     Fail(SimulationStatus::kAbandoned, t, "the caller wanted no more of the run");
     return false;
   }
