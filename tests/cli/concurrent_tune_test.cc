@@ -1,6 +1,6 @@
-// `smctune tune A B`: configs tuned at once (tune_command.cc, TuneAll: as many at once as
+// `smctune tune A B C`: configs tuned at once (tune_command.cc, TuneAll: as many at once as
 // tune.threads) end exactly as each tuned alone, print their tables in config order, and stop
-// together on Ctrl-C, each resumable to the gains.json of the run alone.
+// together on Ctrl-C (one not begun is named), each resumable to the gains.json of the run alone.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -24,7 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kPlants = {"robot_2dof", "coupled_tanks"};
+// Three configs, two at once (tune.threads = 2): the third starts when one of the others ends.
+const std::vector<std::string> kPlants = {"robot_2dof", "coupled_tanks", "duffing"};
 
 // A few seconds per config on 2 cores: the INTSMC, a short global stage, one local start.
 std::vector<std::string> SmallTune(const std::vector<std::string>& plants, const std::string& out) {
@@ -83,10 +84,13 @@ TEST(ConcurrentTune, ConfigsTunedAtOnceEndAsEachTunedAlone) {
   }
   // The tables in the order of the configs.
   const std::string text = test::ReadFile(log);
-  const auto first = text.find("## robot_2dof"), second = text.find("## coupled_tanks");
-  ASSERT_NE(first, std::string::npos);
-  ASSERT_NE(second, std::string::npos);
-  EXPECT_LT(first, second);
+  std::size_t previous = 0;
+  for (const auto& p : kPlants) {
+    const auto at = text.find("## " + p);
+    ASSERT_NE(at, std::string::npos) << p;
+    EXPECT_GE(at, previous) << p;
+    previous = at;
+  }
 }
 
 TEST(ConcurrentTune, CtrlCStopsEveryConfigAndEachResumesToItsRunAlone) {
@@ -96,8 +100,10 @@ TEST(ConcurrentTune, CtrlCStopsEveryConfigAndEachResumesToItsRunAlone) {
   bool sent = false;
   for (int i = 0; i < 6000 && !sent; ++i) {  // up to 5 min of polling
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    bool both = true;
-    for (const auto& p : kPlants) both = both && Costs(parent + "/" + p + "/journal.jsonl") >= 3;
+    bool both = true;  // the two that run at once
+    for (int k = 0; k < 2; ++k) {
+      both = both && Costs(parent + "/" + kPlants[static_cast<std::size_t>(k)] + "/journal.jsonl") >= 3;
+    }
     if (both) {
       kill(pid, SIGINT);
       sent = true;
@@ -105,10 +111,17 @@ TEST(ConcurrentTune, CtrlCStopsEveryConfigAndEachResumesToItsRunAlone) {
   }
   ASSERT_TRUE(sent) << test::ReadFile(log);
   ASSERT_EQ(test::WaitExit(pid), 130) << test::ReadFile(log);
+  // The two running configs stop with their best so far; the third, not begun, is named.
   std::vector<std::string> resume = {"tune", "--no-report"};
   for (const auto& p : kPlants) {
-    const auto doc = nlohmann::json::parse(test::ReadFile(parent + "/" + p + "/gains.json"));
-    EXPECT_EQ(doc.at("status"), "interrupted") << p;
+    const std::string gains = parent + "/" + p + "/gains.json";
+    if (p == kPlants.back() && !fs::exists(gains)) {
+      EXPECT_THAT(test::ReadFile(log), ::testing::HasSubstr("stopped before " +
+                                                            test::ConfigPath(p + ".tune.ini") +
+                                                            " began (resume with"));
+    } else {
+      EXPECT_EQ(nlohmann::json::parse(test::ReadFile(gains)).at("status"), "interrupted") << p;
+    }
     resume.insert(resume.end(), {"--resume", parent + "/" + p});
   }
   const std::string resume_log = parent + ".resume.log";
