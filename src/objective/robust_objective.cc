@@ -124,7 +124,7 @@ RobustObjective::RobustObjective(const Controller& controller,
   for (const auto& s : scenarios_) {
     const double dt = simulation_.output_interval_s;
     long count = 0;
-    const long last = static_cast<long>(std::floor(s.scenario.horizon_s / dt + 1e-9));
+    const long last = OutputRows(s.scenario.horizon_s, simulation_) - 1;
     for (long k = 0; k <= last; ++k) {
       const double t = static_cast<double>(k) * dt;
       if (t >= s.window.start_s - 1e-9 && t <= s.window.end_s + 1e-9) ++count;
@@ -154,9 +154,9 @@ void RobustObjective::TabulateReferences() {
   for (const auto& s : scenarios_) {
     member_scenarios_.push_back(s.scenario);
     if (s.scenario.reference == nullptr) continue;
-    const long rows = static_cast<long>(std::floor(s.scenario.horizon_s / dt + 1e-9)) + 1;
-    auto table = std::make_shared<const TabulatedReference>(s.scenario.reference, dt, rows,
-                                                            s.plants.truth->chain_order());
+    auto table = std::make_shared<const TabulatedReference>(
+        s.scenario.reference, dt, OutputRows(s.scenario.horizon_s, simulation_),
+        s.plants.truth->chain_order());
     const auto same = std::find_if(distinct.begin(), distinct.end(),
                                    [&table](const auto& d) { return d->SameValues(*table); });
     if (same != distinct.end()) {

@@ -351,10 +351,6 @@ std::string_view ControlStatusText(ControlStatus status) {
 }
 
 // ---- Output sinks ----------------------------------------------------------------------------
-long OutputRows(double horizon_s, const SimulationOptions& options) {
-  return static_cast<long>(std::floor(horizon_s / options.output_interval_s + 1e-9)) + 1;
-}
-
 // Stores every signal of the output grid (Simulate without a sink of the caller's).
 class TrajectorySink final : public OutputSink {
  public:
@@ -798,6 +794,10 @@ Violations FindMemoryViolations(const Plant& plant, const Controller& controller
                  "simulation.output_interval_s");
   }
   return v;
+}
+
+long OutputRows(double horizon_s, const SimulationOptions& options) {
+  return static_cast<long>(std::floor(horizon_s / options.output_interval_s + 1e-9)) + 1;
 }
 
 std::string_view ToString(SimulationStatus status) {

@@ -33,6 +33,10 @@ enum class SimulationStatus {
 };
 std::string_view ToString(SimulationStatus status);
 
+// The rows of the uniform output grid t_k = k * output_interval_s (k = 0, 1, ...) on
+// [0, horizon_s], the last within 1e-9 of a step of the horizon.
+long OutputRows(double horizon_s, const SimulationOptions& options);
+
 struct SimulationStats {
   long steps = 0;                 // integrator steps, summed over restarts
   long rhs_evals = 0;             // right-hand-side evaluations by the integrator
