@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "smctune/core/config_error.h"
 
@@ -16,12 +17,30 @@ double Sinusoid::Derivative(double t, int k) const {
   return k == 0 ? offset + value : value;
 }
 
+SinusoidReference::SinusoidReference(std::vector<Sinusoid> channels)
+    : channels_(std::move(channels)) {
+  for (const Sinusoid& c : channels_) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const bool still = c.omega_rad_s == 0 && !std::signbit(c.omega_rad_s);
+    const double angle = 0.0 + c.phase_rad;  // omega * t + phase for omega = +0, t >= +0
+    still_.push_back(still ? std::array<double, 2>{std::sin(angle), std::cos(angle)}
+                           : std::array<double, 2>{nan, nan});
+  }
+}
+
 void SinusoidReference::Evaluate(double t, int order, double* out) const {
   // One sin and one cos per channel: the k-th derivative cycles through sin, cos, -sin, -cos.
+  // (+0 * t is +0 for every finite t >= +0, so a still channel's angle is its constructor's.)
+  const bool from_still = std::isfinite(t) && t >= 0 && !std::signbit(t);
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     const Sinusoid& c = channels_[i];
-    const double angle = c.omega_rad_s * t + c.phase_rad;
-    const double cycle[4] = {std::sin(angle), std::cos(angle), -std::sin(angle), -std::cos(angle)};
+    double sin_angle = still_[i][0], cos_angle = still_[i][1];
+    if (!from_still || std::isnan(sin_angle)) {
+      const double angle = c.omega_rad_s * t + c.phase_rad;
+      sin_angle = std::sin(angle);
+      cos_angle = std::cos(angle);
+    }
+    const double cycle[4] = {sin_angle, cos_angle, -sin_angle, -cos_angle};
     double scale = c.amplitude;
     for (int k = 0; k <= order; ++k) {
       out[i * (order + 1) + k] = scale * cycle[k % 4];

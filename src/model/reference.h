@@ -1,6 +1,7 @@
 #pragma once
 // Reference trajectories y_d(t) with their time derivatives up to the chain order.
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -25,13 +26,16 @@ struct Sinusoid {
 
 class SinusoidReference final : public Reference {
  public:
-  explicit SinusoidReference(std::vector<Sinusoid> channels) : channels_(std::move(channels)) {}
+  explicit SinusoidReference(std::vector<Sinusoid> channels);
   int num_channels() const override { return static_cast<int>(channels_.size()); }
   void Evaluate(double t, int order, double* out) const override;
   const std::vector<Sinusoid>& channels() const { return channels_; }
 
  private:
   std::vector<Sinusoid> channels_;
+  // Per channel: sin and cos of its angle where that does not depend on t (omega = +0, so the
+  // angle is +0 + phase at every finite t >= +0: a regulation scenario), else NaN.
+  std::vector<std::array<double, 2>> still_;
 };
 
 // A reference with its values tabulated on a uniform grid t_k = k * dt, k = 0, ..., rows - 1.

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "smctune/core/config_error.h"
 
@@ -31,6 +33,8 @@ ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controlle
   u_.resize(channels_);
   command_ = Eigen::VectorXd::Zero(channels_);
   zdot_.resize(nz_);
+  evaluated_t_ = std::numeric_limits<double>::quiet_NaN();  // equal to no t
+  evaluated_y_.resize(num_states());
 }
 
 Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
@@ -41,6 +45,11 @@ Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
 }
 
 void ClosedLoop::EvaluateErrors(double t, const double* y) {
+  // Bytes, not ==: -0 and 0 are different inputs to a model.
+  const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(num_states());
+  if (t == evaluated_t_ && std::memcmp(y, evaluated_y_.data(), bytes) == 0) return;
+  evaluated_t_ = std::numeric_limits<double>::quiet_NaN();  // until the evaluation below is whole
+  zdot_evaluated_ = false;
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   reference_model_.Evaluate(t, order_, reference_.data());
   truth_.CalcChainState(t, x, chain_);  // measurements come from the true plant
@@ -49,6 +58,8 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
       errors_[i * order_ + k] = chain_[i * order_ + k] - reference_[i * (order_ + 1) + k];
     }
   }
+  evaluated_t_ = t;
+  std::memcpy(evaluated_y_.data(), y, bytes);
 }
 
 ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
@@ -62,15 +73,18 @@ ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
     sliding_[i] = out.sliding;
     finite = finite && std::isfinite(out.nu);
   }
+  zdot_evaluated_ = true;  // CalcLaw's z' is CalcInternalDerivatives', bit for bit
   return finite ? ControlStatus::kOk : ControlStatus::kSingularLaw;
 }
 
 void ClosedLoop::EvaluateInternalDerivatives(double t, const double* y) {
   EvaluateErrors(t, y);
+  if (zdot_evaluated_) return;
   for (int i = 0; i < channels_; ++i) {
     controller_.CalcInternalDerivatives(errors_.data() + i * order_, y + nx_ + i * nz_per_channel_,
                                         gains_.data(), zdot_.data() + i * nz_per_channel_);
   }
+  zdot_evaluated_ = true;
 }
 
 ControlStatus ClosedLoop::CalcControl(double t, const double* y, double* u) {

@@ -41,6 +41,9 @@ class ClosedLoop {
   ControlStatus CalcControl(double t, const double* y, double* u);
 
   // Evaluates the reference, the measured chain and the errors (errors(), reference()) only.
+  // Called again at the same (t, y), bit for bit, it keeps what it has (and so do the two below
+  // for z'): the right-hand side is a pure function of (t, y), and under a hold the integrator's
+  // first right-hand side after a sample is evaluated at the sample's (t, y).
   void EvaluateErrors(double t, const double* y);
 
   // Evaluates reference, measured chain and the law of every channel (the diagnostics below and
@@ -72,6 +75,10 @@ class ClosedLoop {
   const Reference& reference_model_;
   int nx_, channels_, order_, nz_per_channel_, nz_;
   Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, command_, zdot_;
+  // The (t, y) that chain_, errors_ and reference_ belong to, and whether zdot_ does too.
+  double evaluated_t_;
+  Eigen::VectorXd evaluated_y_;
+  bool zdot_evaluated_ = false;
 };
 
 }  // namespace smctune

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "smctune/config/run_config.h"
 #include "smctune/sim/simulate.h"
@@ -41,6 +42,36 @@ TEST(SinusoidReference, ConstantWhenAmplitudeIsZero) {
   double out[4];
   ref.Evaluate(1.0, 3, out);
   for (double v : out) EXPECT_EQ(v, 0.0);
+}
+
+// A still channel (omega = +0) keeps its sin and cos from construction; every value must be the
+// formula's, omega t + phase recomputed, to the bit: signs of zero included, at t = +0 and -0,
+// and for channels that only look still (omega = -0, a phase of -0).
+TEST(SinusoidReference, StillChannelsGiveTheFormulasValuesBitForBit) {
+  const std::vector<Sinusoid> channels = {
+      {0.0, 0.0, 0.0, 0.0}, {0.4, -0.7, 0.0, 1.3}, {0.1, 0.2, -0.0, 0.5}, {0.0, 1.0, 0.0, -0.0},
+      {0.3, 0.15, 2.0, 0.0}};
+  const SinusoidReference ref(channels);
+  constexpr int kOrder = 4;
+  double out[5 * (kOrder + 1)];
+  for (double t : {0.0, -0.0, 1e-300, 0.7, 10.0, 1e300, -2.0}) {
+    ref.Evaluate(t, kOrder, out);
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      const Sinusoid& c = channels[i];
+      const double angle = c.omega_rad_s * t + c.phase_rad;
+      const double cycle[4] = {std::sin(angle), std::cos(angle), -std::sin(angle),
+                               -std::cos(angle)};
+      double scale = c.amplitude;
+      for (int k = 0; k <= kOrder; ++k) {
+        const double value = scale * cycle[k % 4];
+        const double expected = k == 0 ? value + c.offset : value;
+        const double got = out[i * (kOrder + 1) + k];
+        EXPECT_EQ(std::memcmp(&got, &expected, sizeof got), 0)
+            << "t=" << t << " channel " << i << " k=" << k << ": " << got << " vs " << expected;
+        scale *= c.omega_rad_s;
+      }
+    }
+  }
 }
 
 // The table must be invisible: on the grid and off it, every value is the base's to the bit.
