@@ -109,7 +109,7 @@ smctune_layer(sim src/sim
   SOURCES src/sim/closed_loop.cc src/sim/simulation_options.cc src/sim/simulate.cc
   DEPENDS smctune_model
   PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
-# The linear-combination kernel (sim/linear_combination.h) repeats SUNDIALS' rounding only
+# The vector kernels (sim/vector_kernels.h) repeat SUNDIALS' rounding only
 # without fused multiply-adds; GCC contracts none without FMA target flags, this says so.
 set_source_files_properties(src/sim/simulate.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 smctune_layer(optim src/optim

@@ -64,9 +64,9 @@ smctune_add_test(declarative_plant_test problems/declarative_plant_test.cc)
 smctune_add_test(plant_file_test problems/plant_file_test.cc LINK smctune_test_cli)
 smctune_add_test(closed_loop_test sim/closed_loop_test.cc)
 smctune_add_test(simulate_test sim/simulate_test.cc)
-smctune_add_test(linear_combination_test sim/linear_combination_test.cc
+smctune_add_test(vector_kernels_test sim/vector_kernels_test.cc
                  LINK smctune_sim SUNDIALS::nvecserial)
-set_source_files_properties(sim/linear_combination_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(sim/vector_kernels_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 smctune_add_test(oracle_test sim/oracle_test.cc)
 smctune_add_test(convergence_test sim/convergence_test.cc)
 smctune_add_test(acceptance_test sim/acceptance_test.cc)

@@ -34,7 +34,7 @@
 #include "smctune/core/config_error.h"
 #include "smctune/core/violations.h"
 #include "smctune/sim/closed_loop.h"
-#include "smctune/sim/linear_combination.h"
+#include "smctune/sim/vector_kernels.h"
 
 namespace smctune {
 namespace {
@@ -70,10 +70,32 @@ using NonlinearSolverPtr =
 using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
 using ErkPtr = std::unique_ptr<void, ErkDeleter>;
 
-// ---- Vector kernel ---------------------------------------------------------------------------
-// The serial vectors' fused linear combination (sim/linear_combination.h): the same arithmetic
-// in the same order as N_VLinearCombination_Serial, which does the cases it leaves.
+// ---- Vector kernels --------------------------------------------------------------------------
+// The serial vectors' scaling, linear sum, weighted RMS norm and fused linear combination
+// (sim/vector_kernels.h): the same arithmetic in the same order as SUNDIALS' serial kernels,
+// without their calls through helpers; the serial linear combination does the cases it leaves.
+void Scale(sunrealtype c, N_Vector x, N_Vector z) {
+  ScaleInOrder(c, NV_DATA_S(x), NV_LENGTH_S(x), NV_DATA_S(z));
+}
+
+void LinearSum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+  LinearSumInOrder(a, NV_DATA_S(x), b, NV_DATA_S(y), NV_LENGTH_S(x), NV_DATA_S(z));
+}
+
+sunrealtype WrmsNorm(N_Vector x, N_Vector w) {
+  return WrmsNormInOrder(NV_DATA_S(x), NV_DATA_S(w), NV_LENGTH_S(x));
+}
+
 int LinearCombination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  // nvec 1 and 2: the serial kernel's N_VScale_Serial and N_VLinearSum_Serial.
+  if (nvec == 1) {
+    Scale(c[0], X[0], z);
+    return 0;
+  }
+  if (nvec == 2) {
+    LinearSum(c[0], X[0], c[1], X[1], z);
+    return 0;
+  }
   const double* x[kMaxLinearCombination];
   if (nvec <= kMaxLinearCombination) {
     for (int i = 0; i < nvec; ++i) x[i] = NV_DATA_S(X[i]);
@@ -97,13 +119,13 @@ struct RhsData {
 
 int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<RhsData*>(user_data);
-  double* out = N_VGetArrayPointer(ydot);
+  double* out = NV_DATA_S(ydot);  // serial vectors: the macro, not a call through the table
   // Poison the output (Ceres' InvalidateArray): an entry the model forgot to write is caught.
   std::fill(out, out + data->size, std::numeric_limits<double>::quiet_NaN());
   ControlStatus status = ControlStatus::kOk;
   // No exception may unwind through CVODE's C frames: it becomes a failed run.
   try {
-    status = data->loop->CalcDerivatives(t, N_VGetArrayPointer(y), data->u_held, out);
+    status = data->loop->CalcDerivatives(t, NV_DATA_S(y), data->u_held, out);
   } catch (const std::exception& e) {
     data->exception = e.what();
     data->failure_time = t;
@@ -592,11 +614,15 @@ bool Run::Setup() {
   abs_tol_.reset(N_VNew_Serial(n, context_.get()));
   // Fused vector kernels (off by default for serial vectors): CVODE's vectors are cloned from y,
   // and the interpolation at each output point is one linear combination of the Nordsieck array.
-  // Its linear combination is smctune's kernel, the serial one's arithmetic without its loop
-  // overheads on these short vectors (the integrators' clones copy the operation table).
+  // Its linear combination, scaling, linear sum and norm are smctune's kernels, the serial ones'
+  // arithmetic without their overheads on these short vectors (the integrators' clones copy the
+  // operation table).
   if (y_) {
     N_VEnableFusedOps_Serial(y_.get(), SUNTRUE);
     y_->ops->nvlinearcombination = LinearCombination;
+    y_->ops->nvscale = Scale;
+    y_->ops->nvlinearsum = LinearSum;
+    y_->ops->nvwrmsnorm = WrmsNorm;
   }
   if (!y_ || !abs_tol_) {
     Fail(SimulationStatus::kSolverFailure, 0, "SUNDIALS vector allocation failed");

@@ -1,6 +1,6 @@
-// The simulator's linear-combination kernel against SUNDIALS' serial one, bit for bit.
+// The simulator's vector kernels against SUNDIALS' serial ones, bit for bit.
 
-#include "smctune/sim/linear_combination.h"
+#include "smctune/sim/vector_kernels.h"
 
 #include <gtest/gtest.h>
 #include <nvector/nvector_serial.h>
@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <random>
 #include <vector>
@@ -122,6 +123,83 @@ TEST(LinearCombination, LeavesTheSerialKernelItsSpecialCases) {
   const double* three[3] = {a, b, a};
   ASSERT_TRUE(LinearCombinationInOrder(3, c3, three, 3, z));
   EXPECT_EQ(z[0], 1 * 1 + 2 * 4 + 3 * 1);
+}
+
+// The same bits (NaNs included: a negation and a product by -1 give NaNs of different signs).
+bool SameBits(N_Vector a, N_Vector b) {
+  return std::memcmp(NV_DATA_S(a), NV_DATA_S(b),
+                     sizeof(double) * static_cast<std::size_t>(NV_LENGTH_S(a))) == 0;
+}
+
+// Values as Numbers gives, with zeros and NaNs mixed in.
+double Entry(Numbers& numbers, std::mt19937_64& rng) {
+  switch (std::uniform_int_distribution<int>(0, 19)(rng)) {
+    case 0: return 0.0;
+    case 1: return -0.0;
+    case 2: return std::numeric_limits<double>::quiet_NaN();
+    default: return numbers.Value();
+  }
+}
+
+// Scaling and linear sums in every aliasing the integrators use (z apart, z == x, z == y) with
+// the coefficients the serial kernel treats apart (1, -1, a == b, a == -b, 0).
+TEST(VectorKernels, ScaleAndLinearSumAreTheSerialKernelsBitForBit) {
+  Numbers numbers;
+  std::mt19937_64 rng(20261223);
+  long compared = 0, differing = 0;
+  for (long n : {1L, 2L, 5L, 6L, 17L}) {
+    for (int trial = 0; trial < 400; ++trial) {
+      Vectors v(8, n);  // x, y; serial x, y, z; installed x, y, z
+      double c[2];
+      for (int i = 0; i < 2; ++i) c[i] = numbers.Coefficient(i, c);
+      if (trial % 7 == 0) c[trial % 2] = 0.0;
+      for (long j = 0; j < n; ++j) {
+        NV_Ith_S(v[0], j) = Entry(numbers, rng);
+        NV_Ith_S(v[1], j) = Entry(numbers, rng);
+      }
+      for (int alias = 0; alias < 3; ++alias) {  // z apart, z == x, z == y
+        for (int op = 0; op < 2; ++op) {          // scale, linear sum
+          for (int k = 0; k < 2; ++k) {
+            N_VScale_Serial(1.0, v[k], v[2 + k]);
+            N_VScale_Serial(1.0, v[k], v[5 + k]);
+          }
+          N_Vector zs = alias == 0 ? v[4] : v[1 + alias], zi = alias == 0 ? v[7] : v[4 + alias];
+          if (op == 0) {
+            if (alias == 2) continue;
+            N_VScale_Serial(c[0], v[2], zs);
+            ScaleInOrder(c[0], NV_DATA_S(v[5]), n, NV_DATA_S(zi));
+          } else {
+            N_VLinearSum_Serial(c[0], v[2], c[1], v[3], zs);
+            LinearSumInOrder(c[0], NV_DATA_S(v[5]), c[1], NV_DATA_S(v[6]), n, NV_DATA_S(zi));
+          }
+          ++compared;
+          differing += !SameBits(zs, zi);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(differing, 0) << "of " << compared << " operations";
+}
+
+TEST(VectorKernels, WrmsNormIsTheSerialKernelBitForBit) {
+  Numbers numbers;
+  std::mt19937_64 rng(20261224);
+  long compared = 0, differing = 0;
+  for (long n : {1L, 2L, 5L, 6L, 17L}) {
+    for (int trial = 0; trial < 400; ++trial) {
+      Vectors v(2, n);
+      const bool zero = trial % 11 == 0;  // a zero error: the norm's sum <= 0 branch
+      for (long j = 0; j < n; ++j) {
+        NV_Ith_S(v[0], j) = zero ? 0.0 : Entry(numbers, rng);
+        NV_Ith_S(v[1], j) = std::abs(numbers.Value());  // weights 1 / (rtol |y| + atol)
+      }
+      const double serial = N_VWrmsNorm_Serial(v[0], v[1]);
+      const double installed = WrmsNormInOrder(NV_DATA_S(v[0]), NV_DATA_S(v[1]), n);
+      ++compared;
+      differing += std::memcmp(&serial, &installed, sizeof serial) != 0;
+    }
+  }
+  EXPECT_EQ(differing, 0) << "of " << compared << " norms";
 }
 
 }  // namespace
