@@ -330,6 +330,7 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
                std::memory_order_relaxed);
     }
   } timed{member_ns_[i], start};
+  member_runs_->fetch_add(1, std::memory_order_relaxed);
   const TuningScenario& s = scenarios_[i];
   const Plant& truth = *s.plants.truth;
   const int channels = truth.num_channels();
@@ -642,26 +643,46 @@ void RobustObjective::set_simulation(const SimulationOptions& simulation) {
   simulation_ = simulation;
   if (!same_grid) TabulateReferences();
   prefetched_.clear();  // simulated at the previous settings
+  last_residuals_.reset();
 }
 
 std::size_t RobustObjective::prefetched() const { return prefetched_.size(); }
+
+namespace {
+
+// The same x to the bit (a point's runs are a function of it alone).
+bool SamePoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+}  // namespace
 
 void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) {
   prefetched_.clear();
   if (options_.threads <= 1 || xs.empty()) return;
   const std::size_t members = scenarios_.size();
   std::vector<Gains> gains;
+  std::vector<std::size_t> to_run;  // the points whose runs are not at hand
   for (const auto& x : xs) {
+    if (last_residuals_ && SamePoint(last_residuals_->x, x)) {
+      prefetched_.push_back(std::move(*last_residuals_));
+      last_residuals_.reset();
+      continue;
+    }
+    to_run.push_back(prefetched_.size());
     gains.push_back(Decode(x));
     prefetched_.push_back({x, std::vector<ScenarioRun>(members)});
   }
   // Every point's run of the costliest member first, then the next member's.
   const std::vector<std::size_t> order = CostliestFirst();
+  const std::size_t points = to_run.size();
+  if (points == 0) return;
   try {
-    ParallelFor(static_cast<int>(xs.size() * members), options_.threads, [&](int k) {
-      const std::size_t point = static_cast<std::size_t>(k) % xs.size();
-      const std::size_t member = order[static_cast<std::size_t>(k) / xs.size()];
-      prefetched_[point].runs[member] = RunMember(gains[point], member, true, true);
+    ParallelFor(static_cast<int>(points * members), options_.threads, [&](int k) {
+      const std::size_t point = static_cast<std::size_t>(k) % points;
+      const std::size_t member = order[static_cast<std::size_t>(k) / points];
+      prefetched_[to_run[point]].runs[member] = RunMember(gains[point], member, true, true);
     });
   } catch (...) {
     prefetched_.clear();  // runs left unmade must never be read as results
@@ -670,19 +691,25 @@ void RobustObjective::PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) 
 }
 
 bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
-  // A prefetched point is the same x to the bit (the runs are a function of it alone).
+  // A prefetched point, or the last call's, is the same x to the bit.
   std::vector<ScenarioRun> runs;
-  const auto same = [&x](const PrefetchedPoint& p) {
-    return p.x.size() == x.size() &&
-           std::memcmp(p.x.data(), x.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
-  };
-  const auto found = std::find_if(prefetched_.begin(), prefetched_.end(), same);
+  const auto found = std::find_if(prefetched_.begin(), prefetched_.end(),
+                                  [&x](const PrefetchedPoint& p) { return SamePoint(p.x, x); });
   if (found != prefetched_.end()) {
     runs = std::move(found->runs);
     prefetched_.erase(found);
+  } else if (last_residuals_ && SamePoint(last_residuals_->x, x)) {
+    runs = std::move(last_residuals_->runs);
   } else {
     runs = RunAll(Decode(x), true, true);
   }
+  // Kept for the next call, whatever this one returns (the runs are moved back, not copied).
+  struct KeepLast {
+    ~KeepLast() { *last = std::make_unique<PrefetchedPoint>(PrefetchedPoint{x, std::move(runs)}); }
+    std::unique_ptr<PrefetchedPoint>* last;
+    const Eigen::VectorXd& x;
+    std::vector<ScenarioRun>& runs;
+  } keep{&last_residuals_, x, runs};
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
   Track(x, e.ok, e.cost);

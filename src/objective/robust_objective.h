@@ -189,6 +189,10 @@ class RobustObjective final : public LeastSquaresObjective {
   void PrefetchResiduals(const std::vector<Eigen::VectorXd>& xs) override;
   // Points hinted and not yet asked for (0 with threads = 1: nothing is simulated ahead).
   std::size_t prefetched() const;
+  // Member runs simulated so far. Residuals keeps its last point's runs: a Jacobian asked at the
+  // point a step has just been evaluated at (Ceres' next iteration after an accepted step) and
+  // a point asked twice in a row are not simulated again.
+  long member_runs() const { return member_runs_->load(); }
   double FreezeWeights(const Eigen::VectorXd& x) override;
   bool LowestSinceFreeze(Eigen::VectorXd* x, double* cost) const override;
   bool StopRequested() const override;
@@ -277,6 +281,8 @@ class RobustObjective final : public LeastSquaresObjective {
   // PrefetchResiduals: the runs of each point not yet asked for (keep_errors, all_effort).
   struct PrefetchedPoint;
   std::vector<PrefetchedPoint> prefetched_;
+  std::unique_ptr<PrefetchedPoint> last_residuals_;  // the last Residuals call's point and runs
+  std::unique_ptr<std::atomic<long>> member_runs_ = std::make_unique<std::atomic<long>>(0);
   // The wall time of each member's last run (ns). RunAll and PrefetchResiduals hand the members
   // out costliest first, so that a long run does not start last while the other threads idle
   // (members differ by up to several times in cost). The results do not depend on the order.

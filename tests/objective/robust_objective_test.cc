@@ -187,6 +187,46 @@ TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
   EXPECT_TRUE(a == b) << "a run at the previous tolerances was used";
 }
 
+// Residuals keeps its last point's runs: asked again, or hinted for a Jacobian, that point is not
+// simulated again, and every result is the one of an objective that simulates each call. Another
+// integrator setting drops the kept runs.
+TEST(RobustObjective, TheLastResidualsPointIsNotSimulatedAgain) {
+  for (int threads : {1, 2}) {
+    Fixture f(Aggregation::kWorst, threads);
+    RobustObjective kept = f.Make(true), plain = f.Make(true);
+    const long m = static_cast<long>(f.members.size());
+    const Eigen::VectorXd x0 = kept.Encode(f.gains);
+    Eigen::VectorXd x1 = x0;
+    x1[0] += 0.05;
+    kept.FreezeWeights(x0);
+    plain.FreezeWeights(x0);
+    const long base = kept.member_runs();
+    // Residuals at x, the same as plain's, after which `runs` member runs were made in all.
+    const auto same = [&](const Eigen::VectorXd& x, long runs, const char* what) {
+      Eigen::VectorXd a, b;
+      ASSERT_EQ(kept.Residuals(x, &a), plain.Residuals(x, &b)) << what;
+      EXPECT_TRUE(a == b) << what << ", threads " << threads;
+      EXPECT_EQ(kept.member_runs() - base, runs) << what << ", threads " << threads;
+    };
+    same(x0, m, "x0");
+    same(x0, m, "x0 again");
+    // A Jacobian at the last point (one thread prefetches nothing): only x1 is simulated.
+    kept.PrefetchResiduals({x0, x1});
+    plain.PrefetchResiduals({x0, x1});
+    EXPECT_EQ(kept.member_runs() - base, threads > 1 ? 2 * m : m) << "threads " << threads;
+    same(x0, threads > 1 ? 2 * m : m, "x0 hinted");
+    same(x1, 2 * m, "x1");
+    same(x1, 2 * m, "x1 again");
+    EXPECT_EQ(kept.evaluations(), plain.evaluations());
+    SimulationOptions tighter = f.simulation;
+    tighter.rel_tol *= 1e-2;
+    tighter.abs_tol *= 1e-2;
+    kept.set_simulation(tighter);
+    plain.set_simulation(tighter);
+    same(x1, 3 * m, "x1 at tighter tolerances");
+  }
+}
+
 TEST(RobustObjective, OneThreadSimulatesNothingAhead) {
   Fixture f(Aggregation::kWorst, 1);
   RobustObjective objective = f.Make();
