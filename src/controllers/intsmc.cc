@@ -1,8 +1,9 @@
 #include "smctune/controllers/intsmc.h"
 
-#include <utility>
-
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <utility>
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/signed_power.h"  // AbsPower
@@ -23,6 +24,22 @@ std::string PowerOfSeconds(int exponent) {
 double DerivedAlpha(double alpha1, int i) {
   const double p = static_cast<double>(1L << (i - 1));  // 2^(i-1)
   return alpha1 / (p - (p - 1.0) * alpha1);
+}
+
+// alpha_1..alpha_n for `alpha1`, remembered per thread for the last alpha1 and n it was asked
+// for: the law asks at every right-hand side and output point with the same gains, and the
+// divisions of DerivedAlpha are a tenth of its time. The same numbers as DerivedAlpha's (a pure
+// function of alpha1 and i), so the controller stays immutable and re-entrant.
+const double* CachedAlphas(double alpha1, int n) {
+  thread_local double cached_alpha1 = std::numeric_limits<double>::quiet_NaN();
+  thread_local int cached_n = 0;
+  thread_local double alpha[Intsmc::kMaxOrder];
+  if (std::memcmp(&alpha1, &cached_alpha1, sizeof alpha1) != 0 || n != cached_n) {
+    for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(alpha1, i);
+    cached_alpha1 = alpha1;
+    cached_n = n;
+  }
+  return alpha;
 }
 
 }  // namespace
@@ -93,9 +110,7 @@ double Integrand(int n, const double* e, const double* c, const double* alpha, d
 void Intsmc::CalcInternalDerivatives(const double* e, const double* /*z*/, const double* gains,
                                      double* zdot) const {
   const int n = order_;
-  double alpha[kMaxOrder];
-  for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(gains[n], i);
-  zdot[0] = Integrand(n, e, gains, alpha, nullptr, nullptr);
+  zdot[0] = Integrand(n, e, gains, CachedAlphas(gains[n], n), nullptr, nullptr);
 }
 
 LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
@@ -106,8 +121,7 @@ LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const d
   const double lambda = gains[n + 1];
   const double k_switch = gains[n + 2];
 
-  double alpha[kMaxOrder];
-  for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(alpha1, i);
+  const double* alpha = CachedAlphas(alpha1, n);
 
   double coupling = 0.0;
   double first_factor = 0.0;  // |e^(n-1)|^(alpha1-1)
