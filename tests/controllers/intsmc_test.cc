@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <thread>
 
 #include "smctune/controllers/controller_table.h"
 #include "smctune/core/config_error.h"
@@ -70,6 +72,40 @@ TEST(Intsmc, IntegrandIsTheSumOfSignedPowers) {
   const double expected = 2.1 * SignedPower(-0.05, a[0]) + 4.7 * SignedPower(0.3, a[1]) +
                           1.5 * SignedPower(-0.2, a[2]);
   EXPECT_NEAR(zdot[0], expected, 1e-15);
+}
+
+// The law remembers alpha_i of the last alpha1 per thread: gain sets that alternate on one thread
+// (and laws of two orders) must each give what they give first on a thread of their own, to the
+// bit (nu, sigma and z').
+TEST(Intsmc, AlternatingGainSetsGiveEachItsOwnLaw) {
+  const Intsmc third(3, ControllerOptions{}, "m"), fourth(4, ControllerOptions{}, "m");
+  Gains a = PaperHydraulicGains(), b = a, c(7);
+  b[3] = 1.02;  // alpha1
+  c << 2.1, 4.7, 1.5, 0.8, 1.001, 3.0, 10.0;
+  const double e[4] = {-0.2, 0.3, -0.05, 0.02};
+  const double z[1] = {0.01};
+  struct Out {
+    double nu, sliding, zdot;
+  };
+  const auto law = [&](const Intsmc& l, const Gains& g) {
+    double zdot[1];
+    const LawOutput out = l.CalcLaw(e, 0.1, z, g.data(), zdot);
+    return Out{out.nu, out.sliding, zdot[0]};
+  };
+  const auto alone = [&](const Intsmc& l, const Gains& g) {
+    Out out{};
+    std::thread([&] { out = law(l, g); }).join();
+    return out;
+  };
+  const auto same = [](const Out& x, const Out& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  const Out a0 = alone(third, a), b0 = alone(third, b), c0 = alone(fourth, c);
+  EXPECT_FALSE(same(a0, b0));
+  for (int round = 0; round < 2; ++round) {
+    EXPECT_TRUE(same(law(third, a), a0)) << round;
+    EXPECT_TRUE(same(law(fourth, c), c0)) << round;  // a's alpha1 1.001, n = 4
+    EXPECT_TRUE(same(law(third, b), b0)) << round;
+    EXPECT_TRUE(same(law(third, a), a0)) << round;
+  }
 }
 
 // Along the exact error flow, Eq. 5/14 make the sliding variable obey (spec §1.1, §1.2, Eq. 15)
