@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "smctune/core/config_error.h"
 
@@ -31,7 +32,7 @@ SinusoidReference::SinusoidReference(std::vector<Sinusoid> channels)
 void SinusoidReference::Evaluate(double t, int order, double* out) const {
   // One sin and one cos per channel: the k-th derivative cycles through sin, cos, -sin, -cos.
   // (+0 * t is +0 for every finite t >= +0, so a still channel's angle is its constructor's.)
-  const bool from_still = std::isfinite(t) && t >= 0 && !std::signbit(t);
+  const bool from_still = std::isfinite(t) && !std::signbit(t);
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     const Sinusoid& c = channels_[i];
     double sin_angle = still_[i][0], cos_angle = still_[i][1];

@@ -703,17 +703,17 @@ bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   } else {
     runs = RunAll(Decode(x), true, true);
   }
-  // Kept for the next call, whatever this one returns (the runs are moved back, not copied).
-  struct KeepLast {
-    ~KeepLast() { *last = std::make_unique<PrefetchedPoint>(PrefetchedPoint{x, std::move(runs)}); }
-    std::unique_ptr<PrefetchedPoint>* last;
-    const Eigen::VectorXd& x;
-    std::vector<ScenarioRun>& runs;
-  } keep{&last_residuals_, x, runs};
+  // Kept for the next call, whichever way this one returns (moved, not copied).
+  const auto keep = [&] {
+    last_residuals_ = std::make_unique<PrefetchedPoint>(PrefetchedPoint{x, std::move(runs)});
+  };
   const GainEvaluation e = Summarise(runs);
   Count(e.cost);
   Track(x, e.ok, e.cost);
-  if (!e.ok) return false;
+  if (!e.ok) {
+    keep();
+    return false;
+  }
   r->resize(num_residuals_);
   Eigen::Index at = 0;
   for (std::size_t s = 0; s < runs.size(); ++s) {
@@ -735,6 +735,7 @@ bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
   }
   for (double p : e.penalty_residuals) (*r)[at++] = p;
   SMCTUNE_CHECK(at == num_residuals_);
+  keep();
   return true;
 }
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "smctune/core/config_error.h"
 
@@ -33,7 +32,6 @@ ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controlle
   u_.resize(channels_);
   command_ = Eigen::VectorXd::Zero(channels_);
   zdot_.resize(nz_);
-  evaluated_t_ = std::numeric_limits<double>::quiet_NaN();  // equal to no t
   evaluated_y_.resize(num_states());
 }
 
@@ -47,8 +45,11 @@ Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
 void ClosedLoop::EvaluateErrors(double t, const double* y) {
   // Bytes, not ==: -0 and 0 are different inputs to a model.
   const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(num_states());
-  if (t == evaluated_t_ && std::memcmp(y, evaluated_y_.data(), bytes) == 0) return;
-  evaluated_t_ = std::numeric_limits<double>::quiet_NaN();  // until the evaluation below is whole
+  if (evaluated_ && std::memcmp(&t, &evaluated_t_, sizeof t) == 0 &&
+      std::memcmp(y, evaluated_y_.data(), bytes) == 0) {
+    return;
+  }
+  evaluated_ = false;  // until the evaluation below is whole (a model may throw)
   zdot_evaluated_ = false;
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   reference_model_.Evaluate(t, order_, reference_.data());
@@ -60,6 +61,7 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
   }
   evaluated_t_ = t;
   std::memcpy(evaluated_y_.data(), y, bytes);
+  evaluated_ = true;
 }
 
 ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {

@@ -75,8 +75,10 @@ class ClosedLoop {
   const Reference& reference_model_;
   int nx_, channels_, order_, nz_per_channel_, nz_;
   Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, command_, zdot_;
-  // The (t, y) that chain_, errors_ and reference_ belong to, and whether zdot_ does too.
-  double evaluated_t_;
+  // The (t, y) that chain_, errors_ and reference_ belong to (if evaluated_), and whether zdot_
+  // does too.
+  bool evaluated_ = false;
+  double evaluated_t_ = 0;
   Eigen::VectorXd evaluated_y_;
   bool zdot_evaluated_ = false;
 };

@@ -15,7 +15,7 @@
 //                       sum <= 0);
 // each product and each sum rounded on its own (no fused multiply-add: code calling these must
 // be compiled without floating-point contraction, which GCC does not apply without FMA hardware
-// flags; the CMake targets say -ffp-contract=off explicitly). Every trajectory is therefore the
+// flags; CMakeLists.txt sets -ffp-contract=off on each source file that includes this header). Every trajectory is therefore the
 // same to the bit as with the serial kernels (tests/sim/vector_kernels_test.cc compares them on
 // random vectors, with the special coefficients and the aliasing the serial kernels treat apart).
 

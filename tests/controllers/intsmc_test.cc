@@ -100,6 +100,10 @@ TEST(Intsmc, AlternatingGainSetsGiveEachItsOwnLaw) {
   const auto same = [](const Out& x, const Out& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
   const Out a0 = alone(third, a), b0 = alone(third, b), c0 = alone(fourth, c);
   EXPECT_FALSE(same(a0, b0));
+  Gains d = c;
+  d[4] = 1.05;
+  law(fourth, d);  // this thread's alpha_4 is now another alpha1's, whatever ran before
+  EXPECT_FALSE(same(law(fourth, d), c0));
   for (int round = 0; round < 2; ++round) {
     EXPECT_TRUE(same(law(third, a), a0)) << round;
     EXPECT_TRUE(same(law(fourth, c), c0)) << round;  // a's alpha1 1.001, n = 4

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "smctune/config/run_config.h"
@@ -155,8 +156,8 @@ TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
   plain.FreezeWeights(x0);
   hinted.PrefetchResiduals({x0, x1, x2});
   EXPECT_EQ(hinted.prefetched(), 3u);
-  // x2, x0 and x1 come from the hinted runs (each once: the count falls), x3 and x1 again are
-  // simulated when asked for.
+  // x2, x0 and x1 come from the hinted runs (each once: the count falls), x3 is simulated when
+  // asked for, and x1 again comes from the runs Residuals keeps of its last point.
   const std::vector<const Eigen::VectorXd*> order = {&x2, &x0, &x3, &x1, &x1};
   const std::vector<std::size_t> left = {2, 1, 1, 0, 0};
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -188,42 +189,44 @@ TEST(RobustObjective, PrefetchedResidualsAreThoseOfTheCallsWithoutIt) {
 }
 
 // Residuals keeps its last point's runs: asked again, or hinted for a Jacobian, that point is not
-// simulated again, and every result is the one of an objective that simulates each call. Another
-// integrator setting drops the kept runs.
+// simulated again, and every result is that of a new objective asked once. Another integrator
+// setting drops the kept runs.
 TEST(RobustObjective, TheLastResidualsPointIsNotSimulatedAgain) {
   for (int threads : {1, 2}) {
     Fixture f(Aggregation::kWorst, threads);
-    RobustObjective kept = f.Make(true), plain = f.Make(true);
+    RobustObjective kept = f.Make(true);
     const long m = static_cast<long>(f.members.size());
     const Eigen::VectorXd x0 = kept.Encode(f.gains);
     Eigen::VectorXd x1 = x0;
     x1[0] += 0.05;
     kept.FreezeWeights(x0);
-    plain.FreezeWeights(x0);
-    const long base = kept.member_runs();
-    // Residuals at x, the same as plain's, after which `runs` member runs were made in all.
+    const long base = kept.member_runs(), base_evaluations = kept.evaluations();
+    SimulationOptions simulation = f.simulation;
+    // Residuals at x, those of a new objective, after which `runs` member runs were made in all.
     const auto same = [&](const Eigen::VectorXd& x, long runs, const char* what) {
+      RobustObjective fresh = f.Make(true);
+      fresh.FreezeWeights(x0);
+      fresh.set_simulation(simulation);
       Eigen::VectorXd a, b;
-      ASSERT_EQ(kept.Residuals(x, &a), plain.Residuals(x, &b)) << what;
-      EXPECT_TRUE(a == b) << what << ", threads " << threads;
+      ASSERT_EQ(kept.Residuals(x, &a), fresh.Residuals(x, &b)) << what;
+      EXPECT_TRUE(a.size() == b.size() &&
+                  std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0)
+          << what << ", threads " << threads;
       EXPECT_EQ(kept.member_runs() - base, runs) << what << ", threads " << threads;
     };
     same(x0, m, "x0");
     same(x0, m, "x0 again");
     // A Jacobian at the last point (one thread prefetches nothing): only x1 is simulated.
     kept.PrefetchResiduals({x0, x1});
-    plain.PrefetchResiduals({x0, x1});
     EXPECT_EQ(kept.member_runs() - base, threads > 1 ? 2 * m : m) << "threads " << threads;
     same(x0, threads > 1 ? 2 * m : m, "x0 hinted");
     same(x1, 2 * m, "x1");
     same(x1, 2 * m, "x1 again");
-    EXPECT_EQ(kept.evaluations(), plain.evaluations());
-    SimulationOptions tighter = f.simulation;
-    tighter.rel_tol *= 1e-2;
-    tighter.abs_tol *= 1e-2;
-    kept.set_simulation(tighter);
-    plain.set_simulation(tighter);
+    simulation.rel_tol *= 1e-2;
+    simulation.abs_tol *= 1e-2;
+    kept.set_simulation(simulation);
     same(x1, 3 * m, "x1 at tighter tolerances");
+    EXPECT_EQ(kept.evaluations() - base_evaluations, 6) << "every call counts";
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <string_view>
+#include <vector>
 
 #include "tests/test_util.h"
 
@@ -29,41 +31,74 @@ TEST(ClosedLoop, ContinuousControlEqualsHoldingTheSameInput) {
   EXPECT_NE(a[4], 0.0);
 }
 
+// A third-order law whose z' depends on z (the INTSMC's does not): a cache that compared the
+// plant's states alone would give a stale z'.
+class IntegralFeedback final : public Controller {
+ public:
+  std::string_view name() const override { return "integral_feedback"; }
+  int order() const override { return 3; }
+  const std::vector<GainSpec>& gain_specs() const override { return specs_; }
+  int num_internal_states() const override { return 1; }
+  int sliding_time_exponent() const override { return 0; }
+  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* /*gains*/,
+                    double* zdot) const override {
+    zdot[0] = e[0] - 0.5 * z[0];
+    return {yd_n - 10.0 * e[0] - 5.0 * e[1] - e[2] - z[0], e[0]};
+  }
+
+ private:
+  std::vector<GainSpec> specs_;
+};
+
 // The loop keeps its last evaluation for a call at the same (t, y), bit for bit; any other t or y
-// (a sign of zero too) is evaluated anew. Each result must be a fresh loop's.
+// is evaluated anew. Each point below differs from the one before in one thing only (t, a plant
+// state, the integral, the sign of a zero), and each result must be a fresh loop's to the bit.
 TEST(ClosedLoop, ARepeatedPointKeepsItsEvaluationAndAnyOtherPointIsFresh) {
-  for (const char* scenario : {"tracking", "regulation"}) {
-    const auto run = test::PaperRun("hydraulic_axis", "intsmc", scenario);
-    ClosedLoop loop = Make(run);
+  const IntegralFeedback integral_feedback;
+  for (const char* scenario : {"tracking", "regulation", "integral feedback"}) {
+    const bool own_law = std::string_view(scenario) == "integral feedback";
+    const auto run = test::PaperRun("hydraulic_axis", "intsmc", own_law ? "tracking" : scenario);
+    const auto make = [&] {
+      return own_law ? ClosedLoop(*run.plants.truth, *run.plants.nominal, integral_feedback,
+                                  Gains(0), *run.scenario.reference)
+                     : Make(run);
+    };
+    ClosedLoop loop = make();
     const Eigen::VectorXd y0 = loop.InitialState(run.scenario.x0);
-    Eigen::VectorXd y1 = y0, y2 = y0, y3 = y0;
-    y1[1] = 0.02;  // velocity
-    y2[4] = 1e-3;  // the integral: z' does not depend on it, the check must not assume so
-    y3[3] = -0.0;  // x0's pressure offset is +0
+    ASSERT_FALSE(std::signbit(y0[3]));  // x0's pressure offset is +0
+    Eigen::VectorXd velocity = y0, integral = y0, negative_zero = y0;
+    velocity[1] = 0.02;
+    integral[4] = 1e-3;  // z' does not depend on z, but the cache must not assume so
+    negative_zero[3] = -0.0;
     const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 0.5);
     struct Point {
       double t;
       const Eigen::VectorXd* y;
-      bool law;  // EvaluateLaw (diagnostics and z') or the held input's right-hand side
+      bool law;  // EvaluateLaw (diagnostics and z') first, or the held input's right-hand side
     };
-    const Point points[] = {{0.25, &y0, true},  {0.25, &y0, false}, {0.25, &y1, false},
-                            {0.25, &y1, true},  {0.25, &y2, false}, {0.5, &y2, false},
-                            {0.5, &y2, true},   {0.5, &y3, false},  {0.5, &y3, false},
-                            {0.25, &y0, false}, {0.25, &y0, true}};
+    const Point points[] = {
+        {0.25, &y0, true},          {0.25, &y0, false},      {0.5, &y0, false},
+        {0.5, &velocity, false},    {0.5, &velocity, true},  {0.5, &y0, false},
+        {0.5, &integral, false},    {0.5, &y0, true},        {0.5, &negative_zero, false},
+        {0.5, &negative_zero, true}, {0.5, &y0, false},      {0.25, &y0, false}};
+    const auto same = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+      return a.size() == b.size() &&
+             std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+    };
     for (const Point& p : points) {
-      ClosedLoop fresh = Make(run);
+      ClosedLoop fresh = make();
       Eigen::VectorXd got(5), want(5);
       if (p.law) {
         ASSERT_EQ(loop.EvaluateLaw(p.t, p.y->data()), fresh.EvaluateLaw(p.t, p.y->data()));
-        EXPECT_EQ(loop.nu(), fresh.nu());
-        EXPECT_EQ(loop.sliding(), fresh.sliding());
+        EXPECT_TRUE(same(loop.nu(), fresh.nu()));
+        EXPECT_TRUE(same(loop.sliding(), fresh.sliding()));
       }
       loop.CalcDerivatives(p.t, p.y->data(), u.data(), got.data());
       fresh.CalcDerivatives(p.t, p.y->data(), u.data(), want.data());
-      EXPECT_EQ(std::memcmp(got.data(), want.data(), sizeof(double) * 5), 0)
-          << scenario << " t=" << p.t << "\n" << got.transpose() << "\n" << want.transpose();
-      EXPECT_EQ(loop.errors(), fresh.errors());
-      EXPECT_EQ(loop.reference(), fresh.reference());
+      EXPECT_TRUE(same(got, want)) << scenario << " t=" << p.t << "\n"
+                                   << got.transpose() << "\n" << want.transpose();
+      EXPECT_TRUE(same(loop.errors(), fresh.errors())) << scenario << " t=" << p.t;
+      EXPECT_TRUE(same(loop.reference(), fresh.reference())) << scenario << " t=" << p.t;
     }
   }
 }

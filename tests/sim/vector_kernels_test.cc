@@ -59,11 +59,15 @@ class Numbers {
   std::uniform_int_distribution<int> pick_{0, 9};
 };
 
-// What the simulator installs: the kernel where it applies, else the serial kernel.
+// The linear combination the simulator installs (sim/simulate.cc): one vector is a scaling and
+// two a linear sum, as in the serial kernel; the kernel where it applies, else the serial kernel.
 void Installed(int m, double* c, N_Vector* X, N_Vector z) {
+  const long n = NV_LENGTH_S(z);
+  if (m == 1) return ScaleInOrder(c[0], NV_DATA_S(X[0]), n, NV_DATA_S(z));
+  if (m == 2) return LinearSumInOrder(c[0], NV_DATA_S(X[0]), c[1], NV_DATA_S(X[1]), n, NV_DATA_S(z));
   std::vector<const double*> x;
   for (int i = 0; i < m; ++i) x.push_back(NV_DATA_S(X[i]));
-  if (!LinearCombinationInOrder(m, c, x.data(), NV_LENGTH_S(z), NV_DATA_S(z))) {
+  if (!LinearCombinationInOrder(m, c, x.data(), n, NV_DATA_S(z))) {
     N_VLinearCombination_Serial(m, c, X, z);
   }
 }
