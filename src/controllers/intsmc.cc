@@ -1,11 +1,11 @@
 #include "smctune/controllers/intsmc.h"
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <utility>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/same_bits.h"
 #include "smctune/core/signed_power.h"  // AbsPower
 
 namespace smctune {
@@ -34,7 +34,7 @@ const double* CachedAlphas(double alpha1, int n) {
   thread_local double cached_alpha1 = std::numeric_limits<double>::quiet_NaN();
   thread_local int cached_n = 0;
   thread_local double alpha[Intsmc::kMaxOrder];
-  if (std::memcmp(&alpha1, &cached_alpha1, sizeof alpha1) != 0 || n != cached_n) {
+  if (!SameBits(alpha1, cached_alpha1) || n != cached_n) {
     for (int i = 1; i <= n; ++i) alpha[i - 1] = DerivedAlpha(alpha1, i);
     cached_alpha1 = alpha1;
     cached_n = n;

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <utility>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/same_bits.h"
 
 namespace smctune {
 
@@ -92,8 +92,7 @@ void TabulatedReference::Evaluate(double t, int order, double* out) const {
 bool TabulatedReference::SameValues(const TabulatedReference& other) const {
   return dt_ == other.dt_ && rows_ == other.rows_ && order_ == other.order_ &&
          width_ == other.width_ &&
-         (table_ == other.table_ ||
-          std::memcmp(table_->data(), other.table_->data(), table_bytes()) == 0);
+         (table_ == other.table_ || SameBits(table_->data(), other.table_->data(), table_->size()));
 }
 
 }  // namespace smctune

@@ -4,12 +4,12 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <numeric>
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
 #include "smctune/core/parallel.h"
+#include "smctune/core/same_bits.h"
 #include "smctune/sim/simulate.h"
 
 namespace smctune {
@@ -652,8 +652,7 @@ namespace {
 
 // The same x to the bit (a point's runs are a function of it alone).
 bool SamePoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+  return a.size() == b.size() && SameBits(a.data(), b.data(), static_cast<std::size_t>(a.size()));
 }
 
 }  // namespace

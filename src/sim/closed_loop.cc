@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 #include "smctune/core/config_error.h"
+#include "smctune/core/same_bits.h"
 
 namespace smctune {
 
@@ -43,12 +43,9 @@ Eigen::VectorXd ClosedLoop::InitialState(const Eigen::VectorXd& x0) const {
 }
 
 void ClosedLoop::EvaluateErrors(double t, const double* y) {
-  // Bytes, not ==: -0 and 0 are different inputs to a model.
-  const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(num_states());
-  if (evaluated_ && std::memcmp(&t, &evaluated_t_, sizeof t) == 0 &&
-      std::memcmp(y, evaluated_y_.data(), bytes) == 0) {
-    return;
-  }
+  // Bits, not ==: -0 and 0 are different inputs to a model.
+  const std::size_t n = static_cast<std::size_t>(num_states());
+  if (evaluated_ && SameBits(t, evaluated_t_) && SameBits(y, evaluated_y_.data(), n)) return;
   evaluated_ = false;  // until the evaluation below is whole (a model may throw)
   zdot_evaluated_ = false;
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
@@ -60,7 +57,7 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
     }
   }
   evaluated_t_ = t;
-  std::memcpy(evaluated_y_.data(), y, bytes);
+  std::copy(y, y + n, evaluated_y_.data());
   evaluated_ = true;
 }
 
