@@ -47,6 +47,7 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
   const std::size_t n = static_cast<std::size_t>(num_states());
   if (evaluated_ && SameBits(t, evaluated_t_) && SameBits(y, evaluated_y_.data(), n)) return;
   evaluated_ = false;  // until the evaluation below is whole (a model may throw)
+  law_evaluated_ = false;
   zdot_evaluated_ = false;
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   reference_model_.Evaluate(t, order_, reference_.data());
@@ -63,6 +64,7 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
 
 ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
   EvaluateErrors(t, y);
+  if (law_evaluated_) return law_status_;
   bool finite = true;
   for (int i = 0; i < channels_; ++i) {
     const LawOutput out = controller_.CalcLaw(
@@ -72,8 +74,10 @@ ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
     sliding_[i] = out.sliding;
     finite = finite && std::isfinite(out.nu);
   }
+  law_status_ = finite ? ControlStatus::kOk : ControlStatus::kSingularLaw;
+  law_evaluated_ = true;
   zdot_evaluated_ = true;  // CalcLaw's z' is CalcInternalDerivatives', bit for bit
-  return finite ? ControlStatus::kOk : ControlStatus::kSingularLaw;
+  return law_status_;
 }
 
 void ClosedLoop::EvaluateInternalDerivatives(double t, const double* y) {

@@ -42,8 +42,9 @@ class ClosedLoop {
 
   // Evaluates the reference, the measured chain and the errors (errors(), reference()) only.
   // Called again at the same (t, y), bit for bit, it keeps what it has (and so do the two below
-  // for z'): the right-hand side is a pure function of (t, y), and under a hold the integrator's
-  // first right-hand side after a sample is evaluated at the sample's (t, y).
+  // for the law and z'): the right-hand side is a pure function of (t, y), and under a hold the
+  // output row at a sample and the integrator's first right-hand side after it are evaluated at
+  // the sample's (t, y).
   void EvaluateErrors(double t, const double* y);
 
   // Evaluates reference, measured chain and the law of every channel (the diagnostics below and
@@ -75,11 +76,13 @@ class ClosedLoop {
   const Reference& reference_model_;
   int nx_, channels_, order_, nz_per_channel_, nz_;
   Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, command_, zdot_;
-  // The (t, y) that chain_, errors_ and reference_ belong to (if evaluated_), and whether zdot_
-  // does too.
+  // The (t, y) that chain_, errors_ and reference_ belong to (if evaluated_), and whether the
+  // law (nu_, sliding_, law_status_) and zdot_ do too.
   bool evaluated_ = false;
   double evaluated_t_ = 0;
   Eigen::VectorXd evaluated_y_;
+  bool law_evaluated_ = false;
+  ControlStatus law_status_ = ControlStatus::kOk;
   bool zdot_evaluated_ = false;
 };
 

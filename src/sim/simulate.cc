@@ -481,9 +481,6 @@ class Run {
   std::size_t next_switch_ = 0;
   long next_sample_ = 1;                  // index k of the next sample time k * h
   double last_recorded_t_ = 0;
-  // The time of the sample whose law evaluation loop_ still holds (NaN once the integrator may
-  // have called the right-hand side since): the output row at that time reuses it.
-  double law_current_t_ = std::numeric_limits<double>::quiet_NaN();
   double time_eps_ = 0;
 };
 
@@ -545,7 +542,6 @@ bool Run::CheckState(double t, const double* y) {
 bool Run::Sample(double t, const double* y) {
   const ControlStatus status = loop_.CalcControl(t, y, u_held_.data());
   command_held_ = loop_.command();
-  law_current_t_ = t;
   ++result_.stats.control_samples;
   if (status != ControlStatus::kOk) {
     Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
@@ -559,12 +555,10 @@ bool Run::Record(double t, const double* y) {
   OutputSample sample;
   if (sink_.ReadsLaw()) {
     const bool continuous = options_.control_period_s == 0;
-    // Under a hold the applied input is u_held_; only the law's diagnostics are needed here, and
-    // at a sample time the sample has just evaluated them at this (t, y).
+    // Under a hold the applied input is u_held_; only the law's diagnostics are needed here (at
+    // a sample time the loop keeps those the sample has just evaluated at this (t, y)).
     const ControlStatus status =
-        continuous ? loop_.CalcControl(t, y, u_row_.data())
-        : t == law_current_t_ ? ControlStatus::kOk
-                              : loop_.EvaluateLaw(t, y);
+        continuous ? loop_.CalcControl(t, y, u_row_.data()) : loop_.EvaluateLaw(t, y);
     if (continuous && status != ControlStatus::kOk) {
       Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
       return false;
@@ -572,7 +566,7 @@ bool Run::Record(double t, const double* y) {
     sample.inputs = continuous ? u_row_.data() : u_held_.data();
     sample.commands = continuous ? loop_.command().data() : command_held_.data();
     sample.sliding = loop_.sliding().data();
-  } else if (!(t == law_current_t_)) {
+  } else {
     loop_.EvaluateErrors(t, y);
   }
   const int n = loop_.order();
@@ -718,7 +712,6 @@ SimulationResult Run::Execute() {
       result_.stats.max_call_steps =
           std::max(result_.stats.max_call_steps, integrator_->Steps() - steps_before);
     }
-    law_current_t_ = std::numeric_limits<double>::quiet_NaN();
     if (flag == CV_TOO_MUCH_WORK && erk_ && options_.stiff_switch_steps > 0 &&
         result_.stats.steps + integrator_->Steps() < options_.max_num_steps) {
       // ERK's per-call limit (stiff_switch_steps), not the run's: go on from t_returned with BDF.

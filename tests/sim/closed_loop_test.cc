@@ -80,7 +80,8 @@ TEST(ClosedLoop, ARepeatedPointKeepsItsEvaluationAndAnyOtherPointIsFresh) {
         {0.25, &y0, true},          {0.25, &y0, false},      {0.5, &y0, false},
         {0.5, &velocity, false},    {0.5, &velocity, true},  {0.5, &y0, false},
         {0.5, &integral, false},    {0.5, &y0, true},        {0.5, &negative_zero, false},
-        {0.5, &negative_zero, true}, {0.5, &y0, false},      {0.25, &y0, false}};
+        {0.5, &negative_zero, true}, {0.5, &negative_zero, true}, {0.5, &y0, false},
+        {0.25, &y0, false},          {0.25, &y0, true}};
     const auto same = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
       return a.size() == b.size() &&
              std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
