@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "smctune/config/run_config.h"
+#include "smctune/core/same_bits.h"
 #include "smctune/sim/simulate.h"
 #include "tests/test_util.h"
 
@@ -66,7 +67,7 @@ TEST(SinusoidReference, StillChannelsGiveTheFormulasValuesBitForBit) {
         const double value = scale * cycle[k % 4];
         const double expected = k == 0 ? value + c.offset : value;
         const double got = out[i * (kOrder + 1) + k];
-        EXPECT_EQ(std::memcmp(&got, &expected, sizeof got), 0)
+        EXPECT_TRUE(SameBits(got, expected))
             << "t=" << t << " channel " << i << " k=" << k << ": " << got << " vs " << expected;
         scale *= c.omega_rad_s;
       }

@@ -11,6 +11,7 @@
 
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
+#include "smctune/core/same_bits.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 #include "tests/test_util.h"
@@ -210,7 +211,7 @@ TEST(RobustObjective, TheLastResidualsPointIsNotSimulatedAgain) {
       Eigen::VectorXd a, b;
       ASSERT_EQ(kept.Residuals(x, &a), fresh.Residuals(x, &b)) << what;
       EXPECT_TRUE(a.size() == b.size() &&
-                  std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0)
+                  SameBits(a.data(), b.data(), static_cast<std::size_t>(a.size())))
           << what << ", threads " << threads;
       EXPECT_EQ(kept.member_runs() - base, runs) << what << ", threads " << threads;
     };

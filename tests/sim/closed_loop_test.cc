@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "smctune/core/same_bits.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -83,8 +84,7 @@ TEST(ClosedLoop, ARepeatedPointKeepsItsEvaluationAndAnyOtherPointIsFresh) {
         {0.5, &negative_zero, true}, {0.5, &negative_zero, true}, {0.5, &y0, false},
         {0.25, &y0, false},          {0.25, &y0, true}};
     const auto same = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-      return a.size() == b.size() &&
-             std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+      return a.size() == b.size() && SameBits(a.data(), b.data(), static_cast<std::size_t>(a.size()));
     };
     for (const Point& p : points) {
       ClosedLoop fresh = make();
