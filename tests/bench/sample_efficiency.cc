@@ -4,10 +4,12 @@
 // and PSO (pagmo, a benchmark-only dependency) and the NLopt global search alone, per
 // controller and seed, on a tune config's objective (its tolerances, its scenario set).
 //
-//   smctune_sample_efficiency [PLANT]... [--controller NAME]... [--seeds N] [--budget B]
+//   smctune_sample_efficiency [PLANT]... [--controller NAME]... [--search NAME]... [--seeds N]
+//                             [--budget B]
 //
 // PLANT: robot_2dof, hydraulic_axis (default both). Every search stops at the target or at B
-// evaluations (default 3000). The best value known is the seed study's
+// evaluations (default 3000). --search smctune | nlopt | cmaes | pso runs only those searches
+// (default all four): a search that needs a larger budget to be judged can get it alone. The best value known is the seed study's
 // (results/PLANT/seed_study.json: the lowest cost the accuracy guard confirmed); without one,
 // the lowest final cost of this study's runs, and the table says so.
 //
@@ -134,7 +136,11 @@ std::string Median(std::vector<long> v, long* value) {
   return *value == std::numeric_limits<long>::max() ? "not reached" : std::to_string(*value);
 }
 
-void Study(const std::string& plant, const std::vector<std::string>& only, int seeds, long budget) {
+void Study(const std::string& plant, const std::vector<std::string>& only,
+           const std::vector<std::string>& searches, int seeds, long budget) {
+  const auto runs = [&](const char* search) {
+    return searches.empty() || std::find(searches.begin(), searches.end(), search) != searches.end();
+  };
   const std::string source = std::string(SMCTUNE_SOURCE_DIR) + "/configs/" + plant + ".tune.ini";
   const TuneConfig config = LoadTuneConfig(source, {});
   // The best value known per tuned set.
@@ -183,6 +189,11 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
                               "NLopt " + global.algorithm;
     Row pipeline{name, "smctune (" + stage + " -> Ceres)"}, nlopt{name, stage + " alone"},
         cmaes{name, "CMA-ES (pagmo)"}, pso{name, "PSO (pagmo)"};
+    std::vector<const Row*> rows;  // the searches run, in the table's order
+    for (const auto& [search, row] : {std::pair<const char*, const Row*>{"smctune", &pipeline},
+                                      {"nlopt", &nlopt}, {"cmaes", &cmaes}, {"pso", &pso}}) {
+      if (runs(search)) rows.push_back(row);
+    }
     // Every best point is evaluated again at 100x tighter tolerances (same method): the costs
     // the searches compare are the tuning's, and a search may exploit integration error.
     SimulationOptions tight_simulation = problem.simulation;
@@ -202,7 +213,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
                                                  SearchSpace(*controller, problem),
                                                  problem.simulation, objective_options);
       };
-      {  // smctune's pipeline: Tune on this controller, the seed study's options.
+      if (runs("smctune")) {  // smctune's pipeline: Tune on this controller, the seed study's options.
         struct Observer final : TuningObserver {
           Trace* trace = nullptr;
           void OnEvaluation(long evaluations, double best) override { trace->Record(evaluations, best); }
@@ -222,7 +233,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
         }
         add(&pipeline, trace);
       }
-      {  // NLopt alone, the whole budget.
+      if (runs("nlopt")) {  // NLopt alone, the whole budget.
         Trace trace(known, budget);
         auto objective = make();
         objective->set_progress([&](long n, double best) { trace.Record(n, best); });
@@ -235,7 +246,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
       }
       const unsigned lambda =
           4u + static_cast<unsigned>(std::floor(3.0 * std::log(controller->num_gains())));
-      {
+      if (runs("cmaes")) {
         Trace trace(known, budget);
         auto objective = make();
         RunPagmo(objective.get(), &trace, objective->Encode(published), lambda, useed,
@@ -245,7 +256,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
                  });
         add(&cmaes, trace);
       }
-      {
+      if (runs("pso")) {
         Trace trace(known, budget);
         auto objective = make();
         RunPagmo(objective.get(), &trace, objective->Encode(published), 20u, useed, [&](unsigned s) {
@@ -254,21 +265,21 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
         });
         add(&pso, trace);
       }
-      std::fprintf(stderr, "%s %s seed %d: evaluations %zu %zu %zu %zu, best %.5f %.5f %.5f %.5f\n",
-                   plant.c_str(), name.c_str(), seed, pipeline.traces.back().size(),
-                   nlopt.traces.back().size(), cmaes.traces.back().size(),
-                   pso.traces.back().size(), pipeline.traces.back().back(),
-                   nlopt.traces.back().back(), cmaes.traces.back().back(),
-                   pso.traces.back().back());
+      std::fprintf(stderr, "%s %s seed %d:", plant.c_str(), name.c_str(), seed);
+      for (const Row* r : rows) {
+        std::fprintf(stderr, " %s %zu evaluations, best %.5f;", r->method.c_str(),
+                     r->traces.back().size(), r->traces.back().back());
+      }
+      std::fprintf(stderr, "\n");
     }
     double target = known;
     if (std::isnan(target)) {
       target = HUGE_VAL;
-      for (const Row* r : {&pipeline, &nlopt, &cmaes, &pso}) {
+      for (const Row* r : rows) {
         for (const auto& t : r->traces) target = std::min(target, t.back());
       }
     }
-    for (const Row* r : {&pipeline, &nlopt, &cmaes, &pso}) {
+    for (const Row* r : rows) {
       std::string per_seed, best, verified;
       std::vector<long> to_target;
       for (std::size_t k = 0; k < r->traces.size(); ++k) {
@@ -299,7 +310,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only, int s
 }  // namespace smctune
 
 int main(int argc, char** argv) {
-  std::vector<std::string> plants, controllers;
+  std::vector<std::string> plants, controllers, searches;
   int seeds = 5;
   long budget = 3000;
   for (int i = 1; i < argc; ++i) {
@@ -309,6 +320,13 @@ int main(int argc, char** argv) {
       budget = std::atol(argv[++i]);
     } else if (std::strcmp(argv[i], "--controller") == 0 && i + 1 < argc) {
       controllers.push_back(argv[++i]);
+    } else if (std::strcmp(argv[i], "--search") == 0 && i + 1 < argc) {
+      searches.push_back(argv[++i]);
+      const std::string& s = searches.back();
+      if (s != "smctune" && s != "nlopt" && s != "cmaes" && s != "pso") {
+        std::fprintf(stderr, "--search = %s violates: one of smctune, nlopt, cmaes, pso\n", s.c_str());
+        return 2;
+      }
     } else {
       plants.push_back(argv[i]);
     }
@@ -319,7 +337,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    for (const auto& p : plants) smctune::Study(p, controllers, seeds, budget);
+    for (const auto& p : plants) smctune::Study(p, controllers, searches, seeds, budget);
   } catch (const smctune::ConfigError& e) {
     std::fprintf(stderr, "smctune_sample_efficiency: %s\n", e.what());
     return 2;
