@@ -539,15 +539,21 @@ GainEvaluation RobustObjective::Evaluate(const Gains& gains) const {
   return Summarise(RunAll(gains, false, true));
 }
 
-void RobustObjective::Count(double cost) {
+void RobustObjective::Count(const Eigen::VectorXd& x, double cost) {
   ++evaluations_;
-  best_cost_ = std::min(best_cost_, cost);
+  if (cost < best_cost_) {
+    best_cost_ = cost;
+    best_x_ = x;
+  }
   if (progress_) progress_(evaluations_, best_cost_);
 }
 
 void RobustObjective::CountReplayed(long evaluations, double best_cost) {
   evaluations_ += evaluations;
-  best_cost_ = std::min(best_cost_, best_cost);
+  if (best_cost < best_cost_) {
+    best_cost_ = best_cost;
+    best_x_.resize(0);  // not recorded
+  }
   if (progress_) progress_(evaluations_, best_cost_);
 }
 
@@ -574,7 +580,7 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
   if (memo_ != nullptr) {
     MemoCost known;
     if (memo_->FindCost(MemoContext(), x, &known)) {
-      Count(known.cost);
+      Count(x, known.cost);
       Track(x, known.ok, known.cost);
       return known.cost;
     }
@@ -585,7 +591,7 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
   // penalty (RunAll: may_abandon), which is the cost there.
   const GainEvaluation e = Summarise(RunAll(Decode(x), false, false, true));
   if (memo_ != nullptr) memo_->RecordCost(MemoContext(), x, e);  // (a stop never cuts one short)
-  Count(e.cost);
+  Count(x, e.cost);
   Track(x, e.ok, e.cost);
   return e.cost;
 }
@@ -593,7 +599,7 @@ double RobustObjective::Cost(const Eigen::VectorXd& x) {
 bool RobustObjective::ConstrainedForm(const Eigen::VectorXd& x, std::vector<double>* terms,
                                       std::vector<double>* constraints, double* cost) {
   const GainEvaluation e = Summarise(RunAll(Decode(x), false, false, true));
-  Count(e.cost);
+  Count(x, e.cost);
   Track(x, e.ok, e.cost);
   *cost = e.cost;
   if (!e.ok) return false;
@@ -623,7 +629,7 @@ bool RobustObjective::ConstrainedForm(const Eigen::VectorXd& x, std::vector<doub
 
 double RobustObjective::FreezeWeights(const Eigen::VectorXd& x) {
   const GainEvaluation e = Evaluate(Decode(x));
-  Count(e.cost);
+  Count(x, e.cost);
   if (e.ok) frozen_weights_ = e.weights;
   frozen_ = true;
   lowest_cost_ = HUGE_VAL;
@@ -707,7 +713,7 @@ bool RobustObjective::Residuals(const Eigen::VectorXd& x, Eigen::VectorXd* r) {
     last_residuals_ = std::make_unique<PrefetchedPoint>(PrefetchedPoint{x, std::move(runs)});
   };
   const GainEvaluation e = Summarise(runs);
-  Count(e.cost);
+  Count(x, e.cost);
   Track(x, e.ok, e.cost);
   if (!e.ok) {
     keep();

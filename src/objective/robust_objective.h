@@ -221,6 +221,9 @@ class RobustObjective final : public LeastSquaresObjective {
   // Counts evaluations made elsewhere (a local start replayed from a journal) as if made here.
   void CountReplayed(long evaluations, double best_cost);
   double best_cost() const { return best_cost_; }
+  // Where best_cost() was evaluated (search coordinates); empty before the first evaluation and
+  // where the best came from CountReplayed (a journal records costs, not the points).
+  const Eigen::VectorXd& best_point() const { return best_x_; }
 
  private:
   // Simulates every scenario (in parallel); fills per-scenario metrics and, with `keep_errors`
@@ -252,8 +255,8 @@ class RobustObjective final : public LeastSquaresObjective {
   // Requirement penalty residuals (appended to `p`) and breaks.
   void RequirementTerms(const std::vector<std::vector<ResponseMetrics>>& response,
                         std::vector<double>* p, std::vector<LimitBreak>* breaks) const;
-  // Counts one evaluation, keeps the best cost and reports progress.
-  void Count(double cost);
+  // Counts one evaluation at x, keeps the best cost and its point and reports progress.
+  void Count(const Eigen::VectorXd& x, double cost);
 
   const Controller& controller_;
   const std::vector<TuningScenario>& scenarios_;
@@ -269,6 +272,7 @@ class RobustObjective final : public LeastSquaresObjective {
   std::vector<double> frozen_weights_;
   long evaluations_ = 0;
   double best_cost_ = HUGE_VAL;
+  Eigen::VectorXd best_x_;
   // LowestSinceFreeze: successful evaluations since FreezeWeights (cost HUGE_VAL: none yet).
   Eigen::VectorXd lowest_x_;
   double lowest_cost_ = HUGE_VAL;

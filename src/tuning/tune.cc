@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <utility>
@@ -81,7 +82,13 @@ void Observe(RobustObjective& objective, TuningObserver* observer) {
   if (observer == nullptr) {
     objective.set_progress(nullptr);
   } else {
-    objective.set_progress([observer](long done, double best) { observer->OnEvaluation(done, best); });
+    objective.set_progress([observer, &objective, last = HUGE_VAL](long done, double best) mutable {
+      if (best < last && objective.best_point().size() > 0) {
+        observer->OnBestGains(objective.Decode(objective.best_point()), best);
+      }
+      last = std::min(last, best);
+      observer->OnEvaluation(done, best);
+    });
   }
 }
 

@@ -124,6 +124,9 @@ class TuningObserver {
                             const std::string& /*method*/, long /*budget*/) {}
   // After every objective evaluation: evaluations so far and the best cost seen.
   virtual void OnEvaluation(long /*evaluations*/, double /*best_cost*/) {}
+  // After an evaluation that lowered the best cost seen (before its OnEvaluation): the gains
+  // there and that cost. Not called where the best came from a journal (costs, not points).
+  virtual void OnBestGains(const Gains& /*gains*/, double /*best_cost*/) {}
   virtual void OnStageEnd() {}
 };
 

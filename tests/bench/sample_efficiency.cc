@@ -62,7 +62,7 @@ struct Trace {
   double target;
   long budget;
   std::vector<double> best;  // best[k]: the best cost after k + 1 evaluations
-  Eigen::VectorXd best_x;    // where the search's best cost is (search coordinates)
+  Gains best_gains;          // where the search's best cost is (empty: unknown)
   std::atomic<bool> stop{false};
 };
 
@@ -76,7 +76,7 @@ struct UnitCubeProblem {
     if (trace->stop) throw StopSearch{};
     const Eigen::VectorXd x = FromUnit(u);
     const double cost = objective->Cost(x);
-    if (trace->best.empty() || cost < trace->best.back()) trace->best_x = x;
+    if (trace->best.empty() || cost < trace->best.back()) trace->best_gains = objective->Decode(x);
     trace->Record(objective->evaluations(), std::min(cost, trace->best.empty() ? cost : trace->best.back()));
     return {cost};
   }
@@ -203,7 +203,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only,
                                 tight_simulation, objective_options);
     const auto add = [&](Row* row, const Trace& t) {
       row->traces.push_back(t.best);
-      row->tight.push_back(t.best_x.size() > 0 ? tight.Evaluate(tight.Decode(t.best_x)).cost
+      row->tight.push_back(t.best_gains.size() > 0 ? tight.Evaluate(t.best_gains).cost
                                                : std::nan(""));
     };
     for (int seed = 1; seed <= seeds; ++seed) {
@@ -214,8 +214,14 @@ void Study(const std::string& plant, const std::vector<std::string>& only,
                                                  problem.simulation, objective_options);
       };
       if (runs("smctune")) {  // smctune's pipeline: Tune on this controller, the seed study's options.
+        // The best point is the one the best cost was seen at (in any stage), not the result's
+        // tuned gains: a stop at the target can come inside a stage whose end Tune has not
+        // accepted yet.
         struct Observer final : TuningObserver {
           Trace* trace = nullptr;
+          void OnBestGains(const Gains& gains, double best) override {
+            if (trace->best.empty() || best < trace->best.back()) trace->best_gains = gains;
+          }
           void OnEvaluation(long evaluations, double best) override { trace->Record(evaluations, best); }
         };
         Trace trace(known, budget);
@@ -227,10 +233,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only,
         o.global.seed = useed;
         o.adversarial.mode = AdversarialMode::kOff;
         o.pareto.enabled = false;
-        const TuningResult result = Tune(p, o, &observer, &trace.stop);
-        for (const auto& g : result.gain_sets) {
-          if (g.tuned) trace.best_x = tight.Encode(g.gains);  // the same search space
-        }
+        Tune(p, o, &observer, &trace.stop);
         add(&pipeline, trace);
       }
       if (runs("nlopt")) {  // NLopt alone, the whole budget.
@@ -241,7 +244,7 @@ void Study(const std::string& plant, const std::vector<std::string>& only,
         GlobalSearchOptions g = global;
         g.max_evaluations = budget;
         g.seed = useed;
-        trace.best_x = RunGlobalSearch(*objective, objective->Encode(published), g).x;
+        trace.best_gains = objective->Decode(RunGlobalSearch(*objective, objective->Encode(published), g).x);
         add(&nlopt, trace);
       }
       const unsigned lambda =

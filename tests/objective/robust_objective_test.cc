@@ -71,6 +71,40 @@ struct Fixture {
   RobustObjectiveOptions options;
 };
 
+// best_point() is where best_cost() was evaluated, through every kind of evaluation; a best
+// cost replayed from a journal has no point.
+TEST(RobustObjective, TheBestPointIsWhereTheBestCostWasEvaluated) {
+  Fixture f(Aggregation::kWorst, 1);
+  RobustObjective objective = f.Make();
+  EXPECT_EQ(objective.best_point().size(), 0);
+  const Eigen::VectorXd x0 = objective.Encode(f.gains);
+  Eigen::VectorXd x1 = x0, x2 = x0, x3 = x0;
+  x1[0] += 0.5;
+  x2[1] -= 0.3;
+  x3[3] += 0.2;
+  objective.Cost(x1);
+  objective.FreezeWeights(x0);
+  Eigen::VectorXd r;
+  objective.Residuals(x2, &r);
+  std::vector<double> terms, constraints;
+  double c3 = 0;
+  objective.ConstrainedForm(x3, &terms, &constraints, &c3);
+  RobustObjective reference = f.Make();  // each point's cost, the same bits by every path
+  const std::vector<double> costs = {reference.Cost(x1), reference.Cost(x0), reference.Cost(x2),
+                                     reference.Cost(x3)};
+  EXPECT_EQ(c3, costs[3]);
+  const std::vector<const Eigen::VectorXd*> points = {&x1, &x0, &x2, &x3};
+  const auto lowest = std::min_element(costs.begin(), costs.end()) - costs.begin();
+  ASSERT_EQ(std::count(costs.begin(), costs.end(), costs[lowest]), 1) << "the case needs one lowest";
+  EXPECT_EQ(objective.best_cost(), costs[lowest]);
+  EXPECT_TRUE(objective.best_point() == *points[lowest]);
+  objective.CountReplayed(3, costs[lowest] * 2);  // higher: the point stays
+  EXPECT_TRUE(objective.best_point() == *points[lowest]);
+  objective.CountReplayed(3, costs[lowest] / 2);  // lower, and no point is known for it
+  EXPECT_EQ(objective.best_cost(), costs[lowest] / 2);
+  EXPECT_EQ(objective.best_point().size(), 0);
+}
+
 TEST(RobustObjective, CostIsHalfTheSquaredResidualsForEveryAggregation) {
   for (Aggregation a : {Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar}) {
     Fixture f(a, 2);

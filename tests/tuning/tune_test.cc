@@ -489,6 +489,51 @@ TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
   EXPECT_LE(watch.most, watch.budget);
 }
 
+// OnBestGains comes with every evaluation that lowers the best cost seen, before its
+// OnEvaluation, and its gains cost exactly that: a fresh objective on the same tuning set and at
+// the global stage's settings gives the same bits for the global stage's last best. (Evaluate
+// takes the gains as simulated; Encode then Cost would round-trip them through the search
+// coordinates, and a last-bit change of a gain can move an adaptive integrator's steps. After
+// the stages, the sensitivity's probes at the local tolerances may still lower the best seen.)
+TEST(Tune, TheObserverGetsTheGainsOfEveryNewBestCost) {
+  struct Watch : TuningObserver {
+    bool global = false;
+    double reported = HUGE_VAL;  // the best cost of the last OnEvaluation
+    std::vector<double> costs;
+    Gains last_global;
+    double last_global_cost = HUGE_VAL;
+    long out_of_order = 0;
+    void OnStageStart(const std::string&, TuningStage s, const std::string&, long) override {
+      global = s == TuningStage::kGlobal;
+    }
+    void OnStageEnd() override { global = false; }
+    void OnBestGains(const Gains& gains, double best) override {
+      if (!(best < reported)) ++out_of_order;
+      costs.push_back(best);
+      if (global) last_global = gains, last_global_cost = best;
+    }
+    void OnEvaluation(long, double best) override {
+      if (best < reported && (costs.empty() || costs.back() != best)) ++out_of_order;
+      reported = best;
+    }
+  } watch;
+  const TuneConfig config = LoadTuneConfig(
+      RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=12", "global.explore=none",
+                      "local.enabled=false", "pareto.enabled=false", "adversarial.mode=off",
+                      "tune.accuracy_check=false", "held_out.members=2"});
+  Tune(config.problem, config.options, &watch);
+  ASSERT_GE(watch.costs.size(), 2u) << "the case must improve at least once after the start";
+  EXPECT_EQ(watch.out_of_order, 0);
+  EXPECT_TRUE(std::is_sorted(watch.costs.rbegin(), watch.costs.rend()));
+  EXPECT_EQ(watch.costs.back(), watch.reported);
+  ASSERT_LT(watch.last_global_cost, HUGE_VAL);
+  const ScenarioSet set = BuildNormalisedScenarioSet(config.problem, 1);
+  const auto controller = MakeTuningController(config.problem, "intsmc");
+  const RobustObjective fresh(*controller, set.members, SearchSpace(*controller, config.problem),
+                              config.problem.simulation, config.problem.objective);
+  EXPECT_EQ(fresh.Evaluate(watch.last_global).cost, watch.last_global_cost);
+}
+
 // simulation.method = auto: Tune chooses once (the robot at the published INTSMC gains on the
 // first member is not stiff: Adams 3254 right-hand sides, BDF 1408 with the default Newton
 // coefficient), integrates everything with it and records the choice.
