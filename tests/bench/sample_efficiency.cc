@@ -330,6 +330,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "--search = %s violates: one of smctune, nlopt, cmaes, pso\n", s.c_str());
         return 2;
       }
+    } else if (std::strncmp(argv[i], "--", 2) == 0) {
+      std::fprintf(stderr, "%s: an unknown option, or one without its value\n", argv[i]);
+      return 2;
     } else {
       plants.push_back(argv[i]);
     }
