@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 
 #include "smctune/config/run_config.h"
@@ -71,35 +72,49 @@ struct Fixture {
   RobustObjectiveOptions options;
 };
 
-// best_point() is where best_cost() was evaluated, through every kind of evaluation; a best
-// cost replayed from a journal has no point.
+// best_point() is where best_cost() was evaluated, through each kind of evaluation (Cost,
+// FreezeWeights, Residuals, ConstrainedForm; the memo's lookups are Cost's). The points are taken
+// from the highest cost to the lowest, so that every call sets a new best and its own point is
+// checked. A best cost replayed from a journal has no point.
 TEST(RobustObjective, TheBestPointIsWhereTheBestCostWasEvaluated) {
   Fixture f(Aggregation::kWorst, 1);
+  const Eigen::VectorXd x0 = f.Make().Encode(f.gains);
+  std::vector<Eigen::VectorXd> points(4, x0);
+  points[1][0] += 0.5;
+  points[2][1] -= 0.3;
+  points[3][3] += 0.2;
+  RobustObjective reference = f.Make();  // each point's cost: the same bits by every path
+  std::vector<double> costs;
+  for (const auto& x : points) costs.push_back(reference.Cost(x));
+  std::vector<std::size_t> order = {0, 1, 2, 3};
+  std::sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) { return costs[i] > costs[j]; });
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    ASSERT_LT(costs[order[k]], costs[order[k - 1]]) << "the case needs four different costs";
+  }
   RobustObjective objective = f.Make();
   EXPECT_EQ(objective.best_point().size(), 0);
-  const Eigen::VectorXd x0 = objective.Encode(f.gains);
-  Eigen::VectorXd x1 = x0, x2 = x0, x3 = x0;
-  x1[0] += 0.5;
-  x2[1] -= 0.3;
-  x3[3] += 0.2;
-  objective.Cost(x1);
-  objective.FreezeWeights(x0);
+  const auto same = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return a.size() == b.size() && a == b;
+  };
   Eigen::VectorXd r;
-  objective.Residuals(x2, &r);
   std::vector<double> terms, constraints;
-  double c3 = 0;
-  objective.ConstrainedForm(x3, &terms, &constraints, &c3);
-  RobustObjective reference = f.Make();  // each point's cost, the same bits by every path
-  const std::vector<double> costs = {reference.Cost(x1), reference.Cost(x0), reference.Cost(x2),
-                                     reference.Cost(x3)};
-  EXPECT_EQ(c3, costs[3]);
-  const std::vector<const Eigen::VectorXd*> points = {&x1, &x0, &x2, &x3};
-  const auto lowest = std::min_element(costs.begin(), costs.end()) - costs.begin();
-  ASSERT_EQ(std::count(costs.begin(), costs.end(), costs[lowest]), 1) << "the case needs one lowest";
-  EXPECT_EQ(objective.best_cost(), costs[lowest]);
-  EXPECT_TRUE(objective.best_point() == *points[lowest]);
+  double constrained_cost = 0;
+  const std::vector<std::function<void(const Eigen::VectorXd&)>> kinds = {
+      [&](const Eigen::VectorXd& x) { objective.Cost(x); },
+      [&](const Eigen::VectorXd& x) { objective.FreezeWeights(x); },
+      [&](const Eigen::VectorXd& x) { objective.Residuals(x, &r); },
+      [&](const Eigen::VectorXd& x) {
+        objective.ConstrainedForm(x, &terms, &constraints, &constrained_cost);
+      }};
+  for (std::size_t k = 0; k < kinds.size(); ++k) {
+    const std::size_t p = order[k];
+    kinds[k](points[p]);
+    EXPECT_EQ(objective.best_cost(), costs[p]) << "call " << k;
+    EXPECT_TRUE(same(objective.best_point(), points[p])) << "call " << k;
+  }
+  const std::size_t lowest = order.back();
   objective.CountReplayed(3, costs[lowest] * 2);  // higher: the point stays
-  EXPECT_TRUE(objective.best_point() == *points[lowest]);
+  EXPECT_TRUE(same(objective.best_point(), points[lowest]));
   objective.CountReplayed(3, costs[lowest] / 2);  // lower, and no point is known for it
   EXPECT_EQ(objective.best_cost(), costs[lowest] / 2);
   EXPECT_EQ(objective.best_point().size(), 0);

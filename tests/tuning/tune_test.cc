@@ -522,7 +522,7 @@ TEST(Tune, TheObserverGetsTheGainsOfEveryNewBestCost) {
                       "local.enabled=false", "pareto.enabled=false", "adversarial.mode=off",
                       "tune.accuracy_check=false", "held_out.members=2"});
   Tune(config.problem, config.options, &watch);
-  ASSERT_GE(watch.costs.size(), 2u) << "the case must improve at least once after the start";
+  ASSERT_GE(watch.costs.size(), 2u) << "the case must lower the best cost after its first evaluation";
   EXPECT_EQ(watch.out_of_order, 0);
   EXPECT_TRUE(std::is_sorted(watch.costs.rbegin(), watch.costs.rend()));
   EXPECT_EQ(watch.costs.back(), watch.reported);
