@@ -43,7 +43,9 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
       out << in.name << ": max |u| = " << Sig(e.max_abs) << " " << in.unit
           << ", RMS = " << Sig(e.rms) << " " << in.unit << ", TV = " << Sig(e.total_variation_per_s)
           << " " << in.unit << "/s, saturated " << Sig(100 * e.saturated_fraction, 3)
-          << " %, u_cmd beyond the range by " << Sig(e.command_excess) << " " << in.unit << "\n";
+          << " %, u_cmd in [" << Sig(e.command_min) << ", " << Sig(e.command_max) << "] " << in.unit
+          << " (at every integrator step or hold sample), beyond the range by "
+          << Sig(e.command_excess) << " " << in.unit << "\n";
     }
     const auto& st = result.stats;
     out << "CVODE: " << st.steps << " steps, " << st.total_rhs_evals() << " RHS evaluations, "

@@ -1,5 +1,6 @@
 #include "smctune/objective/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -178,21 +179,42 @@ TrackingMetrics ComputeMetrics(const Trajectory& trajectory, const Plant& plant,
   const auto& shape = plant.shape();
   for (int j = 0; j < plant.num_inputs(); ++j) {
     const double lower = shape.input_lower[j], upper = shape.input_upper[j];
-    m.effort.push_back(trajectory.commands.cols() > j
-                           ? ComputeInputEffort(trajectory.time, trajectory.inputs.col(j),
-                                                trajectory.commands.col(j), lower, upper, window)
-                           : ComputeEffort(trajectory.time, trajectory.inputs.col(j), lower,
-                                           upper, window));
+    const bool envelope = trajectory.command_min.cols() > j && trajectory.command_max.cols() > j;
+    const bool commands = trajectory.commands.cols() > j;
+    m.effort.push_back(
+        envelope ? ComputeInputEffort(trajectory.time, trajectory.inputs.col(j),
+                                      trajectory.command_min.col(j), trajectory.command_max.col(j),
+                                      lower, upper, window)
+        : commands ? ComputeInputEffort(trajectory.time, trajectory.inputs.col(j),
+                                        trajectory.commands.col(j), trajectory.commands.col(j),
+                                        lower, upper, window)
+                   : ComputeEffort(trajectory.time, trajectory.inputs.col(j), lower, upper, window));
   }
   return m;
 }
 
 InputEffort ComputeInputEffort(const Eigen::Ref<const Eigen::VectorXd>& time,
                                const Eigen::Ref<const Eigen::VectorXd>& u,
-                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd, double lower,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd_min,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd_max, double lower,
                                double upper, const TimeWindow& window) {
   InputEffort e = ComputeEffort(time, u, lower, upper, window);
-  e.command_excess = CommandExcess(time, u_cmd, lower, upper, window);
+  e.command_min = std::numeric_limits<double>::infinity();
+  e.command_max = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < time.size(); ++k) {
+    if (!Inside(time[k], window)) continue;
+    e.command_min = std::min(e.command_min, u_cmd_min[k]);
+    e.command_max = std::max(e.command_max, u_cmd_max[k]);
+  }
+  if (!(e.command_min <= e.command_max)) {  // no sample in the window (or a NaN command)
+    e.command_min = e.command_max = std::numeric_limits<double>::quiet_NaN();
+    return e;
+  }
+  // The applied input is the command clamped to the range, a monotone map: its extremes are the
+  // clamped extremes of the command.
+  e.max_abs = std::max({e.max_abs, std::abs(std::clamp(e.command_min, lower, upper)),
+                        std::abs(std::clamp(e.command_max, lower, upper))});
+  e.command_excess = std::max({0.0, e.command_max - upper, lower - e.command_min});
   e.command_excess_fraction = e.command_excess / RangeScale(lower, upper);
   return e;
 }

@@ -38,6 +38,11 @@ struct InputEffort {
   // distance over the window (input unit), and that distance over RangeScale (1).
   double command_excess = 0;
   double command_excess_fraction = 0;
+  // The extremes of u_cmd over the window between the output samples too (Trajectory::
+  // command_min/max: every accepted integrator step, or every hold sample); input unit. max_abs
+  // and command_excess include them.
+  double command_min = 0;
+  double command_max = 0;
 };
 
 InputEffort ComputeEffort(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u,
@@ -45,10 +50,15 @@ InputEffort ComputeEffort(const Eigen::Ref<const Eigen::VectorXd>& time, const E
 // max_k dist(u_cmd(t_k), [lower, upper]) over the window (0 inside the range).
 double CommandExcess(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& u_cmd,
                      double lower, double upper, const TimeWindow& window);
-// ComputeEffort of the applied input u with the CommandExcess of the command u_cmd.
+// ComputeEffort of the applied input u with the command's extremes over each output interval
+// [t_k, t_k+1), u_cmd_min and u_cmd_max (Trajectory::command_min/max): max_abs is also the
+// largest |clamp(u_cmd)| between the samples, command_excess the largest distance of u_cmd from
+// [lower, upper] between them, command_min/max its extremes. RMS, total variation and the
+// saturated fraction are the samples' (measures of the sampled signal).
 InputEffort ComputeInputEffort(const Eigen::Ref<const Eigen::VectorXd>& time,
                                const Eigen::Ref<const Eigen::VectorXd>& u,
-                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd, double lower,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd_min,
+                               const Eigen::Ref<const Eigen::VectorXd>& u_cmd_max, double lower,
                                double upper, const TimeWindow& window);
 // The scale of an input range: half its width if finite, else the magnitude of its finite end
 // (1 input unit if that is 0 or there is none).

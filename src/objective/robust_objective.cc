@@ -219,14 +219,16 @@ class WindowRecorder final : public OutputSink {
     if (reference_) Reserve(b_.reference, rows, channels);
     if (effort_) {
       Reserve(b_.inputs, rows, channels);
-      Reserve(b_.commands, rows, channels);
+      Reserve(b_.command_min, rows, channels);
+      Reserve(b_.command_max, rows, channels);
     }
     if (b_.time.size() < rows) b_.time.resize(rows);
     capacity_ = rows;
   }
   bool ReadsLaw() const override { return effort_; }
   void Record(const OutputSample& s) override {
-    if (s.t < window_.start_s - 1e-9 || s.t > window_.end_s + 1e-9) return;
+    in_window_ = s.t >= window_.start_s - 1e-9 && s.t <= window_.end_s + 1e-9;
+    if (!in_window_) return;
     SMCTUNE_CHECK(rows_ < capacity_);
     b_.time[rows_] = s.t;
     for (int c = 0; c < channels_; ++c) {
@@ -234,10 +236,19 @@ class WindowRecorder final : public OutputSink {
       if (reference_) b_.reference(rows_, c) = s.reference[c];
       if (effort_) {
         b_.inputs(rows_, c) = s.inputs[c];
-        b_.commands(rows_, c) = s.commands[c];
+        b_.command_min(rows_, c) = s.commands[c];
+        b_.command_max(rows_, c) = s.commands[c];
       }
     }
     ++rows_;
+  }
+  // Into the last sample's interval, if that sample is in the window.
+  void RecordBetween(const BetweenSample& s) override {
+    if (!in_window_ || !effort_) return;
+    for (int c = 0; c < channels_; ++c) {
+      b_.command_min(rows_ - 1, c) = std::min(b_.command_min(rows_ - 1, c), s.commands[c]);
+      b_.command_max(rows_ - 1, c) = std::max(b_.command_max(rows_ - 1, c), s.commands[c]);
+    }
   }
   // A failure at or after t loses at most 1 - t / T of the horizon (the same arithmetic as the
   // cost's 1 - t_fail / T): once that is no more than a failure already lost, nothing this run
@@ -251,13 +262,15 @@ class WindowRecorder final : public OutputSink {
   auto errors(int c) const { return b_.errors.col(c).head(rows_); }
   auto reference(int c) const { return b_.reference.col(c).head(rows_); }
   auto input(int j) const { return b_.inputs.col(j).head(rows_); }
-  auto command(int j) const { return b_.commands.col(j).head(rows_); }
+  auto command_min(int j) const { return b_.command_min.col(j).head(rows_); }
+  auto command_max(int j) const { return b_.command_max.col(j).head(rows_); }
   Eigen::MatrixXd Errors() const { return b_.errors.topLeftCorner(rows_, channels_); }
 
  private:
   struct Storage {
     Eigen::VectorXd time;
-    Eigen::MatrixXd errors, reference, inputs, commands;  // samples x channels
+    // samples x channels; command_min/max: u_cmd's extremes over [t_k, t_k+1)
+    Eigen::MatrixXd errors, reference, inputs, command_min, command_max;
   };
   static Storage& Buffers() {
     thread_local Storage storage;
@@ -274,6 +287,7 @@ class WindowRecorder final : public OutputSink {
   const std::atomic<double>* worst_lost_;
   Storage& b_;
   long capacity_ = 0, rows_ = 0;
+  bool in_window_ = false;  // the last Record's sample
 };
 
 }  // namespace
@@ -365,7 +379,8 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
   const auto& shape = truth.shape();
   for (int j = 0; j < truth.num_inputs(); ++j) {
     run.effort.push_back(ComputeInputEffort(recorder.time(), recorder.input(j),
-                                            recorder.command(j), shape.input_lower[j],
+                                            recorder.command_min(j), recorder.command_max(j),
+                                            shape.input_lower[j],
                                             shape.input_upper[j], s.window));
   }
   return run;

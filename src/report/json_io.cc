@@ -105,7 +105,9 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
                        {"rms", Number(e.rms)},
                        {"total_variation_per_s", Number(e.total_variation_per_s)},
                        {"saturated_fraction", Number(e.saturated_fraction)},
-                       {"command_excess", Number(e.command_excess)}};
+                       {"command_excess", Number(e.command_excess)},
+                       {"command_min", Number(e.command_min)},
+                       {"command_max", Number(e.command_max)}};
   }
   m["effort"] = effort;
   doc["metrics"] = m;
@@ -442,6 +444,8 @@ InputEffort ReadEffort(const ordered_json& j) {
                 ReadNumber(j.at("total_variation_per_s")), ReadNumber(j.at("saturated_fraction"))};
   e.command_excess = ReadNumber(j.at("command_excess"));
   e.command_excess_fraction = ReadNumber(j.at("command_excess_fraction"));
+  // command_min/max are not stored (the report recomputes them from its trajectories).
+  e.command_min = e.command_max = std::nan("");
   return e;
 }
 

@@ -268,19 +268,21 @@ void NominalSections(const ReportData& data, std::ostringstream& md) {
       md << "\n";
     }
     md << "\nEffort (chattering = total variation of the input per second):\n\n"
-       << "| gain set | input | max \\|u\\| | RMS u | TV/s | saturated | u_cmd beyond the range |\n"
-          "|---|---|---|---|---|---|---|\n";
+       << "| gain set | input | max \\|u\\| | RMS u | TV/s | saturated | u_cmd min, max "
+          "(between samples too) | u_cmd beyond the range |\n"
+          "|---|---|---|---|---|---|---|---|\n";
     for (std::size_t g = 0; g < sets.size(); ++g) {
       for (int j = 0; j < p.num_inputs(); ++j) {
         const auto& in = p.shape().inputs[static_cast<std::size_t>(j)];
         const auto& e = r.metrics[g].effort[static_cast<std::size_t>(j)];
         md << "| " << sets[g].result->name << " | " << in.name << " (" << in.unit << ") | ";
         if (!r.results[g].ok()) {  // the partial run's effort is not the case's
-          md << "failed | failed | failed | failed | failed |\n";
+          md << "failed | failed | failed | failed | failed | failed |\n";
           continue;
         }
         md << Sig(e.max_abs) << " | " << Sig(e.rms) << " | " << Sig(e.total_variation_per_s)
-           << " | " << Percent(e.saturated_fraction) << " | " << Sig(e.command_excess) << " |\n";
+           << " | " << Percent(e.saturated_fraction) << " | " << Sig(e.command_min) << ", "
+           << Sig(e.command_max) << " | " << Sig(e.command_excess) << " |\n";
       }
     }
   }

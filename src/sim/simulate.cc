@@ -171,6 +171,11 @@ class Integrator {
   virtual ~Integrator() = default;
   // Integrates towards tout (never past the stop time); y is the solution at *t_returned.
   virtual int Advance(double tout, N_Vector y, double* t_returned) = 0;
+  // One internal step towards tout (never past the stop time); y is the solution at the step's
+  // end *t_returned, or at the stop time with the stop-time flag. The steps are Advance's.
+  virtual int Step(double tout, N_Vector y, double* t_returned) = 0;
+  // The steps one Advance may take before it fails with the too-much-work flag.
+  virtual long MaxStepsPerCall() const = 0;
   // y(t) for t inside the last step, from the integrator's interpolant.
   virtual int Interpolate(double t, N_Vector y) = 0;
   virtual double CurrentTime() = 0;  // the end of the last internal step
@@ -206,6 +211,7 @@ class CvodeIntegrator final : public Integrator {
     if (flag == CV_SUCCESS) flag = CVodeSetUserData(mem, data);
     if (flag == CV_SUCCESS) flag = CVodeSetErrHandlerFn(mem, SilentErrorHandler, data);
     if (flag == CV_SUCCESS) flag = CVodeSVtolerances(mem, options.rel_tol, abs_tol);
+    max_steps_per_call_ = options.max_num_steps;
     if (flag == CV_SUCCESS) flag = CVodeSetMaxNumSteps(mem, options.max_num_steps);
     if (flag == CV_SUCCESS && options.max_step_s > 0) flag = CVodeSetMaxStep(mem, options.max_step_s);
     const int n = static_cast<int>(N_VGetLength(y));
@@ -223,6 +229,10 @@ class CvodeIntegrator final : public Integrator {
   int Advance(double tout, N_Vector y, double* t_returned) override {
     return CVode(mem_.get(), tout, y, t_returned, CV_NORMAL);
   }
+  int Step(double tout, N_Vector y, double* t_returned) override {
+    return CVode(mem_.get(), tout, y, t_returned, CV_ONE_STEP);
+  }
+  long MaxStepsPerCall() const override { return max_steps_per_call_; }
   int Interpolate(double t, N_Vector y) override { return CVodeGetDky(mem_.get(), t, 0, y); }
   double CurrentTime() override {
     double t = 0;
@@ -259,6 +269,7 @@ class CvodeIntegrator final : public Integrator {
 
  private:
   bool bdf_ = false;
+  long max_steps_per_call_ = 0;
   MatrixPtr matrix_;
   LinearSolverPtr linear_solver_;
   NonlinearSolverPtr nonlinear_solver_;
@@ -297,6 +308,7 @@ class ErkIntegrator final : public Integrator {
     const long per_call = options.stiff_switch_steps > 0
                               ? std::min(options.stiff_switch_steps, options.max_num_steps)
                               : options.max_num_steps;
+    max_steps_per_call_ = per_call;
     if (flag == ARK_SUCCESS) flag = ERKStepSetMaxNumSteps(mem, per_call);
     if (flag == ARK_SUCCESS && options.max_step_s > 0) flag = ERKStepSetMaxStep(mem, options.max_step_s);
     // Where the right-hand side jumps (|x|^(alpha-1) at x = 0, spec §9; a switching plant) the
@@ -319,6 +331,10 @@ class ErkIntegrator final : public Integrator {
   int Advance(double tout, N_Vector y, double* t_returned) override {
     return ERKStepEvolve(mem_.get(), tout, y, t_returned, ARK_NORMAL);
   }
+  int Step(double tout, N_Vector y, double* t_returned) override {
+    return ERKStepEvolve(mem_.get(), tout, y, t_returned, ARK_ONE_STEP);
+  }
+  long MaxStepsPerCall() const override { return max_steps_per_call_; }
   int Interpolate(double t, N_Vector y) override { return ERKStepGetDky(mem_.get(), t, 0, y); }
   double CurrentTime() override {
     double t = 0;
@@ -362,6 +378,7 @@ class ErkIntegrator final : public Integrator {
     return steps;
   }
   ErkPtr mem_;
+  long max_steps_per_call_ = 0;
   long steps_at_restart_ = 0;
   SimulationStats added_;  // the counters AddStats has already added
 };
@@ -384,6 +401,8 @@ class TrajectorySink final : public OutputSink {
     traj_.errors.resize(rows, channels * order);
     traj_.inputs.resize(rows, channels);
     traj_.commands.resize(rows, channels);
+    traj_.command_min.resize(rows, channels);
+    traj_.command_max.resize(rows, channels);
     traj_.sliding.resize(rows, channels);
   }
   bool ReadsLaw() const override { return true; }
@@ -395,8 +414,17 @@ class TrajectorySink final : public OutputSink {
     traj_.errors.row(row_) = Row(s.errors, channels_ * order_);
     traj_.inputs.row(row_) = Row(s.inputs, channels_);
     traj_.commands.row(row_) = Row(s.commands, channels_);
+    traj_.command_min.row(row_) = traj_.commands.row(row_);
+    traj_.command_max.row(row_) = traj_.commands.row(row_);
     traj_.sliding.row(row_) = Row(s.sliding, channels_);
     ++row_;
+  }
+  void RecordBetween(const BetweenSample& s) override {
+    SMCTUNE_CHECK(row_ > 0);
+    for (int c = 0; c < channels_; ++c) {
+      traj_.command_min(row_ - 1, c) = std::min(traj_.command_min(row_ - 1, c), s.commands[c]);
+      traj_.command_max(row_ - 1, c) = std::max(traj_.command_max(row_ - 1, c), s.commands[c]);
+    }
   }
   // The rows that were filled.
   Trajectory Take() {
@@ -406,6 +434,8 @@ class TrajectorySink final : public OutputSink {
     traj_.errors.conservativeResize(row_, Eigen::NoChange);
     traj_.inputs.conservativeResize(row_, Eigen::NoChange);
     traj_.commands.conservativeResize(row_, Eigen::NoChange);
+    traj_.command_min.conservativeResize(row_, Eigen::NoChange);
+    traj_.command_max.conservativeResize(row_, Eigen::NoChange);
     traj_.sliding.conservativeResize(row_, Eigen::NoChange);
     return std::move(traj_);
   }
@@ -416,9 +446,10 @@ class TrajectorySink final : public OutputSink {
   long row_ = 0;
 };
 
-// Sends a stored trajectory to a sink, sample by sample, as the run that made it would have.
+// Sends a stored trajectory to a sink, sample by sample, as the run that made it would have; the
+// extremes of the command between two samples as two between samples at the first one's time.
 void Replay(const Trajectory& traj, OutputSink& sink) {
-  Eigen::RowVectorXd states, reference, errors, inputs, commands, sliding;
+  Eigen::RowVectorXd states, reference, errors, inputs, commands, sliding, extreme;
   const bool law = sink.ReadsLaw();
   for (Eigen::Index k = 0; k < traj.num_samples(); ++k) {
     states = traj.states.row(k);
@@ -438,6 +469,12 @@ void Replay(const Trajectory& traj, OutputSink& sink) {
       s.sliding = sliding.data();
     }
     sink.Record(s);
+    if (!law) continue;
+    for (const Eigen::MatrixXd* m : {&traj.command_min, &traj.command_max}) {
+      if (m->row(k) == traj.commands.row(k)) continue;
+      extreme = m->row(k);
+      sink.RecordBetween({traj.time[k], extreme.data()});
+    }
   }
 }
 
@@ -457,6 +494,9 @@ class Run {
  private:
   bool Setup();
   bool SwitchToBdf(double t, double stop);
+  int AdvanceByStep(double target, double* t_returned);
+  bool StepEnd(double t, const double* y);
+  void FlushBetween(double t);
   bool Record(double t, const double* y);
   bool Sample(double t, const double* y);
   bool CheckState(double t, const double* y);
@@ -476,6 +516,18 @@ class Run {
   VectorPtr abs_tol_;
   std::unique_ptr<Integrator> integrator_;
   bool erk_ = false;  // integrator_ is ERK (before any switch to BDF)
+  // Continuous control and a sink that reads the law: the integrator goes one step at a time
+  // and the law is evaluated at every accepted step's end (AdvanceByStep).
+  bool step_by_step_ = false;
+  // A step end past the output sample the last AdvanceByStep returned at, sent before the next
+  // Record (FlushBetween).
+  bool between_pending_ = false;
+  double between_t_ = 0;
+  Eigen::VectorXd between_command_;
+  // An AdvanceByStep whose last step ended at the stop time before its target: the next one
+  // returns the stop time's state without stepping.
+  bool stop_reached_ = false;
+  double stop_t_ = 0;
   Eigen::VectorXd u_held_, u_row_, command_held_, reference_row_, scales_;
   std::vector<double> switching_times_;  // plant discontinuities inside (0, T), sorted
   std::size_t next_switch_ = 0;
@@ -550,7 +602,65 @@ bool Run::Sample(double t, const double* y) {
   return true;
 }
 
+// The steps, the interpolation and the flags of Integrator::Advance: CVODE and ARKODE take the
+// same steps in their one-step mode, Advance returns the interpolant at tout once a step has
+// passed it, and fails with too-much-work after MaxStepsPerCall steps that did not reach it, with
+// the state at the last step's end (tests/sim/simulate_test.cc compares the two bit for bit).
+int Run::AdvanceByStep(double target, double* t_returned) {
+  if (stop_reached_) {
+    const bool at_stop = target >= stop_t_;
+    *t_returned = at_stop ? stop_t_ : target;
+    if (at_stop) stop_reached_ = false;
+    const int flag = integrator_->Interpolate(*t_returned, y_.get());
+    return flag < 0 ? flag : at_stop ? CV_TSTOP_RETURN : CV_SUCCESS;
+  }
+  const double* y = N_VGetArrayPointer(y_.get());
+  for (long steps = 0;; ++steps) {
+    if (steps >= integrator_->MaxStepsPerCall()) return CV_TOO_MUCH_WORK;
+    const int flag = integrator_->Step(target, y_.get(), t_returned);
+    if (flag < 0) return flag;
+    const double t_end = *t_returned;
+    if (t_end < target) {  // a step inside the output interval
+      if (!StepEnd(t_end, y)) return CV_SUCCESS;  // the failure is result_'s
+      continue;
+    }
+    if (flag == CV_TSTOP_RETURN && t_end > target) {
+      stop_reached_ = true;
+      stop_t_ = t_end;
+    }
+    if (!StepEnd(t_end, y)) return CV_SUCCESS;
+    if (t_end == target) return flag;  // an output sample or event on the step's end
+    // The step end stays pending until the output samples before it are recorded.
+    *t_returned = target;
+    const int interpolated = integrator_->Interpolate(target, y_.get());
+    return interpolated < 0 ? interpolated : CV_SUCCESS;
+  }
+}
+
+// The law at an accepted step's end, for the sink: sent at once, or kept (between_pending_)
+// where the step passed the output sample it was taken towards.
+bool Run::StepEnd(double t, const double* y) {
+  if (between_pending_) sink_.RecordBetween({between_t_, between_command_.data()});
+  const ControlStatus status = loop_.CalcControl(t, y, u_row_.data());
+  if (status != ControlStatus::kOk) {
+    Fail(SimulationStatus::kSingularControl, t, std::string(ControlStatusText(status)));
+    return false;
+  }
+  between_command_ = loop_.command();
+  between_t_ = t;
+  between_pending_ = true;
+  return true;
+}
+
+// Before the output sample at t: sends the pending step end, unless it is that sample's point.
+void Run::FlushBetween(double t) {
+  if (!between_pending_) return;
+  between_pending_ = false;
+  if (between_t_ < t - time_eps_) sink_.RecordBetween({between_t_, between_command_.data()});
+}
+
 bool Run::Record(double t, const double* y) {
+  FlushBetween(t);
   if (!CheckState(t, y)) return false;
   OutputSample sample;
   if (sink_.ReadsLaw()) {
@@ -652,6 +762,7 @@ bool Run::SwitchToBdf(double t, double stop) {
   data_.non_finite = false;  // ERK's call ended on its step count, not on a non-finite state
   data_.cvode_message.clear();
   result_.stats.bdf_from_s = t;
+  stop_reached_ = false;
   // BDF's per-call limit is what is left of the run's (the loop checks the total after each call).
   SimulationOptions rest = options_;
   rest.max_num_steps = options_.max_num_steps - result_.stats.steps;
@@ -688,6 +799,7 @@ SimulationResult Run::Execute() {
   u_row_ = Eigen::VectorXd::Zero(channels);
   const bool sampled = options_.control_period_s > 0;
   data_.u_held = sampled ? u_held_.data() : nullptr;
+  step_by_step_ = !sampled && sink_.ReadsLaw();
 
   bool ok = Setup();
   double* y = ok ? N_VGetArrayPointer(y_.get()) : nullptr;
@@ -708,7 +820,9 @@ SimulationResult Run::Execute() {
       flag = integrator_->Interpolate(t_out, y_.get());  // no step: nothing to count
     } else {
       const long steps_before = integrator_->Steps();
-      flag = integrator_->Advance(target, y_.get(), &t_returned);
+      flag = step_by_step_ ? AdvanceByStep(target, &t_returned)
+                           : integrator_->Advance(target, y_.get(), &t_returned);
+      if (result_.status != SimulationStatus::kNotRun) break;  // failed at a step's end
       result_.stats.max_call_steps =
           std::max(result_.stats.max_call_steps, integrator_->Steps() - steps_before);
     }
@@ -738,6 +852,10 @@ SimulationResult Run::Execute() {
         t < horizon - time_eps_) {
       ok = Sample(t, y);
       ++next_sample_;
+      // A sample off the output grid (a hold faster than it): its command is held until the next.
+      if (ok && sink_.ReadsLaw() && std::abs(t_out - t) > time_eps_) {
+        sink_.RecordBetween({t, command_held_.data()});
+      }
     }
     bool plant_switched = false;
     while (next_switch_ < switching_times_.size() &&
@@ -752,6 +870,7 @@ SimulationResult Run::Execute() {
     if (!ok || next_row > last_row || t >= horizon - time_eps_) break;
     integrator_->AddStats(&result_.stats);
     ++result_.stats.restarts;
+    stop_reached_ = false;
     segment_end = NextEvent(t);
     if (integrator_->Restart(t, y_.get(), !plant_switched) != CV_SUCCESS ||
         integrator_->SetStopTime(segment_end) != CV_SUCCESS) {

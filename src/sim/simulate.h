@@ -62,6 +62,11 @@ struct Trajectory {
   Eigen::MatrixXd errors;     // e^(k), channel-major: column i*n + k
   Eigen::MatrixXd inputs;     // applied (saturated) input per channel
   Eigen::MatrixXd commands;   // the law's command u_cmd before saturation (held like u)
+  // The extremes of u_cmd over each output interval [t_k, t_k+1): the sample at t_k and every
+  // BetweenSample after it (accepted integrator steps, hold samples off the grid). Equal to
+  // `commands` where nothing lies between the samples. The applied input's extremes are these,
+  // saturated (the saturation is a clamp to the input range).
+  Eigen::MatrixXd command_min, command_max;
   Eigen::MatrixXd sliding;    // sliding variable (sigma for INTSMC, s for NTSMC) per channel
   Eigen::Index num_samples() const { return time.size(); }
 };
@@ -90,6 +95,16 @@ struct OutputSample {
   const double* sliding = nullptr;    // sliding variable
 };
 
+// A point between two output samples at which the law's command is known: the end of an
+// accepted integrator step under continuous control, or a hold sample that is not on the output
+// grid. An input leaves its range between samples only at such points (a spike of the command
+// shorter than the output interval still spans integrator steps: the error test resolves the
+// state it drives). Views valid during the call.
+struct BetweenSample {
+  double t = 0;                       // s
+  const double* commands = nullptr;   // u_cmd before saturation (the applied u is it, clamped)
+};
+
 // Receives the output grid while a simulation runs, so that a caller that needs a few metrics
 // (the tuning objective) need not store the trajectory.
 class OutputSink {
@@ -101,6 +116,9 @@ class OutputSink {
   // right-hand side, which still catches a singular law or inverse wherever it is integrated.
   virtual bool ReadsLaw() const = 0;
   virtual void Record(const OutputSample& sample) = 0;
+  // Only for a sink that reads the law: every BetweenSample, in time order, between the Records
+  // of the output samples around it (none after the last one).
+  virtual void RecordBetween(const BetweenSample& /*sample*/) {}
   // Whether the rest of the run is still wanted after the output point at t (asked after each
   // Record): false ends the run there, status kAbandoned with t_reached = t. A caller that knows
   // the rest cannot change what it computes saves it (RobustObjective::Cost beside a failed

@@ -56,6 +56,39 @@ TEST(Effort, CommandExcessAndRangeScale) {
   EXPECT_EQ(RangeScale(-HUGE_VAL, HUGE_VAL), 1);
 }
 
+// The command's extremes between the samples count for max |u| (clamped: the applied input) and
+// the excess over the range, inside the window only; RMS, variation and saturation stay the
+// samples'. Without anything between the samples (extremes equal to the samples) the result is
+// ComputeEffort's with CommandExcess's.
+TEST(Effort, TheCommandBetweenTheSamplesCountsForThePeakAndTheRange) {
+  Eigen::VectorXd t(5), u(5), cmd(5), low(5), high(5);
+  t << 0, 1, 2, 3, 4;
+  cmd << 0.5, 9.7, -0.2, 3, 12;
+  u << 0.5, 9, 0, 3, 9;               // clamp to [0, 9]
+  low << 0.5, 9.7, -3, 3, 12;         // a dip to -3 after t = 2 s
+  high << 0.5, 9.7, -0.2, 14, 30;     // a spike to 14 after t = 3 s; 30 after the window
+  const InputEffort plain = ComputeInputEffort(t, u, cmd, cmd, 0, 9, {0, 3});
+  const InputEffort grid = ComputeEffort(t, u, 0, 9, {0, 3});
+  EXPECT_EQ(plain.max_abs, grid.max_abs);
+  EXPECT_EQ(plain.command_excess, CommandExcess(t, cmd, 0, 9, {0, 3}));
+  EXPECT_EQ(plain.command_min, -0.2);
+  EXPECT_EQ(plain.command_max, 9.7);
+  const InputEffort e = ComputeInputEffort(t, u, low, high, 0, 9, {0, 3});
+  EXPECT_EQ(e.command_min, -3);
+  EXPECT_EQ(e.command_max, 14);
+  EXPECT_EQ(e.command_excess, 14 - 9);
+  EXPECT_EQ(e.command_excess_fraction, 5 / 4.5);
+  EXPECT_EQ(e.max_abs, 9);  // the applied input saturates at 9
+  EXPECT_EQ(e.rms, grid.rms);
+  EXPECT_EQ(e.total_variation_per_s, grid.total_variation_per_s);
+  EXPECT_EQ(e.saturated_fraction, grid.saturated_fraction);
+  const InputEffort wide = ComputeInputEffort(t, u, low, high, -20, 20, {0, 3});
+  EXPECT_EQ(wide.max_abs, 14);  // not saturated: the spike is applied
+  EXPECT_EQ(wide.command_excess, 0);
+  EXPECT_EQ(ComputeInputEffort(t, u, low, high, -1, 9, {0, 3}).command_excess, 14 - 9);
+  EXPECT_EQ(ComputeInputEffort(t, u, low, high, -1, 20, {0, 3}).command_excess, 3 - 1);
+}
+
 TEST(Window, ValidationNamesKeys) {
   EXPECT_TRUE(FindViolations(TimeWindow{0, 10}, 10, "metrics").empty());
   EXPECT_THAT(FindViolations(TimeWindow{5, 4}, 10, "metrics").messages(),

@@ -614,6 +614,129 @@ TEST(Simulate, TheCommandBeforeSaturationIsRecorded) {
   }
 }
 
+// A sink that keeps every sample it is sent: the output samples' commands and the between
+// samples (time, command), in the order they arrive.
+class BetweenSink final : public OutputSink {
+ public:
+  bool ReadsLaw() const override { return true; }
+  void Record(const OutputSample& s) override {
+    EXPECT_TRUE(times.empty() || s.t > times.back());
+    times.push_back(s.t);
+    commands.push_back(s.commands[0]);
+    on_grid.push_back(true);
+  }
+  void RecordBetween(const BetweenSample& s) override {
+    EXPECT_TRUE(!times.empty() && s.t >= times.back());  // after the sample whose interval it is in
+    times.push_back(s.t);
+    commands.push_back(s.commands[0]);
+    on_grid.push_back(false);
+  }
+  std::vector<double> times, commands;
+  std::vector<bool> on_grid;
+};
+
+// A command spike shorter than the output interval is seen. The loop y'' + k1 y' + k0 y = 0 rings
+// at 1250 Hz (zeta = 0.1) from y = 0, y' = 1 m/s: u = -(k0 - 9) y - k1 y' peaks 0.2 ms after the
+// start and has decayed to under half by the first 1 ms output sample, so the output grid alone
+// misses its peak. With every accepted step's command (each method), the recorded commands agree
+// with the closed form to the integration error (rel_tol 1e-9: below 1e-4 of the peak), and their
+// maximum is within the sampling error of the recorded times around the true peak: near a peak
+// u(t*) - u(t) <= u''/2 (t - t*)^2 with |u''| <= omega_n^2 max|u| for this ring-down.
+TEST(Simulate, TheCommandIsTrackedAtEveryIntegratorStepBetweenTheOutputSamples) {
+  const double zeta = 0.1, wn = 2 * M_PI * 1250, wd = wn * std::sqrt(1 - zeta * zeta);
+  Fixture f;
+  f.gains << wn * wn, 2 * zeta * wn;
+  f.scenario.x0 = Eigen::Vector2d(0.0, 1.0);
+  f.scenario.horizon_s = 0.01;
+  const auto exact = [&](double t) {
+    const double decay = std::exp(-zeta * wn * t);
+    const double y = decay * std::sin(wd * t) / wd;
+    const double dy = decay * (std::cos(wd * t) - zeta * wn / wd * std::sin(wd * t));
+    return -(f.gains[0] - 9.0) * y - f.gains[1] * dy;
+  };
+  double peak = 0, t_peak = 0;  // of -u (u starts negative), on a 10 ns grid
+  for (int k = 0; k <= 1000000; ++k) {
+    const double t = k * 1e-8;
+    if (-exact(t) > peak) peak = -exact(t), t_peak = t;
+  }
+  ASSERT_GT(t_peak, 1e-4);
+  ASSERT_LT(t_peak, 4e-4);  // between the first two output samples
+  for (auto method : {IntegrationMethod::kAdams, IntegrationMethod::kBdf, IntegrationMethod::kErk}) {
+    SCOPED_TRACE(ToString(method));
+    SimulationOptions o;
+    o.method = method;
+    o.rel_tol = 1e-9;
+    o.abs_tol = 1e-14;
+    BetweenSink sink;
+    const auto r = Simulate(f.truth, f.nominal, f.law, f.gains, f.scenario, o, sink);
+    ASSERT_TRUE(r.ok()) << r.message;
+    double grid_min = 0, all_min = 0, before = 0, after = 1;
+    long between = 0;
+    for (std::size_t i = 0; i < sink.times.size(); ++i) {
+      const double t = sink.times[i], u = sink.commands[i];
+      EXPECT_NEAR(u, exact(t), 1e-4 * peak) << "t = " << t;
+      all_min = std::min(all_min, u);
+      if (sink.on_grid[i]) grid_min = std::min(grid_min, u);
+      if (!sink.on_grid[i]) ++between;
+      if (t <= t_peak) before = std::max(before, t);
+      if (t >= t_peak) after = std::min(after, t);
+    }
+    EXPECT_GE(between, r.stats.steps - 11);  // every step end not on the grid
+    EXPECT_LT(-grid_min, 0.6 * peak);        // what the grid alone would report
+    const double gap = after - before;
+    const double sampling = 0.5 * wn * wn * peak * std::pow(0.5 * gap, 2);
+    EXPECT_GE(-all_min, peak - sampling - 1e-4 * peak) << "gap " << gap;
+    EXPECT_LE(-all_min, peak * (1 + 1e-4));
+    // The stored trajectory's envelope is the same, and the metrics read it.
+    const auto stored = f.Run(o);
+    ASSERT_TRUE(stored.ok());
+    EXPECT_EQ(stored.trajectory.command_min.col(0).minCoeff(), all_min);
+    EXPECT_EQ(stored.trajectory.command_max.col(0).maxCoeff(),
+              *std::max_element(sink.commands.begin(), sink.commands.end()));
+    const TrackingMetrics m = ComputeMetrics(stored.trajectory, f.truth, {0, 0.01});
+    EXPECT_EQ(m.effort[0].command_min, all_min);
+    EXPECT_EQ(m.effort[0].max_abs, -all_min);  // the input is not limited: u = u_cmd
+  }
+}
+
+// Under a hold faster than the output grid, the held commands between the output samples count:
+// with outputs every 0.1 s and a 0.05 s hold, each output interval's extremes are those of the
+// two samples in it, as a run with outputs at every sample records them (the same run bit for
+// bit: every output is a stop either way). Auto (which stores its run and replays it) gives a
+// sink the same extremes.
+TEST(Simulate, UnderAHoldEveryHeldCommandCountsBetweenTheOutputSamples) {
+  const Fixture f;
+  for (auto method : {IntegrationMethod::kAdams, IntegrationMethod::kErk, IntegrationMethod::kAuto}) {
+    SCOPED_TRACE(ToString(method));
+    SimulationOptions o;
+    o.method = method;
+    o.control_period_s = 0.05;
+    o.output_interval_s = 0.05;
+    const auto fine = f.Run(o);
+    o.output_interval_s = 0.1;
+    const auto coarse = f.Run(o);
+    ASSERT_TRUE(fine.ok() && coarse.ok());
+    const auto &a = fine.trajectory, &b = coarse.trajectory;
+    ASSERT_EQ(b.num_samples(), 101);
+    bool differs = false;
+    for (Eigen::Index k = 0; k < b.num_samples(); ++k) {
+      const double u0 = a.commands(2 * k, 0);
+      const double u1 = 2 * k + 1 < a.num_samples() ? a.commands(2 * k + 1, 0) : u0;
+      ASSERT_EQ(b.commands(k, 0), u0) << k;
+      ASSERT_EQ(b.command_min(k, 0), std::min(u0, u1)) << k;
+      ASSERT_EQ(b.command_max(k, 0), std::max(u0, u1)) << k;
+      differs = differs || u0 != u1;
+    }
+    EXPECT_TRUE(differs);
+    BetweenSink sink;
+    ASSERT_TRUE(Simulate(f.truth, f.nominal, f.law, f.gains, f.scenario, o, sink).ok());
+    EXPECT_EQ(*std::min_element(sink.commands.begin(), sink.commands.end()),
+              b.command_min.col(0).minCoeff());
+    EXPECT_EQ(*std::max_element(sink.commands.begin(), sink.commands.end()),
+              b.command_max.col(0).maxCoeff());
+  }
+}
+
 // An exception thrown by the model inside CVODE's callback never unwinds through C: the run ends
 // with a status that carries the model's message.
 TEST(Simulate, AnExceptionInTheRightHandSideIsAStatus) {
