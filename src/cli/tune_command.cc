@@ -25,6 +25,7 @@
 #include "smctune/optim/local_refine.h"
 #include "smctune/report/journal_file.h"
 #include "smctune/report/json_io.h"
+#include "smctune/tuning/search_space.h"
 
 namespace smctune {
 namespace {
@@ -296,6 +297,11 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
                                                                "configs/hydraulic_axis.tune.ini"};
     // Load and validate every config before the first simulation.
     for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+      for (const auto& line : ClampedStartWarnings(loaded[i].problem)) {
+        err << "smctune tune: warning: " << configs[i] << ": " << line << "\n";
+      }
+    }
     for (const auto& config : loaded) {
       std::string dir = "results/" + config.problem.plant->name;
       if (cl.vm.count("out")) {

@@ -1,5 +1,6 @@
 #include "smctune/tuning/search_space.h"
 
+#include <algorithm>
 
 #include "smctune/controllers/controller_table.h"
 #include "smctune/core/config_error.h"
@@ -29,6 +30,28 @@ std::vector<SearchDimension> SearchSpace(const Controller& controller, const Tun
     space.push_back(d);
   }
   return space;
+}
+
+std::vector<std::string> ClampedStartWarnings(const TuningProblem& problem) {
+  std::vector<std::string> lines;
+  for (const auto& name : problem.controllers) {
+    const auto controller = MakeTuningController(problem, name);
+    const bool given = problem.start.count(name) > 0;
+    if (!given && !HasPresetGains(*problem.plant, *controller)) continue;  // the box's centre
+    const Gains start = given ? problem.start.at(name) : PresetGains(*problem.plant, *controller);
+    const auto space = SearchSpace(*controller, problem);
+    for (std::size_t i = 0; i < space.size(); ++i) {
+      const SearchDimension& d = space[i];
+      const double g = start[static_cast<Eigen::Index>(i)];
+      if (g >= d.lower && g <= d.upper) continue;
+      lines.push_back("the " + name + " search starts at " + d.name + " = " +
+                      FormatNumber(std::clamp(g, d.lower, d.upper)) + ", not at its " +
+                      (given ? "start.<controller> value " : "preset ") + FormatNumber(g) +
+                      " (outside the search bounds [" + FormatNumber(d.lower) + ", " +
+                      FormatNumber(d.upper) + "]; bounds." + name + "." + d.name + " sets them)");
+    }
+  }
+  return lines;
 }
 
 bool HasPresetGains(const PlantEntry& plant, const Controller& controller) {
