@@ -169,6 +169,9 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
   table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)});
   table_.Add({"tune.constraint_weight", FormatNumber(problem.objective.constraint_weight)});
+  table_.Add({"tune.work_limit_factor", FormatNumber(problem.objective.work_limit_factor)});
+  table_.Add({"tune.retry_other_method", problem.objective.retry_other_method ? "true" : "false",
+              false, {"true", "false"}});
   for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
     table_.Add({std::string("constraints.") + key, "published", false});
   }
@@ -385,8 +388,16 @@ void TuneLoader::ReadTuning() {
     v.RequirePositive("tune.failure_penalty", config.problem.objective.failure_penalty = Number("tune.failure_penalty"));
     v.RequirePositive("tune.constraint_weight",
                       config.problem.objective.constraint_weight = Number("tune.constraint_weight"));
+    const double factor = config.problem.objective.work_limit_factor =
+        Number("tune.work_limit_factor");
+    if (!(factor == 0 || (factor >= 1 && factor <= 1e6))) {
+      v.Add("tune.work_limit_factor", factor,
+            "0 (no work limit beyond simulation.max_num_steps) or 1 <= factor <= 1e6 (a multiple "
+            "of the start gains' integrator steps on each member)");
+    }
     AddSourced(v);
   }
+  config.problem.objective.retry_other_method = Text("tune.retry_other_method") == "true";
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.problem.objective.measure =
       Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);

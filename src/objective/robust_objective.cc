@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
@@ -349,28 +350,43 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
   const Plant& truth = *s.plants.truth;
   const int channels = truth.num_channels();
   const bool effort = all_effort || CostNeedsEffort(s);
-  WindowRecorder recorder(s.window, channels, truth.chain_order(), samples_[i], effort,
-                          s.requirements.any(), s.scenario.horizon_s, worst_lost);
-  const SimulationResult result =
-      Simulate(truth, *s.plants.nominal, controller_, gains, member_scenarios_[i], simulation_,
-               recorder);
+  std::optional<WindowRecorder> recorder;
+  const auto simulate = [&](IntegrationMethod method) {
+    recorder.emplace(s.window, channels, truth.chain_order(), samples_[i], effort,
+                     s.requirements.any(), s.scenario.horizon_s, worst_lost);
+    SimulationOptions options = simulation_;
+    options.method = method;
+    options.max_num_steps = work_limit(i, method);
+    SimulationResult r = Simulate(truth, *s.plants.nominal, controller_, gains,
+                                  member_scenarios_[i], options, *recorder);
+    return r;
+  };
+  SimulationResult result = simulate(simulation_.method);
+  const IntegrationMethod retry = RetryMethod();
+  if (result.status == SimulationStatus::kTooMuchWork && retry != IntegrationMethod::kAuto) {
+    const std::string first = std::string(ToString(simulation_.method)) + ": " + result.message;
+    result = simulate(retry);
+    if (!result.ok()) {
+      result.message = first + "; " + std::string(ToString(retry)) + ": " + result.message;
+    }
+  }
   run.ok = result.ok();
   run.abandoned = result.status == SimulationStatus::kAbandoned;
   run.message = result.message;
   run.fraction_reached = result.t_reached / s.scenario.horizon_s;
   if (!run.ok) return run;
-  const long rows = recorder.rows();
+  const long rows = recorder->rows();
   SMCTUNE_CHECK(rows == samples_[i]);
-  if (keep_errors) run.errors = recorder.Errors();
+  if (keep_errors) run.errors = recorder->Errors();
   for (int c = 0; c < channels; ++c) {
-    const auto e = recorder.errors(c);
+    const auto e = recorder->errors(c);
     run.rmse.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(rows)));
     run.measure.push_back(options_.measure == ErrorMeasure::kRmse
                               ? run.rmse.back()
-                              : MeasureError(options_.measure, recorder.time(), e, s.window));
+                              : MeasureError(options_.measure, recorder->time(), e, s.window));
     if (s.requirements.any()) {
-      const Eigen::VectorXd y = recorder.reference(c) + e;
-      run.response.push_back(ComputeResponse(recorder.time(), y, recorder.reference(c), s.window,
+      const Eigen::VectorXd y = recorder->reference(c) + e;
+      run.response.push_back(ComputeResponse(recorder->time(), y, recorder->reference(c), s.window,
                                              s.requirements.settling_band,
                                              s.requirements.max_error_after_s));
     }
@@ -378,8 +394,8 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
   if (!effort) return run;
   const auto& shape = truth.shape();
   for (int j = 0; j < truth.num_inputs(); ++j) {
-    run.effort.push_back(ComputeInputEffort(recorder.time(), recorder.input(j),
-                                            recorder.command_min(j), recorder.command_max(j),
+    run.effort.push_back(ComputeInputEffort(recorder->time(), recorder->input(j),
+                                            recorder->command_min(j), recorder->command_max(j),
                                             shape.input_lower[j],
                                             shape.input_upper[j], s.window));
   }
@@ -588,6 +604,12 @@ std::string RobustObjective::MemoContext() const {
   if (simulation_.method == IntegrationMethod::kErk && simulation_.stiff_switch_steps > 0) {
     context += " stiff_switch_steps " + std::to_string(simulation_.stiff_switch_steps);
   }
+  if (work_limited_ && options_.work_limit_factor > 0) {
+    context += " work_limit_factor " + FormatNumber(options_.work_limit_factor);
+  }
+  if (RetryMethod() != IntegrationMethod::kAuto) {
+    context += " retry " + std::string(ToString(RetryMethod()));
+  }
   return context;
 }
 
@@ -665,6 +687,80 @@ void RobustObjective::set_simulation(const SimulationOptions& simulation) {
   if (!same_grid) TabulateReferences();
   prefetched_.clear();  // simulated at the previous settings
   last_residuals_.reset();
+  if (work_limited_) MeasureWorkLimits(simulation_);
+}
+
+void RobustObjective::set_work_reference(const Gains& reference) {
+  SMCTUNE_CHECK(reference.size() == num_parameters());
+  work_limited_ = true;
+  work_reference_ = reference;
+  work_limits_.clear();
+  MeasureWorkLimits(simulation_);
+}
+
+IntegrationMethod RobustObjective::RetryMethod() const {
+  if (!work_limited_ || !options_.retry_other_method) return IntegrationMethod::kAuto;
+  if (simulation_.method == IntegrationMethod::kAdams) return IntegrationMethod::kBdf;
+  if (simulation_.method == IntegrationMethod::kBdf) return IntegrationMethod::kAdams;
+  return IntegrationMethod::kAuto;
+}
+
+std::string RobustObjective::WorkKey(const SimulationOptions& o) const {
+  // Everything a run's step count depends on besides the gains and the member.
+  return std::string(ToString(o.method)) + " " + FormatNumber(o.rel_tol) + " " +
+         FormatNumber(o.abs_tol) + " " + FormatNumber(o.newton_coef) + " " +
+         FormatNumber(o.max_step_s) + " " + std::to_string(o.max_num_steps) + " " +
+         std::to_string(o.stiff_switch_steps) + " " + FormatNumber(o.control_period_s) + " " +
+         FormatNumber(o.output_interval_s) + " " + FormatNumber(o.divergence_bound);
+}
+
+namespace {
+class NoSink final : public OutputSink {
+ public:
+  bool ReadsLaw() const override { return false; }
+  void Record(const OutputSample&) override {}
+};
+}  // namespace
+
+void RobustObjective::MeasureWorkLimits(const SimulationOptions& options) {
+  std::vector<IntegrationMethod> methods = {options.method};
+  if (RetryMethod() != IntegrationMethod::kAuto) methods.push_back(RetryMethod());
+  for (const IntegrationMethod method : methods) {
+    SimulationOptions o = options;
+    o.method = method;
+    const std::string key = WorkKey(o);
+    if (work_limits_.count(key) > 0) continue;
+    std::vector<long> limits(scenarios_.size(), o.max_num_steps);
+    if (options_.work_limit_factor > 0) {
+      // The reference's runs take as many steps whether or not a sink reads the law (simulate.h).
+      ParallelFor(static_cast<int>(scenarios_.size()), options_.threads, [&](int k) {
+        const auto i = static_cast<std::size_t>(k);
+        const TuningScenario& s = scenarios_[i];
+        NoSink sink;
+        const SimulationResult r = Simulate(*s.plants.truth, *s.plants.nominal, controller_,
+                                            work_reference_, member_scenarios_[i], o, sink);
+        if (!r.ok()) return;  // nothing to measure against: max_num_steps
+        const double limit =
+            std::ceil(options_.work_limit_factor * static_cast<double>(r.stats.steps));
+        limits[i] = static_cast<long>(std::min(std::max(limit, static_cast<double>(kMinWorkLimit)),
+                                               static_cast<double>(o.max_num_steps)));
+      });
+    }
+    work_limits_[key] = std::move(limits);
+  }
+}
+
+long RobustObjective::work_limit(std::size_t member) const {
+  return work_limit(member, simulation_.method);
+}
+
+long RobustObjective::work_limit(std::size_t member, IntegrationMethod method) const {
+  if (!work_limited_) return simulation_.max_num_steps;
+  SimulationOptions o = simulation_;
+  o.method = method;
+  const auto it = work_limits_.find(WorkKey(o));
+  SMCTUNE_CHECK(it != work_limits_.end());
+  return it->second[member];
 }
 
 std::size_t RobustObjective::prefetched() const { return prefetched_.size(); }

@@ -33,6 +33,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -122,7 +123,22 @@ struct RobustObjectiveOptions {
   double limit_tolerance = 0.01;
   ErrorMeasure measure = ErrorMeasure::kRmse;  // what J_s measures
   int threads = 1;                 // scenarios simulated in parallel; results are independent of it
+  // The work limits of a search's objective (RobustObjective::set_work_reference; none without):
+  // a member's run ends with too_much_work after work_limit_factor times the integrator steps
+  // that the reference gains (the search's start) take on that member with the same integrator
+  // and tolerances, never fewer than kMinWorkLimit nor more than SimulationOptions::
+  // max_num_steps; 0: max_num_steps alone. A trial point that chatters or crawls through a stiff
+  // corner then costs about this factor times the reference's run instead of max_num_steps.
+  double work_limit_factor = 10;  // 0 or >= 1
+  // With a work reference: a run that ends with too_much_work under Adams or BDF is run again
+  // with the other of the two (under its own limit); only a point that fails under both has
+  // failed. ERK hands a stiff stretch to BDF within the run (SimulationOptions::
+  // stiff_switch_steps) and is not run again.
+  bool retry_other_method = true;
 };
+
+// The fewest steps a work limit allows (a reference run of a short horizon takes few).
+inline constexpr long kMinWorkLimit = 1000;
 
 // The evaluation of one gain set, in full (for reports).
 struct GainEvaluation {
@@ -205,7 +221,18 @@ class RobustObjective final : public LeastSquaresObjective {
   Eigen::VectorXd Encode(const Gains& gains) const;
   GainEvaluation Evaluate(const Gains& gains) const;
 
+  // Also sets the work limits for the new settings (set_work_reference).
   void set_simulation(const SimulationOptions& simulation);
+  // Turns the work limits on (RobustObjectiveOptions::work_limit_factor, retry_other_method),
+  // measured on `reference` (the search's start): each member is simulated with the reference
+  // gains under every integrator setting the objective is given (here and at each later
+  // set_simulation; not counted as evaluations). Deterministic: the same reference and settings
+  // give the same limits, so a resumed tuning costs what the first run did.
+  void set_work_reference(const Gains& reference);
+  // The step limit of member i's runs at the current settings (max_num_steps without a work
+  // reference), and of a retry with `method`.
+  long work_limit(std::size_t member) const;
+  long work_limit(std::size_t member, IntegrationMethod method) const;
   const SimulationOptions& simulation() const { return simulation_; }
   long evaluations() const { return evaluations_; }
   void set_stop_flag(const std::atomic<bool>* flag) { stop_ = flag; }
@@ -292,6 +319,15 @@ class RobustObjective final : public LeastSquaresObjective {
   // (members differ by up to several times in cost). The results do not depend on the order.
   std::unique_ptr<std::atomic<long long>[]> member_ns_;
   std::vector<std::size_t> CostliestFirst() const;
+  // Work limits (set_work_reference): per integrator setting (WorkKey), the step limit of each
+  // member, measured once.
+  bool work_limited_ = false;
+  Gains work_reference_;
+  std::map<std::string, std::vector<long>> work_limits_;
+  std::string WorkKey(const SimulationOptions& options) const;
+  void MeasureWorkLimits(const SimulationOptions& options);
+  // The method a too_much_work run is run again with (kAuto: none).
+  IntegrationMethod RetryMethod() const;
 };
 
 }  // namespace smctune

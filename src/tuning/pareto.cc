@@ -191,6 +191,7 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
         limits.Set(po.measure, factor, reference);
         RobustObjective objective(*controller, members, space, tight, objective_options);
         objective.set_stop_flag(stop);
+        objective.set_work_reference(tuned.gains);
         Eigen::VectorXd x = objective.Encode(tuned.gains);
         if (neighbour.size() > 0) {
           const double from_tuned = objective.Cost(x);

@@ -410,6 +410,7 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
                                 problem.simulation, objective_options);
       objective.set_stop_flag(stop);
       objective.set_memo(journal, MemoContext(controller, *members));
+      objective.set_work_reference(g.gains);
       const GainEvaluation before = objective.Evaluate(g.gains);
       if (!g.tuned) {
         g.evaluation = before;
@@ -530,6 +531,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     objective.set_stop_flag(stop);
     objective.set_memo(journal, MemoContext(*controller, set.members));
     const Gains start_gains = StartGains(problem, *controller, objective);
+    objective.set_work_reference(start_gains);
     if (HasPresetGains(*problem.plant, *controller)) {
       const Gains preset = PresetGains(*problem.plant, *controller);
       published.push_back(

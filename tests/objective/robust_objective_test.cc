@@ -579,6 +579,87 @@ TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {
   EXPECT_THAT(late.failures.front(), ::testing::HasSubstr("too_much_work"));
 }
 
+// The number of steps `gains` take on member i (a run outside the objective).
+long StepsOn(const Fixture& f, std::size_t i, const Gains& gains, const SimulationOptions& o) {
+  const TuningScenario& m = f.members[i];
+  return Simulate(*m.plants.truth, *m.plants.nominal, *f.controller, gains, m.scenario, o)
+      .stats.steps;
+}
+
+// With a work reference, each member's step limit is work_limit_factor times the steps the
+// reference gains take on it with the same integrator and tolerances (at least kMinWorkLimit, at
+// most max_num_steps), for the objective's method and for the one a failed run is retried with;
+// set_simulation measures the limits for the new settings. Without a reference: max_num_steps.
+TEST(RobustObjective, WorkLimitsAreAMultipleOfTheReferencesStepsOnEachMember) {
+  Fixture f(Aggregation::kWorst, 2);
+  f.simulation.method = IntegrationMethod::kAdams;
+  f.options.work_limit_factor = 50;
+  RobustObjective objective = f.Make();
+  EXPECT_EQ(objective.work_limit(0), f.simulation.max_num_steps);
+  objective.set_work_reference(f.gains);
+  for (const double rel_tol : {1e-6, 1e-8}) {
+    SimulationOptions o = f.simulation;
+    o.rel_tol = rel_tol;
+    objective.set_simulation(o);
+    for (std::size_t i = 0; i < f.members.size(); ++i) {
+      const long adams = StepsOn(f, i, f.gains, o);
+      o.method = IntegrationMethod::kBdf;
+      const long bdf = StepsOn(f, i, f.gains, o);
+      o.method = IntegrationMethod::kAdams;
+      ASSERT_GT(50 * std::min(adams, bdf), kMinWorkLimit);
+      EXPECT_EQ(objective.work_limit(i), 50 * adams) << i << " " << rel_tol;
+      EXPECT_EQ(objective.work_limit(i, IntegrationMethod::kBdf), 50 * bdf) << i << " " << rel_tol;
+    }
+  }
+  f.options.work_limit_factor = 1;  // the reference's few hundred steps: kMinWorkLimit
+  RobustObjective floor = f.Make();
+  floor.set_work_reference(f.gains);
+  EXPECT_EQ(floor.work_limit(0), kMinWorkLimit);
+  f.simulation.max_num_steps = 700;  // below the floor: max_num_steps
+  RobustObjective capped = f.Make();
+  capped.set_work_reference(f.gains);
+  EXPECT_EQ(capped.work_limit(0), 700);
+  EXPECT_THAT(capped.MemoContext(), ::testing::HasSubstr("work_limit_factor 1 retry bdf"));
+}
+
+// A gain set that Adams cannot finish within its limit on any member (K = 10^4 against the
+// reference's 50: a stiff loop, ~5 10^4 Adams steps on 3 s against ~270) is run again with BDF
+// (~220 steps): its cost is that of an objective that integrates with BDF, to the bit. Where
+// neither method finishes (max_num_steps below BDF's need), the failure names both.
+TEST(RobustObjective, ARunTooCostlyForOneMethodIsRunAgainWithTheOther) {
+  Fixture f(Aggregation::kWorst, 2);
+  f.simulation.method = IntegrationMethod::kAdams;
+  Gains stiff = f.gains;
+  stiff[4] = 1e4;  // K
+  ASSERT_EQ(f.controller->gain_specs()[4].name, "K");
+  RobustObjective objective = f.Make();
+  objective.set_work_reference(f.gains);
+  for (std::size_t i = 0; i < f.members.size(); ++i) {
+    ASSERT_GT(StepsOn(f, i, stiff, f.simulation), objective.work_limit(i));
+  }
+  const GainEvaluation retried = objective.Evaluate(stiff);
+  ASSERT_TRUE(retried.ok);
+  f.simulation.method = IntegrationMethod::kBdf;
+  const GainEvaluation bdf = f.Make().Evaluate(stiff);
+  EXPECT_EQ(retried.cost, bdf.cost);
+  EXPECT_EQ(retried.scenario_score, bdf.scenario_score);
+  f.options.retry_other_method = false;
+  f.simulation.method = IntegrationMethod::kAdams;
+  RobustObjective alone = f.Make();
+  alone.set_work_reference(f.gains);
+  const GainEvaluation cut = alone.Evaluate(stiff);
+  ASSERT_FALSE(cut.ok);
+  EXPECT_THAT(cut.failures.front(), ::testing::HasSubstr("too_much_work"));
+  f.options.retry_other_method = true;
+  f.simulation.max_num_steps = 150;  // fewer than either method needs
+  RobustObjective neither = f.Make();
+  neither.set_work_reference(f.gains);
+  const GainEvaluation failed = neither.Evaluate(stiff);
+  ASSERT_FALSE(failed.ok);
+  EXPECT_THAT(failed.failures.front(), ::testing::HasSubstr("adams: too_much_work"));
+  EXPECT_THAT(failed.failures.front(), ::testing::HasSubstr("; bdf: too_much_work"));
+}
+
 // Records what Cost() evaluated (a CostMemo that finds nothing).
 class EvaluationSpy final : public CostMemo {
  public:
