@@ -106,6 +106,21 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
     }
     out << "; " << FormatSignificant(g.wall_time_s, 3) << " s\n";
   }
+  // The budgets and work limits this run had, defaults included (the effective config).
+  out << "budgets:";
+  const char* sep = " ";
+  for (const char* key : {"global.max_evaluations", "global.restarts", "local.starts",
+                          "local.max_iterations", "local.polish_evaluations",
+                          "adversarial.max_evaluations", "adversarial.max_rounds", "pareto.factors",
+                          "pareto.max_iterations", "tune.work_limit_factor",
+                          "tune.retry_other_method", "simulation.max_num_steps"}) {
+    for (const auto& e : report.effective_config) {
+      if (e.key != key) continue;
+      out << sep << e.key << " = " << e.value;
+      sep = ", ";
+    }
+  }
+  out << "\n";
   const auto& t = report.phase_wall_time;
   out << "wall time " << FormatSignificant(report.wall_time_s, 3) << " s: tuning "
       << FormatSignificant(t.tuning_s, 3) << " s, adversarial " << FormatSignificant(t.adversarial_s, 3)
