@@ -323,7 +323,7 @@ void PlantFileParser::CheckUnknownKeys() {
     errors_.push_back(Where(key) + (kSections.count(section) ? " is not a key this plant declares"
                                                                : " is in an unknown section [" +
                                                                      section + "]") +
-                      " (see problems/README.md for the format)");
+                      " (the format: docs/plant-files.md)");
   }
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // Plant files: a plant described in an INI file with muparser expressions, tuned and simulated
 // without a compiler (`plant.file = PATH` in any config, `smctune check-plant PATH`). The format
-// is documented in problems/README.md; the seed plants ship as problems/*.plant.ini.
+// is documented in docs/plant-files.md; the seed plants ship as problems/*.plant.ini.
 
 #include <map>
 #include <memory>

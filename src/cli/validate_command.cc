@@ -38,7 +38,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
       "controller, against what the paper claims for its published gains.\n\noptions");
   options.add_options()("help,h", "show this help")(
       "plant", po::value<std::string>(), ("one plant: " + JoinNames(PlantNames())).c_str())(
-      "plant-file", po::value<std::string>(), "a plant file (see problems/README.md)")(
+      "plant-file", po::value<std::string>(), "a plant file (format: docs/plant-files.md)")(
       "gains", po::value<std::string>(), "FILE[:SET]: a tuned gain set instead of the presets")(
       "out", po::value<std::string>()->default_value("results/validate"), "output folder");
   const CommandLine cl = ParseCommand("validate", args, options, {});
