@@ -169,6 +169,9 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
   table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)});
   table_.Add({"tune.constraint_weight", FormatNumber(problem.objective.constraint_weight)});
+  table_.Add({"tune.searches", std::to_string(options.searches)});
+  table_.Add({"tune.agreeing", std::to_string(options.agreeing)});
+  table_.Add({"tune.agreement", FormatNumber(options.agreement)});
   table_.Add({"tune.work_limit_factor", FormatNumber(problem.objective.work_limit_factor)});
   table_.Add({"tune.retry_other_method", problem.objective.retry_other_method ? "true" : "false",
               false, {"true", "false"}});
@@ -398,6 +401,19 @@ void TuneLoader::ReadTuning() {
     AddSourced(v);
   }
   config.problem.objective.retry_other_method = Text("tune.retry_other_method") == "true";
+  config.options.searches = static_cast<int>(Whole("tune.searches", 1, 100, options.searches));
+  config.options.agreeing = static_cast<int>(Whole("tune.agreeing", 2, 100, options.agreeing));
+  config.options.agreement = Number("tune.agreement");
+  {
+    Violations v;
+    v.RequireInRange("tune.agreement", config.options.agreement, 0.0, 1.0, true, true);
+    if (config.options.searches > 1 && config.options.agreeing > config.options.searches) {
+      v.Add("tune.agreeing", static_cast<double>(config.options.agreeing),
+            "at most tune.searches = " + std::to_string(config.options.searches) +
+                " (the searches that must agree)");
+    }
+    AddSourced(v);
+  }
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.problem.objective.measure =
       Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);

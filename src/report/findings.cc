@@ -228,6 +228,37 @@ std::vector<std::string> AdversarialFindings(const TuningResult& result) {
   return lines;
 }
 
+namespace {
+std::string Percent(double fraction) { return FormatSignificant(100 * fraction, 2) + " %"; }
+}  // namespace
+
+std::vector<std::string> SearchFindings(const TuningResult& result) {
+  std::vector<std::string> lines;
+  for (const auto& set : result.gain_sets) {
+    if (!set.tuned || set.searches.empty()) continue;
+    const SearchAgreement& a = set.agreement;
+    std::string seeds, costs;
+    for (const auto& s : set.searches) {
+      seeds += (seeds.empty() ? "" : ", ") + std::to_string(s.seed);
+      costs += (costs.empty() ? "" : ", ") + Sig(s.cost, 5);
+    }
+    const std::string runs = std::to_string(set.searches.size()) + " independent searches (seeds " +
+                             seeds + "; lowest costs " + costs + ")";
+    const std::string spread = std::isfinite(a.spread) ? Percent(a.spread) : std::string("n/a");
+    if (a.reached) {
+      lines.push_back(set.name + ": " + runs + "; the lowest " + std::to_string(a.agreeing) +
+                      " agree within " + spread + " (tolerance " + Percent(a.tolerance) +
+                      "), the lowest is the tuned set.");
+    } else {
+      lines.push_back("**" + set.name + ": the searches did not agree**: " + runs + "; the lowest " +
+                      std::to_string(a.agreeing) + " lie " + spread + " apart (tolerance " +
+                      Percent(a.tolerance) + "), so the tuned set may depend on the seed: raise "
+                      "global.max_evaluations or tune.searches.");
+    }
+  }
+  return lines;
+}
+
 std::vector<std::string> BoundFindings(const TuningResult& result,
                                        const std::vector<std::vector<SearchDimension>>& spaces) {
   std::vector<std::string> lines;

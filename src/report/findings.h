@@ -41,6 +41,10 @@ constexpr double kBindingFraction = 0.01;
 std::vector<std::string> BoundFindings(const TuningResult& result,
                                        const std::vector<std::vector<SearchDimension>>& spaces);
 
+// Per tuned set with several searches (TuningOptions::searches): whether they agreed, with the
+// spread and the seeds, and in bold when they did not (the answer then depends on the seed).
+std::vector<std::string> SearchFindings(const TuningResult& result);
+
 // "max |u| on regulation, delta = 60: 10 V > 1.787 V (+460 %)".
 std::string DescribeBreak(const LimitBreak& b, const std::string& member_label,
                           const TuningResult& result);

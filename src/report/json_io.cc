@@ -370,6 +370,21 @@ std::string TuningResultJson(const TuningResult& r) {
           set["local"]["starts"] = starts;
         }
       }
+      if (!g.searches.empty()) {  // tune.searches > 1: every search, in order
+        ordered_json searches = ordered_json::array();
+        for (const auto& sr : g.searches) {
+          searches.push_back({{"seed", sr.seed},
+                              {"evaluations", sr.evaluations},
+                              {"global_cost", Number(sr.global_cost)},
+                              {"cost", Number(sr.cost)}});
+        }
+        set["searches"] = {{"runs", searches},
+                           {"chosen", g.chosen_search},
+                           {"agreeing", g.agreement.agreeing},
+                           {"tolerance", Number(g.agreement.tolerance)},
+                           {"spread", Number(g.agreement.spread)},
+                           {"agreed", g.agreement.reached}};
+      }
       if (g.polish.run) {
         set["polish"] = {{"algorithm", g.polish.algorithm},
                          {"start_cost", Number(g.polish.start_cost)},
@@ -585,6 +600,18 @@ GainSetResult ReadGainSet(const ordered_json& j) {
       g.local_starts.push_back({ReadNumber(st.at("start_cost")), ReadNumber(st.at("final_cost")),
                                 st.at("evaluations").get<long>(), st.at("accepted").get<bool>()});
     }
+  }
+  if (j.contains("searches")) {
+    const auto& sr = j.at("searches");
+    for (const auto& run : sr.at("runs")) {
+      g.searches.push_back({run.at("seed").get<unsigned>(), run.at("evaluations").get<long>(),
+                            ReadNumber(run.at("global_cost")), ReadNumber(run.at("cost"))});
+    }
+    g.chosen_search = sr.at("chosen").get<int>();
+    g.agreement.agreeing = sr.at("agreeing").get<int>();
+    g.agreement.tolerance = ReadNumber(sr.at("tolerance"));
+    g.agreement.spread = ReadNumber(sr.at("spread"));
+    g.agreement.reached = sr.at("agreed").get<bool>();
   }
   if (j.contains("polish")) {
     const auto& p = j.at("polish");

@@ -202,6 +202,7 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
   for (const auto& line : AccuracyFindings(ReportGuards(data), data.accuracy_references)) {
     md << "- " << line << "\n";
   }
+  for (const auto& line : SearchFindings(tuned)) md << "- " << line << "\n";
   for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {

@@ -156,31 +156,45 @@ std::string MemoContext(const Controller& controller, const std::vector<TuningSc
   return std::string(controller.name()) + " on " + std::to_string(members.size()) + " members";
 }
 
-// One controller: global stage from `start`, local stage, final evaluation, sensitivity.
-// Sets *interrupted if a stop was requested.
-GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& options,
-                             const Controller& controller, RobustObjective& objective,
-                             const Gains& start, TuningObserver* observer, bool* interrupted,
-                             TuningJournal* journal) {
+// What one search (the global stage, then the local stage) reached.
+struct SearchOutcome {
+  Eigen::VectorXd best;  // search coordinates
+  GlobalSearchResult global;
+  LocalRefineResult local;
+  std::vector<LocalStart> starts;
+  PolishResult polished;
+  bool local_run = false;
+  // The lowest cost the search reached: at the local stage's tolerances where it ran (the
+  // polish included), else the global stage's. Comparable between searches of one tuning.
+  double cost = 0;
+};
+
+// One search of a controller: global stage from `start`, local stage. `label` (may be empty)
+// names the search in the journal and the progress lines. Sets *interrupted if a stop was requested.
+SearchOutcome RunSearch(const TuningProblem& problem, const TuningOptions& options,
+                        const Controller& controller, RobustObjective& objective,
+                        const Gains& start, TuningObserver* observer, bool* interrupted,
+                        TuningJournal* journal, const std::string& label) {
   static TuningObserver silent;
   TuningObserver& watch = observer != nullptr ? *observer : silent;
   const std::string name(controller.name());
   const SimulationOptions tight = options.LocalSimulation(problem.simulation);
-  const auto t0 = Clock::now();
-  Observe(objective, observer);
   const auto stage = [&](const std::string& event) {
     if (journal != nullptr) journal->RecordStage(name, event);
   };
+  if (!label.empty()) stage(label + " begins");
+  const std::string shown = label.empty() ? "" : " (" + label + ")";
   stage("global stage begins");
   const GlobalSearchOptions search = options.GlobalSearchFor(name);
   const std::string& explore = search.explore_algorithm;
   watch.OnStageStart(name, TuningStage::kGlobal,
-                     (explore.empty() ? "" : explore + " then ") + search.algorithm,
+                     (explore.empty() ? "" : explore + " then ") + search.algorithm + shown,
                      search.max_evaluations);
   GlobalSearchResult global = RunGlobalSearch(objective, objective.Encode(start), search);
   watch.OnStageEnd();
   stage("global stage ends");
   Eigen::VectorXd best = global.x;
+  double reached_cost = global.cost;
   *interrupted = global.interrupted;
   LocalRefineResult local;
   std::vector<LocalStart> starts;
@@ -199,7 +213,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     const bool polish = options.polish_evaluations > 0;
     const bool polish_every = polish && options.polish_every_start;
     watch.OnStageStart(name, TuningStage::kLocal,
-                       "Ceres at rel_tol " + FormatNumber(options.local_rel_tol),
+                       "Ceres at rel_tol " + FormatNumber(options.local_rel_tol) + shown,
                        objective.evaluations() +
                            options.polish_evaluations * (polish_every ? num_starts : 1) +
                            per_start * num_starts);
@@ -251,6 +265,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
       }
       local.evaluations = evaluations;
     }
+    if (!points.empty() && !starts.empty()) reached_cost = lowest;
     // With every start polished, a stop after some of them still records what they did.
     if (polish && (polish_every ? polished.evaluations > 0 : !objective.StopRequested())) {
       polished.run = true;
@@ -268,6 +283,7 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
         polished.status = p.status;
         polished.accepted = p.accepted;
         chosen = p.x;
+        reached_cost = p.cost;
       }
     }
     watch.OnStageEnd();
@@ -277,16 +293,34 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     best = chosen;
     objective.set_simulation(problem.simulation);
   }
+  SearchOutcome out;
+  out.cost = reached_cost;
+  out.best = std::move(best);
+  out.global = std::move(global);
+  out.local = std::move(local);
+  out.starts = std::move(starts);
+  out.polished = std::move(polished);
+  out.local_run = local_run;
+  return out;
+}
+
+// The tuned set of a search: its final evaluation and, unless interrupted, the sensitivity.
+GainSetResult FinishSearch(const TuningProblem& problem, const TuningOptions& options,
+                           const Controller& controller, RobustObjective& objective,
+                           SearchOutcome search, bool interrupted, Clock::time_point t0) {
+  const std::string name(controller.name());
+  const SimulationOptions tight = options.LocalSimulation(problem.simulation);
+  const Eigen::VectorXd best = search.best;
   const Gains gains = objective.Decode(best);
   GainSetResult r = Describe("tuned_" + name, controller, gains, objective.Evaluate(gains));
   r.tuned = true;
-  r.global = std::move(global);
-  r.local = std::move(local);
-  r.local_starts = std::move(starts);
-  r.polish = std::move(polished);
-  r.local_run = local_run;
+  r.global = std::move(search.global);
+  r.local = std::move(search.local);
+  r.local_starts = std::move(search.starts);
+  r.polish = std::move(search.polished);
+  r.local_run = search.local_run;
   r.evaluations = objective.evaluations();
-  if (!*interrupted) {
+  if (!interrupted) {
     // Sensitivity at the tuned gains, with the weights of the aggregate at that point and the
     // local stage's tolerances (the Jacobian is a difference quotient of the simulations).
     objective.set_simulation(tight);
@@ -302,6 +336,61 @@ GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& 
     objective.set_simulation(problem.simulation);
   }
   r.wall_time_s = Seconds(t0);
+  return r;
+}
+
+// One controller: one search from `start`, the final evaluation, the sensitivity.
+GainSetResult TuneController(const TuningProblem& problem, const TuningOptions& options,
+                             const Controller& controller, RobustObjective& objective,
+                             const Gains& start, TuningObserver* observer, bool* interrupted,
+                             TuningJournal* journal) {
+  const auto t0 = Clock::now();
+  Observe(objective, observer);
+  SearchOutcome search = RunSearch(problem, options, controller, objective, start, observer,
+                                   interrupted, journal, "");
+  return FinishSearch(problem, options, controller, objective, std::move(search), *interrupted, t0);
+}
+
+// One controller, TuningOptions::searches: searches with the seeds SearchSeed(seed, k) until the
+// lowest `agreeing` of them lie within `agreement` of the lowest, or `searches` have run; the
+// lowest one's point is the tuned set (a tie keeps the earlier search). One search is
+// TuneController exactly.
+GainSetResult TuneUntilAgreement(const TuningProblem& problem, const TuningOptions& options,
+                                 const Controller& controller, RobustObjective& objective,
+                                 const Gains& start, TuningObserver* observer, bool* interrupted,
+                                 TuningJournal* journal) {
+  if (options.searches <= 1) {
+    return TuneController(problem, options, controller, objective, start, observer, interrupted,
+                          journal);
+  }
+  const auto t0 = Clock::now();
+  Observe(objective, observer);  // once: the best cost is the controller's over every search
+  std::vector<SearchOutcome> outcomes;
+  std::vector<SearchRecord> records;
+  SearchAgreement agreement;
+  agreement.agreeing = options.agreeing;
+  agreement.tolerance = options.agreement;
+  std::size_t lowest = 0;
+  for (int k = 0; k < options.searches && !*interrupted; ++k) {
+    TuningOptions one = options;
+    one.global.seed = SearchSeed(options.global.seed, k);
+    const long before = objective.evaluations();
+    const std::string label = "search " + std::to_string(k + 1) + " of up to " +
+                              std::to_string(options.searches) + ", seed " +
+                              std::to_string(one.global.seed);
+    outcomes.push_back(RunSearch(problem, one, controller, objective, start, observer,
+                                 interrupted, journal, label));
+    const SearchOutcome& o = outcomes.back();
+    records.push_back({one.global.seed, objective.evaluations() - before, o.global.cost, o.cost});
+    if (o.cost < outcomes[lowest].cost) lowest = outcomes.size() - 1;
+    agreement = Agreement(records, options.agreeing, options.agreement);
+    if (agreement.reached) break;
+  }
+  GainSetResult r = FinishSearch(problem, options, controller, objective,
+                                 std::move(outcomes[lowest]), *interrupted, t0);
+  r.searches = std::move(records);
+  r.chosen_search = static_cast<int>(lowest);
+  r.agreement = agreement;
   return r;
 }
 
@@ -484,6 +573,23 @@ Gains StartGains(const TuningProblem& problem, const Controller& controller,
 
 }  // namespace
 
+SearchAgreement Agreement(const std::vector<SearchRecord>& searches, int agreeing,
+                          double tolerance) {
+  SearchAgreement a;
+  a.agreeing = agreeing;
+  a.tolerance = tolerance;
+  if (agreeing < 1 || static_cast<int>(searches.size()) < agreeing) return a;
+  std::vector<double> costs;
+  for (const auto& s : searches) costs.push_back(s.cost);
+  std::sort(costs.begin(), costs.end());
+  const double low = costs.front(), kth = costs[static_cast<std::size_t>(agreeing - 1)];
+  a.spread = (kth - low) / std::abs(low);
+  a.reached = kth - low <= tolerance * std::abs(low);
+  return a;
+}
+
+unsigned SearchSeed(unsigned seed, int k) { return seed + 7919u * static_cast<unsigned>(k); }
+
 MethodChoice ChooseTuningMethod(const TuningProblem& problem) {
   const std::vector<TuningScenario> members = BuildTuningSet(problem);
   const auto controller = MakeTuningController(problem, problem.controllers.front());
@@ -538,8 +644,8 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
           Describe("published_" + name, *controller, preset, objective.Evaluate(preset)));
     }
     bool interrupted = false;
-    tuned.push_back(TuneController(problem, options.For(name), *controller, objective,
-                                   start_gains, observer, &interrupted, journal));
+    tuned.push_back(TuneUntilAgreement(problem, options.For(name), *controller, objective,
+                                       start_gains, observer, &interrupted, journal));
     // A tuned set is never worse than the published one it started from (compared where the
     // local stage chose it: ComparableCosts): where the search found nothing better, its point
     // is the start up to the rounding of the search coordinates (ln g), which may cost a few

@@ -12,6 +12,7 @@
 // and printing are the caller's.
 
 #include <atomic>
+#include <limits>
 #include <map>
 #include <string>
 #include <utility>
@@ -49,6 +50,29 @@ struct PolishResult {
   std::string status;     // NLopt's
 };
 
+// One of the independent searches of a controller (TuningOptions::searches).
+struct SearchRecord {
+  unsigned seed = 0;       // the global stage's (SearchSeed)
+  long evaluations = 0;    // the objective evaluations of this search (both stages)
+  double global_cost = 0;  // where its global stage ended
+  double cost = 0;         // the lowest it reached, at the local stage's tolerances where it ran
+};
+
+// Whether the searches agree: the lowest `agreeing` costs within `tolerance` of the lowest,
+// relative; spread = (the agreeing-th lowest - the lowest) / the lowest (NaN: fewer searches).
+struct SearchAgreement {
+  bool reached = false;
+  int agreeing = 2;
+  double tolerance = 0.005;
+  double spread = std::numeric_limits<double>::quiet_NaN();
+};
+SearchAgreement Agreement(const std::vector<SearchRecord>& searches, int agreeing,
+                          double tolerance);
+// The seed of search k (0, 1, ...) of a tuning seeded `seed`: `seed` itself for k = 0, so one
+// search is the single search of before; the others a prime stride apart (7919 k), so that the
+// searches of a seed study's seeds 1..N stay distinct for N < 7919.
+unsigned SearchSeed(unsigned seed, int k);
+
 struct GainSetResult {
   std::string name;        // published_intsmc, tuned_ntsmc, ...
   std::string controller;
@@ -64,7 +88,12 @@ struct GainSetResult {
   PolishResult polish;
   SensitivityResult sensitivity;  // at the tuned gains (local-stage tolerances)
   bool sensitivity_run = false;
-  long evaluations = 0;       // objective evaluations of both stages
+  long evaluations = 0;       // objective evaluations of both stages (of every search)
+  // TuningOptions::searches > 1: every search in order, the one whose point this is, and
+  // whether they agreed (empty, 0 and not reached with one search).
+  std::vector<SearchRecord> searches;
+  int chosen_search = 0;
+  SearchAgreement agreement;
   double wall_time_s = 0;
   AccuracyCheck accuracy;     // of `evaluation`, after tuning (TuningOptions::accuracy_check)
 };

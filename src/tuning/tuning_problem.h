@@ -229,6 +229,14 @@ struct TuningOptions : SearchStages {
     }
     return search;
   }
+  // Independent searches per controller (each a global and a local stage, with the seeds
+  // SearchSeed(global.seed, k)), run until the lowest `agreeing` of them reach costs within
+  // `agreement` (relative) of the lowest, or `searches` have run; the lowest wins. A result that
+  // depends on the seed shows as searches that do not agree (a finding of the report). 1: one
+  // search, as before. Config tune.searches, tune.agreeing, tune.agreement.
+  int searches = 3;           // >= 1
+  int agreeing = 2;           // 2 <= agreeing <= searches (with searches > 1)
+  double agreement = 0.005;   // in (0, 1)
   // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
   AdversarialOptions adversarial;
   // The accuracy guard (AccuracyCheck): every gain set's final evaluation simulated again at

@@ -27,15 +27,17 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// Both controllers, two local starts each, and an adversarial round that adds a member and
-// re-tunes: every kind of record the journal holds (about 10 s on 2 cores).
+// Both controllers, two searches each (tune.agreeing = 2: always both), two local starts each,
+// and an adversarial round that adds a member and re-tunes: every kind of record the journal
+// holds (about 15 s on 2 cores).
 std::vector<std::string> SmallTune(const std::string& dir, const std::string& threads) {
   return {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--quiet", "--no-report",
           "--set", "global.max_evaluations=10", "--set", "local.max_iterations=1",
           "--set", "local.starts=2", "--set", "adversarial.mode=refine",
           "--set", "adversarial.max_evaluations=6", "--set", "adversarial.max_rounds=1",
           "--set", "adversarial.refine_evaluations=4", "--set", "tune.accuracy_check=false",
-          "--set", "pareto.enabled=false", "--set", "tune.threads=" + threads, "--out", dir};
+          "--set", "pareto.enabled=false", "--set", "tune.searches=2",
+          "--set", "tune.threads=" + threads, "--out", dir};
 }
 
 // gains.json without what differs between any two runs: the wall times, and the thread count
@@ -105,10 +107,12 @@ TEST(Resume, AfterSigintOrSigkillAtAnyStageEndsWithTheUninterruptedGainsJson) {
       {"sigkill_global", SIGKILL, "\"type\":\"cost\"", 5, "2"},
       // In the INTSMC's local stage, after its first start: resumed on one thread.
       {"sigkill_local", SIGKILL, "\"type\":\"local_start\"", 1, "1"},
+      // In the INTSMC's second search.
+      {"sigkill_second_search", SIGKILL, "\"event\":\"global stage begins\"", 2, "2"},
       // In the NTSMC's global stage (Ctrl-C).
-      {"sigint_second_controller", SIGINT, "\"event\":\"global stage begins\"", 2, "2"},
+      {"sigint_second_controller", SIGINT, "\"event\":\"global stage begins\"", 3, "2"},
       // In the adversarial re-tuning of the INTSMC.
-      {"sigkill_adversarial_retune", SIGKILL, "\"event\":\"global stage begins\"", 3, "2"}};
+      {"sigkill_adversarial_retune", SIGKILL, "\"event\":\"global stage begins\"", 5, "2"}};
   for (const auto& c : interruptions) {
     SCOPED_TRACE(c.name);
     const nlohmann::json resumed = InterruptAndResume(c);

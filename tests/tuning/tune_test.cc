@@ -101,6 +101,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc pid",
                 "--set: global.explore_controllers = intsmc pid violates: all, or controller names "
                 "(intsmc, intsmc_ns, ntsmc)"},
+        BadTune{"zero_searches", "tune.searches=0",
+                "tune.searches = 0 violates: a whole number in [1, 100]"},
+        BadTune{"more_agreeing_than_searches", "tune.agreeing=4",
+                "tune.agreeing = 4 violates: at most tune.searches = 3"},
+        BadTune{"agreement_one", "tune.agreement=1",
+                "tune.agreement = 1 violates: 0 < tune.agreement < 1"},
+        BadTune{"work_limit_below_one", "tune.work_limit_factor=0.5",
+                "tune.work_limit_factor = 0.5 violates: 0 (no work limit"},
+        BadTune{"retry_not_a_boolean", "tune.retry_other_method=yes",
+                "tune.retry_other_method = yes violates: valid choices are: true, false"},
         BadTune{"zero_restarts", "global.restarts=0",
                 "global.restarts = 0 violates: a whole number in [1, 1000]"},
         BadTune{"zero_budget", "global.max_evaluations=0",
@@ -463,6 +473,73 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   EXPECT_EQ(docs[1], docs[2]) << "same seed twice";
 }
 
+// The agreement of the searches: the lowest `agreeing` costs within the tolerance of the lowest
+// (relative), in any order; fewer searches than agreeing cannot agree. Seeds: the first is the
+// tuning's own, the others a prime stride apart.
+TEST(SearchAgreement, TheLowestCostsMustLieWithinTheToleranceOfTheLowest) {
+  const auto records = [](std::vector<double> costs) {
+    std::vector<SearchRecord> r;
+    for (double c : costs) r.push_back({1, 10, c, c});
+    return r;
+  };
+  EXPECT_TRUE(Agreement(records({0.5, 0.502}), 2, 0.005).reached);
+  EXPECT_FALSE(Agreement(records({0.5, 0.503}), 2, 0.005).reached);
+  EXPECT_NEAR(Agreement(records({0.503, 0.9, 0.5}), 2, 0.005).spread, 0.003 / 0.5, 1e-15);
+  EXPECT_TRUE(Agreement(records({0.6, 0.5, 0.5001}), 2, 0.005).reached);
+  EXPECT_FALSE(Agreement(records({0.6, 0.5, 0.5001}), 3, 0.005).reached);
+  EXPECT_FALSE(Agreement(records({0.5}), 2, 0.005).reached);
+  EXPECT_TRUE(std::isnan(Agreement(records({0.5}), 2, 0.005).spread));
+  EXPECT_EQ(SearchSeed(1, 0), 1u);
+  EXPECT_EQ(SearchSeed(1, 1), 7920u);
+  EXPECT_EQ(SearchSeed(5, 2), 5u + 2 * 7919u);
+}
+
+// Searches until agreement: each search is the single search of its seed (the first is the
+// tuning's own: its record is what tune.searches = 1 reaches), the tuned set is the lowest, the
+// run stops at the first agreement, and the report says whether they agreed.
+TEST(Tune, SearchesRunUntilTheLowestAgreeAndTheLowestWins) {
+  const std::string multi = test::FreshOutputDir("tune_searches_multi");
+  ASSERT_EQ(test::RunCliCaptured(Small(multi, {"tune.controllers=ntsmc", "tune.searches=3",
+                                               "adversarial.mode=off"}, true))
+                .code,
+            0);
+  const auto doc = ReadJson(multi + "/gains.json");
+  const auto& set = doc.at("gain_sets").back();
+  ASSERT_EQ(set.at("name"), "tuned_ntsmc");
+  const auto& searches = set.at("searches");
+  const auto& runs = searches.at("runs");
+  ASSERT_GE(runs.size(), 2u);
+  ASSERT_LE(runs.size(), 3u);
+  std::vector<SearchRecord> records;
+  long evaluations = 0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    EXPECT_EQ(runs[k].at("seed").get<unsigned>(), SearchSeed(1, static_cast<int>(k)));
+    records.push_back({runs[k].at("seed").get<unsigned>(), runs[k].at("evaluations").get<long>(),
+                       runs[k].at("global_cost").get<double>(), runs[k].at("cost").get<double>()});
+    evaluations += records.back().evaluations;
+  }
+  EXPECT_EQ(set.at("evaluations").get<long>(), evaluations);
+  const SearchAgreement a = Agreement(records, 2, 0.005);
+  EXPECT_EQ(searches.at("agreed").get<bool>(), a.reached);
+  EXPECT_EQ(runs.size() < 3u, a.reached);  // stopped at the first agreement, else ran all
+  const auto chosen = searches.at("chosen").get<std::size_t>();
+  for (const auto& r : records) EXPECT_LE(records[chosen].cost, r.cost);
+  const std::string report = test::ReadFile(multi + "/report.md");
+  EXPECT_THAT(report, HasSubstr(a.reached ? "tuned_ntsmc: " + std::to_string(runs.size()) +
+                                                " independent searches"
+                                          : "**tuned_ntsmc: the searches did not agree**"));
+
+  const std::string single = test::FreshOutputDir("tune_searches_single");
+  ASSERT_EQ(test::RunCliCaptured(Small(single, {"tune.controllers=ntsmc", "tune.searches=1",
+                                                "adversarial.mode=off"}))
+                .code,
+            0);
+  const auto one = ReadJson(single + "/gains.json").at("gain_sets").back();
+  EXPECT_FALSE(one.contains("searches"));
+  EXPECT_EQ(one.at("global").at("cost").get<double>(), records[0].global_cost);
+  EXPECT_EQ(one.at("evaluations").get<long>(), records[0].evaluations);
+}
+
 // The progress of the local stage stays within the budget it announces (the counter used to run
 // past it: 168/128), and its line names the stage's tolerance, at which its best cost is taken.
 TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
@@ -480,7 +557,7 @@ TEST(Tune, TheLocalStageStaysWithinTheBudgetItAnnounces) {
   } watch;
   const TuneConfig config = LoadTuneConfig(
       RobotConfig(), {"tune.controllers=intsmc", "global.max_evaluations=20", "local.starts=2",
-                      "pareto.enabled=false",
+                      "pareto.enabled=false", "tune.searches=1",
                       "local.max_iterations=3", "adversarial.mode=off",
                       "tune.accuracy_check=false", "held_out.members=2"});
   Tune(config.problem, config.options, &watch);
@@ -697,7 +774,8 @@ TEST(Tune, ThePolishOfEveryStartPolishesEachEndAndKeepsTheLowest) {
     const std::string out = test::FreshOutputDir("tune_polish_every_" + std::to_string(polish));
     const auto r = test::RunCliCaptured(
         Small(out, {"tune.controllers=intsmc", "adversarial.mode=off", "tune.accuracy_check=false",
-                    "local.starts=2", "local.start_separation=0.05", "local.polish_starts=every",
+                    "tune.searches=1", "local.starts=2", "local.start_separation=0.05",
+                    "local.polish_starts=every",
                     "local.polish_evaluations=" + std::to_string(polish)}));
     ASSERT_EQ(r.code, 0) << r.err;
     const auto doc = ReadJson(out + "/gains.json");
