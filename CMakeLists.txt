@@ -145,7 +145,7 @@ target_link_libraries(smctune_lib INTERFACE smctune_config)
 smctune_layer(cli src/cli
   SOURCES src/cli/cli.cc src/cli/check_plant_command.cc src/cli/list_command.cc
           src/cli/progress.cc src/cli/report_command.cc src/cli/seed_study_command.cc
-          src/cli/simulate_command.cc
+          src/cli/simulate_command.cc src/cli/stop_signals.cc
           src/cli/tune_command.cc src/cli/validate_command.cc
   DEPENDS smctune_config
   PRIVATE Boost::program_options)

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <ostream>
 
+#include "smctune/cli/stop_signals.h"
 #include "smctune/cli/command_line.h"
 #include "smctune/cli/progress.h"
 #include "smctune/config/tune_config.h"
@@ -24,8 +25,7 @@
 namespace smctune {
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStudySigint(int) { g_stop = true; }
+
 
 void PrintStudy(const SeedStudyResult& r, std::ostream& out) {
   out << "\n## " << r.plant << ": seeds";
@@ -100,8 +100,8 @@ int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, st
 
   const bool quiet = cl.Has("quiet");
   SetOptimiserLogging(false);
-  g_stop = false;
-  auto previous = std::signal(SIGINT, OnStudySigint);
+  StopSignals signals;  // SIGINT, SIGTERM, SIGHUP: stop after the current simulations
+  std::atomic<bool>& g_stop = StopRequested();
   int code = kExitOk;
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     Progress progress(err, loaded[i].problem.plant->name, quiet);
@@ -118,7 +118,6 @@ int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, st
       out << "wrote " << dirs[i] << "/seed_study.json\n";
     }
   }
-  std::signal(SIGINT, previous);
   return code;
 }
 

@@ -18,6 +18,7 @@
 #include "smctune/cli/command_line.h"
 #include "smctune/core/config_error.h"
 #include "smctune/cli/progress.h"
+#include "smctune/cli/stop_signals.h"
 #include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/ini_file.h"
@@ -30,8 +31,8 @@
 namespace smctune {
 namespace {
 
-std::atomic<bool> g_stop_requested{false};
-extern "C" void OnSigint(int) { g_stop_requested = true; }
+// Set by SIGINT, SIGTERM and SIGHUP (stop_signals.h) while a tune runs.
+std::atomic<bool>& g_stop_requested = StopRequested();
 
 void PrintTable(const TuningResult& report, std::ostream& out) {
   out << "\n## " << report.plant << (report.interrupted ? " (interrupted)" : "") << "\n\n";
@@ -237,9 +238,10 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
       "DIR/gains.json. Without CONFIG: configs/robot_2dof.tune.ini and\n"
       "configs/hydraulic_axis.tune.ini into results/<plant>/ (run from the repository root).\n"
-      "Every evaluation goes to DIR/journal.jsonl as it is made. Ctrl-C stops cleanly: the best\n"
-      "gains so far are written, marked interrupted, and the report of what finished (exit 130;\n"
-      "Ctrl-C again ends the report). --resume DIR continues an interrupted (or killed) run\n"
+      "Every evaluation goes to DIR/journal.jsonl as it is made. Ctrl-C, SIGTERM or SIGHUP\n"
+      "stops cleanly: the best gains so far are written, marked interrupted, and the report of\n"
+      "what finished (exit 130; a second signal ends the report). --resume DIR continues an\n"
+      "interrupted (or killed) run\n"
       "from its journal and ends with the gains.json an uninterrupted run writes.\n\noptions");
   options.add_options()("help,h", "show this help")(
       "config", po::value<std::vector<std::string>>(), "tune config files")(
@@ -348,11 +350,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   }
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
-  g_stop_requested = false;
-  struct RestoreSigint {
-    void (*previous)(int);
-    ~RestoreSigint() { std::signal(SIGINT, previous); }
-  } restore{std::signal(SIGINT, OnSigint)};
+  StopSignals signals;
   const std::vector<TuneOutcome> outcomes = TuneAll(loaded, dirs, journals, quiet, err);
   // What every config did, in config order: its table and report (the report of what finished
   // where it was stopped), a line for each config a stop kept from starting, then the first
@@ -376,7 +374,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     if (outcomes[i].code == kExitInterrupted) {
       // The report of what finished; a second Ctrl-C ends it at once (its files are atomic).
       code = kExitInterrupted;
-      std::signal(SIGINT, SIG_DFL);
+      signals.Default();
       if (!no_report) {
         err << "smctune tune: interrupted; writing the report of what finished (resume with "
                "`smctune tune --resume " << dir << "`)\n";
