@@ -20,18 +20,21 @@ void Progress::OnStageStart(const std::string& controller, TuningStage stage,
   stage_ = plant_ + " " + controller + (stage == TuningStage::kGlobal ? " global (" : " local (") +
            method + ")";
   budget_ = budget;
+  stage_first_ = -1;
   start_ = Clock::now();
   last_ = start_ - std::chrono::hours(1);
 }
 
 void Progress::OnEvaluation(long done, double best) {
   if (quiet_) return;
+  if (stage_first_ < 0) stage_first_ = done - 1;  // the counts run on across stages
   const auto now = Clock::now();
   if (now - last_ < (in_place_ ? std::chrono::milliseconds(200) : std::chrono::seconds(10))) return;
   last_ = now;
   budget_ = std::max(budget_, done);  // steps shrunk beside failed runs may pass the bound
   const double elapsed = std::chrono::duration<double>(now - start_).count();
-  const double eta = done > 0 && budget_ > done ? elapsed / done * (budget_ - done) : 0;
+  const long in_stage = done - stage_first_;
+  const double eta = in_stage > 0 && budget_ > done ? elapsed / in_stage * (budget_ - done) : 0;
   char line[256];
   std::snprintf(line, sizeof(line), "%s: %ld/%ld evaluations, best cost %.6g, %.0f s, ETA %.0f s",
                 stage_.c_str(), done, budget_, best, elapsed, eta);

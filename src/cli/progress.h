@@ -31,6 +31,7 @@ class Progress final : public TuningObserver {
   std::string stage_;
   long budget_ = 0;
   Clock::time_point start_, last_;
+  long stage_first_ = -1;  // the evaluation count before the stage's first evaluation
 };
 
 }  // namespace smctune

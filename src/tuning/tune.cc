@@ -189,7 +189,7 @@ SearchOutcome RunSearch(const TuningProblem& problem, const TuningOptions& optio
   const std::string& explore = search.explore_algorithm;
   watch.OnStageStart(name, TuningStage::kGlobal,
                      (explore.empty() ? "" : explore + " then ") + search.algorithm + shown,
-                     search.max_evaluations);
+                     objective.evaluations() + search.max_evaluations);  // counts run on
   GlobalSearchResult global = RunGlobalSearch(objective, objective.Encode(start), search);
   watch.OnStageEnd();
   stage("global stage ends");
