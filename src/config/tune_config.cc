@@ -339,8 +339,22 @@ void TuneLoader::ReadScenarioList() {
     }
     return;
   }
+  std::set<std::string> seen;
   for (const auto& label : labels) {
     const std::string key = "scenario_set." + label;
+    if (label == "nominal") {
+      violations_.AddMessage(Where("scenario_set.members") + ": scenario_set.members = " +
+                             Text("scenario_set.members") + " violates: \"nominal\" is the " +
+                             "reserved label of the nominal point, always the list's first member; " +
+                             "name the member otherwise");
+      continue;
+    }
+    if (!seen.insert(label).second) {
+      violations_.AddMessage(Where("scenario_set.members") + ": scenario_set.members = " +
+                             Text("scenario_set.members") + " violates: each label once (\"" +
+                             label + "\" is given twice)");
+      continue;
+    }
     ListedMember m{label, {}};
     for (const auto& word : Words(key)) {
       const auto eq = word.find('=');

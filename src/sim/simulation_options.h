@@ -24,12 +24,12 @@ enum class IntegrationMethod {
 struct SimulationOptions {
   // Config values "auto", "adams", "bdf", "erk"; a plant may recommend one (its file's [simulation]).
   IntegrationMethod method = IntegrationMethod::kAuto;
-  // Integrator relative tolerance, 0 < rel_tol < 1. Against 100x tighter tolerances, 1e-6 changes
+  // Integrator relative tolerance, 0 < rel_tol <= kMaxTolerance (1e-3). Against 100x tighter tolerances, 1e-6 changes
   // every RMSE and input peak of the seed cases by < 1e-5 (robot) and < 2e-3 (hydraulic axis
   // under its 1 kHz hold) relative (tests/sim/convergence_test.cc).
   double rel_tol = 1e-6;
   // Absolute tolerance of state i is abs_tol * state_scale_i (the plant's typical magnitude:
-  // 1 rad, 1 m, 1 m/s, Ps for pressures; 1 for controller states). Must be > 0.
+  // 1 rad, 1 m, 1 m/s, Ps for pressures; 1 for controller states); 0 < abs_tol <= 1e-3.
   double abs_tol = 1e-8;
   // BDF only: CVODE's nonlinear convergence coefficient (CVodeSetNonlinConvCoef), the bound on
   // the Newton iteration's error as a fraction of the local error test's; 0 < newton_coef <= 1.
@@ -64,6 +64,9 @@ struct SimulationOptions {
   // The run ends as kDiverged once |y_i| > divergence_bound * state_scale_i at an output.
   double divergence_bound = 1e4;
 };
+
+// The loosest rel_tol and abs_tol accepted (FindViolations gives the reason).
+inline constexpr double kMaxTolerance = 1e-3;
 
 inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
 // A config stored before simulation.stiff_switch_steps existed (gains.json, a journal, a seed

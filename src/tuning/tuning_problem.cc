@@ -1,6 +1,7 @@
 #include "smctune/tuning/tuning_problem.h"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 
 #include "smctune/core/config_error.h"
@@ -112,12 +113,22 @@ void ValidateTuningProblem(const TuningProblem& c, int threads) {
     const std::string why = "tune.threads = " + std::to_string(threads) + ", plus " +
                             std::to_string(report) + " for the report";
     const auto controller = MakeTuningController(c, c.controllers.front());
+    std::set<std::string> late;  // scenarios whose max_error_after_s is past a member's window
     for (const auto& m : BuildTuningSet(c)) {
       const Violations memory = FindMemoryViolations(*m.plants.truth, *controller,
                                                      m.scenario.horizon_s, c.simulation, copies, why);
       if (!memory.empty()) {
         v.AddMessage(m.label + ": " + memory.messages().front());
         break;
+      }
+      // A requirement that starts after the window would be met by any gains.
+      const auto q = c.requirements.find(m.scenario.name);
+      if (q != c.requirements.end() && !std::isnan(q->second.max_error) &&
+          q->second.max_error_after_s > m.window.end_s && late.insert(q->first).second) {
+        v.AddMessage("requirements." + q->first + ".max_error_after_s = " +
+                     FormatNumber(q->second.max_error_after_s) + " violates: at most the end of " +
+                     "the scored window, " + FormatNumber(m.window.end_s) + " s on " + m.label +
+                     " (a requirement that starts after it is met by any gains)");
       }
     }
   }

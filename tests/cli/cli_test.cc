@@ -128,7 +128,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"malformed_number", std::string(kRobot) + "[simulation]\nrel_tol = 1e-6x\n", {},
                  {"simulation.rel_tol = 1e-6x violates: must be a number"}},
         BadInput{"negative_tolerance", std::string(kRobot) + "[simulation]\nabs_tol = -1e-8\n", {},
-                 {"simulation.abs_tol = -1e-08 violates: simulation.abs_tol > 0"}},
+                 {"simulation.abs_tol = -1e-08 violates: 0 < simulation.abs_tol <= 1e-3"}},
+        BadInput{"loose_abs_tolerance", std::string(kRobot) + "[simulation]\nabs_tol = 1e12\n", {},
+                 {"simulation.abs_tol = 1000000000000 violates: 0 < simulation.abs_tol <= 1e-3 (it is "
+                  "relative to each state's scale"}},
+        BadInput{"loose_rel_tolerance", std::string(kRobot) + "[simulation]\nrel_tol = 0.01\n", {},
+                 {"simulation.rel_tol = 0.01 violates: 0 < simulation.rel_tol <= 1e-3"}},
         BadInput{"alpha_outside_e9", std::string(kHydraulic) + "[controller]\nalpha1 = 1.2\n", {},
                  {"controller.alpha1 = 1.2 violates: 1 < controller.alpha1 < 1.1428571428571428",
                   "E9"}},
