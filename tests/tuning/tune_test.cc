@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -144,6 +145,17 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"settling_without_band", "requirements.tracking.settling_time_s=2",
                 "--set: requirements.tracking.settling_time_s = 2 needs "
                 "requirements.tracking.settling_band (> 0, output unit), which is not given"},
+        BadTune{"requirement_after_the_window", "requirements.tracking.max_error=0.01",
+                "requirements.tracking.max_error_after_s = 1000000000 violates: at most the end of the "
+                "scored window, 20 s on",
+                "requirements.tracking.max_error_after_s=1e9"},
+        BadTune{"member_labelled_nominal", "tune.sampling=list",
+                "scenario_set.members = nominal violates: \"nominal\" is the reserved label",
+                "scenario_set.members=nominal"},
+        BadTune{"member_twice", "tune.sampling=list",
+                "scenario_set.members = worn worn violates: each label once (\"worn\" is given "
+                "twice)",
+                "scenario_set.members=worn worn"},
         BadTune{"negative_requirement", "requirements.tracking.overshoot=-0.1",
                 "--set: requirements.tracking.overshoot = -0.1 violates: none or a number >= 0"},
         BadTune{"held_out_unknown", "held_out.delta=0 60",
@@ -855,30 +867,44 @@ namespace {
 
 // Ctrl-C: the search ends cleanly, the best gains so far are written marked "interrupted", and
 // the exit code is 130. Runs the real binary and sends it SIGINT after the first evaluations.
+// SIGINT (Ctrl-C), SIGTERM (kill, a batch system) and SIGHUP (a closed terminal) stop a tune
+// alike: the best so far, the report of what finished, exit 130. Each is sent once the journal
+// holds five evaluations (an event, not a time).
 TEST(Tune, InterruptWritesTheBestSoFarAndTheReportOfWhatFinishedAndExits130) {
-  const std::string out = test::FreshOutputDir("tune_interrupt");
-  const int pid = test::SpawnSmctune({"tune", RobotConfig(), "--out", out, "--quiet", "--set",
-                                      "global.max_evaluations=100000", "--set",
-                                      "global.max_time_s=120", "--set", "tune.controllers=intsmc"});
-  std::this_thread::sleep_for(std::chrono::seconds(3));
-  kill(pid, SIGINT);
-  EXPECT_EQ(test::WaitExit(pid), 130);
-  ASSERT_TRUE(fs::exists(out + "/gains.json"));
-  // The report of what finished: the published set and the interrupted search's best point.
-  EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("tuned_intsmc"));
-  const auto doc = ReadJson(out + "/gains.json");
-  EXPECT_EQ(doc["status"], "interrupted");
-  bool found = false;
-  for (const auto& g : doc["gain_sets"]) {
-    if (g["name"] == "tuned_intsmc") {
-      found = true;
-      EXPECT_EQ(g["global"]["algorithm_status"], "interrupted");
-      // No worse than the start (the published gains, cost 0.5): the start point is re-decoded
-      // from log coordinates, which moves the gains by an ulp and the cost by ~1e-10.
-      EXPECT_LE(g["robust_objective"].get<double>(), 0.5 * (1 + 1e-6));
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    SCOPED_TRACE(strsignal(signal));
+    const std::string out = test::FreshOutputDir("tune_interrupt_" + std::to_string(signal));
+    const int pid = test::SpawnSmctune({"tune", RobotConfig(), "--out", out, "--quiet", "--set",
+                                        "global.max_evaluations=100000", "--set",
+                                        "global.max_time_s=120", "--set", "tune.controllers=intsmc"});
+    const std::string journal = out + "/journal.jsonl";
+    const auto costs = [&] {
+      std::ifstream in(journal);
+      int n = 0;
+      for (std::string line; std::getline(in, line);) n += line.find("\"type\":\"cost\"") != std::string::npos;
+      return n;
+    };
+    for (int i = 0; i < 3000 && costs() < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_GE(costs(), 5);
+    kill(pid, signal);
+    EXPECT_EQ(test::WaitExit(pid), 130);
+    ASSERT_TRUE(fs::exists(out + "/gains.json"));
+    // The report of what finished: the published set and the interrupted search's best point.
+    EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("tuned_intsmc"));
+    const auto doc = ReadJson(out + "/gains.json");
+    EXPECT_EQ(doc["status"], "interrupted");
+    bool found = false;
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") {
+        found = true;
+        EXPECT_EQ(g["global"]["algorithm_status"], "interrupted");
+        // No worse than the start (the published gains, cost 0.5): the start point is re-decoded
+        // from log coordinates, which moves the gains by an ulp and the cost by ~1e-10.
+        EXPECT_LE(g["robust_objective"].get<double>(), 0.5 * (1 + 1e-6));
+      }
     }
+    EXPECT_TRUE(found);
   }
-  EXPECT_TRUE(found);
 }
 
 // tune --start-from FILE:SET: the search starts at the stored gains exactly (start.<controller>
