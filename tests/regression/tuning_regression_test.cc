@@ -93,11 +93,12 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
 
 // 2. The stored optimum came from the default budget; a tenth of its global and polish budgets
 // plus two local iterations must come within a margin of it. Measured when the results were
-// committed: robot 0.4785 vs stored 0.4569 (ratio 1.047); hydraulic 0.46902 vs 0.45786 (ratio
-// 1.024: 25 global evaluations end at the published set, as the full 250 do, and 30 of the
-// constrained polish's 300 get a quarter of its way). The margins leave about 5 % above those
-// ratios.
-double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.10 : 1.08; }
+// committed: robot 0.49969 vs stored 0.44752 (ratio 1.117: with the command range checked at
+// every integrator step, 250 global evaluations of every search end in the published set's
+// basin); hydraulic 0.46902 vs 0.45786 (ratio 1.024: 25 global evaluations end at the published
+// set, as the full 250 do, and 30 of the constrained polish's 300 get a quarter of its way). The
+// margins leave about 5 % above those ratios.
+double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.17 : 1.08; }
 
 TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
   const auto doc = Stored(GetParam());
@@ -162,9 +163,13 @@ TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) 
   const double bound =
       2 * test::DefaultToleranceBound(GetParam(), doc["effective_config"]["simulation.method"]);
   ASSERT_FALSE(stored.study.sets.empty());
+  // A study made with one search per seed (before tune.searches: its config lacks the key) is
+  // not the committed tuning at seed 1, which runs searches until two agree; the band still holds.
+  bool one_search = true;
+  for (const auto& e : stored.effective_config) one_search = one_search && e.key != "tune.searches";
   for (const auto& set : stored.study.sets) {
     const double cost = GainSet(doc, set.name)["robust_objective"];
-    EXPECT_NEAR(cost, set.costs.front(), bound * cost) << set.name << ": seed 1";
+    if (!one_search) EXPECT_NEAR(cost, set.costs.front(), bound * cost) << set.name << ": seed 1";
     EXPECT_LE(cost, set.best() * (1 + set.worst_gap()) * (1 + bound)) << set.name;
     EXPECT_GE(cost, set.best() * (1 - bound)) << set.name << ": below the best known";
   }
