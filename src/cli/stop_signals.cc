@@ -10,9 +10,16 @@ extern "C" void OnStopSignal(int) { g_stop = true; }
 
 std::atomic<bool>& StopRequested() { return g_stop; }
 
+static_assert(std::atomic<bool>::is_always_lock_free, "the handler's store must be signal-safe");
+
 StopSignals::StopSignals() {
   g_stop = false;
-  for (int i = 0; i < 3; ++i) previous_[i] = std::signal(kSignals[i], OnStopSignal);
+  for (int i = 0; i < 3; ++i) {
+    previous_[i] = std::signal(kSignals[i], OnStopSignal);
+    // A signal the process was started to ignore (nohup: SIGHUP; a background job: SIGINT)
+    // stays ignored.
+    if (previous_[i] == SIG_IGN) std::signal(kSignals[i], SIG_IGN);
+  }
 }
 
 StopSignals::~StopSignals() {

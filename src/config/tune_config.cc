@@ -608,8 +608,16 @@ void TuneLoader::ReadStages() {
   config.options.local_abs_tol = Number("local.abs_tol");
   {
     Violations v;
-    v.RequireInRange("local.rel_tol", config.options.local_rel_tol, 0.0, 1.0, true, true);
-    v.RequirePositive("local.abs_tol", config.options.local_abs_tol);
+    // The bounds of simulation.rel_tol and abs_tol (simulation_options.cc gives the reason).
+    if (!(config.options.local_rel_tol > 0 && config.options.local_rel_tol <= kMaxTolerance)) {
+      v.Add("local.rel_tol", config.options.local_rel_tol,
+            "0 < local.rel_tol <= 1e-3 (looser, the integration error is no longer below the "
+            "1e-3 the results are checked to)");
+    }
+    if (!(config.options.local_abs_tol > 0 && config.options.local_abs_tol <= kMaxTolerance)) {
+      v.Add("local.abs_tol", config.options.local_abs_tol,
+            "0 < local.abs_tol <= 1e-3 (it is relative to each state's scale)");
+    }
     AddSourced(v);
   }
   // Per controller, where any of its search.<law>.* keys is given. A rule that only its inherited

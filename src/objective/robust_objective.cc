@@ -364,10 +364,15 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
   SimulationResult result = simulate(simulation_.method);
   const IntegrationMethod retry = RetryMethod();
   if (result.status == SimulationStatus::kTooMuchWork && retry != IntegrationMethod::kAuto) {
-    const std::string first = std::string(ToString(simulation_.method)) + ": " + result.message;
+    SimulationResult first = std::move(result);
     result = simulate(retry);
     if (!result.ok()) {
-      result.message = first + "; " + std::string(ToString(retry)) + ": " + result.message;
+      // Both failed: the point failed where the run that got further did (its cost must not
+      // rise because a second method was tried).
+      const std::string both = std::string(ToString(simulation_.method)) + ": " + first.message +
+                               "; " + std::string(ToString(retry)) + ": " + result.message;
+      if (first.t_reached > result.t_reached) result = std::move(first);
+      result.message = both;
     }
   }
   run.ok = result.ok();
@@ -605,6 +610,9 @@ std::string RobustObjective::MemoContext() const {
     context += " stiff_switch_steps " + std::to_string(simulation_.stiff_switch_steps);
   }
   if (work_limited_ && options_.work_limit_factor > 0) {
+    // The reference gains are not named: within one tuning each controller's objective on a
+    // tuning set has one (its start; the adversarial and Pareto re-tunings build objectives of
+    // their own, with memos only where their contexts differ by the set's size).
     context += " work_limit_factor " + FormatNumber(options_.work_limit_factor);
   }
   if (RetryMethod() != IntegrationMethod::kAuto) {

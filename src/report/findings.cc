@@ -248,7 +248,8 @@ std::vector<std::string> SearchFindings(const TuningResult& result) {
     if (a.reached) {
       lines.push_back(set.name + ": " + runs + "; the lowest " + std::to_string(a.agreeing) +
                       " agree within " + spread + " (tolerance " + Percent(a.tolerance) +
-                      "), the lowest is the tuned set.");
+                      "); the lowest search's point is the tuned set, unless the gains it "
+                      "started from cost less.");
     } else {
       lines.push_back("**" + set.name + ": the searches did not agree**: " + runs + "; the lowest " +
                       std::to_string(a.agreeing) + " lie " + spread + " apart (tolerance " +

@@ -652,9 +652,10 @@ bool Run::StepEnd(double t, const double* y) {
   return true;
 }
 
-// Before the output sample at t: sends the pending step end, unless it is that sample's point.
+// Before the output sample at t: sends the pending step end if it lies before t, drops it if it
+// is that sample's point, and keeps it if it lies after t (a step past several output samples).
 void Run::FlushBetween(double t) {
-  if (!between_pending_) return;
+  if (!between_pending_ || between_t_ > t + time_eps_) return;
   between_pending_ = false;
   if (between_t_ < t - time_eps_) sink_.RecordBetween({between_t_, between_command_.data()});
 }
@@ -900,8 +901,9 @@ double TrajectoryBytes(const Plant& plant, const Controller& controller, double 
                        const SimulationOptions& options) {
   const double samples = std::floor(horizon_s / options.output_interval_s) + 1;
   const int channels = plant.num_channels(), n = plant.chain_order();
+  // time, states, reference, errors, input, command and its two extremes, sliding variable
   const double columns = 1 + plant.num_states() + channels * controller.num_internal_states() +
-                         channels + channels * n + 2 * plant.num_inputs() + channels;
+                         channels + channels * n + 4 * plant.num_inputs() + channels;
   return samples * columns * sizeof(double);
 }
 

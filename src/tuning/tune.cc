@@ -156,6 +156,15 @@ std::string MemoContext(const Controller& controller, const std::vector<TuningSc
   return std::string(controller.name()) + " on " + std::to_string(members.size()) + " members";
 }
 
+// `gains` clamped into the search box, where the search starts (ClampedStartWarnings).
+Gains InBox(Gains gains, const std::vector<SearchDimension>& box) {
+  for (std::size_t i = 0; i < box.size(); ++i) {
+    auto& g = gains[static_cast<Eigen::Index>(i)];
+    g = std::clamp(g, box[i].lower, box[i].upper);
+  }
+  return gains;
+}
+
 // What one search (the global stage, then the local stage) reached.
 struct SearchOutcome {
   Eigen::VectorXd best;  // search coordinates
@@ -637,7 +646,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     objective.set_stop_flag(stop);
     objective.set_memo(journal, MemoContext(*controller, set.members));
     const Gains start_gains = StartGains(problem, *controller, objective);
-    objective.set_work_reference(start_gains);
+    objective.set_work_reference(InBox(start_gains, SearchSpace(*controller, problem)));
     if (HasPresetGains(*problem.plant, *controller)) {
       const Gains preset = PresetGains(*problem.plant, *controller);
       published.push_back(

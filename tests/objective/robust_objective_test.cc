@@ -619,7 +619,8 @@ TEST(RobustObjective, WorkLimitsAreAMultipleOfTheReferencesStepsOnEachMember) {
   RobustObjective capped = f.Make();
   capped.set_work_reference(f.gains);
   EXPECT_EQ(capped.work_limit(0), 700);
-  EXPECT_THAT(capped.MemoContext(), ::testing::HasSubstr("work_limit_factor 1 retry bdf"));
+  EXPECT_THAT(capped.MemoContext(),
+              ::testing::HasSubstr("work_limit_factor 1 retry bdf"));
 }
 
 // A gain set that Adams cannot finish within its limit on any member (K = 10^4 against the
@@ -658,6 +659,12 @@ TEST(RobustObjective, ARunTooCostlyForOneMethodIsRunAgainWithTheOther) {
   ASSERT_FALSE(failed.ok);
   EXPECT_THAT(failed.failures.front(), ::testing::HasSubstr("adams: too_much_work"));
   EXPECT_THAT(failed.failures.front(), ::testing::HasSubstr("; bdf: too_much_work"));
+  // Where both fail, the point failed where the run that got further did: never a higher cost
+  // than without the retry.
+  f.options.retry_other_method = false;
+  RobustObjective first_only = f.Make();
+  first_only.set_work_reference(f.gains);
+  EXPECT_LE(failed.cost, first_only.Evaluate(stiff).cost);
 }
 
 // Records what Cost() evaluated (a CostMemo that finds nothing).

@@ -681,7 +681,7 @@ TEST(Simulate, TheCommandIsTrackedAtEveryIntegratorStepBetweenTheOutputSamples) 
       if (t <= t_peak) before = std::max(before, t);
       if (t >= t_peak) after = std::min(after, t);
     }
-    EXPECT_GE(between, r.stats.steps - 11);  // every step end not on the grid
+    EXPECT_EQ(between, r.stats.steps - 1);  // every step end but the last, at the horizon
     EXPECT_LT(-grid_min, 0.6 * peak);        // what the grid alone would report
     const double gap = after - before;
     const double sampling = 0.5 * wn * wn * peak * std::pow(0.5 * gap, 2);

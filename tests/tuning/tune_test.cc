@@ -102,6 +102,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc pid",
                 "--set: global.explore_controllers = intsmc pid violates: all, or controller names "
                 "(intsmc, intsmc_ns, ntsmc)"},
+        BadTune{"loose_local_tolerance", "local.rel_tol=0.01",
+                "local.rel_tol = 0.01 violates: 0 < local.rel_tol <= 1e-3"},
         BadTune{"zero_searches", "tune.searches=0",
                 "tune.searches = 0 violates: a whole number in [1, 100]"},
         BadTune{"more_agreeing_than_searches", "tune.agreeing=4",
