@@ -756,6 +756,12 @@ void RobustObjective::MeasureWorkLimits(const SimulationOptions& options) {
     }
     work_limits_[key] = std::move(limits);
   }
+  // The current settings' limits, looked up once here rather than at every run (map nodes stay
+  // where they are).
+  SimulationOptions o = options;
+  limits_ = &work_limits_.at(WorkKey(o));
+  o.method = RetryMethod();
+  retry_limits_ = RetryMethod() != IntegrationMethod::kAuto ? &work_limits_.at(WorkKey(o)) : nullptr;
 }
 
 long RobustObjective::work_limit(std::size_t member) const {
@@ -764,11 +770,9 @@ long RobustObjective::work_limit(std::size_t member) const {
 
 long RobustObjective::work_limit(std::size_t member, IntegrationMethod method) const {
   if (!work_limited_) return simulation_.max_num_steps;
-  SimulationOptions o = simulation_;
-  o.method = method;
-  const auto it = work_limits_.find(WorkKey(o));
-  SMCTUNE_CHECK(it != work_limits_.end());
-  return it->second[member];
+  const std::vector<long>* limits = method == simulation_.method ? limits_ : retry_limits_;
+  SMCTUNE_CHECK(limits != nullptr && (method == simulation_.method || method == RetryMethod()));
+  return (*limits)[member];
 }
 
 std::size_t RobustObjective::prefetched() const { return prefetched_.size(); }

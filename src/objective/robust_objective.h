@@ -230,7 +230,7 @@ class RobustObjective final : public LeastSquaresObjective {
   // give the same limits, so a resumed tuning costs what the first run did.
   void set_work_reference(const Gains& reference);
   // The step limit of member i's runs at the current settings (max_num_steps without a work
-  // reference), and of a retry with `method`.
+  // reference), and of a retry with `method` (the current method or RetryMethod()'s).
   long work_limit(std::size_t member) const;
   long work_limit(std::size_t member, IntegrationMethod method) const;
   const SimulationOptions& simulation() const { return simulation_; }
@@ -324,6 +324,9 @@ class RobustObjective final : public LeastSquaresObjective {
   bool work_limited_ = false;
   Gains work_reference_;
   std::map<std::string, std::vector<long>> work_limits_;
+  // The entries of work_limits_ for the current settings and for the retry method (or null).
+  const std::vector<long>* limits_ = nullptr;
+  const std::vector<long>* retry_limits_ = nullptr;
   std::string WorkKey(const SimulationOptions& options) const;
   void MeasureWorkLimits(const SimulationOptions& options);
   // The method a too_much_work run is run again with (kAuto: none).

@@ -169,7 +169,9 @@ TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) 
   for (const auto& e : stored.effective_config) one_search = one_search && e.key != "tune.searches";
   for (const auto& set : stored.study.sets) {
     const double cost = GainSet(doc, set.name)["robust_objective"];
-    if (!one_search) EXPECT_NEAR(cost, set.costs.front(), bound * cost) << set.name << ": seed 1";
+    if (!one_search) {
+      EXPECT_NEAR(cost, set.costs.front(), bound * cost) << set.name << ": seed 1";
+    }
     EXPECT_LE(cost, set.best() * (1 + set.worst_gap()) * (1 + bound)) << set.name;
     EXPECT_GE(cost, set.best() * (1 - bound)) << set.name << ": below the best known";
   }
