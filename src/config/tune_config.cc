@@ -399,35 +399,14 @@ void TuneLoader::ReadTuning() {
   config.problem.objective.aggregation =
       Choice("tune.aggregation", problem.objective.aggregation, &ParseAggregation);
   config.problem.objective.cvar_level = Number("tune.cvar_level");
-  {
-    Violations v;
-    v.RequireInRange("tune.cvar_level", config.problem.objective.cvar_level, 0.0, 1.0, true, true);
-    v.RequirePositive("tune.failure_penalty", config.problem.objective.failure_penalty = Number("tune.failure_penalty"));
-    v.RequirePositive("tune.constraint_weight",
-                      config.problem.objective.constraint_weight = Number("tune.constraint_weight"));
-    const double factor = config.problem.objective.work_limit_factor =
-        Number("tune.work_limit_factor");
-    if (!(factor == 0 || (factor >= 1 && factor <= 1e6))) {
-      v.Add("tune.work_limit_factor", factor,
-            "0 (no work limit beyond simulation.max_num_steps) or 1 <= factor <= 1e6 (a multiple "
-            "of the start gains' integrator steps on each member)");
-    }
-    AddSourced(v);
-  }
+  config.problem.objective.failure_penalty = Number("tune.failure_penalty");
+  config.problem.objective.constraint_weight = Number("tune.constraint_weight");
+  config.problem.objective.work_limit_factor = Number("tune.work_limit_factor");
   config.problem.objective.retry_other_method = Text("tune.retry_other_method") == "true";
+  // (The rules on the tuning's options are FindViolations(TuningOptions)': ValidateOptions.)
   config.options.searches = static_cast<int>(Whole("tune.searches", 1, 100, options.searches));
   config.options.agreeing = static_cast<int>(Whole("tune.agreeing", 2, 100, options.agreeing));
   config.options.agreement = Number("tune.agreement");
-  {
-    Violations v;
-    v.RequireInRange("tune.agreement", config.options.agreement, 0.0, 1.0, true, true);
-    if (config.options.searches > 1 && config.options.agreeing > config.options.searches) {
-      v.Add("tune.agreeing", static_cast<double>(config.options.agreeing),
-            "at most tune.searches = " + std::to_string(config.options.searches) +
-                " (the searches that must agree)");
-    }
-    AddSourced(v);
-  }
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.problem.objective.measure =
       Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);
@@ -482,17 +461,7 @@ void TuneLoader::ReadTuning() {
       static_cast<int>(Whole("adversarial.max_rounds", 1, 100, options.adversarial.max_rounds));
   adversarial.refine_evaluations = Whole("adversarial.refine_evaluations", 0, 100000000,
                                          options.adversarial.refine_evaluations);
-  {
-    Violations v;
-    if (!(adversarial.tolerance >= 0)) {
-      v.Add("adversarial.tolerance", adversarial.tolerance, "adversarial.tolerance >= 0");
-    }
-    if (!(config.problem.objective.limit_tolerance >= 0)) {
-      v.Add("constraints.tolerance", config.problem.objective.limit_tolerance,
-            "constraints.tolerance >= 0");
-    }
-    AddSourced(v);
-  }
+  AddSourced(FindViolations(config.problem.objective));
 }
 
 // The keys of the search stages that [search.<controller>] may replace: every global.* and
@@ -557,21 +526,6 @@ void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stage
   global.candidates =
       static_cast<int>(Whole(key("local.starts"), 1, 100, defaults.global.candidates));
   global.candidate_separation = Number(key("local.start_separation"));
-  {
-    Violations v = FindViolations(global, prefix + "global");
-    Violations kept;  // the algorithm names were checked with the key table, the candidates
-                      // are the local.starts keys (checked here)
-    for (const auto& m : v.messages()) {
-      if (m.rfind(prefix + "global.algorithm", 0) != 0 &&
-          m.rfind(prefix + "global.explore =", 0) != 0 &&
-          m.rfind(prefix + "global.candidate", 0) != 0) {
-        kept.AddMessage(m);
-      }
-    }
-    kept.RequireInRange(key("local.start_separation"), global.candidate_separation, 0.0, 1.0,
-                        true, false);
-    AddSourced(kept);
-  }
   stages->local_enabled = Text(key("local.enabled")) == "true";
   stages->local.max_iterations = static_cast<int>(
       Whole(key("local.max_iterations"), 1, 10000, defaults.local.max_iterations));
@@ -584,20 +538,18 @@ void TuneLoader::ReadSearchStages(const std::string& prefix, SearchStages* stage
   stages->polish_step = Number(key("local.polish_step"));
   stages->polish_every_start = Text(key("local.polish_starts")) == "every";
   stages->polish_constrained = Text(key("local.polish_form")) == "constrained";
-  {
-    Violations v;
-    v.RequireInRange(key("local.polish_step"), stages->polish_step, 0.0, 1.0, true, false);
-    // (Only where the polish runs: a config may keep the form with the polish off.)
-    if (stages->polish_constrained && stages->polish_evaluations > 0 &&
-        stages->polish_algorithm != "LN_COBYLA") {
-      v.Add(key("local.polish_form"), "constrained",
-            key("local.polish_algorithm") +
-                " = LN_COBYLA (NLopt's derivative-free local method with inequality "
-                "constraints), not " + stages->polish_algorithm);
+  // The stages' rules (the algorithm names were checked with the key table).
+  Violations kept;
+  const Violations found = FindViolations(*stages, prefix);
+  for (const auto& m : found.messages()) {
+    bool choice = false;
+    for (const char* k : {"global.algorithm =", "global.explore =", "local.fallback =",
+                          "local.polish_algorithm ="}) {
+      choice = choice || m.rfind(prefix + k, 0) == 0;
     }
-    AddSourced(v);
+    if (!choice) kept.AddMessage(m);
   }
-  AddSourced(FindViolations(stages->local, prefix + "local"));
+  AddSourced(kept);
 }
 
 void TuneLoader::ReadStages() {
@@ -606,20 +558,6 @@ void TuneLoader::ReadStages() {
   ReadSearchStages("", &config.options);  // (the seed is tune.seed: ReadTuning)
   config.options.local_rel_tol = Number("local.rel_tol");
   config.options.local_abs_tol = Number("local.abs_tol");
-  {
-    Violations v;
-    // The bounds of simulation.rel_tol and abs_tol (simulation_options.cc gives the reason).
-    if (!(config.options.local_rel_tol > 0 && config.options.local_rel_tol <= kMaxTolerance)) {
-      v.Add("local.rel_tol", config.options.local_rel_tol,
-            "0 < local.rel_tol <= 1e-3 (looser, the integration error is no longer below the "
-            "1e-3 the results are checked to)");
-    }
-    if (!(config.options.local_abs_tol > 0 && config.options.local_abs_tol <= kMaxTolerance)) {
-      v.Add("local.abs_tol", config.options.local_abs_tol,
-            "0 < local.abs_tol <= 1e-3 (it is relative to each state's scale)");
-    }
-    AddSourced(v);
-  }
   // Per controller, where any of its search.<law>.* keys is given. A rule that only its inherited
   // values break was reported under the default keys above: a message that is the same with the
   // prefix taken out (and its source, which may differ) is dropped, every other one kept (also
@@ -660,6 +598,7 @@ void TuneLoader::ReadStages() {
                                ": global.explore_controllers = " +
                                Text("global.explore_controllers") +
                                " violates: all, or controller names (" + JoinNames(LawNames()) + ")");
+        config.options.explore_controllers.clear();  // (reported once, here)
         break;
       }
     }
@@ -685,17 +624,13 @@ void TuneLoader::ReadStages() {
       violations_.AddMessage(Where("pareto.factors") + ": pareto.factors = " +
                              Text("pareto.factors") +
                              " violates: one or more numbers > 0 (limit / reference value)");
+      pareto.factors = ParetoOptions{}.factors;  // (reported once, here)
     }
   }
   config.options.accuracy_check = Text("tune.accuracy_check") == "true";
   config.options.accuracy_factor = Number("tune.accuracy_factor");
   config.options.accuracy_bound = Number("tune.accuracy_bound");
-  {
-    Violations v;
-    v.RequireInRange("tune.accuracy_factor", config.options.accuracy_factor, 0.0, 1.0, true, true);
-    v.RequirePositive("tune.accuracy_bound", config.options.accuracy_bound);
-    AddSourced(v);
-  }
+  AddSourced(FindOwnViolations(config.options));
   for (const auto& [name, law] : laws_) {
     for (const auto& g : law->gain_specs()) {
       const std::string key = "bounds." + name + "." + g.name;

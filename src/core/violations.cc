@@ -54,6 +54,12 @@ void Violations::RequireFinite(std::string_view key, double value) {
   if (!std::isfinite(value)) Add(key, value, std::string(key) + " must be finite");
 }
 
+void Violations::RequireWhole(std::string_view key, double value, double lower, double upper) {
+  if (!(value == std::floor(value) && value >= lower && value <= upper)) {
+    Add(key, value, "a whole number in [" + FormatNumber(lower) + ", " + FormatNumber(upper) + "]");
+  }
+}
+
 void Violations::RequirePositive(std::string_view key, double value) {
   if (!(value > 0) || !std::isfinite(value)) Add(key, value, std::string(key) + " > 0 (finite)");
 }

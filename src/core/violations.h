@@ -31,6 +31,8 @@ class Violations {
   // lower <= value <= upper (closed), or with open ends as flagged.
   void RequireInRange(std::string_view key, double value, double lower, double upper,
                       bool lower_open = false, bool upper_open = false);
+  // A whole number in [lower, upper] ("a whole number in [lower, upper]").
+  void RequireWhole(std::string_view key, double value, double lower, double upper);
 
   bool empty() const { return messages_.empty(); }
   const std::vector<std::string>& messages() const { return messages_; }

@@ -15,6 +15,22 @@
 
 namespace smctune {
 
+Violations FindViolations(const RobustObjectiveOptions& o) {
+  Violations v;
+  v.RequireInRange("tune.cvar_level", o.cvar_level, 0.0, 1.0, true, true);
+  v.RequirePositive("tune.failure_penalty", o.failure_penalty);
+  v.RequirePositive("tune.constraint_weight", o.constraint_weight);
+  if (!(o.work_limit_factor == 0 || (o.work_limit_factor >= 1 && o.work_limit_factor <= 1e6))) {
+    v.Add("tune.work_limit_factor", o.work_limit_factor,
+          "0 (no work limit beyond simulation.max_num_steps) or 1 <= factor <= 1e6 (a multiple "
+          "of the start gains' integrator steps on each member)");
+  }
+  if (!(o.limit_tolerance >= 0 && std::isfinite(o.limit_tolerance))) {
+    v.Add("constraints.tolerance", o.limit_tolerance, "constraints.tolerance >= 0");
+  }
+  return v;
+}
+
 std::string_view ToString(Aggregation a) {
   switch (a) {
     case Aggregation::kWorst: return "worst";

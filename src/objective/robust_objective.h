@@ -140,6 +140,11 @@ struct RobustObjectiveOptions {
 // The fewest steps a work limit allows (a reference run of a short horizon takes few).
 inline constexpr long kMinWorkLimit = 1000;
 
+// Every rule on the options' fields, named by their config keys (tune.cvar_level,
+// tune.constraint_weight, tune.failure_penalty, tune.work_limit_factor, constraints.tolerance;
+// `threads` is the caller's: a tuning uses TuningOptions::threads).
+Violations FindViolations(const RobustObjectiveOptions& options);
+
 // The evaluation of one gain set, in full (for reports).
 struct GainEvaluation {
   bool ok = false;

@@ -187,12 +187,17 @@ std::vector<TuningScenario> BuildHeldOutSet(
   for (const auto& name : c.scenario_names) {
     // Latin hypercube: each varying range is cut into `members` strata, each stratum is used once
     // (in a random order per range), at a uniform point inside it.
-    std::vector<std::pair<std::string, std::pair<double, double>>> truth_ranges, setting_ranges;
-    for (const auto& r : h.truth) truth_ranges.push_back(r);
+    // A range not given is the declared one (DefaultHeldOutRange), in the maps' name order.
+    std::map<std::string, std::pair<double, double>> truth_given = h.truth, setting;
+    for (const auto& spec : c.plant->truth) truth_given.emplace(spec.name, DefaultHeldOutRange(spec));
     const auto settings = h.settings.find(name);
-    if (settings != h.settings.end()) {
-      for (const auto& r : settings->second) setting_ranges.push_back(r);
+    if (settings != h.settings.end()) setting = settings->second;
+    for (const auto& spec : c.plant->FindScenario(name, "scenario.names").params) {
+      setting.emplace(spec.name, DefaultHeldOutRange(spec));
     }
+    const std::vector<std::pair<std::string, std::pair<double, double>>> truth_ranges(
+        truth_given.begin(), truth_given.end()),
+        setting_ranges(setting.begin(), setting.end());
     auto draw = [&](const std::vector<std::pair<std::string, std::pair<double, double>>>& ranges) {
       std::vector<std::vector<double>> columns;
       for (const auto& [key, range] : ranges) {

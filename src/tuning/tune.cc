@@ -621,6 +621,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
                   TuningObserver* observer, const std::atomic<bool>* stop,
                   TuningJournal* journal) {
   const auto start = Clock::now();
+  ValidateTuningOptions(options);
   ValidateTuningProblem(given, options.threads);
   // simulation.method = auto: one choice for the whole tuning (a method switching between
   // evaluations would make the objective jump).

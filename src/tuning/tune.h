@@ -175,13 +175,15 @@ AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& o
 // `method` and `reason` are set (the right-hand side counts are in the reason).
 MethodChoice ChooseTuningMethod(const TuningProblem& problem);
 
-// Validates the problem (ValidateTuningProblem) and tunes it. A tuned set is never worse than
-// the published set it started from: if the search ends no lower, the tuned set has its gains.
-// `stop` (may be null) is polled
-// between simulations. `journal` (may be null) records the work as it goes and supplies what an
-// earlier run of the same problem and options recorded (journal.h): with it, a run that was
-// interrupted resumes and ends with the result of an uninterrupted one. Throws ConfigError for
-// an invalid problem and std::runtime_error if the published INTSMC gains fail on the tuning set.
+// Validates the options and the problem (ValidateTuningOptions, ValidateTuningProblem) and
+// tunes. A tuned set is never worse than the published set it started from: if the search ends
+// no lower, the tuned set has its gains. `stop` (may be null) is polled between simulations.
+// `journal` (may be null) records the work as it goes and supplies what an earlier run of the
+// same problem and options recorded (journal.h): with it, a run that was interrupted resumes and
+// ends with the result of an uninterrupted one.
+// Errors: invalid input of any field throws ConfigError (the one exception type of bad input,
+// its message naming the field's config key, the value and the rule; nothing has run yet); the
+// published INTSMC gains failing on the tuning set throws std::runtime_error.
 TuningResult Tune(const TuningProblem& problem, const TuningOptions& options,
                   TuningObserver* observer = nullptr, const std::atomic<bool>* stop = nullptr,
                   TuningJournal* journal = nullptr);

@@ -4,6 +4,7 @@
 #include <set>
 #include <cmath>
 
+#include "smctune/controllers/controller_table.h"
 #include "smctune/core/config_error.h"
 #include "smctune/core/enum_names.h"
 #include "smctune/sim/simulate.h"
@@ -74,7 +75,304 @@ double TuningSetSize(const TuningProblem& c) {
   return 1;
 }
 
+std::pair<double, double> DefaultHeldOutRange(const ParamSpec& spec) {
+  if (!std::isnan(spec.held_out_lower)) return {spec.held_out_lower, spec.held_out_upper};
+  if (!std::isnan(spec.uncertainty_lower) && spec.uncertainty_lower < spec.uncertainty_upper) {
+    return {spec.uncertainty_lower, spec.uncertainty_upper};
+  }
+  return {spec.default_value, spec.default_value};
+}
+
+Violations FindViolations(const SearchStages& s, const std::string& prefix) {
+  Violations v;
+  const Violations found = FindViolations(s.global, prefix + "global");
+  for (const auto& m : found.messages()) {
+    // The global stage's candidates are the local.starts key (checked below).
+    if (m.rfind(prefix + "global.candidate", 0) != 0) v.AddMessage(m);
+  }
+  if (s.global.candidates < 1 || s.global.candidates > 100) {
+    v.RequireWhole(prefix + "local.starts", s.global.candidates, 1, 100);
+  }
+  v.RequireInRange(prefix + "local.start_separation", s.global.candidate_separation, 0.0, 1.0,
+                   true, false);
+  v.Append(FindViolations(s.local, prefix + "local"));
+  const auto locals = LocalAlgorithmNames();
+  const auto known = [&](const std::string& name) {
+    return std::find(locals.begin(), locals.end(), name) != locals.end();
+  };
+  if (s.local_fallback != "none" && !known(s.local_fallback)) {
+    v.Add(prefix + "local.fallback", s.local_fallback,
+          "valid choices are: none, " + JoinNames(locals));
+  }
+  if (!known(s.polish_algorithm)) {
+    v.Add(prefix + "local.polish_algorithm", s.polish_algorithm,
+          "valid choices are: " + JoinNames(locals));
+  }
+  if (s.polish_evaluations < 0) {
+    v.RequireWhole(prefix + "local.polish_evaluations", static_cast<double>(s.polish_evaluations),
+                   0, 1000000);
+  }
+  v.RequireInRange(prefix + "local.polish_step", s.polish_step, 0.0, 1.0, true, false);
+  // (Only where the polish runs: a config may keep the form with the polish off.)
+  if (s.polish_constrained && s.polish_evaluations > 0 && s.polish_algorithm != "LN_COBYLA") {
+    v.Add(prefix + "local.polish_form", "constrained",
+          prefix + "local.polish_algorithm = LN_COBYLA (NLopt's derivative-free local method " +
+              "with inequality constraints), not " + s.polish_algorithm);
+  }
+  return v;
+}
+
+Violations FindOwnViolations(const TuningOptions& o) {
+  Violations v;
+  // The bounds of simulation.rel_tol and abs_tol (simulation_options.cc gives the reason).
+  if (!(o.local_rel_tol > 0 && o.local_rel_tol <= kMaxTolerance)) {
+    v.Add("local.rel_tol", o.local_rel_tol,
+          "0 < local.rel_tol <= 1e-3 (looser, the integration error is no longer below the "
+          "1e-3 the results are checked to)");
+  }
+  if (!(o.local_abs_tol > 0 && o.local_abs_tol <= kMaxTolerance)) {
+    v.Add("local.abs_tol", o.local_abs_tol,
+          "0 < local.abs_tol <= 1e-3 (it is relative to each state's scale)");
+  }
+  v.RequireWhole("tune.searches", o.searches, 1, 100);
+  v.RequireWhole("tune.agreeing", o.agreeing, 2, 100);
+  v.RequireInRange("tune.agreement", o.agreement, 0.0, 1.0, true, true);
+  if (o.searches > 1 && o.agreeing > o.searches && o.agreeing <= 100) {
+    v.Add("tune.agreeing", static_cast<double>(o.agreeing),
+          "at most tune.searches = " + std::to_string(o.searches) + " (the searches that must agree)");
+  }
+  const AdversarialOptions& a = o.adversarial;
+  const Violations found = FindViolations(a.search, "adversarial");
+  for (const auto& m : found.messages()) {
+    // Only the adversary's own keys (its candidates and exploration are not settable).
+    if (m.rfind("adversarial.candidate", 0) != 0 && m.rfind("adversarial.explore", 0) != 0 &&
+        m.rfind("adversarial.restarts", 0) != 0 && m.rfind("adversarial.population", 0) != 0) {
+      v.AddMessage(m);
+    }
+  }
+  if (!(a.tolerance >= 0 && std::isfinite(a.tolerance))) {
+    v.Add("adversarial.tolerance", a.tolerance, "adversarial.tolerance >= 0");
+  }
+  v.RequireWhole("adversarial.max_rounds", a.max_rounds, 1, 100);
+  v.RequireWhole("adversarial.refine_evaluations", static_cast<double>(a.refine_evaluations), 0,
+                 100000000);
+  v.RequireInRange("tune.accuracy_factor", o.accuracy_factor, 0.0, 1.0, true, true);
+  v.RequirePositive("tune.accuracy_bound", o.accuracy_bound);
+  v.RequireWhole("tune.threads", o.threads, 1, 1024);
+  v.RequireWhole("pareto.max_iterations", o.pareto.max_iterations, 1, 1000);
+  const auto& factors = o.pareto.factors;
+  if (factors.empty() || std::any_of(factors.begin(), factors.end(),
+                                     [](double f) { return !(std::isfinite(f) && f > 0); })) {
+    std::vector<std::string> texts;
+    for (double f : factors) texts.push_back(FormatNumber(f));
+    v.Add("pareto.factors", texts.empty() ? "(none)" : JoinNames(texts),
+          "one or more numbers > 0 (limit / reference value)");
+  }
+  for (const auto& name : o.explore_controllers) {
+    const auto names = ControllerNames();
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      v.Add("global.explore_controllers", name,
+            "all, or controller names (" + JoinNames(names) + ")");
+    }
+  }
+  return v;
+}
+
+Violations FindViolations(const TuningOptions& o) {
+  Violations v = FindViolations(static_cast<const SearchStages&>(o), "");
+  std::set<std::string> reported(v.messages().begin(), v.messages().end());
+  for (const auto& [name, stages] : o.controller_stages) {
+    const std::string prefix = "search." + name + ".";
+    const auto names = ControllerNames();
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      v.Add("search." + name, "(stages)", "a controller name (" + JoinNames(names) + ")");
+      continue;
+    }
+    const Violations found = FindViolations(stages, prefix);
+    for (const auto& m : found.messages()) {
+      // A rule broken by a value the stages share with the default ones is reported once.
+      std::string base = m;
+      for (auto at = base.find(prefix); at != std::string::npos; at = base.find(prefix)) {
+        base.erase(at, prefix.size());
+      }
+      if (reported.count(base) == 0) v.AddMessage(m);
+    }
+  }
+  v.Append(FindOwnViolations(o));
+  return v;
+}
+
+void ValidateTuningOptions(const TuningOptions& options) { FindViolations(options).ThrowIfAny(); }
+
+namespace {
+
+// The rules on the problem's fields that need nothing built (FindFieldViolations' part for one
+// map of named ranges): every name one of `specs`, each range finite, lower <= upper, inside
+// the admissible range.
+void CheckRanges(const std::map<std::string, std::pair<double, double>>& ranges,
+                 const std::vector<ParamSpec>& specs, const std::string& section,
+                 const std::string& owner, Violations* v) {
+  for (const auto& [name, range] : ranges) {
+    const std::string key = section + "." + name;
+    const auto spec = std::find_if(specs.begin(), specs.end(),
+                                   [&, &n = name](const ParamSpec& s) { return s.name == n; });
+    if (spec == specs.end()) {
+      std::vector<std::string> names;
+      for (const auto& s : specs) names.push_back(s.name);
+      v->Add(key, FormatNumber(range.first) + " " + FormatNumber(range.second),
+             "a name of " + owner + " (" + JoinNames(names) + ")");
+      continue;
+    }
+    if (!(range.first <= range.second)) {
+      v->Add(key, FormatNumber(range.first) + " " + FormatNumber(range.second), "lower <= upper");
+      continue;
+    }
+    for (double value : {range.first, range.second}) {
+      Violations one;
+      one.RequireInRange(key, value, spec->lower, spec->upper, spec->lower_open, spec->upper_open);
+      v->Append(one);
+      if (!one.empty()) break;
+    }
+  }
+}
+
+// Every rule on the problem's own fields, with nothing built: what must hold before the
+// scenario set, the controllers and the held-out set can be made at all.
+Violations FindFieldViolations(const TuningProblem& c) {
+  Violations v;
+  const PlantEntry& plant = *c.plant;
+  v.Append(ValidateValues(plant.params, c.plant_params, "plant"));
+  if (c.scenario_names.empty()) {
+    v.AddMessage("scenario.names is empty: name at least one scenario of " + plant.name);
+  }
+  std::set<std::string> seen;
+  for (const auto& name : c.scenario_names) {
+    const bool known = std::any_of(plant.scenarios.begin(), plant.scenarios.end(),
+                                   [&](const ScenarioEntry& s) { return s.name == name; });
+    if (!known) {
+      std::vector<std::string> names;
+      for (const auto& s : plant.scenarios) names.push_back(s.name);
+      v.Add("scenario.names", name, "scenarios of " + plant.name + " (" + JoinNames(names) + ")");
+    } else if (!seen.insert(name).second) {
+      v.Add("scenario.names", name, "each scenario once");
+    }
+  }
+  CheckRanges(c.uncertainty, plant.truth, "uncertainty", "the truth deviations of " + plant.name,
+              &v);
+  if (c.sampling == Sampling::kGrid) v.RequireWhole("tune.grid_points", c.grid_points, 2, 100);
+  if (c.sampling == Sampling::kRandom) {
+    v.RequireWhole("tune.random_samples", c.random_samples, 1, 100000);
+  }
+  if (c.controllers.empty()) {
+    v.AddMessage("tune.controllers is empty; valid choices are: " + JoinNames(ControllerNames()));
+  }
+  const auto laws = ControllerNames();
+  const auto is_law = [&](const std::string& name) {
+    return std::find(laws.begin(), laws.end(), name) != laws.end();
+  };
+  std::set<std::string> tuned;
+  for (const auto& name : c.controllers) {
+    if (!is_law(name)) {
+      v.Add("tune.controllers", name, "valid choices are: " + JoinNames(laws));
+    } else if (!tuned.insert(name).second) {
+      v.Add("tune.controllers", name, "each controller once");
+    }
+  }
+  v.Append(FindViolations(c.controller_options, "controller"));
+  // Per-controller maps: a law's name; gains, where they must match, are checked once the law
+  // is built (FindGainViolations).
+  const auto check_law = [&](const std::string& key, const std::string& name) {
+    if (!is_law(name)) v.Add(key + "." + name, "(given)", "a controller name (" + JoinNames(laws) + ")");
+  };
+  for (const auto& entry : c.bounds) check_law("bounds", entry.first);
+  for (const auto& entry : c.scales) check_law("scale", entry.first);
+  for (const auto& entry : c.start) check_law("start", entry.first);
+  v.Append(FindViolations(c.objective));
+  const auto check_limit = [&](const char* key, const LimitSetting& limit) {
+    if (limit.kind != LimitSetting::Kind::kValue) return;
+    const std::size_t n = limit.values.size();
+    std::vector<std::string> texts;
+    for (double x : limit.values) texts.push_back(FormatNumber(x));
+    if (n != 1 && n != static_cast<std::size_t>(plant.num_inputs)) {
+      v.Add(std::string("constraints.") + key, texts.empty() ? "(no values)" : JoinNames(texts),
+            "published, none, or numbers: one for every input or one per input (" +
+                std::to_string(plant.num_inputs) + ")");
+    } else if (std::any_of(limit.values.begin(), limit.values.end(),
+                           [](double x) { return !(x >= 0) || std::isnan(x); })) {
+      v.Add(std::string("constraints.") + key, JoinNames(texts), "numbers >= 0");
+    }
+  };
+  check_limit("max_abs_u", c.max_abs_u);
+  check_limit("rms_u", c.rms_u);
+  check_limit("total_variation_per_s", c.total_variation_per_s);
+  check_limit("saturated_fraction", c.saturated_fraction);
+  for (const auto& entry : c.requirements) {
+    if (std::find(c.scenario_names.begin(), c.scenario_names.end(), entry.first) ==
+        c.scenario_names.end()) {
+      v.Add("requirements." + entry.first, "(given)", "a tuned scenario (scenario.names)");
+    }
+  }
+  v.Append(FindViolations(c.simulation, "simulation"));
+  v.RequireWhole("held_out.members", c.held_out.members, 2, 10000);
+  CheckRanges(c.held_out.truth, plant.truth, "held_out", "the truth deviations of " + plant.name,
+              &v);
+  for (const auto& [scenario, ranges] : c.held_out.settings) {
+    const auto entry = std::find_if(plant.scenarios.begin(), plant.scenarios.end(),
+                                    [&, &n = scenario](const ScenarioEntry& s) { return s.name == n; });
+    if (entry == plant.scenarios.end()) {
+      v.Add("held_out." + scenario, "(ranges)", "a scenario of " + plant.name);
+      continue;
+    }
+    CheckRanges(ranges, entry->params, "held_out." + scenario,
+                "the settings of scenario " + scenario, &v);
+  }
+  return v;
+}
+
+// The start gains given per controller: one per gain, finite, inside the search box.
+void FindGainViolations(const TuningProblem& c, const Controller& controller, Violations* v) {
+  const std::string name(controller.name());
+  const auto given = c.start.find(name);
+  const auto& specs = controller.gain_specs();
+  std::vector<std::string> names;
+  for (const auto& s : specs) names.push_back(s.name);
+  const auto check_names = [&](const std::string& key, const auto& map) {
+    const auto it = map.find(name);
+    if (it == map.end()) return;
+    for (const auto& entry : it->second) {
+      if (std::find(names.begin(), names.end(), entry.first) == names.end()) {
+        v->Add(key + "." + name + "." + entry.first, "(given)",
+               "a gain of " + name + " (" + JoinNames(names) + ")");
+      }
+    }
+  };
+  check_names("bounds", c.bounds);
+  check_names("scale", c.scales);
+  if (given == c.start.end()) return;
+  if (given->second.size() != static_cast<Eigen::Index>(specs.size())) {
+    v->Add("start." + name, std::to_string(given->second.size()) + " gains",
+           std::to_string(specs.size()) + " gains, in the order " + JoinNames(names));
+    return;
+  }
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    v->RequireFinite("start." + name + "." + specs[i].name, given->second[static_cast<Eigen::Index>(i)]);
+  }
+}
+
+}  // namespace
+
 void ValidateTuningProblem(const TuningProblem& c, int threads) {
+  if (c.plant == nullptr) {
+    throw ConfigError("TuningProblem::plant is null: give a plant (FindPlant, LoadPlantFile)");
+  }
+  FindFieldViolations(c).ThrowIfAny();
+  {
+    Violations v;
+    for (const auto& name : c.controllers) {
+      FindGainViolations(c, *MakeTuningController(c, name), &v);
+    }
+    v.ThrowIfAny();
+  }
   Violations v;
   // The scenario set's size first: building a set of 2^40 members is itself the failure.
   if (const double size = TuningSetSize(c); !(size <= kMaxTuningMembers)) {

@@ -251,10 +251,31 @@ struct TuningOptions : SearchStages {
   ParetoOptions pareto;
 };
 
-// Validates what needs the built objects: the plant's intsmc preset, every controller buildable
-// for the plant's chain order, bounds inside the admissible ranges, scenario values the plant
-// accepts (tuning and held-out sets), a held-out set disjoint from the tuning set. Throws
-// ConfigError with one line per violated rule.
+// Every rule on the fields of a set of search stages, each named by its config key with `prefix`
+// ("" or "search.<controller>."): global.*, local.starts and local.start_separation (the global
+// stage's candidates), local.* (the Ceres stage, its fallback and polish).
+Violations FindViolations(const SearchStages& stages, const std::string& prefix);
+// Every rule on the fields of TuningOptions that are not search stages: the local tolerances,
+// the searches until agreement, the adversarial check, the accuracy guard, threads, Pareto.
+Violations FindOwnViolations(const TuningOptions& options);
+// FindViolations(options, "") and FindOwnViolations(options), with the per-controller stages
+// (controller_stages, named search.<controller>.*).
+Violations FindViolations(const TuningOptions& options);
+// Throws ConfigError with one line per violated rule of FindViolations(options).
+void ValidateTuningOptions(const TuningOptions& options);
+
+// The range a held-out set draws a truth deviation or scenario setting from when
+// HeldOutOptions does not give one: its declared held-out range, else its uncertainty range,
+// else its (fixed) default value.
+std::pair<double, double> DefaultHeldOutRange(const ParamSpec& spec);
+
+// Validates the problem field by field first (a null plant, unknown or missing names, empty
+// sets, non-finite numbers, ranges upside down or outside the admissible ones, sizes that do not
+// match, the option structs' rules), then what needs the built objects: the plant's intsmc
+// preset, every controller buildable for the plant's chain order, bounds inside the admissible
+// ranges, scenario values the plant accepts (tuning and held-out sets), a held-out set disjoint
+// from the tuning set. Throws ConfigError with one line per violated rule; no input reaches an
+// internal check.
 // `threads`: members simulated at once (TuningOptions::threads), for the memory estimate.
 void ValidateTuningProblem(const TuningProblem& problem, int threads = 1);
 
