@@ -130,10 +130,12 @@ smctune_layer(report src/report
   DEPENDS smctune_tuning
   PRIVATE nlohmann_json::nlohmann_json)
 smctune_layer(config src/config
-  SOURCES src/config/gain_set_run.cc src/config/key_reader.cc src/config/run_config.cc
-          src/config/tune_config.cc
-          src/config/validation_runs.cc
+  SOURCES src/config/data_files.cc src/config/gain_set_run.cc src/config/key_reader.cc
+          src/config/run_config.cc src/config/tune_config.cc src/config/validation_runs.cc
   DEPENDS smctune_report)
+# Where the shipped configs and plant files are found by name (data_files.h).
+set_source_files_properties(src/config/data_files.cc PROPERTIES COMPILE_DEFINITIONS
+  "SMCTUNE_INSTALL_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/smctune\";SMCTUNE_SOURCE_DATA_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # The whole library as one target (what find_package(smctune) consumers link).
 add_library(smctune_lib INTERFACE)
@@ -164,6 +166,12 @@ install(TARGETS ${smctune_layer_targets} smctune_lib EXPORT smctuneTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS smctune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The shipped configs and plant files, in the repository's layout (a config names its plant file
+# as ../problems/NAME.plant.ini), found by name from any folder (src/config/data_files.h).
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smctune/configs
+        FILES_MATCHING PATTERN "*.ini")
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smctune/problems
+        FILES_MATCHING PATTERN "*.plant.ini" PATTERN "README.md")
 get_property(smctune_layer_folders GLOBAL PROPERTY SMCTUNE_LAYER_FOLDERS)
 foreach(pair IN LISTS smctune_layer_folders)
   string(REPLACE "=" ";" pair "${pair}")

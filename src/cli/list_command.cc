@@ -3,15 +3,19 @@
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/config/data_files.h"
 #include "smctune/controllers/controller_table.h"
+#include "smctune/core/config_error.h"
+#include "smctune/core/ini_file.h"
 #include "smctune/problems/plant_table.h"
 
 namespace smctune {
 
 int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::ostream&) {
   po::options_description options(
-      "smctune list\n\nLists the plants (scenarios, parameters, presets) and the controllers "
-      "(gains).\n\noptions");
+      "smctune list\n\nLists the built-in plants (scenarios, parameters, presets), the plant "
+      "files found by name (./problems and the installed ones) and the controllers (gains)."
+      "\n\noptions");
   options.add_options()("help,h", "show this help");
   const CommandLine cl = ParseCommand("list", args, options, {});
   if (ShowHelp(cl, options, out)) return kExitOk;
@@ -26,6 +30,20 @@ int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     out << "\n    presets (controller.preset):";
     for (const auto& g : p.presets) out << " " << g.controller << ":" << g.name << " (" << g.source << ");";
     out << "\n";
+  }
+  out << "plant files (plant.file = NAME or PATH; smctune check-plant PATH):\n";
+  for (const auto& path : FindPlantFiles()) {
+    std::string summary;
+    try {
+      const IniText ini = ReadIniText(path);
+      const auto it = ini.values.find("plant.summary");
+      if (it != ini.values.end()) summary = it->second;
+    } catch (const ConfigError& e) {
+      summary = std::string("(unreadable: ") + e.what() + ")";
+    }
+    const std::string file = path.substr(path.find_last_of('/') + 1);
+    out << "  " << file.substr(0, file.size() - std::string(".plant.ini").size()) << ": " << summary
+        << "\n    " << path << "\n";
   }
   out << "controllers (controller.name):\n";
   for (const auto& c : ControllerTable()) {

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "smctune/config/data_files.h"
 #include "smctune/problems/plant_file.h"
 #include "smctune/problems/plant_table.h"
 
@@ -89,6 +90,11 @@ const PlantEntry& KeyReader::ReadPlant() {
     std::filesystem::path p(file);
     if (p.is_relative() && !from_cli_.count("plant.file") && source_ != "--set") {
       p = std::filesystem::path(source_).parent_path() / p;
+    }
+    // A bare name that is no file here: a shipped plant file (data_files.h).
+    if (std::error_code ec; !std::filesystem::is_regular_file(p, ec)) {
+      const std::string shipped = ResolvePlantFilePath(file);
+      if (shipped != file) p = shipped;
     }
     const PlantEntry* entry = nullptr;
     try {

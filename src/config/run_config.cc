@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "smctune/config/data_files.h"
 #include "smctune/config/key_reader.h"
 #include "smctune/controllers/controller_table.h"
 
@@ -160,7 +161,7 @@ RunConfig Loader::Load() {
 }  // namespace
 
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides) {
-  Loader loader(path, overrides);
+  Loader loader(ResolveConfigPath(path), overrides);
   return loader.Load();
 }
 

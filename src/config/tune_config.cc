@@ -7,6 +7,7 @@
 #include <set>
 #include <thread>
 
+#include "smctune/config/data_files.h"
 #include "smctune/config/key_reader.h"
 #include "smctune/controllers/controller_table.h"
 
@@ -746,7 +747,7 @@ TuneConfig TuneLoader::Load() {
 }  // namespace
 
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
-  return TuneLoader(path, overrides).Load();
+  return TuneLoader(ResolveConfigPath(path), overrides).Load();
 }
 
 namespace {

@@ -1,9 +1,11 @@
 // The C++ API from an installed smctune (the README's example). Usage:
-//   consumer SOURCE_DIR CLI_GAINS_JSON EVALUATIONS
+//   consumer SOURCE_DIR CLI_GAINS_JSON EVALUATIONS DATA_DIR
 // 1. Builds the robot's published INTSMC loop from the plant and controller tables alone and
 //    simulates it; the same run loaded from its config file must give the same RMSE, bit for bit.
 // 2. Tunes with the C++ API (LoadTuneConfig -> Tune) and checks every gain set's gains and robust
 //    cost against the gains.json that the installed `smctune tune` wrote for the same config.
+// 3. Tunes an installed plant file found by name (DATA_DIR/problems) from a problem filled by
+//    hand: every field not set keeps its default.
 // Exit 0 if everything agrees.
 
 #include <cstdio>
@@ -11,10 +13,12 @@
 #include <sstream>
 #include <string>
 
+#include "smctune/config/data_files.h"
 #include "smctune/config/run_config.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/controllers/controller_table.h"
 #include "smctune/objective/metrics.h"
+#include "smctune/problems/plant_file.h"
 #include "smctune/problems/plant_table.h"
 #include "smctune/report/json_io.h"
 #include "smctune/sim/simulate.h"
@@ -32,7 +36,7 @@ int Fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   using namespace smctune;
-  if (argc != 4) return Fail("usage: consumer SOURCE_DIR CLI_GAINS_JSON EVALUATIONS");
+  if (argc != 5) return Fail("usage: consumer SOURCE_DIR CLI_GAINS_JSON EVALUATIONS DATA_DIR");
   const std::string source = argv[1];
 
   // 1. A closed loop from the tables: nominal model + true plant, law, published gains.
@@ -75,6 +79,25 @@ int main(int argc, char** argv) {
     if (a.name != b.name || a.gains != b.gains || a.evaluation.cost != b.evaluation.cost) {
       return Fail("gain set " + a.name + " differs from the CLI's");
     }
+  }
+
+  // 3. An installed plant file by name, tuned from a problem filled by hand.
+  const std::string path = ResolvePlantFilePath("duffing");
+  if (path.rfind(argv[4], 0) != 0) return Fail("duffing resolved to " + path + ", not in " + argv[4]);
+  const PlantEntry& duffing = LoadPlantFile(path);
+  TuningProblem problem;
+  problem.plant = &duffing;
+  problem.plant_params = DefaultValues(duffing.params);
+  problem.scenario_names = {"tracking"};
+  problem.uncertainty = {{"m_scale", {0.9, 1.1}}};
+  TuningOptions options;
+  options.global.max_evaluations = std::stol(argv[3]);
+  options.local.max_iterations = 2;
+  options.searches = 1;
+  const TuningResult tuned = Tune(problem, options);
+  for (const GainSetResult& g : tuned.gain_sets) {
+    std::printf("duffing %-17s robust objective %.6g\n", g.name.c_str(), g.evaluation.cost);
+    if (!g.evaluation.ok) return Fail("duffing " + g.name + " failed");
   }
   std::printf("consumer: OK\n");
   return 0;

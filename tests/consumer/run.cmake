@@ -1,6 +1,8 @@
 # The consumer test: install the build tree into a fresh prefix, run the installed `smctune tune`
 # with a small budget, build tests/consumer against the prefix with find_package(smctune), and run
-# it (it tunes the same config through the C++ API and compares with the CLI's gains.json).
+# it (it tunes the same config through the C++ API and compares with the CLI's gains.json, then
+# tunes an installed plant file found by name). From an empty folder, the installed `smctune`
+# finds its shipped config by name (`smctune tune robot_2dof`) and lists the installed plant files.
 # Variables: BUILD_DIR, SOURCE_DIR, WORK_DIR.
 set(prefix "${WORK_DIR}/prefix")
 set(evaluations 12)
@@ -17,7 +19,26 @@ run("${prefix}/bin/smctune" tune "${SOURCE_DIR}/configs/robot_2dof.tune.ini" --q
     --set global.max_evaluations=${evaluations} --set local.max_iterations=2
     --set pareto.enabled=false
     --out "${WORK_DIR}/cli")
+# From an empty folder: the shipped config by name, the installed plant files listed.
+set(empty "${WORK_DIR}/empty")
+file(MAKE_DIRECTORY "${empty}")
+execute_process(COMMAND "${prefix}/bin/smctune" tune robot_2dof --quiet --no-report
+                --set global.max_evaluations=${evaluations} --set local.max_iterations=2
+                --set pareto.enabled=false --set tune.searches=1 --out by_name
+                WORKING_DIRECTORY "${empty}" RESULT_VARIABLE code)
+if(NOT code EQUAL 0 OR NOT EXISTS "${empty}/by_name/gains.json")
+  message(FATAL_ERROR "smctune tune robot_2dof from an empty folder failed (${code})")
+endif()
+execute_process(COMMAND "${prefix}/bin/smctune" list WORKING_DIRECTORY "${empty}"
+                OUTPUT_VARIABLE listed RESULT_VARIABLE code)
+string(FIND "${listed}" "${prefix}/share/smctune/problems/duffing.plant.ini" at)
+if(NOT code EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "smctune list does not show the installed plant files:\n${listed}")
+endif()
 run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/tests/consumer" -B "${WORK_DIR}/build"
     -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}")
 run(${CMAKE_COMMAND} --build "${WORK_DIR}/build")
-run("${WORK_DIR}/build/consumer" "${SOURCE_DIR}" "${WORK_DIR}/cli/gains.json" ${evaluations})
+# (The consumer is not installed next to share/smctune: the data folder is given to it.)
+run(${CMAKE_COMMAND} -E env "SMCTUNE_DATA_DIR=${prefix}/share/smctune"
+    "${WORK_DIR}/build/consumer" "${SOURCE_DIR}" "${WORK_DIR}/cli/gains.json" ${evaluations}
+    "${prefix}/share/smctune")
