@@ -236,8 +236,9 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet] [--verbose]\n"
       "smctune tune --resume DIR... [--set tune.threads=N]\n\n"
       "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
-      "DIR/gains.json. Without CONFIG: configs/robot_2dof.tune.ini and\n"
-      "configs/hydraulic_axis.tune.ini into results/<plant>/ (run from the repository root).\n"
+      "DIR/gains.json. CONFIG is a path or the name of a shipped config (robot_2dof:\n"
+      "./configs/robot_2dof.tune.ini, else the installed one). Without CONFIG: robot_2dof and\n"
+      "hydraulic_axis into results/<plant>/ of the working folder.\n"
       "Every evaluation goes to DIR/journal.jsonl as it is made. Ctrl-C, SIGTERM or SIGHUP\n"
       "stops cleanly: the best gains so far are written, marked interrupted, and the report of\n"
       "what finished (exit 130; a second signal ends the report). --resume DIR continues an\n"
@@ -310,10 +311,11 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     }
   } else {
     configs = cl.vm.count("config") ? cl.vm["config"].as<std::vector<std::string>>()
-                                    : std::vector<std::string>{"configs/robot_2dof.tune.ini",
-                                                               "configs/hydraulic_axis.tune.ini"};
+                                    : std::vector<std::string>{"robot_2dof", "hydraulic_axis"};
     // Load and validate every config before the first simulation.
     for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
+    // (A name is a shipped config: messages name the file it found.)
+    for (std::size_t i = 0; i < loaded.size(); ++i) configs[i] = loaded[i].source;
     for (std::size_t i = 0; i < loaded.size(); ++i) {
       for (const auto& line : ClampedStartWarnings(loaded[i].problem)) {
         err << "smctune tune: warning: " << configs[i] << ": " << line << "\n";
