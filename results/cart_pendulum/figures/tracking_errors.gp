@@ -1,0 +1,32 @@
+# Tracking errors e = y - y_d and derivatives — cart_pendulum, tracking (nominal member)
+# Written by smctune report; re-render with `gnuplot tracking_errors.gp`.
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_errors' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,570 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,570 font 'sans,10'
+}
+set output outfile
+set datafile separator ','
+set grid
+set key outside right top vertical spacing 1.1 font ',9'
+set multiplot layout 2,1 title 'Tracking errors e = y - y_d and derivatives — cart_pendulum, tracking (nominal member)' font ',12' margins 0.10,0.76,0.0789474,0.912281 spacing 0.08,0.0964912
+set xlabel 'time (s)'
+set ylabel 'e_theta (rad)'
+unset logscale y
+set xrange [*:*]
+plot 'tracking_errors.csv' using 1:2 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
+     'tracking_errors.csv' using 1:3 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
+     'tracking_errors.csv' using 1:4 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
+     'tracking_errors.csv' using 1:5 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset key
+set xlabel 'time (s)'
+set ylabel 'de_theta (rad/s)'
+unset logscale y
+set xrange [*:*]
+plot 'tracking_errors.csv' using 1:6 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
+     'tracking_errors.csv' using 1:7 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
+     'tracking_errors.csv' using 1:8 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
+     'tracking_errors.csv' using 1:9 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset multiplot

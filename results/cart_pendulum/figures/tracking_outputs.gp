@@ -1,0 +1,24 @@
+# Tracked outputs vs reference — cart_pendulum, tracking (nominal member)
+# Written by smctune report; re-render with `gnuplot tracking_outputs.gp`.
+if (!exists("format")) format = 'png'
+if (!exists("outfile")) outfile = 'tracking_outputs' . '.' . format
+if (format eq 'svg') {
+  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+} else {
+  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+}
+set output outfile
+set datafile separator ','
+set grid
+set key outside right top vertical spacing 1.1 font ',9'
+set multiplot layout 1,1 title 'Tracked outputs vs reference — cart_pendulum, tracking (nominal member)' font ',12' margins 0.10,0.76,0.107143,0.880952 spacing 0.08,0.130952
+set xlabel 'time (s)'
+set ylabel 'theta (rad)'
+unset logscale y
+set xrange [*:*]
+plot 'tracking_outputs.csv' using 1:2 with lines lc rgb '#000000' dt 3 lw 2 title 'reference', \
+     'tracking_outputs.csv' using 1:3 with lines lc rgb '#1f77b4' dt 2 lw 1.3 title 'published_intsmc', \
+     'tracking_outputs.csv' using 1:4 with lines lc rgb '#d62728' dt 2 lw 1.3 title 'published_ntsmc', \
+     'tracking_outputs.csv' using 1:5 with lines lc rgb '#1f77b4' dt 1 lw 1.6 title 'tuned_intsmc', \
+     'tracking_outputs.csv' using 1:6 with lines lc rgb '#d62728' dt 1 lw 1.6 title 'tuned_ntsmc'
+unset multiplot
