@@ -1,5 +1,6 @@
 #include "smctune/config/gain_set_run.h"
 
+#include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
 #include "smctune/sim/simulation_options.h"
@@ -121,7 +122,7 @@ std::vector<std::string> NominalRunKeys(const TuningResult& result, const std::s
   const auto starts = [](const std::string& key, const char* prefix) {
     return key.rfind(prefix, 0) == 0;
   };
-  for (const auto& e : WithStiffSwitchOfOlderFiles(result.effective_config)) {
+  for (const auto& e : WithBehaviourOfOlderFiles(result.effective_config)) {
     const bool option = e.key == "controller.smoothing_width" ||
                         e.key == "controller.singularity_guard" || e.key == "controller.surface";
     const bool simulation = starts(e.key, "simulation.") && e.key != "simulation.method";

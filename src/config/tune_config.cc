@@ -173,6 +173,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   table_.Add({"tune.searches", std::to_string(options.searches)});
   table_.Add({"tune.agreeing", std::to_string(options.agreeing)});
   table_.Add({"tune.agreement", FormatNumber(options.agreement)});
+  table_.Add({"tune.budget_growth", FormatNumber(options.budget_growth)});
   table_.Add({"tune.work_limit_factor", FormatNumber(problem.objective.work_limit_factor)});
   table_.Add({"tune.retry_other_method", problem.objective.retry_other_method ? "true" : "false",
               false, {"true", "false"}});
@@ -408,6 +409,7 @@ void TuneLoader::ReadTuning() {
   config.options.searches = static_cast<int>(Whole("tune.searches", 1, 100, options.searches));
   config.options.agreeing = static_cast<int>(Whole("tune.agreeing", 2, 100, options.agreeing));
   config.options.agreement = Number("tune.agreement");
+  config.options.budget_growth = Number("tune.budget_growth");
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.problem.objective.measure =
       Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);
@@ -754,7 +756,7 @@ namespace {
 
 TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string& source) {
   try {
-    return TuneLoader(WithStiffSwitchOfOlderFiles(stored)).Load();
+    return TuneLoader(WithBehaviourOfOlderFiles(stored)).Load();
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
   }
@@ -764,6 +766,17 @@ TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string&
 
 TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source) {
   return LoadStored(result.effective_config, source);
+}
+
+std::vector<ConfigEntry> WithBehaviourOfOlderFiles(std::vector<ConfigEntry> stored) {
+  const std::pair<const char*, const char*> older[] = {
+      {kStiffSwitchKey, "0"}, {"tune.searches", "1"}, {"tune.budget_growth", "1"}};
+  for (const auto& [key, value] : older) {
+    const bool has = std::any_of(stored.begin(), stored.end(),
+                                 [&](const ConfigEntry& e) { return e.key == key; });
+    if (!has) stored.push_back({key, value, true});
+  }
+  return stored;
 }
 
 std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,

@@ -28,9 +28,16 @@ TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& s
 
 // A stored effective config with every key it lacks at its default: what a run on it used, in
 // the form LoadStoredTuneConfig(...).effective has (a file written before a key existed lacks it,
-// and a new key's default is the behaviour from before it, but for simulation.stiff_switch_steps,
-// which such a file ran without: WithStiffSwitchOfOlderFiles). Throws ConfigError naming `source`.
+// and a new key's default is the behaviour from before it, but for the keys of
+// WithBehaviourOfOlderFiles). Throws ConfigError naming `source`.
 std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>& stored,
                                                   const std::string& source);
+
+// The one place where older stored configs (gains.json, a journal, a seed study) are brought
+// up to date: `stored` with each key whose default is not the behaviour from before it existed
+// set, where it lacks it, to the value that behaviour has: simulation.stiff_switch_steps = 0
+// (no switch), tune.searches = 1 (one search) and tune.budget_growth = 1 (every search the same
+// budget). What every reader of a stored config reads.
+std::vector<ConfigEntry> WithBehaviourOfOlderFiles(std::vector<ConfigEntry> stored);
 
 }  // namespace smctune

@@ -373,10 +373,12 @@ std::string TuningResultJson(const TuningResult& r) {
       if (!g.searches.empty()) {  // tune.searches > 1: every search, in order
         ordered_json searches = ordered_json::array();
         for (const auto& sr : g.searches) {
-          searches.push_back({{"seed", sr.seed},
-                              {"evaluations", sr.evaluations},
-                              {"global_cost", Number(sr.global_cost)},
-                              {"cost", Number(sr.cost)}});
+          ordered_json run = {{"seed", sr.seed}};
+          if (sr.budget > 0) run["budget"] = sr.budget;  // not recorded before format 2
+          run["evaluations"] = sr.evaluations;
+          run["global_cost"] = Number(sr.global_cost);
+          run["cost"] = Number(sr.cost);
+          searches.push_back(run);
         }
         set["searches"] = {{"runs", searches},
                            {"chosen", g.chosen_search},
@@ -604,8 +606,9 @@ GainSetResult ReadGainSet(const ordered_json& j) {
   if (j.contains("searches")) {
     const auto& sr = j.at("searches");
     for (const auto& run : sr.at("runs")) {
-      g.searches.push_back({run.at("seed").get<unsigned>(), run.at("evaluations").get<long>(),
-                            ReadNumber(run.at("global_cost")), ReadNumber(run.at("cost"))});
+      g.searches.push_back({run.at("seed").get<unsigned>(), run.value("budget", 0L),
+                            run.at("evaluations").get<long>(), ReadNumber(run.at("global_cost")),
+                            ReadNumber(run.at("cost"))});
     }
     g.chosen_search = sr.at("chosen").get<int>();
     g.agreement.agreeing = sr.at("agreeing").get<int>();

@@ -41,13 +41,6 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
   return v;
 }
 
-std::vector<ConfigEntry> WithStiffSwitchOfOlderFiles(std::vector<ConfigEntry> stored) {
-  const bool has = std::any_of(stored.begin(), stored.end(),
-                               [](const ConfigEntry& e) { return e.key == kStiffSwitchKey; });
-  if (!has) stored.push_back({kStiffSwitchKey, "0", true});
-  return stored;
-}
-
 std::string_view ToString(IntegrationMethod method) {
   switch (method) {
     case IntegrationMethod::kBdf: return "bdf";

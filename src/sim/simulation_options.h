@@ -69,10 +69,6 @@ struct SimulationOptions {
 inline constexpr double kMaxTolerance = 1e-3;
 
 inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
-// A config stored before simulation.stiff_switch_steps existed (gains.json, a journal, a seed
-// study) ran without the switch: `stored` with that key at 0 where it lacks it (the one key whose
-// default is not the behaviour from before it). What every reader of a stored config reads.
-std::vector<ConfigEntry> WithStiffSwitchOfOlderFiles(std::vector<ConfigEntry> stored);
 
 Violations FindViolations(const SimulationOptions& options, const std::string& section);
 

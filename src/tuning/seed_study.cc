@@ -71,6 +71,12 @@ std::string SeedStudyMismatch(const std::vector<ConfigEntry>& study_config,
     for (const char* prefix : {"adversarial.", "pareto.", "held_out.", "tune.accuracy_"}) {
       if (key.rfind(prefix, 0) == 0) return true;
     }
+    // How many independent searches a tuning runs until two agree (each search is the same):
+    // a tuning with more of them ends at or below a study seed's single one, inside the band.
+    for (const char* key_of_searches :
+         {"tune.searches", "tune.agreeing", "tune.agreement", "tune.budget_growth"}) {
+      if (key == key_of_searches) return true;
+    }
     return key == "tune.seed" || key == "tune.threads";
   };
   const auto given = [](const std::vector<ConfigEntry>& config,

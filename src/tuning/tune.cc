@@ -383,6 +383,8 @@ GainSetResult TuneUntilAgreement(const TuningProblem& problem, const TuningOptio
   for (int k = 0; k < options.searches && !*interrupted; ++k) {
     TuningOptions one = options;
     one.global.seed = SearchSeed(options.global.seed, k);
+    one.global.max_evaluations = static_cast<long>(
+        SearchBudget(options.global.max_evaluations, options.budget_growth, k));
     const long before = objective.evaluations();
     const std::string label = "search " + std::to_string(k + 1) + " of up to " +
                               std::to_string(options.searches) + ", seed " +
@@ -390,7 +392,8 @@ GainSetResult TuneUntilAgreement(const TuningProblem& problem, const TuningOptio
     outcomes.push_back(RunSearch(problem, one, controller, objective, start, observer,
                                  interrupted, journal, label));
     const SearchOutcome& o = outcomes.back();
-    records.push_back({one.global.seed, objective.evaluations() - before, o.global.cost, o.cost});
+    records.push_back({one.global.seed, one.global.max_evaluations,
+                       objective.evaluations() - before, o.global.cost, o.cost});
     if (o.cost < outcomes[lowest].cost) lowest = outcomes.size() - 1;
     agreement = Agreement(records, options.agreeing, options.agreement);
     if (agreement.reached) break;

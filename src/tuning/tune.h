@@ -53,6 +53,7 @@ struct PolishResult {
 // One of the independent searches of a controller (TuningOptions::searches).
 struct SearchRecord {
   unsigned seed = 0;       // the global stage's (SearchSeed)
+  long budget = 0;         // the global stage's evaluation budget (SearchBudget); 0: not recorded
   long evaluations = 0;    // the objective evaluations of this search (both stages)
   double global_cost = 0;  // where its global stage ended
   double cost = 0;         // the lowest it reached, at the local stage's tolerances where it ran

@@ -122,6 +122,26 @@ Violations FindViolations(const SearchStages& s, const std::string& prefix) {
   return v;
 }
 
+double SearchBudget(long budget, double growth, int k) {
+  return std::round(static_cast<double>(budget) * std::pow(growth, k / 2));
+}
+
+namespace {
+
+constexpr const char* kLastBudgetRule =
+    "global.max_evaluations x tune.budget_growth^floor((tune.searches - 1) / 2) <= 1e8 (the "
+    "last search's global budget)";
+
+// Whether the last search's budget exceeds kMaxSearchBudget (with the searches, their growth
+// and the budget each in its own range).
+bool LastBudgetTooLarge(const TuningOptions& o) {
+  return o.budget_growth >= 1 && o.budget_growth <= 16 && o.searches >= 1 && o.searches <= 100 &&
+         o.global.max_evaluations >= 1 &&
+         SearchBudget(o.global.max_evaluations, o.budget_growth, o.searches - 1) > kMaxSearchBudget;
+}
+
+}  // namespace
+
 Violations FindOwnViolations(const TuningOptions& o) {
   Violations v;
   // The bounds of simulation.rel_tol and abs_tol (simulation_options.cc gives the reason).
@@ -137,6 +157,8 @@ Violations FindOwnViolations(const TuningOptions& o) {
   v.RequireWhole("tune.searches", o.searches, 1, 100);
   v.RequireWhole("tune.agreeing", o.agreeing, 2, 100);
   v.RequireInRange("tune.agreement", o.agreement, 0.0, 1.0, true, true);
+  v.RequireInRange("tune.budget_growth", o.budget_growth, 1.0, 16.0, false, false);
+  if (LastBudgetTooLarge(o)) v.Add("tune.budget_growth", o.budget_growth, kLastBudgetRule);
   if (o.searches > 1 && o.agreeing > o.searches && o.agreeing <= 100) {
     v.Add("tune.agreeing", static_cast<double>(o.agreeing),
           "at most tune.searches = " + std::to_string(o.searches) + " (the searches that must agree)");
@@ -196,6 +218,12 @@ Violations FindViolations(const TuningOptions& o) {
         base.erase(at, prefix.size());
       }
       if (reported.count(base) == 0) v.AddMessage(m);
+    }
+    TuningOptions own = o;
+    own.global.max_evaluations = stages.global.max_evaluations;
+    if (stages.global.max_evaluations > o.global.max_evaluations && LastBudgetTooLarge(own)) {
+      v.Add(prefix + "global.max_evaluations", static_cast<double>(stages.global.max_evaluations),
+            kLastBudgetRule);
     }
   }
   v.Append(FindOwnViolations(o));

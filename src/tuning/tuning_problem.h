@@ -230,13 +230,18 @@ struct TuningOptions : SearchStages {
     return search;
   }
   // Independent searches per controller (each a global and a local stage, with the seeds
-  // SearchSeed(global.seed, k)), run until the lowest `agreeing` of them reach costs within
-  // `agreement` (relative) of the lowest, or `searches` have run; the lowest wins. A result that
-  // depends on the seed shows as searches that do not agree (a finding of the report). 1: one
-  // search, as before. Config tune.searches, tune.agreeing, tune.agreement.
-  int searches = 3;           // >= 1
+  // SearchSeed(global.seed, k) and the global budgets SearchBudget(global.max_evaluations,
+  // budget_growth, k)), run until the lowest `agreeing` of them reach costs within `agreement`
+  // (relative) of the lowest, or `searches` have run; the lowest wins. A plant whose first two
+  // searches agree stops there; one where they do not gets searches of growing budget, a pair
+  // per level (B, B, gB, gB, g^2 B, ...): a search that ends in another basin than the optimum's
+  // is less likely the longer it runs. A result that still depends on the seed shows as
+  // searches that do not agree (a finding of the report). 1: one search, as before. Config
+  // tune.searches, tune.agreeing, tune.agreement, tune.budget_growth.
+  int searches = 6;           // >= 1
   int agreeing = 2;           // 2 <= agreeing <= searches (with searches > 1)
   double agreement = 0.005;   // in (0, 1)
+  double budget_growth = 2;   // in [1, 16]; 1: every search gets global.max_evaluations
   // The adversarial worst-case check after tuning (and, in refine mode, the robust loop).
   AdversarialOptions adversarial;
   // The accuracy guard (AccuracyCheck): every gain set's final evaluation simulated again at
@@ -250,6 +255,13 @@ struct TuningOptions : SearchStages {
   // After tuning (and the adversarial loop): the accuracy-effort front (pareto.h).
   ParetoOptions pareto;
 };
+
+// The global stage's evaluation budget of search k (0, 1, ...): `budget` x growth^floor(k / 2),
+// rounded, so the searches come in pairs of equal budget (B, B, gB, gB, ...); growth 1 keeps
+// `budget` for all. Unbounded (a double): ValidateTuningOptions keeps the last search's at most
+// kMaxSearchBudget.
+double SearchBudget(long budget, double growth, int k);
+inline constexpr double kMaxSearchBudget = 1e8;
 
 // Every rule on the fields of a set of search stages, each named by its config key with `prefix`
 // ("" or "search.<controller>."): global.*, local.starts and local.start_separation (the global

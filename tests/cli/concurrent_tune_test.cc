@@ -35,7 +35,7 @@ std::vector<std::string> SmallTune(const std::vector<std::string>& plants, const
        {"tune.controllers=intsmc", "global.max_evaluations=40", "local.max_iterations=1",
         "local.starts=1",
         "adversarial.mode=off", "tune.accuracy_check=false", "pareto.enabled=false",
-        "tune.threads=2"}) {
+        "tune.threads=2", "tune.searches=3", "tune.budget_growth=1"}) {
     args.insert(args.end(), {"--set", key});
   }
   args.insert(args.end(), {"--no-report", "--out", out});

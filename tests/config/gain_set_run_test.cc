@@ -70,7 +70,7 @@ TEST(SimulateGains, ReproducesTheTuningsNominalRun) {
       {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", dir, "--quiet", "--no-report",
        "--set", "global.max_evaluations=4", "--set", "local.enabled=false", "--set",
        "adversarial.mode=off", "--set", "tune.accuracy_check=false", "--set",
-       "pareto.enabled=false"});
+       "pareto.enabled=false", "--set", "tune.searches=3", "--set", "tune.budget_growth=1"});
   ASSERT_EQ(tune.code, 0) << tune.err;
   const auto doc = ReadJson(dir + "/gains.json");
   for (const auto& g : doc["gain_sets"]) {

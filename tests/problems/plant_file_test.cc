@@ -393,7 +393,7 @@ TEST(PlantFiles, TuneAndReportAcceptAPlantFile) {
   const auto r = test::RunCliCaptured(
       {"tune", test::ConfigPath("duffing.tune.ini"), "--set", "plant.file=" + path, "--out", out,
        "--quiet", "--set", "global.max_evaluations=10", "--set", "local.max_iterations=1",
-       "--set", "held_out.members=3"});
+       "--set", "held_out.members=3", "--set", "tune.searches=3", "--set", "tune.budget_growth=1"});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string json = test::ReadFile(out + "/gains.json");
   EXPECT_THAT(json, HasSubstr("\"plant\": \"spring\""));

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kSmall = {
     "tune.controllers=intsmc", "global.max_evaluations=6", "local.max_iterations=1",
-    "local.starts=1", "held_out.members=2"};
+    "local.starts=1", "held_out.members=2", "tune.searches=3", "tune.budget_growth=1"};
 
 TEST(SeedStudySet, SpreadBestAndGapFollowTheirDefinitions) {
   SeedStudySet s{"tuned_intsmc", {0.50, 0.40, 0.44}, {10, 10, 10}};
@@ -150,6 +150,11 @@ TEST(SeedStudyMismatch, IgnoresWhatCannotChangeTheTunedGainsOnly) {
   std::vector<ConfigEntry> b = {{"tune.seed", "3"}, {"tune.threads", "1"},
                                 {"adversarial.mode", "off"}, {"global.max_evaluations", "300"}};
   EXPECT_EQ(SeedStudyMismatch(a, b), "");
+  // How many searches a tuning runs until two agree: each search is the study's.
+  b.push_back({"tune.searches", "6"});
+  b.push_back({"tune.budget_growth", "2"});
+  EXPECT_EQ(SeedStudyMismatch(a, b), "");
+  b.resize(4);
   b.back().value = "600";
   EXPECT_EQ(SeedStudyMismatch(a, b),
             "global.max_evaluations = 300 in the study, 600 in the tuning");

@@ -49,7 +49,9 @@ std::vector<std::string> Small(const std::string& out, std::vector<std::string> 
   std::vector<std::string> args = {"tune",  RobotConfig(), "--out", out, "--quiet",
                                    "--set", "global.max_evaluations=20",
                                    "--set", "local.max_iterations=1",
-                                   "--set", "pareto.enabled=false"};
+                                   "--set", "pareto.enabled=false",
+                                   // the searches as before tune.budget_growth (tested below)
+                                   "--set", "tune.searches=3", "--set", "tune.budget_growth=1"};
   if (!report) args.push_back("--no-report");
   for (const auto& e : extra) {
     args.push_back("--set");
@@ -106,8 +108,14 @@ INSTANTIATE_TEST_SUITE_P(
                 "local.rel_tol = 0.01 violates: 0 < local.rel_tol <= 1e-3"},
         BadTune{"zero_searches", "tune.searches=0",
                 "tune.searches = 0 violates: a whole number in [1, 100]"},
-        BadTune{"more_agreeing_than_searches", "tune.agreeing=4",
-                "tune.agreeing = 4 violates: at most tune.searches = 3"},
+        BadTune{"more_agreeing_than_searches", "tune.agreeing=7",
+                "tune.agreeing = 7 violates: at most tune.searches = 6"},
+        BadTune{"budget_shrinking", "tune.budget_growth=0.5",
+                "--set: tune.budget_growth = 0.5 violates: 1 <= tune.budget_growth <= 16"},
+        BadTune{"last_budget_too_large", "tune.budget_growth=16",
+                "tune.budget_growth = 16 violates: global.max_evaluations x "
+                "tune.budget_growth^floor((tune.searches - 1) / 2) <= 1e8",
+                "tune.searches=100"},
         BadTune{"agreement_one", "tune.agreement=1",
                 "tune.agreement = 1 violates: 0 < tune.agreement < 1"},
         BadTune{"work_limit_below_one", "tune.work_limit_factor=0.5",
@@ -487,13 +495,24 @@ TEST(Tune, SameSeedAndAnyThreadCountGiveIdenticalResults) {
   EXPECT_EQ(docs[1], docs[2]) << "same seed twice";
 }
 
+// The searches' global budgets come in pairs of equal budget, each pair growth x the last, so
+// the first two searches are the configured ones and growth 1 is a constant budget.
+TEST(SearchBudget, PairsOfEqualBudgetGrowingByTheFactor) {
+  const std::vector<double> doubling = {400, 400, 800, 800, 1600, 1600};
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(SearchBudget(400, 2, k), doubling[static_cast<std::size_t>(k)]) << k;
+    EXPECT_EQ(SearchBudget(400, 1, k), 400) << k;
+  }
+  EXPECT_EQ(SearchBudget(333, 1.5, 2), 500);  // 499.5, rounded
+}
+
 // The agreement of the searches: the lowest `agreeing` costs within the tolerance of the lowest
 // (relative), in any order; fewer searches than agreeing cannot agree. Seeds: the first is the
 // tuning's own, the others a prime stride apart.
 TEST(SearchAgreement, TheLowestCostsMustLieWithinTheToleranceOfTheLowest) {
   const auto records = [](std::vector<double> costs) {
     std::vector<SearchRecord> r;
-    for (double c : costs) r.push_back({1, 10, c, c});
+    for (double c : costs) r.push_back({1, 10, 10, c, c});
     return r;
   };
   EXPECT_TRUE(Agreement(records({0.5, 0.502}), 2, 0.005).reached);
@@ -514,7 +533,8 @@ TEST(SearchAgreement, TheLowestCostsMustLieWithinTheToleranceOfTheLowest) {
 TEST(Tune, SearchesRunUntilTheLowestAgreeAndTheLowestWins) {
   const std::string multi = test::FreshOutputDir("tune_searches_multi");
   ASSERT_EQ(test::RunCliCaptured(Small(multi, {"tune.controllers=ntsmc", "tune.searches=3",
-                                               "adversarial.mode=off"}, true))
+                                               "tune.budget_growth=2", "adversarial.mode=off"},
+                                       true))
                 .code,
             0);
   const auto doc = ReadJson(multi + "/gains.json");
@@ -528,7 +548,10 @@ TEST(Tune, SearchesRunUntilTheLowestAgreeAndTheLowestWins) {
   long evaluations = 0;
   for (std::size_t k = 0; k < runs.size(); ++k) {
     EXPECT_EQ(runs[k].at("seed").get<unsigned>(), SearchSeed(1, static_cast<int>(k)));
-    records.push_back({runs[k].at("seed").get<unsigned>(), runs[k].at("evaluations").get<long>(),
+    // The budgets come in pairs, doubling (tune.budget_growth = 2): 20, 20, 40.
+    EXPECT_EQ(runs[k].at("budget").get<long>(), k < 2 ? 20 : 40);
+    records.push_back({runs[k].at("seed").get<unsigned>(), runs[k].at("budget").get<long>(),
+                       runs[k].at("evaluations").get<long>(),
                        runs[k].at("global_cost").get<double>(), runs[k].at("cost").get<double>()});
     evaluations += records.back().evaluations;
   }

@@ -301,8 +301,16 @@ INSTANTIATE_TEST_SUITE_P(
                      "global.explore_controllers = pid violates"},
         BrokenOption{"searches", [](TuningOptions& o) { o.searches = 0; },
                      "tune.searches = 0 violates: a whole number in [1, 100]"},
-        BrokenOption{"agreeing", [](TuningOptions& o) { o.agreeing = 4; },
-                     "tune.agreeing = 4 violates: at most tune.searches = 3"},
+        BrokenOption{"agreeing", [](TuningOptions& o) { o.agreeing = 7; },
+                     "tune.agreeing = 7 violates: at most tune.searches = 6"},
+        BrokenOption{"budget_growth", [](TuningOptions& o) { o.budget_growth = 0.5; },
+                     "tune.budget_growth = 0.5 violates: 1 <= tune.budget_growth <= 16"},
+        BrokenOption{"last_budget",
+                     [](TuningOptions& o) {
+                       o.searches = 100;
+                       o.budget_growth = 16;
+                     },
+                     "tune.budget_growth = 16 violates: global.max_evaluations x"},
         BrokenOption{"agreement", [](TuningOptions& o) { o.agreement = 0; },
                      "tune.agreement = 0 violates"},
         BrokenOption{"adversarial_algorithm",
