@@ -128,7 +128,7 @@ smctune_layer(report src/report
   SOURCES src/report/findings.cc src/report/figures.cc src/report/gnuplot.cc src/report/html.cc src/report/journal_file.cc src/report/json_io.cc src/report/markdown.cc
           src/report/report_data.cc src/report/trajectory_csv.cc src/report/validate.cc
   DEPENDS smctune_tuning
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json Boost::headers)
 smctune_layer(config src/config
   SOURCES src/config/data_files.cc src/config/gain_set_run.cc src/config/key_reader.cc
           src/config/run_config.cc src/config/tune_config.cc src/config/validation_runs.cc

@@ -49,9 +49,10 @@ std::string ReadFile(const std::string& path) {
 }
 
 int SpawnSmctune(const std::vector<std::string>& args, const std::string& log,
-                 double write_pause_s) {
+                 double write_pause_s, const std::string& cwd) {
   const pid_t pid = fork();
   if (pid == 0) {
+    if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
     if (write_pause_s > 0) {
       setenv("SMCTUNE_TEST_WRITE_PAUSE_S", std::to_string(write_pause_s).c_str(), 1);
     }

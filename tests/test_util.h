@@ -19,9 +19,10 @@ std::string ReadFile(const std::string& path);
 
 // The smctune binary as a child process: started with `args`, stdout and stderr to `log`.
 // `write_pause_s` > 0: every output file is written in two halves this far apart
-// (SMCTUNE_TEST_WRITE_PAUSE_S), so that a kill often lands mid-write.
+// (SMCTUNE_TEST_WRITE_PAUSE_S), so that a kill often lands mid-write. `cwd` (not empty): its
+// working folder.
 int SpawnSmctune(const std::vector<std::string>& args, const std::string& log = "/dev/null",
-                 double write_pause_s = 0);
+                 double write_pause_s = 0, const std::string& cwd = "");
 // Waits for the child; its exit code, or 128 + the signal that ended it.
 int WaitExit(int pid);
 

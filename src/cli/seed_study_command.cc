@@ -112,7 +112,8 @@ int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, st
       break;
     }
     WriteFileAtomically(dirs[i] + "/seed_study.json",
-                        SeedStudyJson(result, loaded[i].source, loaded[i].effective));
+                        SeedStudyJson(result, loaded[i].source,
+                                      StoredInFolder(loaded[i].effective, dirs[i])));
     if (!quiet) {
       PrintStudy(result, out);
       out << "wrote " << dirs[i] << "/seed_study.json\n";

@@ -26,7 +26,7 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
   WriteFileAtomically(dir + "/trajectory.csv",
                       TrajectoryCsv(result.trajectory, plant, *run.controller));
   WriteFileAtomically(dir + "/summary.json",
-                      SimulationSummaryJson(run.effective, plant, *run.controller, run.gains,
+                      SimulationSummaryJson(StoredInFolder(run.effective, dir), plant, *run.controller, run.gains,
                                             result, metrics));
   if (!quiet) {
     out << plant.name() << " / " << run.controller->name() << " / " << run.scenario_name

@@ -138,8 +138,9 @@ int TuneOne(const TuneConfig& config, const std::string& dir, JournalFile& journ
   TuningResult result =
       Tune(config.problem, config.options, &progress, &g_stop_requested, &journal);
   result.config_source = config.source;
-  result.effective_config = config.effective;
+  result.effective_config = StoredInFolder(config.effective, dir);
   WriteFileAtomically(dir + "/gains.json", TuningResultJson(result));
+  if (!result.interrupted) journal.MarkFinished();
   if (!quiet) PrintTable(result, out);
   if (journal.found_costs() + journal.found_local_starts() > 0) {
     out << "resumed from " << dir << "/journal.jsonl: " << journal.found_costs()
@@ -212,6 +213,32 @@ void CheckResumeOverrides(const std::vector<std::string>& sets) {
   }
 }
 
+// The inputs of a tuning of `config` besides its effective config (journal_file.h), as now.
+JournalInputs InputsOf(const TuneConfig& config) {
+  std::string shown;  // plant.file as the effective config states it
+  for (const auto& e : config.effective) {
+    if (e.key == "plant.file") shown = e.value;
+  }
+  return CurrentJournalInputs(config.problem.plant->file, shown);
+}
+
+// A fresh run into `dir` replaces a finished run's journal (its result is in gains.json); an
+// unfinished one holds progress only --resume uses: refused, or with --force kept as
+// journal.jsonl.1. Checks only (MoveAsideOldJournal acts), before the first simulation.
+void CheckOldJournal(const std::string& dir, bool force) {
+  const std::string path = dir + "/journal.jsonl";
+  if (force || !std::filesystem::exists(path) || JournalFile::IsFinished(path)) return;
+  throw ConfigError("the output folder " + dir + " violates: it holds the journal of a run that " +
+                    "did not finish (" + path + "); continue it with `smctune tune --resume " +
+                    dir + "`, or start afresh with --force (the old journal is kept as " + path +
+                    ".1)");
+}
+void MoveAsideOldJournal(const std::string& dir) {
+  const std::string path = dir + "/journal.jsonl";
+  if (!std::filesystem::exists(path) || JournalFile::IsFinished(path)) return;
+  std::filesystem::rename(path, path + ".1");
+}
+
 TuneConfig ResumedConfig(const JournalHeader& header, const std::string& path,
                          const std::vector<std::string>& sets) {
   std::vector<ConfigEntry> entries = header.effective_config;
@@ -258,7 +285,9 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "tuned set of it (or at SET only); written as start.<controller> keys")(
       "quiet,q", "no progress and no table")(
       "verbose", "also Ceres' own log (glog) on stderr; silent by default")(
-      "no-report", "skip `smctune report DIR` after each plant");
+      "no-report", "skip `smctune report DIR` after each plant")(
+      "force", "start afresh into a folder that holds an unfinished run's journal (kept as "
+               "journal.jsonl.1); without it such a folder is refused");
   po::positional_options_description positional;
   positional.add("config", -1);
   const CommandLine cl = ParseCommand("tune", args, options, positional);
@@ -292,6 +321,10 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       throw ConfigError("--resume violates: it continues the config and folder stored in "
                         "DIR/journal.jsonl; give no CONFIG and no --out");
     }
+    if (cl.vm.count("force")) {
+      throw ConfigError("--force violates: it starts a run afresh over an unfinished "
+                        "journal; --resume continues that journal instead (give one of them)");
+    }
     CheckResumeOverrides(sets);
     for (const auto& dir : cl.vm["resume"].as<std::vector<std::string>>()) {
       const std::string path = dir + "/journal.jsonl";
@@ -306,6 +339,15 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       locks.push_back(LockOutputFolder(dir, "--resume"));
       journals.push_back(JournalFile::Open(path));
       loaded.push_back(ResumedConfig(journals.back()->header(), path, sets));
+      // Every cost in the journal came from its inputs: a journal of other ones is refused.
+      const auto changed = ChangedInputs(journals.back()->header().inputs, InputsOf(loaded.back()));
+      if (!changed.empty()) {
+        std::string what = "--resume = " + dir + " violates: the journal " + path +
+                           " was written from other inputs than the run would use (";
+        for (std::size_t k = 0; k < changed.size(); ++k) what += (k ? "; " : "") + changed[k];
+        throw ConfigError(what + "); start afresh with `smctune tune CONFIG --out " + dir +
+                          " --force`");
+      }
       dirs.push_back(dir);
       configs.push_back(path);
     }
@@ -345,9 +387,16 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     for (const auto& dir : dirs) {
       locks.push_back(LockOutputFolder(dir, cl.vm.count("out") ? "--out" : "the output folder"));
     }
+    const bool force = cl.vm.count("force") > 0;
+    for (const auto& dir : dirs) CheckOldJournal(dir, force);
+    std::vector<JournalInputs> inputs;
+    for (const auto& config : loaded) inputs.push_back(InputsOf(config));
     for (std::size_t i = 0; i < loaded.size(); ++i) {
+      MoveAsideOldJournal(dirs[i]);
       journals.push_back(JournalFile::Create(
-          dirs[i] + "/journal.jsonl", {SmctuneVersion(), loaded[i].source, loaded[i].effective}));
+          dirs[i] + "/journal.jsonl",
+          {SmctuneVersion(), loaded[i].source, StoredInFolder(loaded[i].effective, dirs[i]),
+           inputs[i]}));
     }
   }
   const bool quiet = cl.vm.count("quiet") > 0;

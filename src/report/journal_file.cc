@@ -12,12 +12,46 @@
 #include <iterator>
 #include <stdexcept>
 
+#include <boost/crc.hpp>
+
 #include "smctune/core/atomic_file.h"
 #include "smctune/core/config_error.h"
+#include "smctune/optim/global_search.h"
+#include "smctune/optim/local_refine.h"
 #include "smctune/report/json_io.h"
+#include "smctune/sim/simulate.h"
 
 namespace smctune {
 namespace {
+
+std::string Crc32Hex(const std::string& bytes) {
+  boost::crc_32_type crc;
+  crc.process_bytes(bytes.data(), bytes.size());
+  char hex[9];
+  std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(crc.checksum()));
+  return hex;
+}
+
+// A journal line: the record's JSON object with its checksum as the last member,
+// ..., "crc32":"xxxxxxxx"}, the CRC-32 of the object without that member.
+constexpr char kChecksumMember[] = ",\"crc32\":\"";
+std::string WithChecksum(const std::string& json) {
+  return json.substr(0, json.size() - 1) + kChecksumMember + Crc32Hex(json) + "\"}";
+}
+enum class Checksum { kAbsent, kValid, kInvalid };
+// The line's checksum against its content.
+Checksum CheckChecksum(const std::string& line) {
+  const std::size_t at = line.rfind(kChecksumMember);
+  const std::size_t member = sizeof kChecksumMember - 1;
+  if (at == std::string::npos || line.size() != at + member + 8 + 2 ||
+      line.compare(line.size() - 2, 2, "\"}") != 0) {
+    return Checksum::kAbsent;
+  }
+  const std::string body = line.substr(0, at) + "}";
+  return line.compare(at + member, 8, Crc32Hex(body)) == 0 ? Checksum::kValid : Checksum::kInvalid;
+}
+
+constexpr char kFinished[] = "finished";  // the stage event of MarkFinished (no controller)
 
 // The lookup key: the context and the point's bits (a point is found only if it is exactly
 // the point evaluated, as a deterministic replay asks for it).
@@ -39,6 +73,48 @@ std::string ErrnoText() { return std::strerror(errno); }
 
 }  // namespace
 
+JournalInputs CurrentJournalInputs(const std::string& plant_file, const std::string& shown_as) {
+  JournalInputs inputs;
+  inputs.recorded = true;
+  inputs.smctune = SmctuneVersion();
+  inputs.sundials = SundialsVersion();
+  inputs.nlopt = NloptVersion();
+  inputs.ceres = CeresVersion();
+  if (!plant_file.empty()) {
+    std::ifstream in(plant_file, std::ios::binary);
+    if (!in.is_open()) {
+      throw ConfigError("plant.file = " + shown_as + " violates: cannot read " + plant_file);
+    }
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    inputs.plant_file = shown_as;
+    inputs.plant_file_crc32 = Crc32Hex(bytes);
+  }
+  return inputs;
+}
+
+std::vector<std::string> ChangedInputs(const JournalInputs& journal, const JournalInputs& now) {
+  std::vector<std::string> changed;
+  if (!journal.recorded) return changed;
+  const auto version = [&](const char* what, const std::string& then, const std::string& current) {
+    if (then != current) {
+      changed.push_back(std::string(what) + " " + then + " wrote it, this is " + current);
+    }
+  };
+  version("smctune", journal.smctune, now.smctune);
+  version("SUNDIALS", journal.sundials, now.sundials);
+  version("NLopt", journal.nlopt, now.nlopt);
+  version("Ceres", journal.ceres, now.ceres);
+  if (journal.plant_file != now.plant_file) {
+    changed.push_back("it tuned the plant file \"" + journal.plant_file + "\", the config now \"" +
+                      now.plant_file + "\"");
+  } else if (journal.plant_file_crc32 != now.plant_file_crc32) {
+    changed.push_back("the plant file " + now.plant_file +
+                      " changed since the journal was written (CRC-32 " +
+                      journal.plant_file_crc32 + ", now " + now.plant_file_crc32 + ")");
+  }
+  return changed;
+}
+
 JournalFile::JournalFile(std::string path, JournalHeader header)
     : path_(std::move(path)), header_(std::move(header)) {}
 
@@ -51,7 +127,7 @@ std::unique_ptr<JournalFile> JournalFile::Create(const std::string& path,
   JournalLine line;
   line.type = JournalLine::Type::kHeader;
   line.header = header;
-  WriteFileAtomically(path, JournalLineJson(line) + "\n");
+  WriteFileAtomically(path, WithChecksum(JournalLineJson(line)) + "\n");
   std::unique_ptr<JournalFile> journal(new JournalFile(path, header));
   journal->fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (journal->fd_ < 0) throw std::runtime_error("cannot append to " + path + ": " + ErrnoText());
@@ -71,19 +147,28 @@ std::unique_ptr<JournalFile> JournalFile::Open(const std::string& path) {
   std::size_t at = 0;
   for (long number = 1; at < complete; ++number) {
     const std::size_t end = text.find('\n', at);
+    const std::string raw = text.substr(at, end - at);
+    const std::string where = path + ": line " + std::to_string(number);
     JournalLine line;
     try {
-      line = ParseJournalLine(text.substr(at, end - at));
+      line = ParseJournalLine(raw);
     } catch (const ConfigError& e) {
-      throw ConfigError(path + ": line " + std::to_string(number) + " is not a journal record (" +
-                        e.what() + ")");
+      throw ConfigError(where + " is not a journal record (" + e.what() + ")");
     }
     at = end + 1;
     if ((number == 1) != (line.type == JournalLine::Type::kHeader)) {
-      throw ConfigError(path + ": line " + std::to_string(number) +
-                        (number == 1 ? " is not the journal's header" : " is a second header"));
+      throw ConfigError(where + (number == 1 ? " is not the journal's header" : " is a second header"));
+    }
+    // A journal that records its inputs checksums every line; an older one has none.
+    const Checksum check = CheckChecksum(raw);
+    const bool checked = number == 1 ? line.header.inputs.recorded : journal->header_.inputs.recorded;
+    if (check == Checksum::kInvalid || (checked && check == Checksum::kAbsent)) {
+      throw ConfigError(where + " fails its checksum: the record was edited or damaged after it "
+                        "was written (start afresh with `smctune tune CONFIG --out DIR --force`)");
     }
     if (number == 1) {
+      line.header.effective_config = ResolveStoredPaths(std::move(line.header.effective_config),
+                                                        line.header.format_version, path);
       journal.reset(new JournalFile(path, line.header));
     } else {
       journal->Load(line);
@@ -109,8 +194,30 @@ void JournalFile::Load(const JournalLine& line) {
   }
 }
 
+bool JournalFile::IsFinished(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t last_end = text.rfind('\n');
+  if (last_end == std::string::npos) return false;
+  const std::size_t first_end = text.find('\n');
+  const std::size_t last_begin = last_end == 0 ? 0 : text.rfind('\n', last_end - 1) + 1;
+  try {
+    const JournalLine header = ParseJournalLine(text.substr(0, first_end));
+    if (header.type != JournalLine::Type::kHeader) return false;
+    if (!header.header.inputs.recorded) return true;  // from before MarkFinished
+    const JournalLine last = ParseJournalLine(text.substr(last_begin, last_end - last_begin));
+    return last.type == JournalLine::Type::kStage && last.context.empty() &&
+           last.event == kFinished;
+  } catch (const ConfigError&) {
+    return false;
+  }
+}
+
+void JournalFile::MarkFinished() { RecordStage("", kFinished); }
+
 void JournalFile::Append(const std::string& line, bool sync) {
-  const std::string text = line + "\n";
+  const std::string text = WithChecksum(line) + "\n";
   // One write() per line (O_APPEND): a line is never interleaved or split by another.
   const ssize_t written = ::write(fd_, text.data(), text.size());
   if (written != static_cast<ssize_t>(text.size())) {

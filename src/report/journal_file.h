@@ -5,7 +5,8 @@
 // One JSON document per line: first the header (the smctune version, the config source and the
 // effective config, every key exactly as the run read it), then, as the run goes, one record per
 // objective evaluation of the searches (context, point, cost, per-member scores), per finished
-// local start (context, start point, result) and per stage boundary.
+// local start (context, start point, result) and per stage boundary; the last line of a run
+// that wrote its result marks it finished. Each line ends with the CRC-32 of the rest of it.
 //
 // Writing: a new journal replaces an old one atomically (WriteFileAtomically of the header);
 // then every record is appended with a single write() of its whole line, and the file is
@@ -26,10 +27,33 @@
 
 namespace smctune {
 
+// What determines every cost a journal records besides its effective config: the versions of
+// smctune and of the libraries that compute a cost, and the bytes of the plant file (a compiled
+// plant has none). A journal written before journals carried them has `recorded` false.
+struct JournalInputs {
+  bool recorded = false;
+  std::string smctune, sundials, nlopt, ceres;  // versions
+  std::string plant_file;        // as the effective config names it; empty: a compiled plant
+  std::string plant_file_crc32;  // CRC-32 of its bytes, 8 hex digits
+};
+
+// The inputs of a tuning of `plant_file` (empty: a compiled plant; else the path the config's
+// plant.file resolved to, read now) as this build computes them. Throws ConfigError naming the
+// file if it cannot be read.
+JournalInputs CurrentJournalInputs(const std::string& plant_file, const std::string& shown_as);
+// One line per input that differs between the journal's and now ("the plant file P changed
+// since the journal was written (CRC-32 a, now b)", "smctune 0.1 wrote it, this is 0.2", ...);
+// empty if they match or the journal predates the record.
+std::vector<std::string> ChangedInputs(const JournalInputs& journal, const JournalInputs& now);
+
 struct JournalHeader {
   std::string version;  // SmctuneVersion() of the writer
   std::string config_source;
+  // As stored: Create's caller passes them relative to the journal's folder (StoredInFolder);
+  // Open returns them with plant.file absolute (ResolveStoredPaths).
   std::vector<ConfigEntry> effective_config;
+  JournalInputs inputs;
+  int format_version = 2;  // of the file read (json_io.h's kFormatVersion; 1: none recorded)
 };
 
 // One line of a journal, parsed (json_io.h reads and writes it).
@@ -50,8 +74,13 @@ class JournalFile final : public TuningJournal {
   // A new journal at `path` with `header`, replacing any. Throws std::runtime_error on I/O failure.
   static std::unique_ptr<JournalFile> Create(const std::string& path, const JournalHeader& header);
   // The journal at `path`, loaded, to continue it. Throws ConfigError naming the path and the line
-  // if it is not a journal of smctune tune.
+  // if it is not a journal of smctune tune, or if a record fails its checksum (every line of a
+  // journal that records its inputs ends with the CRC-32 of the rest of it).
   static std::unique_ptr<JournalFile> Open(const std::string& path);
+  // Whether the journal at `path` records a finished run (MarkFinished), read only; false for a
+  // file that is not a journal. A journal from before MarkFinished existed counts as finished
+  // (its run wrote gains.json).
+  static bool IsFinished(const std::string& path);
   ~JournalFile() override;
   JournalFile(const JournalFile&) = delete;
   JournalFile& operator=(const JournalFile&) = delete;
@@ -73,6 +102,9 @@ class JournalFile final : public TuningJournal {
   void RecordLocalStart(const std::string& context, const Eigen::VectorXd& start,
                         const LocalStartRecord& record) override;
   void RecordStage(const std::string& controller, const std::string& event) override;
+  // The run's result is written (gains.json): the last line. A fresh tune into the folder may
+  // then replace the journal; one that is not finished holds progress only --resume uses.
+  void MarkFinished();
 
  private:
   JournalFile(std::string path, JournalHeader header);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "smctune/core/config_error.h"
@@ -67,11 +68,55 @@ Gains ReadNamedGains(const ordered_json& j, const std::vector<std::string>& name
 
 std::string SmctuneVersion() { return "smctune 0.1.0"; }
 
+namespace {
+
+constexpr const char* kPlantFileKey = "plant.file";
+
+// The document's format_version (absent: 1); a newer one than this build writes is refused.
+int FormatVersion(const ordered_json& doc, const std::string& source) {
+  if (!doc.contains("format_version")) return 1;
+  const auto& v = doc.at("format_version");
+  if (!v.is_number_integer() || v.get<long>() < 1 || v.get<long>() > kFormatVersion) {
+    throw ConfigError(source + ": format_version = " + v.dump().substr(0, 40) +
+                      " violates: this smctune reads format versions 1 to " +
+                      std::to_string(kFormatVersion) + " (a newer smctune wrote it?)");
+  }
+  return v.get<int>();
+}
+
+}  // namespace
+
+std::vector<ConfigEntry> StoredInFolder(std::vector<ConfigEntry> entries, const std::string& folder) {
+  namespace fs = std::filesystem;
+  for (auto& e : entries) {
+    if (e.key != kPlantFileKey || e.value.empty()) continue;
+    std::error_code ec;
+    const fs::path file = fs::absolute(e.value, ec).lexically_normal();
+    const fs::path base = fs::absolute(folder, ec).lexically_normal();
+    const fs::path relative = file.lexically_relative(base);
+    if (!relative.empty()) e.value = relative.generic_string();
+  }
+  return entries;
+}
+
+std::vector<ConfigEntry> ResolveStoredPaths(std::vector<ConfigEntry> entries, int version,
+                                            const std::string& source) {
+  namespace fs = std::filesystem;
+  for (auto& e : entries) {
+    if (e.key != kPlantFileKey || e.value.empty() || fs::path(e.value).is_absolute()) continue;
+    const fs::path base = version >= 2 ? fs::path(source).parent_path() : fs::path();
+    std::error_code ec;
+    e.value = fs::absolute(base / e.value, ec).lexically_normal().string();
+  }
+  return entries;
+}
+
 std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_config,
                                   const Plant& plant, const Controller& controller,
                                   const Gains& gains, const SimulationResult& result,
                                   const TrackingMetrics& metrics) {
   ordered_json doc;
+  doc["format_version"] = kFormatVersion;
   doc["status"] = std::string(ToString(result.status));
   doc["message"] = result.message;
   doc["t_reached_s"] = result.t_reached;
@@ -276,6 +321,7 @@ ordered_json ParetoJson(const TuningResult& r) {
 // that ParseTuningResult below can be read against it line by line.
 std::string TuningResultJson(const TuningResult& r) {
   ordered_json doc;
+  doc["format_version"] = kFormatVersion;
   doc["plant"] = r.plant;
   doc["config_source"] = r.config_source;
   doc["status"] = r.interrupted ? "interrupted" : "complete";
@@ -662,6 +708,7 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
   TuningResult r;
   try {
     const ordered_json doc = ordered_json::parse(text);
+    const int version = FormatVersion(doc, source);
     r.plant = doc.at("plant").get<std::string>();
     r.config_source = doc.value("config_source", "");
     r.interrupted = doc.at("status").get<std::string>() == "interrupted";
@@ -717,7 +764,8 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
                                     ReadNumber(j.at("unreached_effort"))});
       }
     }
-    r.effective_config = ReadConfigJson(doc.at("effective_config"));
+    r.effective_config =
+        ResolveStoredPaths(ReadConfigJson(doc.at("effective_config")), version, source);
     // "integrator" is absent before simulation.method = auto: the configured method then.
     std::string method;
     for (const auto& e : r.effective_config) {
@@ -768,6 +816,7 @@ constexpr const char* kJournalTypes[] = {"header", "cost", "local_start", "stage
 std::string SeedStudyJson(const SeedStudyResult& study, const std::string& config_source,
                           const std::vector<ConfigEntry>& effective_config) {
   ordered_json doc;
+  doc["format_version"] = kFormatVersion;
   doc["plant"] = study.plant;
   doc["config_source"] = config_source;
   doc["status"] = study.interrupted ? "interrupted" : "complete";
@@ -817,9 +866,11 @@ StoredSeedStudy ParseSeedStudy(const std::string& text, const std::string& sourc
   StoredSeedStudy stored;
   try {
     const ordered_json doc = ordered_json::parse(text);
+    const int version = FormatVersion(doc, source);
     SeedStudyResult& r = stored.study;
     stored.config_source = doc.at("config_source").get<std::string>();
-    stored.effective_config = ReadConfigJson(doc.at("effective_config"));
+    stored.effective_config =
+        ResolveStoredPaths(ReadConfigJson(doc.at("effective_config")), version, source);
     r.plant = doc.at("plant").get<std::string>();
     r.interrupted = doc.at("status").get<std::string>() == "interrupted";
     r.seeds = doc.at("seeds").get<std::vector<unsigned>>();
@@ -877,11 +928,21 @@ std::string JournalLineJson(const JournalLine& line) {
   j["type"] = kJournalTypes[static_cast<int>(line.type)];
   switch (line.type) {
     case JournalLine::Type::kHeader: {
+      j["format_version"] = kFormatVersion;
       j["smctune"] = line.header.version;
       j["config_source"] = line.header.config_source;
       ordered_json entries = ordered_json::array();  // exactly as read: [key, value, numeric]
       for (const auto& e : line.header.effective_config) entries.push_back({e.key, e.value, e.numeric});
       j["effective_config"] = entries;
+      const JournalInputs& in = line.header.inputs;
+      if (in.recorded) {
+        j["inputs"] = {{"smctune", in.smctune},
+                       {"sundials", in.sundials},
+                       {"nlopt", in.nlopt},
+                       {"ceres", in.ceres},
+                       {"plant_file", in.plant_file},
+                       {"plant_file_crc32", in.plant_file_crc32}};
+      }
       break;
     }
     case JournalLine::Type::kCost:
@@ -928,11 +989,23 @@ JournalLine ParseJournalLine(const std::string& text) {
     line.type = static_cast<JournalLine::Type>(t);
     switch (line.type) {
       case JournalLine::Type::kHeader:
+        line.header.format_version = FormatVersion(j, "the journal");
         line.header.version = j.at("smctune").get<std::string>();
         line.header.config_source = j.at("config_source").get<std::string>();
         for (const auto& e : j.at("effective_config")) {
           line.header.effective_config.push_back(
               {e.at(0).get<std::string>(), e.at(1).get<std::string>(), e.at(2).get<bool>()});
+        }
+        if (j.contains("inputs")) {  // absent in journals written before they were recorded
+          const auto& in = j.at("inputs");
+          JournalInputs& inputs = line.header.inputs;
+          inputs.recorded = true;
+          inputs.smctune = in.at("smctune").get<std::string>();
+          inputs.sundials = in.at("sundials").get<std::string>();
+          inputs.nlopt = in.at("nlopt").get<std::string>();
+          inputs.ceres = in.at("ceres").get<std::string>();
+          inputs.plant_file = in.at("plant_file").get<std::string>();
+          inputs.plant_file_crc32 = in.at("plant_file_crc32").get<std::string>();
         }
         break;
       case JournalLine::Type::kCost:

@@ -20,6 +20,19 @@
 
 namespace smctune {
 
+// The format of the documents smctune writes (gains.json, summary.json, seed_study.json and the
+// journal's header), written as "format_version". 1 (no format_version): a relative plant.file
+// is relative to the working folder the run was started in. 2: relative to the document's own
+// folder, so that a result folder reads the same from any working folder, and moves with its
+// plant file. A reader converts older versions here, and refuses newer ones.
+inline constexpr int kFormatVersion = 2;
+// `entries` as a document in `folder` stores them: a plant.file relative to `folder`.
+std::vector<ConfigEntry> StoredInFolder(std::vector<ConfigEntry> entries, const std::string& folder);
+// `entries` read from the document `source` of format `version`: a relative plant.file made
+// absolute (relative to `source`'s folder, or for version 1 to the working folder).
+std::vector<ConfigEntry> ResolveStoredPaths(std::vector<ConfigEntry> entries, int version,
+                                            const std::string& source);
+
 // summary.json of `smctune simulate`: status, metrics, statistics, gains, effective config and
 // library versions. Wall time is kept in its own field ("timing") so the rest is reproducible.
 std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_config,

@@ -44,6 +44,16 @@ std::string Incomplete(const fs::path& path) {
   const std::string text = ReadAll(path);
   const std::string ext = path.extension().string();
   if (text.empty()) return "empty";
+  if (path.filename() == "journal.jsonl.1") {
+    // An unfinished run's journal, kept by --force as it was: a kill in a write may have left a
+    // partial last line (which --resume drops); every line before it is JSON.
+    std::istringstream in(text.substr(0, text.rfind('\n') + 1));
+    std::string line;
+    for (int row = 1; std::getline(in, line); ++row) {
+      if (!nlohmann::json::accept(line)) return "line " + std::to_string(row) + " is not JSON";
+    }
+    return "";
+  }
   if (ext == ".json") {
     return nlohmann::json::accept(text) ? "" : "not valid JSON";
   }
@@ -115,7 +125,8 @@ std::vector<std::string> SmallTune() {
   return {"tune", test::ConfigPath("robot_2dof.tune.ini"), "--quiet",
           "--set", "global.max_evaluations=3", "--set", "local.max_iterations=1",
           "--set", "tune.controllers=intsmc", "--set", "adversarial.mode=off",
-          "--set", "tune.accuracy_check=false", "--set", "pareto.enabled=false"};
+          "--set", "tune.accuracy_check=false", "--set", "pareto.enabled=false",
+          "--set", "tune.searches=3", "--set", "tune.budget_growth=1"};
 }
 
 // A gains.json of the small tune, made once.
@@ -176,7 +187,8 @@ INSTANTIATE_TEST_SUITE_P(
                  {"simulate", test::ConfigPath("hydraulic_axis_intsmc_tracking.ini"), "--quiet"}},
         KillCase{"tune", [] {  // the report's files: the report case
                    auto args = SmallTune();
-                   args.push_back("--no-report");
+                   // Each run starts afresh over the killed one's journal (kept as .1).
+                   args.insert(args.end(), {"--no-report", "--force"});
                    return args;
                  }()},
         KillCase{"report", {"report", "--quiet"}, true}),

@@ -141,5 +141,91 @@ TEST(Resume, RefusesAFolderWithoutAJournalAndOverridesOtherThanThreads) {
   EXPECT_THAT(test::ReadFile(log), HasSubstr("give no CONFIG and no --out"));
 }
 
+// A journal is bound to what produced it: a fresh tune replaces a finished run's journal but
+// refuses an unfinished one (kept as journal.jsonl.1 with --force), and --resume refuses a
+// journal whose plant file has changed since, naming the file.
+TEST(Resume, AJournalIsBoundToItsPlantFileAndAnUnfinishedOneIsKept) {
+  const std::string dir = test::FreshOutputDir("resume/inputs");
+  const std::string plant = dir + ".duffing.plant.ini";
+  fs::create_directories(fs::path(dir).parent_path());
+  fs::copy_file(fs::path(test::ConfigPath("")).parent_path().parent_path() /
+                    "problems/duffing.plant.ini",
+                plant, fs::copy_options::overwrite_existing);
+  const std::string log = dir + ".log", journal = dir + "/journal.jsonl";
+  const std::vector<std::string> tune = {
+      "tune", test::ConfigPath("duffing.tune.ini"), "--quiet", "--no-report", "--out", dir,
+      "--set", "plant.file=" + fs::absolute(plant).string(), "--set", "global.max_evaluations=6",
+      "--set", "tune.searches=1", "--set", "tune.controllers=intsmc", "--set", "local.enabled=false",
+      "--set", "adversarial.mode=off", "--set", "pareto.enabled=false",
+      "--set", "tune.accuracy_check=false"};
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(tune, log)), 0) << test::ReadFile(log);
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(tune, log)), 0) << test::ReadFile(log);  // finished
+  // A killed run: its journal without the last line (the mark of a finished run).
+  const std::string whole = test::ReadFile(journal);
+  const std::string cut = whole.substr(0, whole.rfind('\n', whole.size() - 2) + 1);
+  std::ofstream(journal, std::ios::trunc) << cut;
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune(tune, log)), 2);
+  EXPECT_THAT(test::ReadFile(log), HasSubstr("holds the journal of a run that did not finish"));
+  EXPECT_EQ(test::ReadFile(journal), cut);
+  std::vector<std::string> forced = tune;
+  forced.push_back("--force");
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(forced, log)), 0) << test::ReadFile(log);
+  EXPECT_EQ(test::ReadFile(journal + ".1"), cut);
+  EXPECT_EQ(Lines(journal, "\"event\":\"finished\""), 1);
+  // The plant file edited after the run: the resume is refused, naming it.
+  std::ofstream(journal, std::ios::trunc) << cut;
+  std::ofstream(plant, std::ios::app) << "# edited\n";
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"tune", "--resume", dir}, log)), 2);
+  EXPECT_THAT(test::ReadFile(log), HasSubstr(".duffing.plant.ini changed since the journal was "
+                                             "written (CRC-32 "));
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"tune", "--resume", dir, "--force"}, log)), 2);
+  EXPECT_THAT(test::ReadFile(log), HasSubstr("--force violates"));
+}
+
+// A result folder reads the same from any working folder: gains.json and the journal store the
+// plant file relative to their own folder, and `report`, `simulate --gains` and `--resume` run
+// from elsewhere.
+TEST(Resume, APlantFileResultResumesReportsAndSimulatesFromAnotherFolder) {
+  const std::string root = test::FreshOutputDir("resume/travel");
+  const std::string first = root + "/first", other = root + "/other";
+  fs::create_directories(first);
+  fs::create_directories(other);
+  const std::string dir = fs::absolute(root + "/result").string();
+  const std::string log = root + ".log";
+  // From `first`, into ../result, the config naming its plant file relative to itself.
+  const std::vector<std::string> tune = {
+      "tune", test::ConfigPath("duffing.tune.ini"), "--quiet", "--no-report", "--out", "../result",
+      "--set", "global.max_evaluations=6", "--set", "tune.searches=1", "--set",
+      "tune.controllers=intsmc", "--set", "local.enabled=false", "--set", "adversarial.mode=off",
+      "--set", "pareto.enabled=false", "--set", "tune.accuracy_check=false"};
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(tune, log, 0, first)), 0) << test::ReadFile(log);
+  const auto doc = nlohmann::json::parse(test::ReadFile(dir + "/gains.json"));
+  EXPECT_EQ(doc.at("format_version"), 2);
+  const std::string stored = doc.at("effective_config").at("plant.file");
+  EXPECT_TRUE(fs::path(stored).is_relative()) << stored;
+  EXPECT_TRUE(fs::equivalent(fs::path(dir) / stored,
+                             fs::path(test::ConfigPath("")).parent_path().parent_path() /
+                                 "problems/duffing.plant.ini"))
+      << stored;
+  const nlohmann::json expected = Comparable(dir + "/gains.json");
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"report", dir, "--quiet"}, log, 0, other)), 0)
+      << test::ReadFile(log);
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"simulate", "--gains", dir + "/gains.json",
+                                               "--quiet", "--out", "sim"},
+                                              log, 0, other)),
+            0)
+      << test::ReadFile(log);
+  EXPECT_TRUE(fs::exists(other + "/sim/summary.json"));
+  // The run cut before its end (the last line marks it finished), resumed from `other`.
+  const std::string journal = dir + "/journal.jsonl";
+  const std::string whole = test::ReadFile(journal);
+  std::ofstream(journal, std::ios::trunc) << whole.substr(0, whole.rfind('\n', whole.size() - 2) + 1);
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune({"tune", "--resume", dir, "--quiet", "--no-report"},
+                                              log, 0, other)),
+            0)
+      << test::ReadFile(log);
+  EXPECT_EQ(Comparable(dir + "/gains.json"), expected);
+}
+
 }  // namespace
 }  // namespace smctune

@@ -20,8 +20,16 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// A header as journals before their inputs were recorded had it: no checksums.
 JournalHeader Header() {
-  return {"smctune test", "a.tune.ini", {{"tune.seed", "1", true}, {"tune.controllers", "intsmc", false}}};
+  return {"smctune test", "a.tune.ini", {{"tune.seed", "1", true}, {"tune.controllers", "intsmc", false}},
+          {}};
+}
+// A header with its inputs (a compiled plant): every line checksummed.
+JournalHeader CheckedHeader() {
+  JournalHeader header = Header();
+  header.inputs = CurrentJournalInputs("", "");
+  return header;
 }
 
 // Values whose decimal forms are easy to get wrong: a result read back must have these bits.
@@ -166,6 +174,99 @@ TEST(JournalFile, RefusesMalformedLinesByNumberAndFilesThatAreNotJournals) {
     EXPECT_THAT(e.what(), HasSubstr("line 1 is not the journal's header"));
   }
   EXPECT_THROW(JournalFile::Open(path + ".missing"), ConfigError);
+}
+
+// Each line of a journal with recorded inputs carries the CRC-32 of the rest of it: a cost or a
+// config value edited by hand, or a byte flipped, is refused by line; an older journal (no
+// checksums) still opens.
+TEST(JournalFile, ALineEditedAfterItWasWrittenFailsItsChecksum) {
+  const std::string path = Journal("checksum");
+  const Eigen::VectorXd x = TrickyPoint();
+  {
+    auto journal = JournalFile::Create(path, CheckedHeader());
+    journal->RecordCost("ctx", x, Evaluation(0.25));
+    journal->RecordStage("intsmc", "global stage begins");
+  }
+  const std::string text = test::ReadFile(path);
+  EXPECT_EQ(JournalFile::Open(path)->recorded_costs(), 1);
+  const auto refused = [&](const std::string& edited, const std::string& line) {
+    std::ofstream(path, std::ios::trunc) << edited;
+    try {
+      JournalFile::Open(path);
+      ADD_FAILURE() << "accepted: " << edited.substr(0, 300);
+    } catch (const ConfigError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(path + ": line " + line + " fails its checksum"));
+    }
+  };
+  std::string cost = text;  // the cost multiplied by 1.5 by hand
+  cost.replace(cost.find("\"cost\":0.25"), 11, "\"cost\":0.375");
+  refused(cost, "2");
+  std::string config = text;  // a config value edited in the header
+  const std::string seed = "[\"tune.seed\",\"1\"";
+  config.replace(config.find(seed), seed.size(), "[\"tune.seed\",\"2\"");
+  refused(config, "1");
+  std::string stripped = text;  // a record without its checksum in a checksummed journal
+  const std::size_t third = stripped.find("{\"type\":\"stage\"");
+  const std::size_t crc = stripped.find(",\"crc32\"", third);
+  stripped.replace(crc, 19, "");
+  refused(stripped, "3");
+  // A journal from before checksums: accepted as it is.
+  std::ofstream(path, std::ios::trunc) << "";
+  JournalFile::Create(path, Header())->RecordCost("ctx", x, Evaluation(0.25));
+  std::string old = test::ReadFile(path), plain;
+  for (std::size_t at = 0; at < old.size();) {
+    const std::size_t end = old.find('\n', at);
+    std::string line = old.substr(at, end - at);
+    line = line.substr(0, line.rfind(",\"crc32\"")) + "}";
+    plain += line + "\n";
+    at = end + 1;
+  }
+  std::ofstream(path, std::ios::trunc) << plain;
+  EXPECT_EQ(JournalFile::Open(path)->recorded_costs(), 1);
+}
+
+// A journal is finished once its run marked it (after writing gains.json); one cut short is
+// not, nor a file that is no journal; one from before the mark existed counts as finished.
+TEST(JournalFile, FinishedOnlyOnceMarked) {
+  const std::string path = Journal("finished");
+  auto journal = JournalFile::Create(path, CheckedHeader());
+  journal->RecordStage("intsmc", "global stage begins");
+  EXPECT_FALSE(JournalFile::IsFinished(path));
+  journal->MarkFinished();
+  EXPECT_TRUE(JournalFile::IsFinished(path));
+  journal->RecordStage("intsmc", "global stage begins");  // a resumed run goes on
+  EXPECT_FALSE(JournalFile::IsFinished(path));
+  EXPECT_FALSE(JournalFile::IsFinished(path + ".missing"));
+  const std::string old = Journal("finished_old");
+  JournalFile::Create(old, Header())->RecordStage("intsmc", "global stage begins");
+  EXPECT_TRUE(JournalFile::IsFinished(old));
+  std::ofstream(old, std::ios::trunc) << "not json\n";
+  EXPECT_FALSE(JournalFile::IsFinished(old));
+}
+
+// What a resume compares: the versions and the plant file's bytes, each change named.
+TEST(JournalFile, ChangedInputsNameTheVersionOrThePlantFileThatChanged) {
+  const std::string dir = test::FreshOutputDir("journal/inputs");
+  std::filesystem::create_directories(dir);
+  const std::string plant = dir + "/a.plant.ini";
+  std::ofstream(plant) << "[plant]\nname = a\n";
+  const JournalInputs then = CurrentJournalInputs(plant, "a.plant.ini");
+  EXPECT_EQ(then.plant_file_crc32.size(), 8u);
+  EXPECT_TRUE(ChangedInputs(then, CurrentJournalInputs(plant, "a.plant.ini")).empty());
+  std::ofstream(plant, std::ios::app) << "# edited\n";
+  const auto changed = ChangedInputs(then, CurrentJournalInputs(plant, "a.plant.ini"));
+  ASSERT_EQ(changed.size(), 1u);
+  EXPECT_THAT(changed[0], HasSubstr("the plant file a.plant.ini changed since the journal was "
+                                    "written (CRC-32 " + then.plant_file_crc32 + ", now "));
+  JournalInputs older = then;
+  older.smctune = "0.0.1";
+  older.plant_file = "b.plant.ini";
+  const auto both = ChangedInputs(older, then);
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_THAT(both[0], HasSubstr("smctune 0.0.1 wrote it, this is "));
+  EXPECT_THAT(both[1], HasSubstr("it tuned the plant file \"b.plant.ini\""));
+  EXPECT_TRUE(ChangedInputs(JournalInputs{}, then).empty());  // a journal from before
+  EXPECT_THROW(CurrentJournalInputs(dir + "/missing.plant.ini", "missing"), ConfigError);
 }
 
 }  // namespace

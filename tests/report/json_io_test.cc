@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "smctune/core/config_error.h"
 #include "tests/test_util.h"
 
@@ -33,9 +35,41 @@ TEST(ParseTuningResult, RoundTripsCommittedDocuments) {
   EXPECT_GE(files.size(), 1u + 6u);  // the two seed plants and four example plant files
   for (const std::string& file : files) {
     SCOPED_TRACE(file);
-    const std::string text = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + file);
+    const std::string path = std::string(SMCTUNE_SOURCE_DIR) + file;
+    std::string text = test::ReadFile(path);
     ASSERT_FALSE(text.empty());
-    const std::string again = TuningResultJson(ParseTuningResult(text, file));
+    // A document from before format_version: its relative plant.file is relative to the
+    // working folder it was made in (the repository's root, for every committed one), and it
+    // reads as the same document in format 2, with the path relative to its own folder.
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    nlohmann::ordered_json doc = nlohmann::ordered_json::parse(text);
+    const bool older = !doc.contains("format_version");
+    const auto cwd = std::filesystem::current_path();
+    if (older) std::filesystem::current_path(SMCTUNE_SOURCE_DIR);
+    TuningResult read = ParseTuningResult(text, path);
+    std::filesystem::current_path(cwd);
+    for (const auto& e : read.effective_config) {  // every stored path made absolute
+      if (e.key == "plant.file" && !e.value.empty()) {
+        EXPECT_TRUE(std::filesystem::path(e.value).is_absolute()) << e.value;
+        EXPECT_TRUE(std::filesystem::exists(e.value)) << e.value;
+      }
+    }
+    read.effective_config = StoredInFolder(read.effective_config, folder.string());
+    if (older) {
+      nlohmann::ordered_json converted = {{"format_version", kFormatVersion}};
+      for (auto& [key, value] : doc.items()) converted[key] = value;
+      for (auto& entry : converted["effective_config"].items()) {
+        if (entry.key() == "plant.file" && !entry.value().get<std::string>().empty()) {
+          entry.value() = std::filesystem::path(std::string(SMCTUNE_SOURCE_DIR) + "/" +
+                                                entry.value().get<std::string>())
+                              .lexically_normal()
+                              .lexically_relative(folder.lexically_normal())
+                              .generic_string();
+        }
+      }
+      text = converted.dump(2) + "\n";
+    }
+    const std::string again = TuningResultJson(read);
     const auto diff = std::mismatch(again.begin(), again.end(), text.begin(), text.end());
     EXPECT_TRUE(again == text) << "first difference at byte " << (diff.first - again.begin())
                                << ": ..." << std::string(diff.first, std::min(diff.first + 80, again.end()));
