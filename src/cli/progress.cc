@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ostream>
 
@@ -17,8 +18,15 @@ Progress::Progress(std::ostream& err, std::string plant, bool quiet, std::mutex*
 
 void Progress::OnStageStart(const std::string& controller, TuningStage stage,
                             const std::string& method, long budget) {
-  stage_ = plant_ + " " + controller + (stage == TuningStage::kGlobal ? " global (" : " local (") +
-           method + ")";
+  const char* kind = " global (";
+  switch (stage) {
+    case TuningStage::kGlobal: break;
+    case TuningStage::kLocal: kind = " local ("; break;
+    case TuningStage::kPareto: kind = " Pareto sweep ("; break;
+    case TuningStage::kAdversarial: kind = "adversarial check ("; break;
+  }
+  stage_ = plant_ + " " + controller + kind + method + ")";
+  unit_ = stage == TuningStage::kAdversarial ? "searches" : "evaluations";
   budget_ = budget;
   stage_first_ = -1;
   start_ = Clock::now();
@@ -35,9 +43,11 @@ void Progress::OnEvaluation(long done, double best) {
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const long in_stage = done - stage_first_;
   const double eta = in_stage > 0 && budget_ > done ? elapsed / in_stage * (budget_ - done) : 0;
-  char line[256];
-  std::snprintf(line, sizeof(line), "%s: %ld/%ld evaluations, best cost %.6g, %.0f s, ETA %.0f s",
-                stage_.c_str(), done, budget_, best, elapsed, eta);
+  char cost[64] = "";
+  if (std::isfinite(best)) std::snprintf(cost, sizeof(cost), ", best cost %.6g", best);
+  char line[512];
+  std::snprintf(line, sizeof(line), "%s: %ld/%ld %s%s, %.0f s, ETA %.0f s", stage_.c_str(), done,
+                budget_, unit_, cost, elapsed, eta);
   std::unique_lock<std::mutex> lock;
   if (shared_ != nullptr) lock = std::unique_lock<std::mutex>(*shared_);
   if (in_place_) {

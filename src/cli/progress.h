@@ -29,6 +29,7 @@ class Progress final : public TuningObserver {
   std::mutex* shared_;
   bool in_place_;
   std::string stage_;
+  const char* unit_ = "evaluations";  // what the counts count
   long budget_ = 0;
   Clock::time_point start_, last_;
   long stage_first_ = -1;  // the evaluation count before the stage's first evaluation

@@ -110,7 +110,8 @@ void PrintTable(const TuningResult& report, std::ostream& out) {
   // The budgets and work limits this run had, defaults included (the effective config).
   out << "budgets:";
   const char* sep = " ";
-  for (const char* key : {"global.max_evaluations", "global.restarts", "local.starts",
+  for (const char* key : {"global.max_evaluations", "tune.searches", "tune.budget_growth",
+                          "global.restarts", "local.starts",
                           "local.max_iterations", "local.polish_evaluations",
                           "adversarial.max_evaluations", "adversarial.max_rounds", "pareto.factors",
                           "pareto.max_iterations", "tune.work_limit_factor",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "smctune/core/enum_names.h"
 #include "smctune/core/parallel.h"
@@ -255,10 +256,13 @@ std::vector<AdversaryFinding> FindWorstCases(const TuningProblem& problem,
                                              const AdversarialOptions& options,
                                              const std::vector<TuningScenario>& tuning,
                                              const std::vector<AdversaryJob>& jobs, int threads,
-                                             const std::atomic<bool>* stop) {
+                                             const std::atomic<bool>* stop,
+                                             const std::function<void(long)>& searched) {
   const auto& names = problem.scenario_names;
   std::vector<AdversaryFinding> findings(jobs.size() * names.size());
   std::vector<std::string> errors(findings.size());
+  std::mutex progress;
+  long done = 0;
   ParallelFor(static_cast<int>(findings.size()), threads, [&](int k) {
     const auto i = static_cast<std::size_t>(k);
     try {
@@ -266,6 +270,10 @@ std::vector<AdversaryFinding> FindWorstCases(const TuningProblem& problem,
                               names[i % names.size()], stop);
     } catch (const std::exception& e) {
       errors[i] = e.what();
+    }
+    if (searched) {
+      std::lock_guard<std::mutex> lock(progress);
+      searched(++done);
     }
   });
   for (const auto& e : errors) {

@@ -24,6 +24,7 @@
 
 #include <atomic>
 #include <map>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -128,7 +129,8 @@ std::vector<AdversaryFinding> FindWorstCases(const TuningProblem& problem,
                                              const AdversarialOptions& options,
                                              const std::vector<TuningScenario>& tuning,
                                              const std::vector<AdversaryJob>& jobs, int threads,
-                                             const std::atomic<bool>* stop = nullptr);
+                                             const std::atomic<bool>* stop = nullptr,
+                                             const std::function<void(long)>& searched = {});
 
 // The tuning member at a finding's point (for refine): normalised like the scenario's nominal
 // member, with its limits (the published gains' effort there for "published" ones); constrained if the problem constrains every member or the finding

@@ -136,7 +136,7 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
                              std::vector<TuningScenario>& members,
                              const GainEvaluation& published_intsmc,
                              const std::vector<GainSetResult>& sets,
-                             const std::atomic<bool>* stop) {
+                             const std::atomic<bool>* stop, TuningObserver* observer) {
   const ParetoOptions& po = options.pareto;
   ParetoFront front;
   front.measure = po.measure;
@@ -183,6 +183,8 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
     std::vector<double> looser, tighter;
     for (double f : factors) (f >= tuned_effort ? looser : tighter).push_back(f);
     std::reverse(looser.begin(), looser.end());
+    const std::size_t num_points = looser.size() + tighter.size();
+    std::size_t point = 0;
     for (const auto* branch : {&looser, &tighter}) {
       Eigen::VectorXd neighbour;
       for (std::size_t k = 0; k < branch->size(); ++k) {
@@ -192,6 +194,17 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
         RobustObjective objective(*controller, members, space, tight, objective_options);
         objective.set_stop_flag(stop);
         objective.set_work_reference(tuned.gains);
+        if (observer != nullptr) {
+          // Its evaluations: the two starts compared, Ceres' worst case, the final evaluation.
+          observer->OnStageStart(tuned.controller, TuningStage::kPareto,
+                                 "point " + std::to_string(++point) + " of " +
+                                     std::to_string(num_points) + ", " +
+                                     std::string(ToString(po.measure)) + " <= " +
+                                     FormatNumber(factor) + " x " + front.reference,
+                                 3 + LocalRefineEvaluationBound(objective.num_parameters(), local));
+          objective.set_progress(
+              [observer](long done, double best) { observer->OnEvaluation(done, best); });
+        }
         Eigen::VectorXd x = objective.Encode(tuned.gains);
         if (neighbour.size() > 0) {
           const double from_tuned = objective.Cost(x);
@@ -210,6 +223,7 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
         if (options.accuracy_check) {
           p.accuracy = CheckEvaluationAccuracy(problem, options, *controller, members, gains, e);
         }
+        if (observer != nullptr) observer->OnStageEnd();
         const bool unreached = !p.within_limit;
         const double effort = e.ok ? p.effort : std::nan("");
         front.points.push_back(std::move(p));

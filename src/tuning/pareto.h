@@ -64,6 +64,7 @@ struct ParetoFront {
 };
 
 struct GainSetResult;
+class TuningObserver;
 
 // The sweep for every tuned set of `sets` on `members` (their limits are restored after).
 // `published_intsmc`: the published INTSMC's evaluation on the members (ok = false if none).
@@ -71,6 +72,6 @@ ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& 
                              std::vector<TuningScenario>& members,
                              const GainEvaluation& published_intsmc,
                              const std::vector<GainSetResult>& sets,
-                             const std::atomic<bool>* stop);
+                             const std::atomic<bool>* stop, TuningObserver* observer = nullptr);
 
 }  // namespace smctune

@@ -469,7 +469,16 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
     AdversarialRound record;
     record.round = round;
     record.tolerance = a.tolerance;
-    record.findings = FindWorstCases(problem, a, *members, jobs, options.threads, stop);
+    std::function<void(long)> searched;
+    if (observer != nullptr) {
+      observer->OnStageStart("", TuningStage::kAdversarial,
+                             "round " + std::to_string(round) + ", " +
+                                 std::to_string(a.search.max_evaluations) + " evaluations each",
+                             static_cast<long>(jobs.size() * problem.scenario_names.size()));
+      searched = [observer](long done) { observer->OnEvaluation(done, std::nan("")); };
+    }
+    record.findings = FindWorstCases(problem, a, *members, jobs, options.threads, stop, searched);
+    if (observer != nullptr) observer->OnStageEnd();
     if (options.accuracy_check && !(stop != nullptr && stop->load())) {
       CheckFindings(problem, options, *members, jobs, round, &record.findings);
     }
@@ -702,8 +711,8 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     for (const auto& g : result.gain_sets) {
       if (g.name == "published_intsmc") reference = g.evaluation;
     }
-    result.pareto =
-        TraceParetoFront(problem, options, set.members, reference, result.gain_sets, stop);
+    result.pareto = TraceParetoFront(problem, options, set.members, reference, result.gain_sets,
+                                     stop, observer);
     result.interrupted = stop != nullptr && stop->load();
   }
   phase_end(&result.phase_wall_time.pareto_s);

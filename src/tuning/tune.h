@@ -142,7 +142,9 @@ struct TuningResult {
   } phase_wall_time;
 };
 
-enum class TuningStage { kGlobal, kLocal };
+// kPareto: one point of the accuracy-effort sweep (its Ceres refinement); kAdversarial: the
+// worst-case searches of a check, counted in searches, not evaluations.
+enum class TuningStage { kGlobal, kLocal, kPareto, kAdversarial };
 
 // Progress of a tuning. Called on the tuning thread; the default does nothing.
 class TuningObserver {

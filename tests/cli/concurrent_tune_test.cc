@@ -42,10 +42,15 @@ std::vector<std::string> SmallTune(const std::vector<std::string>& plants, const
   return args;
 }
 
-// gains.json without the wall times.
+// gains.json without the wall times, its plant file as an absolute path (stored relative to
+// the gains.json's folder, which differs between the runs compared).
 nlohmann::json Comparable(const std::string& path) {
   nlohmann::json doc = nlohmann::json::parse(test::ReadFile(path));
   doc.erase("timing");
+  auto& file = doc["effective_config"]["plant.file"];
+  if (file.is_string() && !file.get<std::string>().empty()) {
+    file = fs::weakly_canonical(fs::path(path).parent_path() / file.get<std::string>()).string();
+  }
   return doc;
 }
 

@@ -397,9 +397,11 @@ TEST(PlantFiles, TuneAndReportAcceptAPlantFile) {
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string json = test::ReadFile(out + "/gains.json");
   EXPECT_THAT(json, HasSubstr("\"plant\": \"spring\""));
-  // Recorded relative to the working directory (it lies below it): valid in another clone.
+  // Recorded relative to the gains.json's folder: valid from any working folder, and in another
+  // clone.
   EXPECT_THAT(json, HasSubstr("\"plant.file\": \"" +
-                                  fs::absolute(path).lexically_relative(fs::current_path()).string() +
+                                  fs::absolute(path).lexically_normal().lexically_relative(
+                                      fs::absolute(out).lexically_normal()).generic_string() +
                                   "\""));
   EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("# smctune report — spring"));
 }
