@@ -96,6 +96,9 @@ add_dependencies(kill_test smctune)
 # Four interrupted and resumed tunes in one test (about 90 s alone, 150 s beside the suite).
 smctune_add_test(resume_test cli/resume_test.cc TIMEOUT 900)
 add_dependencies(resume_test smctune)
+# Kills at 12 points and 20 damaged journals, each resumed (about a minute on 2 cores).
+smctune_add_test(fault_campaign_test cli/fault_campaign_test.cc TIMEOUT 900)
+add_dependencies(fault_campaign_test smctune)
 smctune_add_test(concurrent_tune_test cli/concurrent_tune_test.cc)
 add_dependencies(concurrent_tune_test smctune)
 smctune_add_test(journal_file_test report/journal_file_test.cc)

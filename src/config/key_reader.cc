@@ -67,7 +67,7 @@ void KeyReader::CheckKnownKeys() {
     bool valid = false;
     for (const auto& c : decl.choices) valid = valid || c == text;
     if (!valid) {
-      violations_.AddMessage(Where(decl.key) + ": " + decl.key + " = " + text +
+      violations_.AddMessage(Where(decl.key) + ": " + decl.key + " = " + ShownValue(text) +
                              " violates: valid choices are: " + JoinNames(decl.choices));
     }
   }

@@ -19,6 +19,7 @@
 #include "smctune/core/config_error.h"
 #include "smctune/core/ini_file.h"
 #include "smctune/core/param_spec.h"
+#include "smctune/core/violations.h"
 #include "smctune/model/plant_entry.h"
 #include "smctune/sim/simulation_options.h"
 
@@ -96,14 +97,13 @@ class KeyReader {
       from_cli_.insert(key);
     }
   }
-  // A stored effective config (gains.json): every key as if given by --set, so that a relative
-  // plant.file is read relative to the working directory, as it was recorded.
-  KeyReader(const std::vector<ConfigEntry>& stored, std::vector<std::string> sections)
-      : source_("--set"), sections_(std::move(sections)) {
-    for (const auto& e : stored) {
-      given_[e.key] = e.value;
-      from_cli_.insert(e.key);
-    }
+  // A stored effective config (gains.json, a journal, a seed study) read from `source`, whose
+  // messages name it; its plant.file absolute (ResolveStoredPaths), or relative to `source`'s
+  // folder.
+  KeyReader(const std::vector<ConfigEntry>& stored, std::vector<std::string> sections,
+            const std::string& source)
+      : source_(source), sections_(std::move(sections)) {
+    for (const auto& e : stored) given_[e.key] = e.value;
   }
 
  protected:
@@ -140,7 +140,7 @@ class KeyReader {
     if (text.empty()) {
       violations_.AddMessage(Where(key) + ": " + key + " is missing (a number is required)");
     } else if (!ParseNumber(text, &value)) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+      violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(text) +
                              " violates: must be a number (e.g. 0.5, 1e-6)");
       value = std::numeric_limits<double>::quiet_NaN();
       malformed_.insert(key);  // its range rules would only repeat the complaint
@@ -153,7 +153,7 @@ class KeyReader {
     if (malformed_.count(key) != 0) return fallback;  // Number reported it
     // "nan" parses as a number but is no whole number: refused like 2.5.
     if (!(v == std::floor(v) && v >= static_cast<double>(lower) && v <= static_cast<double>(upper))) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+      violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(Text(key)) +
                              " violates: a whole number in [" + std::to_string(lower) + ", " +
                              std::to_string(upper) + "]");
       return fallback;

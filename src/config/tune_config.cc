@@ -29,7 +29,8 @@ class TuneLoader : public KeyReader {
  public:
   TuneLoader(const std::string& path, const std::vector<std::string>& overrides)
       : KeyReader(path, overrides, Sections()) {}
-  explicit TuneLoader(const std::vector<ConfigEntry>& stored) : KeyReader(stored, Sections()) {}
+  TuneLoader(const std::vector<ConfigEntry>& stored, const std::string& source)
+      : KeyReader(stored, Sections(), source) {}
   TuneConfig Load();
 
  private:
@@ -75,13 +76,13 @@ class TuneLoader : public KeyReader {
     const bool ok = (words.size() == 2 && ParseNumber(words[0], &lo) && ParseNumber(words[1], &hi)) ||
                     (allow_single && words.size() == 1 && ParseNumber(words[0], &lo) && (hi = lo, true));
     if (!ok) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " +
+      violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(Text(key)) + " violates: " +
                              (allow_single ? "one number, or two (lower upper)"
                                            : "two numbers (lower upper)"));
       return {std::nan(""), std::nan("")};
     }
     if (!(lo <= hi)) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) +
+      violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(Text(key)) +
                              " violates: lower <= upper");
     }
     return {lo, hi};
@@ -100,7 +101,7 @@ class TuneLoader : public KeyReader {
     }
     const auto count = static_cast<int>(s.values.size());
     if (!ok || !(count == 1 || count == inputs)) {
-      violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+      violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(text) +
                              " violates: published, none, or numbers >= 0 in the input's unit "
                              "(one for every input, or one per input: " +
                              std::to_string(inputs) + ")");
@@ -310,7 +311,7 @@ void TuneLoader::ReadPlantAndScenarios(const PlantEntry& plant) {
   }
   for (const auto& n : config.problem.scenario_names) {
     if (std::find(scenario_names.begin(), scenario_names.end(), n) == scenario_names.end()) {
-      violations_.AddMessage(Where("scenario.names") + ": scenario.names = " + Text("scenario.names") +
+      violations_.AddMessage(Where("scenario.names") + ": scenario.names = " + ShownValue(Text("scenario.names")) +
                              " violates: " + n + " is not a scenario of " + plant.name +
                              "; valid choices are: " + JoinNames(scenario_names));
     }
@@ -362,7 +363,7 @@ void TuneLoader::ReadScenarioList() {
       const auto eq = word.find('=');
       double value = 0;
       if (eq == std::string::npos || eq == 0 || !ParseNumber(word.substr(eq + 1), &value)) {
-        violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " +
+        violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(Text(key)) + " violates: " +
                                "NAME=VALUE pairs of truth deviations (e.g. m2_scale=1.2), "
                                "separated by spaces; \"" + word + "\" is not one");
         continue;
@@ -425,7 +426,7 @@ void TuneLoader::ReadTuning() {
       if (text == "none") continue;
       double v = 0;
       if (!ParseNumber(text, &v) || !(v >= 0)) {
-        violations_.AddMessage(Where(key) + ": " + key + " = " + text +
+        violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(text) +
                                " violates: none or a number >= 0");
         continue;
       }
@@ -436,7 +437,7 @@ void TuneLoader::ReadTuning() {
     const std::string settling = "requirements." + scenario + ".settling_time_s";
     const std::string band = "requirements." + scenario + ".settling_band";
     if (!std::isnan(q.settling_time_s) && std::isnan(q.settling_band)) {
-      violations_.AddMessage(Where(settling) + ": " + settling + " = " + Text(settling) +
+      violations_.AddMessage(Where(settling) + ": " + settling + " = " + ShownValue(Text(settling)) +
                              " needs " + band + " (> 0, output unit), which is not given");
       continue;
     }
@@ -657,7 +658,7 @@ void TuneLoader::ReadStart(const std::string& name, const Controller& law) {
   std::vector<std::string> names;
   for (const auto& g : specs) names.push_back(g.name);
   const auto fail = [&](const std::string& rule) {
-    violations_.AddMessage(Where(key) + ": " + key + " = " + Text(key) + " violates: " + rule);
+    violations_.AddMessage(Where(key) + ": " + key + " = " + ShownValue(Text(key)) + " violates: " + rule);
   };
   for (const auto& word : words) {
     const std::size_t eq = word.find('=');
@@ -756,9 +757,11 @@ namespace {
 
 TuneConfig LoadStored(const std::vector<ConfigEntry>& stored, const std::string& source) {
   try {
-    return TuneLoader(WithBehaviourOfOlderFiles(stored)).Load();
+    return TuneLoader(WithBehaviourOfOlderFiles(stored), source).Load();
   } catch (const ConfigError& e) {
-    throw ConfigError(source + ": the effective config it stores is not valid here: " + e.what());
+    // Each line names `source` (the file the values came from).
+    throw ConfigError(std::string(e.what()) + "\n(" + source +
+                      ": the effective config it stores is not valid here)");
   }
 }
 

@@ -39,10 +39,17 @@ void Violations::Add(std::string_view key, double value, std::string_view rule) 
   Add(key, FormatNumber(value), rule);
 }
 
+std::string ShownValue(std::string_view value) {
+  constexpr std::size_t kWhole = 80, kShown = 60;
+  if (value.size() <= kWhole) return std::string(value);
+  return std::string(value.substr(0, kShown)) + "... (" + std::to_string(value.size()) +
+         " characters)";
+}
+
 void Violations::Add(std::string_view key, std::string_view value, std::string_view rule) {
   std::string message(key);
   message += " = ";
-  message += value;
+  message += ShownValue(value);
   message += " violates: ";
   message += rule;
   messages_.push_back(std::move(message));

@@ -44,6 +44,10 @@ class Violations {
   std::vector<std::string> messages_;
 };
 
+// `value` as a message shows it: whole up to 80 characters, else its first 60 and how long it
+// is ("0.12345... (100000 characters)"), so that a pasted blob does not flood the terminal.
+std::string ShownValue(std::string_view value);
+
 // "lower < key < upper" style text of an interval rule.
 std::string IntervalRule(std::string_view key, double lower, double upper, bool lower_open,
                          bool upper_open);

@@ -36,6 +36,17 @@ TEST(Violations, MessagesNameKeyValueAndRule) {
                           "a.c = inf violates: a.c must be finite"));
 }
 
+// A value of more than 80 characters is cut to its first 60 and its length: a pasted blob
+// (a 100 kB number) names itself without flooding the terminal.
+TEST(Violations, LongValuesAreCutToTheirBeginningAndLength) {
+  EXPECT_EQ(ShownValue(std::string(80, '7')), std::string(80, '7'));
+  EXPECT_EQ(ShownValue(std::string(100000, '7')), std::string(60, '7') + "... (100000 characters)");
+  Violations v;
+  v.Add("global.algorithm", std::string(200, 'x'), "an NLopt algorithm");
+  EXPECT_EQ(v.messages().front(), "global.algorithm = " + std::string(60, 'x') +
+                                      "... (200 characters) violates: an NLopt algorithm");
+}
+
 TEST(Violations, ThrowIfAnyJoinsAllMessages) {
   Violations v;
   EXPECT_NO_THROW(v.ThrowIfAny());

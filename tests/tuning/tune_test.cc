@@ -206,7 +206,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "search.ntsmc.local.polish_algorithm = LN_COBYLA",
                 "search.ntsmc.local.polish_evaluations=10"},
         BadTune{"scale_unknown", "scale.ntsmc.p_over_q=log2",
-                "scale.ntsmc.p_over_q = log2 violates: valid choices are: linear, log, log_excess"}),
+                "scale.ntsmc.p_over_q = log2 violates: valid choices are: linear, log, log_excess"},
+        BadTune{"hundred_kilobyte_number", "global.max_evaluations=" + std::string(100000, '1'),
+                "--set: global.max_evaluations = " + std::string(60, '1') +
+                    "... (100000 characters) violates: must be a number"}),
     [](const auto& param_info) { return param_info.param.name; });
 
 // Resource rules from the config alone, before any member is built: the tuning set's size
