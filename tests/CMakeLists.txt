@@ -47,6 +47,7 @@ function(smctune_add_test name source)
                        LABELS "${arg_LABELS}")
 endfunction()
 
+smctune_add_test(docs_test docs/docs_test.cc)
 smctune_add_test(violations_test core/violations_test.cc LINK smctune_core)
 smctune_add_test(signed_power_test core/signed_power_test.cc LINK smctune_core)
 smctune_add_test(parallel_test core/parallel_test.cc LINK smctune_core)
