@@ -90,9 +90,7 @@ Violations FindViolations(const SearchStages& s, const std::string& prefix) {
     // The global stage's candidates are the local.starts key (checked below).
     if (m.rfind(prefix + "global.candidate", 0) != 0) v.AddMessage(m);
   }
-  if (s.global.candidates < 1 || s.global.candidates > 100) {
-    v.RequireWhole(prefix + "local.starts", s.global.candidates, 1, 100);
-  }
+  v.RequireWhole(prefix + "local.starts", s.global.candidates, 1, 100);
   v.RequireInRange(prefix + "local.start_separation", s.global.candidate_separation, 0.0, 1.0,
                    true, false);
   v.Append(FindViolations(s.local, prefix + "local"));
@@ -108,10 +106,8 @@ Violations FindViolations(const SearchStages& s, const std::string& prefix) {
     v.Add(prefix + "local.polish_algorithm", s.polish_algorithm,
           "valid choices are: " + JoinNames(locals));
   }
-  if (s.polish_evaluations < 0) {
-    v.RequireWhole(prefix + "local.polish_evaluations", static_cast<double>(s.polish_evaluations),
-                   0, 1000000);
-  }
+  v.RequireWhole(prefix + "local.polish_evaluations", static_cast<double>(s.polish_evaluations),
+                 0, 1000000);
   v.RequireInRange(prefix + "local.polish_step", s.polish_step, 0.0, 1.0, true, false);
   // (Only where the polish runs: a config may keep the form with the polish off.)
   if (s.polish_constrained && s.polish_evaluations > 0 && s.polish_algorithm != "LN_COBYLA") {
