@@ -18,16 +18,24 @@ namespace {
 std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits); }
 
 // Simulates the run, writes DIR/trajectory.csv and DIR/summary.json, prints a summary.
-int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostream& out,
-             std::ostream& err) {
+// `check`: the accuracy guard on the run (CheckRunAccuracy), printed and in summary.json.
+int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, bool check,
+             std::ostream& out, std::ostream& err) {
   const SimulationResult result = SimulateRun(run);
   const Plant& plant = *run.plants.truth;
   const TrackingMetrics metrics = ComputeMetrics(result.trajectory, plant, run.window);
+  AccuracyCheck accuracy;
+  if (check) accuracy = CheckRunAccuracy(run, result);
   WriteFileAtomically(dir + "/trajectory.csv",
                       TrajectoryCsv(result.trajectory, plant, *run.controller));
   WriteFileAtomically(dir + "/summary.json",
-                      SimulationSummaryJson(StoredInFolder(run.effective, dir), plant, *run.controller, run.gains,
-                                            result, metrics));
+                      SimulationSummaryJson(StoredInFolder(run.effective, dir), plant,
+                                            *run.controller, run.gains, result, metrics,
+                                            check ? &accuracy : nullptr));
+  if (check && accuracy.flagged) {
+    err << "smctune simulate: warning: the accuracy check does not confirm this run: "
+        << accuracy.note << "\n";
+  }
   if (!quiet) {
     out << plant.name() << " / " << run.controller->name() << " / " << run.scenario_name
         << ": " << result.message << "\n";
@@ -52,6 +60,12 @@ int WriteRun(const RunConfig& run, const std::string& dir, bool quiet, std::ostr
         << st.restarts << " restarts, " << Sig(1e3 * st.wall_time_s, 3) << " ms";
     if (std::isfinite(st.bdf_from_s)) out << ", BDF from t = " << Sig(st.bdf_from_s) << " s";
     out << "\n";
+    if (check) {
+      out << "accuracy check: largest relative difference " << Sig(accuracy.max_relative_difference)
+          << " (" << accuracy.where << ", against " << accuracy.reference << "; bound "
+          << Sig(accuracy.bound) << "): " << (accuracy.flagged ? "NOT confirmed" : "confirmed")
+          << "\n";
+    }
     out << "wrote " << dir << "/trajectory.csv, " << dir << "/summary.json\n";
   }
   if (!result.ok()) {
@@ -79,7 +93,10 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a key, e.g. --set simulation.rel_tol=1e-8 (repeatable)")(
       "out", po::value<std::string>(), "output folder (default out/simulate/<config name>)")(
-      "quiet,q", "print nothing but errors");
+      "quiet,q", "print nothing but errors")(
+      "check", "the accuracy guard: simulate again at 100x tighter tolerances (and with Adams "
+               "unless the run uses it) and compare every RMSE and effort measure (bound 1e-3); "
+               "always done for BDF under a hold");
   po::positional_options_description positional;
   positional.add("config", 1);
   const CommandLine cl = ParseCommand("simulate", args, options, positional);
@@ -127,7 +144,12 @@ int SimulateCommand(const std::vector<std::string>& args, std::ostream& out, std
                       gains_plant + ", and " + config + " simulates plant " + run.plant->name);
   }
   const FolderLock lock = LockOutputFolder(dir, "--out");
-  return WriteRun(run, dir, cl.Has("quiet"), out, err);
+  // BDF under a hold restarts at every sample, where its first steps are of order one: its
+  // error there is not bounded by the tolerances (up to 0.66 % on the hydraulic axis at the
+  // defaults), so such a run is always checked.
+  const bool bdf_under_hold =
+      run.simulation.method == IntegrationMethod::kBdf && run.simulation.control_period_s > 0;
+  return WriteRun(run, dir, cl.Has("quiet"), cl.Has("check") || bdf_under_hold, out, err);
 }
 
 }  // namespace smctune

@@ -177,4 +177,41 @@ SimulationResult SimulateRun(const RunConfig& run) {
                   run.simulation);
 }
 
+AccuracyCheck CheckRunAccuracy(const RunConfig& run, const SimulationResult& result,
+                               double factor, double bound) {
+  AccuracyCheck check;
+  check.run = true;
+  check.bound = bound;
+  const Plant& plant = *run.plants.truth;
+  const TrackingMetrics metrics = ComputeMetrics(result.trajectory, plant, run.window);
+  for (const auto& [label, simulation] : AccuracyReferences(run.simulation, factor)) {
+    const SimulationResult again = Simulate(*run.plants.truth, *run.plants.nominal,
+                                            *run.controller, run.gains, run.scenario, simulation);
+    CompareOutcome(result.ok(), again.ok(), "the run", label, &check,
+                   result.ok() ? again.message : result.message);
+    if (!result.ok() || !again.ok()) continue;
+    const TrackingMetrics m = ComputeMetrics(again.trajectory, plant, run.window);
+    for (std::size_t c = 0; c < metrics.error_rmse.size(); ++c) {
+      const SignalInfo s = ErrorSignalOfColumn(plant, static_cast<int>(c));
+      if (CompareNumber(metrics.error_rmse[c], m.error_rmse[c], "RMSE of " + s.name, label,
+                        &check)) {
+        check.channel = static_cast<int>(c);
+      }
+    }
+    for (std::size_t j = 0; j < metrics.effort.size(); ++j) {
+      const std::string& input = plant.shape().inputs[j].name;
+      const auto& e = metrics.effort[j];
+      const auto& r = m.effort[j];
+      if (CompareNumber(e.rms, r.rms, "RMS " + input, label, &check)) check.channel = -1;
+      if (CompareNumber(e.max_abs, r.max_abs, "max |" + input + "|", label, &check)) check.channel = -1;
+      if (CompareNumber(e.total_variation_per_s, r.total_variation_per_s, "TV/s of " + input,
+                        label, &check)) {
+        check.channel = -1;
+      }
+    }
+  }
+  FinishAccuracyCheck(&check);
+  return check;
+}
+
 }  // namespace smctune

@@ -13,6 +13,7 @@
 #include "smctune/objective/metrics.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/sim/simulation_options.h"
+#include "smctune/tuning/accuracy_guard.h"
 
 namespace smctune {
 
@@ -49,5 +50,13 @@ RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,
 
 // Simulates a loaded run (its plants, controller, gains, scenario and simulation options).
 SimulationResult SimulateRun(const RunConfig& run);
+
+// The accuracy guard on one run (`smctune simulate --check`): `result` (of `run`) simulated
+// again at `factor` times its tolerances and, unless it integrates with Adams, with Adams at
+// those tolerances; every error RMSE over the run's window, every input's RMS, max |u| and
+// TV/s compared, and a run that fails at one setting but not the other flagged. A relative
+// difference above `bound` flags it (AccuracyCheck).
+AccuracyCheck CheckRunAccuracy(const RunConfig& run, const SimulationResult& result,
+                               double factor = 0.01, double bound = 1e-3);
 
 }  // namespace smctune

@@ -111,10 +111,14 @@ std::vector<ConfigEntry> ResolveStoredPaths(std::vector<ConfigEntry> entries, in
   return entries;
 }
 
+namespace {
+ordered_json AccuracyJson(const AccuracyCheck& a);
+}  // namespace
+
 std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_config,
                                   const Plant& plant, const Controller& controller,
                                   const Gains& gains, const SimulationResult& result,
-                                  const TrackingMetrics& metrics) {
+                                  const TrackingMetrics& metrics, const AccuracyCheck* accuracy) {
   ordered_json doc;
   doc["format_version"] = kFormatVersion;
   doc["status"] = std::string(ToString(result.status));
@@ -172,6 +176,7 @@ std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_conf
                        {"max_call_steps", st.max_call_steps},
                        {"bdf_from_s", Number(st.bdf_from_s)},
                        {"output_samples", result.trajectory.num_samples()}};
+  if (accuracy != nullptr) doc["accuracy"] = AccuracyJson(*accuracy);
   doc["effective_config"] = ConfigJson(effective_config);
   doc["versions"] = {{"smctune", SmctuneVersion()}, {"sundials", SundialsVersion()}};
   doc["timing"] = {{"wall_time_s", st.wall_time_s}};

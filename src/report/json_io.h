@@ -35,10 +35,12 @@ std::vector<ConfigEntry> ResolveStoredPaths(std::vector<ConfigEntry> entries, in
 
 // summary.json of `smctune simulate`: status, metrics, statistics, gains, effective config and
 // library versions. Wall time is kept in its own field ("timing") so the rest is reproducible.
+// `accuracy`: the accuracy guard's check of the run (simulate --check), if run.
 std::string SimulationSummaryJson(const std::vector<ConfigEntry>& effective_config,
                                   const Plant& plant, const Controller& controller,
                                   const Gains& gains, const SimulationResult& result,
-                                  const TrackingMetrics& metrics);
+                                  const TrackingMetrics& metrics,
+                                  const AccuracyCheck* accuracy = nullptr);
 
 // "smctune 0.1.0"
 std::string SmctuneVersion();

@@ -58,6 +58,29 @@ TEST(Cli, SimulateWritesTrajectoryAndSummary) {
   EXPECT_THAT(summary, HasSubstr("\"wall_time_s\""));
 }
 
+// simulate --check confirms a run at its default settings, and flags BDF under the hydraulic
+// axis's 1 kHz hold at the default tolerances, which it checks without being asked: there the
+// position error's RMSE is 0.66 % off the tight Adams reference (bound 0.1 %).
+TEST(Cli, SimulateCheckConfirmsTheDefaultAndFlagsBdfUnderAHold) {
+  const std::string out = test::FreshOutputDir("cli_simulate_check");
+  const std::string config = test::ConfigPath("hydraulic_axis_intsmc_tracking.ini");
+  const auto ok = test::RunCliCaptured({"simulate", config, "--check", "--out", out});
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_THAT(ok.out, HasSubstr("accuracy check: largest relative difference"));
+  EXPECT_THAT(ok.out, HasSubstr("): confirmed"));
+  EXPECT_THAT(ReadAll(out + "/summary.json"), HasSubstr("\"flagged\": false"));
+  const auto bdf = test::RunCliCaptured(
+      {"simulate", config, "--out", out, "--set", "simulation.method=bdf", "--set",
+       "controller.preset=none", "--set", "controller.c1=1", "--set", "controller.c2=3", "--set",
+       "controller.c3=2", "--set", "controller.alpha1=1.05", "--set", "controller.lambda=4",
+       "--set", "controller.K=8"});
+  ASSERT_EQ(bdf.code, 0) << bdf.err;
+  EXPECT_THAT(bdf.out, HasSubstr("(RMSE of e_x_p, against adams"));
+  EXPECT_THAT(bdf.out, HasSubstr("NOT confirmed"));
+  EXPECT_THAT(bdf.err, HasSubstr("warning: the accuracy check does not confirm this run"));
+  EXPECT_THAT(ReadAll(out + "/summary.json"), HasSubstr("\"flagged\": true"));
+}
+
 // The command line wins over the file (pinned: Boost.PO keeps the first stored value, so the
 // loader must apply --set after the file).
 TEST(Cli, SetOverridesTheConfigFile) {
