@@ -1,16 +1,19 @@
-// Optimum-quality regression tests: they read the committed output of the main job,
-// results/<plant>/gains.json (never writing there), and check that
+// Optimum-quality regression tests (TuningRegression): they read the committed output of a
+// tuning, results/<plant>/gains.json (never writing there), re-run the tuner and check that
 //   1. the stored gains reproduce the stored robust objective,
-//   2. a reduced-budget tune (well under a minute) reaches within a stated margin of it,
-//   3. the tuned INTSMC is no worse than the published INTSMC,
-//   4. the local stage never worsened the result,
-//   5. each tuned set lies within the seed study's measured band above the best value known
-//      (results/<plant>/seed_study.json, `smctune seed-study` on the same config).
+//   2. a reduced-budget tune (well under a minute) reaches within a stated margin of it;
+// on both seed plants and a plant file (the pattern for a user's own plant: docs/user-guide.md).
+// Committed-data checks (CommittedResults) read the files alone:
+//   - the tuned INTSMC is no worse than the published INTSMC, and the local stage never
+//     worsened the result;
+//   - each tuned set lies within the seed study's measured band above the best value known
+//     (results/<plant>/seed_study.json, `smctune seed-study` on the same config).
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "smctune/config/run_config.h"
@@ -98,7 +101,15 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
 // basin); hydraulic 0.46902 vs 0.45786 (ratio 1.024: 25 global evaluations end at the published
 // set, as the full 250 do, and 30 of the constrained polish's 300 get a quarter of its way). The
 // margins leave about 5 % above those ratios.
-double Margin(const std::string& plant) { return plant == "robot_2dof" ? 1.17 : 1.08; }
+// The Duffing plant file (configs/duffing.tune.ini, 200 global evaluations): 20 reach 0.23682
+// against the stored 0.19177 (ratio 1.235: its stored set came from the sixth search, 800
+// evaluations, the reduced tune's best from its second).
+const std::map<std::string, double> kPlantFileMargin = {{"duffing", 1.30}};
+double Margin(const std::string& plant) {
+  if (plant == "robot_2dof") return 1.17;
+  if (plant == "hydraulic_axis") return 1.08;
+  return kPlantFileMargin.at(plant);
+}
 
 TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
   const auto doc = Stored(GetParam());
@@ -118,8 +129,12 @@ TEST_P(TuningRegression, ReducedBudgetReachesTheStoredOptimumWithinMargin) {
   EXPECT_LE(reduced, Margin(GetParam()) * stored);
 }
 
-// 3. and 4., on the stored numbers.
-TEST_P(TuningRegression, TunedBeatsPublishedAndTheLocalStageNeverWorsens) {
+// Checks of the committed files alone (no tuning runs here): what results/ states must hold
+// together. A code change cannot fail them; a stale or hand-edited result does.
+class CommittedResults : public ::testing::TestWithParam<std::string> {};
+
+// The tuned set beats the published one, and the local stage never worsens the global one.
+TEST_P(CommittedResults, TunedBeatsPublishedAndTheLocalStageNeverWorsens) {
   const auto doc = Stored(GetParam());
   EXPECT_EQ(doc["status"], "complete");
   const double published = GainSet(doc, "published_intsmc")["robust_objective"];
@@ -139,12 +154,12 @@ TEST_P(TuningRegression, TunedBeatsPublishedAndTheLocalStageNeverWorsens) {
   }
 }
 
-// 5. The seed study of the committed config: seed 1 is the committed tuning (same code, same
+// The seed study of the committed config: seed 1 is the committed tuning (same code, same
 // config: equal up to the reproduction bound of test 1), and every tuned set lies at most the
 // worst seed's measured distance above the best value known (the lowest of the five seeds and
 // the 10x-budget reference), and not below it: a tuner change that moves the optimum outside
 // that band fails here until the study is run again.
-TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) {
+TEST_P(CommittedResults, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) {
   const std::string dir = std::string(SMCTUNE_SOURCE_DIR) + "/results/" + GetParam();
   if (!std::filesystem::exists(dir + "/seed_study.json")) {
     GTEST_SKIP() << "results/" << GetParam() << "/seed_study.json is not committed: run "
@@ -178,6 +193,11 @@ TEST_P(TuningRegression, EveryTunedSetLiesInTheSeedStudysBandAboveTheBestKnown) 
 }
 
 INSTANTIATE_TEST_SUITE_P(SeedPlants, TuningRegression,
+                         ::testing::Values("robot_2dof", "hydraulic_axis"),
+                         [](const auto& param_info) { return param_info.param; });
+INSTANTIATE_TEST_SUITE_P(PlantFiles, TuningRegression, ::testing::Values("duffing"),
+                         [](const auto& param_info) { return param_info.param; });
+INSTANTIATE_TEST_SUITE_P(SeedPlants, CommittedResults,
                          ::testing::Values("robot_2dof", "hydraulic_axis"),
                          [](const auto& param_info) { return param_info.param; });
 
