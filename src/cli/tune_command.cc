@@ -228,6 +228,11 @@ JournalInputs InputsOf(const TuneConfig& config) {
 // journal.jsonl.1. Checks only (MoveAsideOldJournal acts), before the first simulation.
 void CheckOldJournal(const std::string& dir, bool force) {
   const std::string path = dir + "/journal.jsonl";
+  if (std::error_code ec; std::filesystem::exists(path, ec) &&
+                          !std::filesystem::is_regular_file(path, ec)) {
+    throw ConfigError("the output folder " + dir + " violates: " + path +
+                      " is not a file (a tune writes its journal there; remove or rename it)");
+  }
   if (force || !std::filesystem::exists(path) || JournalFile::IsFinished(path)) return;
   throw ConfigError("the output folder " + dir + " violates: it holds the journal of a run that " +
                     "did not finish (" + path + "); continue it with `smctune tune --resume " +

@@ -135,6 +135,10 @@ std::unique_ptr<JournalFile> JournalFile::Create(const std::string& path,
 }
 
 std::unique_ptr<JournalFile> JournalFile::Open(const std::string& path) {
+  if (std::error_code ec; !std::filesystem::is_regular_file(path, ec)) {
+    throw ConfigError(path + ": not a file (resume needs the journal a `smctune tune` run writes "
+                             "into its output folder)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw ConfigError(path + ": cannot read it (resume needs the journal a `smctune tune` run "
@@ -195,6 +199,7 @@ void JournalFile::Load(const JournalLine& line) {
 }
 
 bool JournalFile::IsFinished(const std::string& path) {
+  if (std::error_code ec; !std::filesystem::is_regular_file(path, ec)) return false;
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -180,6 +180,13 @@ TEST(Resume, AJournalIsBoundToItsPlantFileAndAnUnfinishedOneIsKept) {
                                              "written (CRC-32 "));
   EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"tune", "--resume", dir, "--force"}, log)), 2);
   EXPECT_THAT(test::ReadFile(log), HasSubstr("--force violates"));
+  // A journal that is a folder: refused by both, naming it.
+  fs::remove(journal);
+  fs::create_directories(journal);
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune({"tune", "--resume", dir}, log)), 2);
+  EXPECT_THAT(test::ReadFile(log), HasSubstr(journal + ": not a file"));
+  EXPECT_EQ(test::WaitExit(test::SpawnSmctune(tune, log)), 2);
+  EXPECT_THAT(test::ReadFile(log), HasSubstr(journal + " is not a file"));
 }
 
 // A result folder reads the same from any working folder: gains.json and the journal store the
