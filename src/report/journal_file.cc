@@ -104,9 +104,14 @@ std::vector<std::string> ChangedInputs(const JournalInputs& journal, const Journ
   version("SUNDIALS", journal.sundials, now.sundials);
   version("NLopt", journal.nlopt, now.nlopt);
   version("Ceres", journal.ceres, now.ceres);
-  if (journal.plant_file != now.plant_file) {
-    changed.push_back("it tuned the plant file \"" + journal.plant_file + "\", the config now \"" +
-                      now.plant_file + "\"");
+  // The file's content decides, not its path (a results folder may be read from elsewhere).
+  if (journal.plant_file.empty() != now.plant_file.empty()) {
+    changed.push_back("it tuned " +
+                      (journal.plant_file.empty() ? std::string("a built-in plant")
+                                                  : "the plant file \"" + journal.plant_file + "\"") +
+                      ", the config now " +
+                      (now.plant_file.empty() ? std::string("a built-in plant")
+                                              : "the plant file \"" + now.plant_file + "\""));
   } else if (journal.plant_file_crc32 != now.plant_file_crc32) {
     changed.push_back("the plant file " + now.plant_file +
                       " changed since the journal was written (CRC-32 " +

@@ -194,18 +194,19 @@ TEST(Resume, AJournalIsBoundToItsPlantFileAndAnUnfinishedOneIsKept) {
 // from elsewhere.
 TEST(Resume, APlantFileResultResumesReportsAndSimulatesFromAnotherFolder) {
   const std::string root = test::FreshOutputDir("resume/travel");
-  const std::string first = root + "/first", other = root + "/other";
-  fs::create_directories(first);
+  const std::string other = root + "/other";
   fs::create_directories(other);
   const std::string dir = fs::absolute(root + "/result").string();
   const std::string log = root + ".log";
-  // From `first`, into ../result, the config naming its plant file relative to itself.
+  // From the repository's root, as a user runs it: the config and its plant file below the
+  // working folder (the effective config records plant.file relative to it).
+  const std::string source = fs::path(test::ConfigPath("")).parent_path().parent_path().string();
   const std::vector<std::string> tune = {
-      "tune", test::ConfigPath("duffing.tune.ini"), "--quiet", "--no-report", "--out", "../result",
+      "tune", "configs/duffing.tune.ini", "--quiet", "--no-report", "--out", dir,
       "--set", "global.max_evaluations=6", "--set", "tune.searches=1", "--set",
       "tune.controllers=intsmc", "--set", "local.enabled=false", "--set", "adversarial.mode=off",
       "--set", "pareto.enabled=false", "--set", "tune.accuracy_check=false"};
-  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(tune, log, 0, first)), 0) << test::ReadFile(log);
+  ASSERT_EQ(test::WaitExit(test::SpawnSmctune(tune, log, 0, source)), 0) << test::ReadFile(log);
   const auto doc = nlohmann::json::parse(test::ReadFile(dir + "/gains.json"));
   EXPECT_EQ(doc.at("format_version"), 2);
   const std::string stored = doc.at("effective_config").at("plant.file");

@@ -260,11 +260,16 @@ TEST(JournalFile, ChangedInputsNameTheVersionOrThePlantFileThatChanged) {
                                     "written (CRC-32 " + then.plant_file_crc32 + ", now "));
   JournalInputs older = then;
   older.smctune = "0.0.1";
-  older.plant_file = "b.plant.ini";
+  older.plant_file = "b.plant.ini";  // the same bytes under another path: no change
+  const auto version = ChangedInputs(older, then);
+  ASSERT_EQ(version.size(), 1u);
+  EXPECT_THAT(version[0], HasSubstr("smctune 0.0.1 wrote it, this is "));
+  older.plant_file.clear();
+  older.plant_file_crc32.clear();
   const auto both = ChangedInputs(older, then);
   ASSERT_EQ(both.size(), 2u);
-  EXPECT_THAT(both[0], HasSubstr("smctune 0.0.1 wrote it, this is "));
-  EXPECT_THAT(both[1], HasSubstr("it tuned the plant file \"b.plant.ini\""));
+  EXPECT_THAT(both[1], HasSubstr("it tuned a built-in plant, the config now the plant file "
+                                 "\"a.plant.ini\""));
   EXPECT_TRUE(ChangedInputs(JournalInputs{}, then).empty());  // a journal from before
   EXPECT_THROW(CurrentJournalInputs(dir + "/missing.plant.ini", "missing"), ConfigError);
 }
