@@ -6,7 +6,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
-#include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -24,16 +23,20 @@ TEST(ParallelFor, RunsEveryIndexExactlyOnceForAnyThreadCount) {
   }
 }
 
-// Index 0 is slow: with a shared counter the other thread takes every other index meanwhile
-// (a static interleaved split would leave half of them queued behind index 0).
+// Index 0 waits until every other index is done (up to 30 s): with a shared counter the other
+// thread takes them all meanwhile; a static interleaved split would leave half of them queued
+// behind index 0, which then runs them itself after the timeout.
 TEST(ParallelFor, AThreadThatFinishesEarlyTakesTheNextIndex) {
   std::mutex mutex;
-  std::set<std::thread::id> slow_thread;
+  std::condition_variable changed;
+  int done = 0;
   std::vector<std::thread::id> owner(9);
   ParallelFor(9, 2, [&](int i) {
-    if (i == 0) std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    std::lock_guard<std::mutex> lock(mutex);
+    std::unique_lock<std::mutex> lock(mutex);
+    if (i == 0) changed.wait_for(lock, std::chrono::seconds(30), [&] { return done == 8; });
     owner[static_cast<std::size_t>(i)] = std::this_thread::get_id();
+    if (i != 0) ++done;
+    changed.notify_all();
   });
   int with_index_0 = 0;
   for (const auto& id : owner) with_index_0 += id == owner[0];
@@ -85,16 +88,21 @@ TEST(ParallelFor, CallsFromSeveralThreadsAtOnceEachComplete) {
 TEST(ParallelFor, LoopsOfTwoCallersRunAtTheSameTime) {
   std::mutex mutex;
   std::condition_variable changed;
-  bool second_began = false, first_saw_it = false;
+  bool first_began = false, second_began = false, first_saw_it = false;
   std::thread first([&] {
     ParallelFor(2, 2, [&](int i) {
       if (i != 0) return;
       std::unique_lock<std::mutex> lock(mutex);
+      first_began = true;
+      changed.notify_all();
       first_saw_it = changed.wait_for(lock, std::chrono::seconds(5), [&] { return second_began; });
     });
   });
   std::thread second([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the first loop begin
+    {  // the first loop's index is running (and waiting)
+      std::unique_lock<std::mutex> lock(mutex);
+      changed.wait_for(lock, std::chrono::seconds(5), [&] { return first_began; });
+    }
     ParallelFor(2, 2, [&](int) {
       std::lock_guard<std::mutex> lock(mutex);
       second_began = true;
