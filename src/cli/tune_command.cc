@@ -225,24 +225,21 @@ JournalInputs InputsOf(const TuneConfig& config) {
 
 // A fresh run into `dir` replaces a finished run's journal (its result is in gains.json); an
 // unfinished one holds progress only --resume uses: refused, or with --force kept as
-// journal.jsonl.1. Checks only (MoveAsideOldJournal acts), before the first simulation.
-void CheckOldJournal(const std::string& dir, bool force) {
+// journal.jsonl.1. Checks only, before the first simulation; true if the journal is to be kept
+// (the caller renames it when the run begins).
+bool CheckOldJournal(const std::string& dir, bool force) {
   const std::string path = dir + "/journal.jsonl";
   if (std::error_code ec; std::filesystem::exists(path, ec) &&
                           !std::filesystem::is_regular_file(path, ec)) {
     throw ConfigError("the output folder " + dir + " violates: " + path +
                       " is not a file (a tune writes its journal there; remove or rename it)");
   }
-  if (force || !std::filesystem::exists(path) || JournalFile::IsFinished(path)) return;
+  if (!std::filesystem::exists(path) || JournalFile::IsFinished(path)) return false;
+  if (force) return true;
   throw ConfigError("the output folder " + dir + " violates: it holds the journal of a run that " +
                     "did not finish (" + path + "); continue it with `smctune tune --resume " +
                     dir + "`, or start afresh with --force (the old journal is kept as " + path +
                     ".1)");
-}
-void MoveAsideOldJournal(const std::string& dir) {
-  const std::string path = dir + "/journal.jsonl";
-  if (!std::filesystem::exists(path) || JournalFile::IsFinished(path)) return;
-  std::filesystem::rename(path, path + ".1");
 }
 
 TuneConfig ResumedConfig(const JournalHeader& header, const std::string& path,
@@ -394,13 +391,15 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       locks.push_back(LockOutputFolder(dir, cl.vm.count("out") ? "--out" : "the output folder"));
     }
     const bool force = cl.vm.count("force") > 0;
-    for (const auto& dir : dirs) CheckOldJournal(dir, force);
+    std::vector<bool> keep_old_journal;
+    for (const auto& dir : dirs) keep_old_journal.push_back(CheckOldJournal(dir, force));
     std::vector<JournalInputs> inputs;
     for (const auto& config : loaded) inputs.push_back(InputsOf(config));
     for (std::size_t i = 0; i < loaded.size(); ++i) {
-      MoveAsideOldJournal(dirs[i]);
+      const std::string journal = dirs[i] + "/journal.jsonl";
+      if (keep_old_journal[i]) std::filesystem::rename(journal, journal + ".1");
       journals.push_back(JournalFile::Create(
-          dirs[i] + "/journal.jsonl",
+          journal,
           {SmctuneVersion(), loaded[i].source, StoredInFolder(loaded[i].effective, dirs[i]),
            inputs[i]}));
     }
