@@ -27,7 +27,9 @@ else()
 endif()
 
 # One executable per unit test file: smctune_add_test(NAME SOURCE [LINK target...] [LABELS l...]).
-# LINK defaults to smctune_test_util; tests labelled "slow" are skipped by `ctest -LE slow`.
+# LINK defaults to smctune_test_util. Labels: "slow" (the optimum-quality regression, skipped by
+# `ctest -LE slow`), "process" (spawns smctune and signals it or waits for its files: the
+# tests that depend on process scheduling; `ctest -L process` runs them alone).
 function(smctune_add_test name source)
   cmake_parse_arguments(arg "" "TIMEOUT" "LINK;LABELS" ${ARGN})
   if(NOT arg_TIMEOUT)
@@ -92,15 +94,15 @@ smctune_add_test(json_io_test report/json_io_test.cc)
 smctune_add_test(html_test report/html_test.cc)
 smctune_add_test(report_test report/report_test.cc LINK smctune_test_cli)
 smctune_add_test(cli_test cli/cli_test.cc LINK smctune_test_cli)
-smctune_add_test(kill_test cli/kill_test.cc)
+smctune_add_test(kill_test cli/kill_test.cc LABELS process)
 add_dependencies(kill_test smctune)
 # Four interrupted and resumed tunes in one test (about 90 s alone, 150 s beside the suite).
-smctune_add_test(resume_test cli/resume_test.cc TIMEOUT 900)
+smctune_add_test(resume_test cli/resume_test.cc TIMEOUT 900 LABELS process)
 add_dependencies(resume_test smctune)
 # Kills at 12 points and 20 damaged journals, each resumed (about a minute on 2 cores).
-smctune_add_test(fault_campaign_test cli/fault_campaign_test.cc TIMEOUT 900)
+smctune_add_test(fault_campaign_test cli/fault_campaign_test.cc TIMEOUT 900 LABELS process)
 add_dependencies(fault_campaign_test smctune)
-smctune_add_test(concurrent_tune_test cli/concurrent_tune_test.cc)
+smctune_add_test(concurrent_tune_test cli/concurrent_tune_test.cc LABELS process)
 add_dependencies(concurrent_tune_test smctune)
 smctune_add_test(journal_file_test report/journal_file_test.cc)
 smctune_add_test(tuning_regression_test regression/tuning_regression_test.cc LINK smctune_test_cli

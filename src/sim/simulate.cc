@@ -965,6 +965,14 @@ void CheckArguments(const Plant& truth, const Plant& nominal, const Scenario& sc
   SMCTUNE_CHECK(truth.name() == nominal.name());
 }
 
+// The run ChooseMethod picks of two whole runs, with its reason.
+SimulationResult Chosen(SimulationResult nonstiff, SimulationResult bdf) {
+  const MethodChoice choice = ChooseMethod(nonstiff, bdf);
+  SimulationResult& chosen = choice.method == IntegrationMethod::kBdf ? bdf : nonstiff;
+  chosen.method_choice = choice.reason;
+  return std::move(chosen);
+}
+
 }  // namespace
 
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
@@ -997,15 +1005,51 @@ SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Contro
     result.method = options.method;
     return result;
   }
+  const double probe_s = AutoProbeHorizon(scenario.horizon_s, options);
+  if (!(probe_s < scenario.horizon_s)) {
+    return SimulateWithBothMethods(truth, nominal, controller, gains, scenario, options);
+  }
+  // Both candidates on the probe window, the chosen one over the whole horizon.
+  Scenario probe = scenario;
+  probe.horizon_s = probe_s;
+  SimulationOptions with = options;
+  with.method = NonStiffMethod(options);
+  const SimulationResult nonstiff_probe = Simulate(truth, nominal, controller, gains, probe, with);
+  with.method = IntegrationMethod::kBdf;
+  const SimulationResult bdf_probe = Simulate(truth, nominal, controller, gains, probe, with);
+  const MethodChoice choice = ChooseMethod(nonstiff_probe, bdf_probe);
+  with.method = choice.method;
+  SimulationResult chosen = Simulate(truth, nominal, controller, gains, scenario, with);
+  if (chosen.ok()) {
+    chosen.method_choice = choice.reason + " over the first " + FormatNumber(probe_s) + " s";
+    return chosen;
+  }
+  // The probe's choice fails later in the run: the rule on two whole runs decides.
+  with.method = choice.method == IntegrationMethod::kBdf ? NonStiffMethod(options)
+                                                          : IntegrationMethod::kBdf;
+  SimulationResult other = Simulate(truth, nominal, controller, gains, scenario, with);
+  const bool bdf_first = choice.method == IntegrationMethod::kBdf;
+  return Chosen(bdf_first ? std::move(other) : std::move(chosen),
+                bdf_first ? std::move(chosen) : std::move(other));
+}
+
+SimulationResult SimulateWithBothMethods(const Plant& truth, const Plant& nominal,
+                                         const Controller& controller, const Gains& gains,
+                                         const Scenario& scenario,
+                                         const SimulationOptions& options) {
+  CheckArguments(truth, nominal, scenario, options);
   SimulationOptions with = options;
   with.method = NonStiffMethod(options);
   SimulationResult nonstiff = Simulate(truth, nominal, controller, gains, scenario, with);
   with.method = IntegrationMethod::kBdf;
   SimulationResult bdf = Simulate(truth, nominal, controller, gains, scenario, with);
-  const MethodChoice choice = ChooseMethod(nonstiff, bdf);
-  SimulationResult& chosen = choice.method == IntegrationMethod::kBdf ? bdf : nonstiff;
-  chosen.method_choice = choice.reason;
-  return std::move(chosen);
+  return Chosen(std::move(nonstiff), std::move(bdf));
+}
+
+double AutoProbeHorizon(double horizon_s, const SimulationOptions& options) {
+  const double intervals =
+      std::max(1.0, std::floor(kAutoProbeFraction * horizon_s / options.output_interval_s));
+  return std::min(horizon_s, intervals * options.output_interval_s);
 }
 
 IntegrationMethod NonStiffMethod(const SimulationOptions& options) {

@@ -146,18 +146,32 @@ struct MethodChoice {
 IntegrationMethod NonStiffMethod(const SimulationOptions& options);
 MethodChoice ChooseMethod(const SimulationResult& nonstiff, const SimulationResult& bdf);
 
-// Simulates [0, scenario.horizon_s] (with method = auto: with both methods, returning the run
-// ChooseMethod picks). Preconditions (checked, internal invariants): the plants are
+// Simulates [0, scenario.horizon_s]. With method = auto, both candidates run on the first
+// AutoProbeHorizon seconds, ChooseMethod picks one of the two probes, and that method runs the
+// whole horizon; where it fails, the other runs the whole horizon too and ChooseMethod decides
+// on the two whole runs. Preconditions (checked, internal invariants): the plants are
 // two instances of one plant type, the controller's order equals the chain order, gains have the
 // controller's size (their admissibility is the caller's job), options are valid.
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
                           const Gains& gains, const Scenario& scenario,
                           const SimulationOptions& options);
 // The same run, its output grid sent to `sink` instead of stored (result.trajectory stays
-// empty). With method = auto both candidate runs are stored and the chosen one is replayed.
+// empty). With method = auto the runs are stored and the chosen one is replayed.
 SimulationResult Simulate(const Plant& truth, const Plant& nominal, const Controller& controller,
                           const Gains& gains, const Scenario& scenario,
                           const SimulationOptions& options, OutputSink& sink);
+
+// The rule of method = auto on two whole runs (options.method is ignored): what a tuning uses for
+// its one choice (tune.cc ChooseTuningMethod), where the extra run is one of thousands.
+SimulationResult SimulateWithBothMethods(const Plant& truth, const Plant& nominal,
+                                         const Controller& controller, const Gains& gains,
+                                         const Scenario& scenario,
+                                         const SimulationOptions& options);
+// The probe window of method = auto: kAutoProbeFraction of the horizon, rounded down to whole
+// output intervals, at least one interval and at most the horizon. The probes cost about that
+// fraction of a whole run with each method (measured: docs/accuracy.md#the-auto-rule).
+inline constexpr double kAutoProbeFraction = 0.1;
+double AutoProbeHorizon(double horizon_s, const SimulationOptions& options);
 
 // Bytes of the trajectory Simulate stores over [0, horizon_s]: every output sample of every
 // signal (time, plant and controller states, reference, errors, input, command, sliding).

@@ -618,10 +618,9 @@ MethodChoice ChooseTuningMethod(const TuningProblem& problem) {
                                   problem.simulation, problem.objective);
   const Gains gains = StartGains(problem, *controller, objective);
   const TuningScenario& m = members.front();
-  SimulationOptions with = problem.simulation;
-  with.method = IntegrationMethod::kAuto;
-  const SimulationResult run =
-      Simulate(*m.plants.truth, *m.plants.nominal, *controller, gains, m.scenario, with);
+  const SimulationResult run = SimulateWithBothMethods(*m.plants.truth, *m.plants.nominal,
+                                                       *controller, gains, m.scenario,
+                                                       problem.simulation);
   MethodChoice choice;
   choice.method = run.method;
   choice.reason = run.method_choice + " on " + m.label + " with the " +

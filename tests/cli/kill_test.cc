@@ -206,7 +206,7 @@ TEST(KilledRuns, GnuplotDiesWithTheRunThatStartedIt) {
   fs::remove(marker);  // an earlier run's
   std::ofstream(script) << "#!/bin/sh\n"
                            "[ \"$1\" = --version ] && exit 0\n"
-                           "touch '" << marker << "'\n"
+                           "echo $$ > '" << marker << "'\n"
                            "sleep 2\n"
                            "out=$(printf '%s' \"$2\" | sed \"s/.*outfile='\\([^']*\\)'.*/\\1/\")\n"
                            "echo drawn > \"$out\"\n";
@@ -217,13 +217,62 @@ TEST(KilledRuns, GnuplotDiesWithTheRunThatStartedIt) {
   bool started = false;
   for (int i = 0; i < 1200 && !started; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    started = fs::exists(marker);
+    started = fs::exists(marker) && ReadAll(marker).find('\n') != std::string::npos;
   }
   kill(pid, SIGKILL);
   EXPECT_EQ(Wait(pid), 128 + SIGKILL);
   ASSERT_TRUE(started) << "the report never ran gnuplot";
-  std::this_thread::sleep_for(std::chrono::seconds(3));  // past the fake's sleep
+  // Wait for the fake to end (killed, or after its sleep had it survived), not for a time.
+  const std::string pid_line = ReadAll(marker);
+  const std::string fake = "/proc/" + pid_line.substr(0, pid_line.find('\n'));
+  const auto running = [&] {
+    std::ifstream stat(fake + "/stat");
+    std::string number, name, state;
+    return stat >> number >> name >> state && state != "Z";  // a zombie has ended
+  };
+  for (int i = 0; i < 1000 && running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(running()) << "the fake gnuplot outlived its sleep";
   EXPECT_EQ(ExpectOnlyCompleteFiles(dir, "after gnuplot's sleep"), 0);
+}
+
+// SIGINT (Ctrl-C), SIGTERM (kill, a batch system) and SIGHUP (a closed terminal) stop a tune
+// alike: the best so far, the report of what finished, exit 130. Each is sent once the journal
+// holds five evaluations (an event, not a time).
+TEST(Signals, InterruptWritesTheBestSoFarAndTheReportOfWhatFinishedAndExits130) {
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    SCOPED_TRACE(strsignal(signal));
+    const std::string out = test::FreshOutputDir("tune_interrupt_" + std::to_string(signal));
+    const int pid = test::SpawnSmctune({"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", out, "--quiet", "--set",
+                                        "global.max_evaluations=100000", "--set",
+                                        "global.max_time_s=120", "--set", "tune.controllers=intsmc"});
+    const std::string journal = out + "/journal.jsonl";
+    const auto costs = [&] {
+      std::ifstream in(journal);
+      int n = 0;
+      for (std::string line; std::getline(in, line);) n += line.find("\"type\":\"cost\"") != std::string::npos;
+      return n;
+    };
+    for (int i = 0; i < 3000 && costs() < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_GE(costs(), 5);
+    kill(pid, signal);
+    EXPECT_EQ(test::WaitExit(pid), 130);
+    ASSERT_TRUE(fs::exists(out + "/gains.json"));
+    // The report of what finished: the published set and the interrupted search's best point.
+    EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("tuned_intsmc"));
+    const auto doc = nlohmann::json::parse(test::ReadFile(out + "/gains.json"));
+    EXPECT_EQ(doc["status"], "interrupted");
+    bool found = false;
+    for (const auto& g : doc["gain_sets"]) {
+      if (g["name"] == "tuned_intsmc") {
+        found = true;
+        EXPECT_EQ(g["global"]["algorithm_status"], "interrupted");
+        // No worse than the start (the published gains, cost 0.5): the start point is re-decoded
+        // from log coordinates, which moves the gains by an ulp and the cost by ~1e-10.
+        EXPECT_LE(g["robust_objective"].get<double>(), 0.5 * (1 + 1e-6));
+      }
+    }
+    EXPECT_TRUE(found);
+  }
 }
 
 // Two runs into one folder: the second is refused with exit 2 while the first holds the lock;
@@ -234,9 +283,15 @@ TEST(FolderLock, ASecondRunIntoTheSameFolderIsRefusedUntilTheFirstEnds) {
   tune.insert(tune.end(), {"--set", "global.max_evaluations=100000", "--set",
                            "global.max_time_s=120", "--no-report", "--out", dir});
   const pid_t first = Spawn(tune);
-  // Wait until the first run holds the lock (it creates the folder when it takes it).
-  for (int i = 0; i < 200 && !fs::exists(dir); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // Wait until the first run holds the lock: it writes its journal's header after taking it.
+  const auto journal_started = [&] {
+    std::error_code ec;
+    return fs::file_size(dir + "/journal.jsonl", ec) > 0 && !ec;
+  };
+  for (int i = 0; i < 6000 && !journal_started(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(journal_started());
   const std::string log = test::FreshOutputDir("kill/lock_log") + ".txt";
   const std::vector<std::string> simulate = {
       "simulate", test::ConfigPath("robot_2dof_intsmc_tracking.ini"), "--quiet", "--out", dir};

@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "smctune/core/config_error.h"
+#include "smctune/report/json_io.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -174,6 +175,23 @@ TEST(JournalFile, RefusesMalformedLinesByNumberAndFilesThatAreNotJournals) {
     EXPECT_THAT(e.what(), HasSubstr("line 1 is not the journal's header"));
   }
   EXPECT_THROW(JournalFile::Open(path + ".missing"), ConfigError);
+  // A header of a format this build does not read (a newer smctune's).
+  JournalFile::Create(path, Header());
+  std::string header = test::ReadFile(path);
+  const std::string current = "\"format_version\":" + std::to_string(kFormatVersion);
+  ASSERT_NE(header.find(current), std::string::npos) << header;
+  header.replace(header.find(current), current.size(),
+                 "\"format_version\":" + std::to_string(kFormatVersion + 1));
+  std::ofstream(path, std::ios::trunc) << header;
+  try {
+    JournalFile::Open(path);
+    FAIL() << "a newer format was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path + ": line 1 is not a journal record (the journal: "
+                                           "format_version = " + std::to_string(kFormatVersion + 1) +
+                                           " violates: this smctune reads format versions 1 to " +
+                                           std::to_string(kFormatVersion)));
+  }
 }
 
 // Each line of a journal with recorded inputs carries the CRC-32 of the rest of it: a cost or a

@@ -87,5 +87,30 @@ TEST(ParseTuningResult, RejectsOtherDocumentsNamingTheSource) {
   }
 }
 
+// A document of a format this build does not read (newer, or not a version at all) is refused
+// with its source and the versions that are read; the seed study and the journal header alike.
+TEST(ParseTuningResult, RefusesAFormatVersionItDoesNotRead) {
+  const std::string dir = std::string(SMCTUNE_SOURCE_DIR) + "/results/robot_2dof/";
+  const auto gains = nlohmann::ordered_json::parse(test::ReadFile(dir + "gains.json"));
+  const auto study = nlohmann::ordered_json::parse(test::ReadFile(dir + "seed_study.json"));
+  for (const nlohmann::ordered_json& version : {nlohmann::ordered_json(kFormatVersion + 1),
+                                               nlohmann::ordered_json(0), nlohmann::ordered_json("2"),
+                                               nlohmann::ordered_json(2.5)}) {
+    SCOPED_TRACE(version.dump());
+    const std::string rule = "format_version = " + version.dump() +
+                             " violates: this smctune reads format versions 1 to " +
+                             std::to_string(kFormatVersion);
+    auto g = gains;
+    g["format_version"] = version;
+    EXPECT_THAT([&] { ParseTuningResult(g.dump(), "x/gains.json"); },
+                ::testing::ThrowsMessage<ConfigError>(::testing::HasSubstr("x/gains.json: " + rule)));
+    auto s = study;
+    s["format_version"] = version;
+    EXPECT_THAT([&] { ParseSeedStudy(s.dump(), "x/seed_study.json"); },
+                ::testing::ThrowsMessage<ConfigError>(
+                    ::testing::HasSubstr("x/seed_study.json: " + rule)));
+  }
+}
+
 }  // namespace
 }  // namespace smctune

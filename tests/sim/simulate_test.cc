@@ -23,6 +23,7 @@ namespace smctune {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // y'' = -w^2 y + u (chain order 2, y = x1); the nominal inverse is u = nu + w^2 y.
 // Failure modes for the status tests.
@@ -266,6 +267,36 @@ TEST(Simulate, AutoPicksBdfOnAStiffPlantFileAndAdamsOnTheRobot) {
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_EQ(r.method, IntegrationMethod::kAdams) << r.method_choice;
   EXPECT_THAT(r.method_choice, HasSubstr("not stiff"));
+}
+
+// method = auto compares the two methods on a probe window and runs only the chosen one over
+// the horizon: its run is the chosen method's, bit for bit, and its reason names the window.
+// A run that fails after the window is decided on two whole runs.
+TEST(Simulate, AutoProbesTheFirstTenthAndRunsTheChosenMethodOnce) {
+  const Fixture f;
+  SimulationOptions o;
+  o.output_interval_s = 0.01;
+  EXPECT_EQ(AutoProbeHorizon(10, o), 1.0);
+  EXPECT_EQ(AutoProbeHorizon(0.005, o), 0.005);  // shorter than one interval: the horizon
+  o.method = IntegrationMethod::kAuto;
+  const auto chosen = f.Run(o);
+  ASSERT_TRUE(chosen.ok()) << chosen.message;
+  EXPECT_THAT(chosen.method_choice, HasSubstr("over the first 1 s"));
+  o.method = chosen.method;
+  const auto alone = f.Run(o);
+  EXPECT_EQ(chosen.stats.steps, alone.stats.steps);
+  EXPECT_EQ(chosen.stats.total_rhs_evals(), alone.stats.total_rhs_evals());
+  for (Eigen::Index k = 0; k < alone.trajectory.num_samples(); ++k) {
+    ASSERT_EQ(chosen.trajectory.states(k, 0), alone.trajectory.states(k, 0)) << k;
+  }
+
+  const Fixture late(Oscillator::Mode::kNanAfterOneSecond);
+  o.method = IntegrationMethod::kAuto;
+  o.output_interval_s = 0.1;
+  const auto failed = late.Run(o);
+  EXPECT_EQ(failed.status, SimulationStatus::kNonFiniteState);
+  EXPECT_THAT(failed.method_choice, HasSubstr("both fail"));
+  EXPECT_THAT(failed.method_choice, Not(HasSubstr("over the first")));
 }
 
 TEST(Simulate, UniformOutputGridAndStatistics) {

@@ -3,23 +3,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
 #include <fstream>
-#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "smctune/config/run_config.h"
@@ -892,48 +886,6 @@ TEST(Tune, WritesEveryGainSetWithStagesAndEffort) {
 
 namespace smctune {
 namespace {
-
-// Ctrl-C: the search ends cleanly, the best gains so far are written marked "interrupted", and
-// the exit code is 130. Runs the real binary and sends it SIGINT after the first evaluations.
-// SIGINT (Ctrl-C), SIGTERM (kill, a batch system) and SIGHUP (a closed terminal) stop a tune
-// alike: the best so far, the report of what finished, exit 130. Each is sent once the journal
-// holds five evaluations (an event, not a time).
-TEST(Tune, InterruptWritesTheBestSoFarAndTheReportOfWhatFinishedAndExits130) {
-  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
-    SCOPED_TRACE(strsignal(signal));
-    const std::string out = test::FreshOutputDir("tune_interrupt_" + std::to_string(signal));
-    const int pid = test::SpawnSmctune({"tune", RobotConfig(), "--out", out, "--quiet", "--set",
-                                        "global.max_evaluations=100000", "--set",
-                                        "global.max_time_s=120", "--set", "tune.controllers=intsmc"});
-    const std::string journal = out + "/journal.jsonl";
-    const auto costs = [&] {
-      std::ifstream in(journal);
-      int n = 0;
-      for (std::string line; std::getline(in, line);) n += line.find("\"type\":\"cost\"") != std::string::npos;
-      return n;
-    };
-    for (int i = 0; i < 3000 && costs() < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    ASSERT_GE(costs(), 5);
-    kill(pid, signal);
-    EXPECT_EQ(test::WaitExit(pid), 130);
-    ASSERT_TRUE(fs::exists(out + "/gains.json"));
-    // The report of what finished: the published set and the interrupted search's best point.
-    EXPECT_THAT(test::ReadFile(out + "/report.md"), HasSubstr("tuned_intsmc"));
-    const auto doc = ReadJson(out + "/gains.json");
-    EXPECT_EQ(doc["status"], "interrupted");
-    bool found = false;
-    for (const auto& g : doc["gain_sets"]) {
-      if (g["name"] == "tuned_intsmc") {
-        found = true;
-        EXPECT_EQ(g["global"]["algorithm_status"], "interrupted");
-        // No worse than the start (the published gains, cost 0.5): the start point is re-decoded
-        // from log coordinates, which moves the gains by an ulp and the cost by ~1e-10.
-        EXPECT_LE(g["robust_objective"].get<double>(), 0.5 * (1 + 1e-6));
-      }
-    }
-    EXPECT_TRUE(found);
-  }
-}
 
 // tune --start-from FILE:SET: the search starts at the stored gains exactly (start.<controller>
 // in the effective config, FormatNumber's shortest exact decimals), so one global evaluation
