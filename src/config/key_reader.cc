@@ -123,15 +123,46 @@ const PlantEntry& KeyReader::ReadPlant() {
 
 void KeyReader::DeclarePlant(const PlantEntry& plant) {
   table_.Add({"plant.name", plant.name, false,
-              plant.file.empty() ? PlantNames() : std::vector<std::string>{plant.name}});
+              plant.file.empty() ? PlantNames() : std::vector<std::string>{plant.name}})
+      .Doc("", "a built-in plant (with plant.file: the file's name)");
   // The effective config records a plant file relative to the working directory when it lies
   // below it (results stay valid in another clone, run from its root), else absolutely.
-  table_.Add({"plant.file", plant.file.empty() ? "" : PortablePath(plant.file), false});
+  table_.Add({"plant.file", plant.file.empty() ? "" : PortablePath(plant.file), false})
+      .Doc("", "a plant file: a path (relative to the config's folder) or an installed name");
   if (!plant.file.empty()) {
     given_.erase("plant.file");
     // How its expressions are evaluated (the results do not depend on it).
-    table_.Add({"plant.code", "interpreted", false, {"interpreted", "native"}});
+    table_.Add({"plant.code", "interpreted", false, {"interpreted", "native"}})
+        .Doc("", "how a plant file's expressions are evaluated (the same results bit for bit)");
   }
+}
+
+std::vector<KeyDescription> KeyReader::Describe(
+    const std::vector<std::string>& overrides,
+    const std::function<void(const std::vector<std::string>&)>& load) const {
+  std::vector<KeyDescription> keys;
+  for (const auto& decl : table_.keys()) {
+    if (decl.inherited) continue;
+    KeyDescription d{decl.key, Text(decl.key), decl.unit, decl.doc, "", decl.choices};
+    std::vector<std::string> probe = overrides;
+    probe.push_back(decl.key + "=nan");
+    std::string messages;
+    try {
+      load(probe);
+    } catch (const ConfigError& e) {
+      messages = e.what();
+    }
+    const std::string mark = decl.key + " = nan violates: ";
+    std::istringstream lines(messages);
+    for (std::string line; std::getline(lines, line);) {
+      const std::size_t at = line.find(mark);
+      if (at == std::string::npos) continue;
+      const std::string rule = line.substr(at + mark.size());
+      if (d.rule.find(rule) == std::string::npos) d.rule += (d.rule.empty() ? "" : "; ") + rule;
+    }
+    keys.push_back(std::move(d));
+  }
+  return keys;
 }
 
 }  // namespace smctune

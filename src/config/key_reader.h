@@ -8,6 +8,7 @@
 // given keys against it (an unknown key is an error whose message lists the valid keys of its
 // section) and reads typed values, reporting all violations at once.
 
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -34,17 +35,30 @@ struct KeyDecl {
   // A key whose default is another key's value (a per-controller replacement): in the effective
   // config only when given, so that an unset one keeps following the key it defaults to.
   bool inherited = false;
+  // What the key means, for `smctune list keys` and docs/config-reference.md: its SI unit ("" for
+  // none, "1" dimensionless) and one line.
+  std::string unit, doc;
+  KeyDecl& Doc(std::string key_unit, std::string line) {
+    unit = std::move(key_unit);
+    doc = std::move(line);
+    return *this;
+  }
 };
 
 class KeyTable {
  public:
-  void Add(KeyDecl decl) { keys_.push_back(std::move(decl)); }
+  KeyDecl& Add(KeyDecl decl) {
+    keys_.push_back(std::move(decl));
+    return keys_.back();
+  }
   void AddParams(const std::string& section, const std::vector<ParamSpec>& specs) {
     for (const auto& s : specs) {
       if (s.is_choice()) {
-        Add({section + "." + s.name, ChoiceName(s, s.default_value), false, s.choices});
+        Add({section + "." + s.name, ChoiceName(s, s.default_value), false, s.choices})
+            .Doc("", s.description);
       } else {
-        Add({section + "." + s.name, FormatNumber(s.default_value), true, {}});
+        Add({section + "." + s.name, FormatNumber(s.default_value), true, {}})
+            .Doc(s.unit, s.description);
       }
     }
   }
@@ -68,6 +82,7 @@ class KeyTable {
 };
 
 using TextMap = std::map<std::string, std::string>;
+
 
 // "KEY=VALUE" texts of --set. Throws ConfigError for a text without a key.
 TextMap ParseOverrides(const std::vector<std::string>& overrides);
@@ -97,6 +112,11 @@ class KeyReader {
       from_cli_.insert(key);
     }
   }
+  // Every declared key but the per-controller replacements (KeyDecl::inherited), after Load,
+  // with the rules `load` (the loader run on `overrides` plus one probe) reports for it.
+  std::vector<KeyDescription> Describe(
+      const std::vector<std::string>& overrides,
+      const std::function<void(const std::vector<std::string>&)>& load) const;
   // A stored effective config (gains.json, a journal, a seed study) read from `source`, whose
   // messages name it; its plant.file absolute (ResolveStoredPaths), or relative to `source`'s
   // folder.
@@ -202,19 +222,37 @@ class KeyReader {
     };
     table_.Add({"simulation.method",
                 recommended("simulation.method", std::string(ToString(defaults.method))), false,
-                IntegrationMethodNames()});
-    for (const auto& [key, value] :
-         std::vector<std::pair<std::string, double>>{
-             {"rel_tol", defaults.rel_tol},
-             {"abs_tol", defaults.abs_tol},
-             {"newton_coef", defaults.newton_coef},
-             {"max_step_s", defaults.max_step_s},
-             {"max_num_steps", static_cast<double>(defaults.max_num_steps)},
-             {"stiff_switch_steps", static_cast<double>(defaults.stiff_switch_steps)},
-             {"control_period_s", defaults.control_period_s},
-             {"output_interval_s", defaults.output_interval_s},
-             {"divergence_bound", defaults.divergence_bound}}) {
-      table_.Add({"simulation." + key, recommended("simulation." + key, FormatNumber(value))});
+                IntegrationMethodNames()})
+        .Doc("", "the integrator; auto compares a non-stiff method with BDF (docs/accuracy.md)");
+    struct Numeric {
+      const char* key;
+      double value;
+      const char* unit;
+      const char* doc;
+    };
+    for (const Numeric& n : {
+             Numeric{"rel_tol", defaults.rel_tol, "1", "relative tolerance of the integrator"},
+             Numeric{"abs_tol", defaults.abs_tol, "1",
+                     "absolute tolerance, times each state's typical magnitude"},
+             Numeric{"newton_coef", defaults.newton_coef, "1",
+                     "BDF only: the Newton iteration's convergence coefficient"},
+             Numeric{"max_step_s", defaults.max_step_s, "s",
+                     "largest integrator step; 0: no limit"},
+             Numeric{"max_num_steps", static_cast<double>(defaults.max_num_steps), "1",
+                     "integrator steps allowed over the whole run"},
+             Numeric{"stiff_switch_steps", static_cast<double>(defaults.stiff_switch_steps), "1",
+                     "ERK only: an integrator call of more steps hands the rest of the run to "
+                     "BDF; 0: never"},
+             Numeric{"control_period_s", defaults.control_period_s, "s",
+                     "zero-order hold period of the law; 0: continuous control"},
+             Numeric{"output_interval_s", defaults.output_interval_s, "s",
+                     "the output grid, on which RMSEs and effort are computed"},
+             Numeric{"divergence_bound", defaults.divergence_bound, "1",
+                     "a run ends as diverged once a state exceeds this times its typical "
+                     "magnitude"}}) {
+      table_.Add({std::string("simulation.") + n.key,
+                  recommended(std::string("simulation.") + n.key, FormatNumber(n.value))})
+          .Doc(n.unit, n.doc);
     }
   }
   SimulationOptions ReadSimulation() {
@@ -234,10 +272,14 @@ class KeyReader {
   }
   void DeclareControllerOptions() {
     const ControllerOptions defaults;
-    table_.Add({"controller.smoothing_width", FormatNumber(defaults.smoothing_width)});
-    table_.Add({"controller.singularity_guard", FormatNumber(defaults.singularity_guard)});
+    table_.Add({"controller.smoothing_width", FormatNumber(defaults.smoothing_width)})
+        .Doc("sliding variable's unit",
+             "the width of the switching term tanh(sigma / smoothing_width)");
+    table_.Add({"controller.singularity_guard", FormatNumber(defaults.singularity_guard)})
+        .Doc("1", "the guard of the INTSMC's 3rd-order law; 0: the unguarded law");
     table_.Add({"controller.surface", std::string(ToString(defaults.surface)), false,
-                IntsmcSurfaceNames()});
+                IntsmcSurfaceNames()})
+        .Doc("", "the INTSMC's surface for chain order 3 (the same for order 2)");
   }
   ControllerOptions ReadControllerOptions() {
     ControllerOptions o;

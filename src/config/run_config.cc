@@ -52,20 +52,24 @@ RunConfig Loader::Load() {
   for (const auto& s : plant.scenarios) scenario_names.push_back(s.name);
   DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
-  table_.Add({"scenario.name", plant.scenarios.front().name, false, scenario_names});
+  table_.Add({"scenario.name", plant.scenarios.front().name, false, scenario_names})
+      .Doc("", "the scenario: reference, initial state, horizon and the true plant's deviations");
   table_.AddParams("scenario", plant.truth);
   table_.AddParams("scenario", scenario_entry->params);
-  table_.Add({"controller.name", controller_name, false, ControllerNames()});
+  table_.Add({"controller.name", controller_name, false, ControllerNames()})
+      .Doc("", "the sliding-mode law");
   std::vector<std::string> presets = {"none"};
   for (const auto& p : plant.presets) {
     if (p.controller == controller_name) presets.push_back(p.name);
   }
   const ControllerOptions default_options;
-  table_.Add({"controller.preset", presets.size() > 1 ? presets[1] : "none", false, presets});
+  table_.Add({"controller.preset", presets.size() > 1 ? presets[1] : "none", false, presets})
+      .Doc("", "the published gains the controller.<gain> keys default to; none: no preset");
   DeclareControllerOptions();
   DeclareSimulation(plant);
-  table_.Add({"metrics.window_start_s", "0"});
-  table_.Add({"metrics.window_end_s", ""});  // default: the horizon, filled in below
+  table_.Add({"metrics.window_start_s", "0"}).Doc("s", "start of the RMSE window");
+  table_.Add({"metrics.window_end_s", ""})  // default: the horizon, filled in below
+      .Doc("s", "end of the RMSE window (default: the horizon)");
 
   // The controller (its gains are keys too). Options first: they must be valid to build it.
   run.controller_options = ReadControllerOptions();
@@ -88,7 +92,8 @@ RunConfig Loader::Load() {
       auto it = preset->gains.find(spec.name);
       if (it != preset->gains.end()) default_text = FormatNumber(it->second);
     }
-    table_.Add({"controller." + spec.name, default_text});
+    table_.Add({"controller." + spec.name, default_text})
+        .Doc(spec.unit, "gain: " + spec.description);
   }
 
   CheckKnownKeys();
@@ -163,6 +168,15 @@ RunConfig Loader::Load() {
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides) {
   Loader loader(ResolveConfigPath(path), overrides);
   return loader.Load();
+}
+
+std::vector<KeyDescription> DescribeRunKeys(const std::string& path,
+                                            const std::vector<std::string>& overrides) {
+  Loader loader(ResolveConfigPath(path), overrides);
+  loader.Load();
+  return loader.Describe(overrides, [&](const std::vector<std::string>& probe) {
+    Loader(ResolveConfigPath(path), probe).Load();
+  });
 }
 
 RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,

@@ -42,6 +42,9 @@ struct RunConfig {
 // validates every value and builds plants, controller and scenario. Throws ConfigError with one
 // line per violated rule, each naming the source, the key, the value and the rule.
 RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>& overrides);
+// Every key of that simulate config, as DescribeTuneKeys.
+std::vector<KeyDescription> DescribeRunKeys(const std::string& path,
+                                            const std::vector<std::string>& overrides);
 
 // LoadRunConfig without a file: plant, controller and scenario by name (published presets and
 // defaults for everything else), plus overrides.

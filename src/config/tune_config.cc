@@ -18,6 +18,13 @@ namespace {
 const char* const kRequirementKeys[] = {"overshoot", "settling_time_s", "settling_band",
                                         "max_error", "max_error_after_s", "final_error"};
 
+// The unit of a requirement key (the plant's output unit for the errors).
+std::string RequirementUnit(const std::string& key, const std::string& y_unit) {
+  if (key == "overshoot") return "1";
+  if (key == "settling_time_s" || key == "max_error_after_s") return "s";
+  return y_unit;
+}
+
 std::string JoinWords(const std::vector<std::string>& words) {
   std::string s;
   for (const auto& w : words) s += (s.empty() ? "" : " ") + w;
@@ -116,11 +123,14 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
   const auto scenario_names = ScenarioNames(plant);
   DeclarePlant(plant);
   table_.AddParams("plant", plant.params);
-  table_.Add({"scenario.names", JoinNames(scenario_names), false});
+  table_.Add({"scenario.names", JoinNames(scenario_names), false})
+      .Doc("", "the named scenarios tuned together");
   for (const auto& scenario : scenario_names) {
     for (const char* key : kRequirementKeys) {
       table_.Add({"requirements." + scenario + "." + key,
-                  std::string(key) == "max_error_after_s" ? "0" : "none", false});
+                  std::string(key) == "max_error_after_s" ? "0" : "none", false})
+          .Doc(RequirementUnit(key, plant.output_unit),
+               "a time-domain requirement on the scenario (none: not required)");
     }
   }
   // An explicit scenario list: scenario_set.members names the members, one key per member
@@ -130,11 +140,13 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
     const auto it = plant.recommended.find(key);
     return it != plant.recommended.end() ? it->second : std::string();
   };
-  table_.Add({"scenario_set.members", recommended("scenario_set.members"), false});
+  table_.Add({"scenario_set.members", recommended("scenario_set.members"), false})
+      .Doc("", "the labels of an explicit scenario list (tune.sampling = list)");
   for (const auto& label : smctune::Words(Lookup(given_, "scenario_set.members",
                                                   recommended("scenario_set.members")))) {
     if (table_.Find("scenario_set." + label) == nullptr) {
-      table_.Add({"scenario_set." + label, recommended("scenario_set." + label), false});
+      table_.Add({"scenario_set." + label, recommended("scenario_set." + label), false})
+          .Doc("", "one member of the scenario list: NAME=VALUE truth deviations");
     }
   }
   for (const auto& spec : plant.truth) {
@@ -144,109 +156,182 @@ void TuneLoader::DeclarePlantAndScenarios(const PlantEntry& plant) {
                 uncertain ? FormatNumber(spec.uncertainty_lower) + " " +
                                 FormatNumber(spec.uncertainty_upper)
                           : FormatNumber(spec.default_value),
-                false});
+                false})
+        .Doc(spec.unit, "the truth deviation's range (lower upper, sampled) or one fixed value");
   }
 }
 
 void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   const TuningProblem problem;
   const TuningOptions options;
-  table_.Add({"tune.controllers", JoinWords(problem.controllers), false});
+  table_.Add({"tune.controllers", JoinWords(problem.controllers), false})
+      .Doc("", "the laws tuned, in order");
   // A plant file with a [scenario_set] samples it by default.
   const auto list = plant.recommended.find("tune.sampling");
   table_.Add({"tune.sampling",
               list != plant.recommended.end() ? list->second : std::string(ToString(problem.sampling)),
-              false, SamplingNames()});
-  table_.Add({"tune.grid_points", FormatNumber(problem.grid_points)});
-  table_.Add({"tune.random_samples", FormatNumber(problem.random_samples)});
-  table_.Add({"tune.seed", FormatNumber(options.global.seed)});
+              false, SamplingNames()})
+      .Doc("", "how the uncertainty box becomes the tuning set of true plants");
+  table_.Add({"tune.grid_points", FormatNumber(problem.grid_points)})
+      .Doc("1", "points per uncertain parameter (sampling = grid)");
+  table_.Add({"tune.random_samples", FormatNumber(problem.random_samples)})
+      .Doc("1", "random members (sampling = random)");
+  table_.Add({"tune.seed", FormatNumber(options.global.seed)})
+      .Doc("1", "the seed of NLopt and of the random sampling");
   table_.Add({"tune.aggregation", std::string(ToString(problem.objective.aggregation)), false,
-              AggregationNames()});
-  table_.Add({"tune.cvar_level", FormatNumber(problem.objective.cvar_level)});
+              AggregationNames()})
+      .Doc("", "how the members' costs make one cost");
+  table_.Add({"tune.cvar_level", FormatNumber(problem.objective.cvar_level)})
+      .Doc("1", "the CVaR level (aggregation = cvar)");
   table_.Add({"tune.normalisation", problem.normalise ? "published" : "none", false,
-              {"published", "none"}});
+              {"published", "none"}})
+      .Doc("", "each scenario's error divided by the published gains' (published) or not (none)");
   table_.Add({"tune.objective", std::string(ToString(problem.objective.measure)), false,
-              ErrorMeasureNames()});
+              ErrorMeasureNames()})
+      .Doc("", "the error measure minimised");
   // The machine's cores (recorded in the effective config; results do not depend on it).
-  table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))});
-  table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)});
-  table_.Add({"tune.constraint_weight", FormatNumber(problem.objective.constraint_weight)});
-  table_.Add({"tune.searches", std::to_string(options.searches)});
-  table_.Add({"tune.agreeing", std::to_string(options.agreeing)});
-  table_.Add({"tune.agreement", FormatNumber(options.agreement)});
-  table_.Add({"tune.budget_growth", FormatNumber(options.budget_growth)});
-  table_.Add({"tune.work_limit_factor", FormatNumber(problem.objective.work_limit_factor)});
+  table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))})
+      .Doc("1",
+           "members simulated in parallel (default: the machine's cores); results do not depend on "
+           "it");
+  table_.Add({"tune.failure_penalty", FormatNumber(problem.objective.failure_penalty)})
+      .Doc("1", "the cost scale of a failed run");
+  table_.Add({"tune.constraint_weight", FormatNumber(problem.objective.constraint_weight)})
+      .Doc("1", "penalty residual per unit of relative violation of a limit");
+  table_.Add({"tune.searches", std::to_string(options.searches)})
+      .Doc("1", "independent searches per controller at most (they stop when tune.agreeing agree)");
+  table_.Add({"tune.agreeing", std::to_string(options.agreeing)})
+      .Doc("1", "the searches whose lowest costs must agree");
+  table_.Add({"tune.agreement", FormatNumber(options.agreement)})
+      .Doc("1", "their relative spread at most");
+  table_.Add({"tune.budget_growth", FormatNumber(options.budget_growth)})
+      .Doc("1", "each pair of searches gets this times the last pair's global budget");
+  table_.Add({"tune.work_limit_factor", FormatNumber(problem.objective.work_limit_factor)})
+      .Doc("1",
+           "a run stops after this many times the start gains' integrator steps on its member; 0: "
+           "off");
   table_.Add({"tune.retry_other_method", problem.objective.retry_other_method ? "true" : "false",
-              false, {"true", "false"}});
+              false, {"true", "false"}})
+      .Doc("", "a run out of steps under Adams or BDF is run again with the other");
   for (const char* key : {"max_abs_u", "rms_u", "total_variation_per_s", "saturated_fraction"}) {
-    table_.Add({std::string("constraints.") + key, "published", false});
+    const std::string name = key;
+    table_.Add({"constraints." + name, "published", false})
+        .Doc(name == "saturated_fraction"      ? "1"
+             : name == "total_variation_per_s" ? "input's unit/s"
+                                               : "input's unit",
+             "an effort limit: published, none, or numbers (one for all inputs, or one each)");
   }
   table_.Add({"constraints.on", std::string(ToString(problem.constraints_on)), false,
-              ConstraintScopeNames()});
-  table_.Add({"constraints.tolerance", FormatNumber(problem.objective.limit_tolerance)});
+              ConstraintScopeNames()})
+      .Doc("", "the members the effort limits apply to");
+  table_.Add({"constraints.tolerance", FormatNumber(problem.objective.limit_tolerance)})
+      .Doc("1", "a limit counts as broken above limit times (1 + this)");
   table_.Add({"constraints.command_in_range", problem.command_in_range ? "true" : "false", false,
-              {"true", "false"}});
+              {"true", "false"}})
+      .Doc("", "the command before saturation stays in the input range on every member");
   const AdversarialOptions& adversarial = options.adversarial;
   table_.Add({"adversarial.mode", std::string(ToString(adversarial.mode)), false,
-              AdversarialModeNames()});
-  table_.Add({"adversarial.algorithm", adversarial.search.algorithm, false, GlobalAlgorithmNames()});
-  table_.Add({"adversarial.max_evaluations", std::to_string(adversarial.search.max_evaluations)});
-  table_.Add({"adversarial.seed", std::to_string(adversarial.search.seed)});
-  table_.Add({"adversarial.tolerance", FormatNumber(adversarial.tolerance)});
-  table_.Add({"adversarial.max_rounds", std::to_string(adversarial.max_rounds)});
-  table_.Add({"adversarial.refine_evaluations", std::to_string(adversarial.refine_evaluations)});
+              AdversarialModeNames()})
+      .Doc("",
+           "the worst-case search over the uncertainty box after tuning (check) or inside it "
+           "(refine)");
+  table_.Add({"adversarial.algorithm", adversarial.search.algorithm, false, GlobalAlgorithmNames()})
+      .Doc("", "the worst-case search's NLopt algorithm");
+  table_.Add({"adversarial.max_evaluations", std::to_string(adversarial.search.max_evaluations)})
+      .Doc("1", "the worst-case search's budget per scenario");
+  table_.Add({"adversarial.seed", std::to_string(adversarial.search.seed)})
+      .Doc("1", "the worst-case search's seed");
+  table_.Add({"adversarial.tolerance", FormatNumber(adversarial.tolerance)})
+      .Doc("1", "a worst case counts when it exceeds the tuning set's by this, relative");
+  table_.Add({"adversarial.max_rounds", std::to_string(adversarial.max_rounds)})
+      .Doc("1", "refine: rounds of worst-case search and re-tuning");
+  table_.Add({"adversarial.refine_evaluations", std::to_string(adversarial.refine_evaluations)})
+      .Doc("1", "refine: the global budget of each re-tuning; 0: half of global.max_evaluations");
 }
 
 void TuneLoader::DeclareStages() {
   const TuningOptions options;
   DeclareControllerOptions();
   const GlobalSearchOptions global;
-  table_.Add({"global.algorithm", global.algorithm, false, GlobalAlgorithmNames()});
-  table_.Add({"global.max_evaluations", std::to_string(global.max_evaluations)});
-  table_.Add({"global.max_time_s", FormatNumber(global.max_time_s)});
-  table_.Add({"global.xtol_rel", FormatNumber(global.xtol_rel)});
-  table_.Add({"global.population", std::to_string(global.population)});
-  table_.Add({"global.restarts", std::to_string(global.restarts)});
+  table_.Add({"global.algorithm", global.algorithm, false, GlobalAlgorithmNames()})
+      .Doc("", "the global stage's NLopt algorithm");
+  table_.Add({"global.max_evaluations", std::to_string(global.max_evaluations)})
+      .Doc("1", "the first search's global budget (exploration included)");
+  table_.Add({"global.max_time_s", FormatNumber(global.max_time_s)})
+      .Doc("s", "the global stage's wall-clock budget");
+  table_.Add({"global.xtol_rel", FormatNumber(global.xtol_rel)})
+      .Doc("1", "NLopt's relative step tolerance; 0: never stop on a small step");
+  table_.Add({"global.population", std::to_string(global.population)})
+      .Doc("1", "the population of CRS2/ESCH/ISRES; 0: NLopt's default");
+  table_.Add({"global.restarts", std::to_string(global.restarts)})
+      .Doc("1", "independent runs sharing one search's budget");
   {
     std::vector<std::string> explore = {"none"};
     for (const auto& name : GlobalAlgorithmNames()) explore.push_back(name);
     table_.Add({"global.explore", global.explore_algorithm.empty() ? "none" : global.explore_algorithm,
-                false, explore});
+                false, explore})
+        .Doc("", "an exploration before the search (none: no exploration)");
   }
-  table_.Add({"global.explore_fraction", FormatNumber(global.explore_fraction)});
-  table_.Add({"global.explore_controllers", "all", false});
+  table_.Add({"global.explore_fraction", FormatNumber(global.explore_fraction)})
+      .Doc("1", "the exploration's share of the global budget");
+  table_.Add({"global.explore_controllers", "all", false})
+      .Doc("", "the controllers that explore (all, or names)");
   const LocalRefineOptions local;
-  table_.Add({"local.enabled", options.local_enabled ? "true" : "false", false, {"true", "false"}});
-  table_.Add({"local.starts", std::to_string(global.candidates)});
-  table_.Add({"local.start_separation", FormatNumber(global.candidate_separation)});
-  table_.Add({"local.max_iterations", std::to_string(local.max_iterations)});
-  table_.Add({"local.function_tolerance", FormatNumber(local.function_tolerance)});
-  table_.Add({"local.relative_step", FormatNumber(local.relative_step)});
-  table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)});
-  table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)});
+  table_.Add({"local.enabled", options.local_enabled ? "true" : "false", false, {"true", "false"}})
+      .Doc("", "the Ceres stage after the global one");
+  table_.Add({"local.starts", std::to_string(global.candidates)})
+      .Doc("1", "local starts from the best global points");
+  table_.Add({"local.start_separation", FormatNumber(global.candidate_separation)})
+      .Doc("1", "the least distance between starts, in the search's unit box");
+  table_.Add({"local.max_iterations", std::to_string(local.max_iterations)})
+      .Doc("1", "Ceres iterations per start");
+  table_.Add({"local.function_tolerance", FormatNumber(local.function_tolerance)})
+      .Doc("1", "Ceres' relative cost-change tolerance");
+  table_.Add({"local.relative_step", FormatNumber(local.relative_step)})
+      .Doc("1", "the relative step of the numeric derivatives");
+  table_.Add({"local.rel_tol", FormatNumber(options.local_rel_tol)})
+      .Doc("1",
+           "the integrator's relative tolerance in the local stage (tuned and published sets are "
+           "compared at it)");
+  table_.Add({"local.abs_tol", FormatNumber(options.local_abs_tol)})
+      .Doc("1", "the integrator's absolute tolerance in the local stage");
   table_.Add({"tune.accuracy_check", options.accuracy_check ? "true" : "false", false,
-              {"true", "false"}});
-  table_.Add({"tune.accuracy_factor", FormatNumber(options.accuracy_factor)});
-  table_.Add({"tune.accuracy_bound", FormatNumber(options.accuracy_bound)});
+              {"true", "false"}})
+      .Doc("", "the accuracy guard: every reported cost again at tighter tolerances");
+  table_.Add({"tune.accuracy_factor", FormatNumber(options.accuracy_factor)})
+      .Doc("1", "the guard's tolerances, relative to the run's");
+  table_.Add({"tune.accuracy_bound", FormatNumber(options.accuracy_bound)})
+      .Doc("1", "the largest relative difference the guard accepts");
   std::vector<std::string> fallbacks = LocalAlgorithmNames();
   fallbacks.push_back("none");
-  table_.Add({"local.fallback", options.local_fallback, false, fallbacks});
-  table_.Add({"local.polish_evaluations", std::to_string(options.polish_evaluations)});
-  table_.Add({"local.polish_algorithm", options.polish_algorithm, false, LocalAlgorithmNames()});
-  table_.Add({"local.polish_step", FormatNumber(options.polish_step)});
+  table_.Add({"local.fallback", options.local_fallback, false, fallbacks})
+      .Doc("", "the derivative-free NLopt method where Ceres cannot start (none: no fallback)");
+  table_.Add({"local.polish_evaluations", std::to_string(options.polish_evaluations)})
+      .Doc("1", "the polish's budget; 0: no polish");
+  table_.Add({"local.polish_algorithm", options.polish_algorithm, false, LocalAlgorithmNames()})
+      .Doc("", "the polish's NLopt algorithm");
+  table_.Add({"local.polish_step", FormatNumber(options.polish_step)})
+      .Doc("1", "the polish's initial step, in the search's unit box");
   table_.Add({"local.polish_form", options.polish_constrained ? "constrained" : "penalty", false,
-              {"penalty", "constrained"}});
+              {"penalty", "constrained"}})
+      .Doc("", "limits as penalties or as NLopt constraints in the polish");
   table_.Add({"local.polish_starts", options.polish_every_start ? "every" : "best", false,
-              {"best", "every"}});
+              {"best", "every"}})
+      .Doc("", "polish the best local end point or every one");
   const ParetoOptions pareto;
-  table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}});
-  table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()});
+  table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}})
+      .Doc("", "the Pareto sweep of cost against effort after tuning");
+  table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()})
+      .Doc("", "the effort measure of the sweep");
   std::vector<std::string> factors;
   for (double f : pareto.factors) factors.push_back(FormatNumber(f));
-  table_.Add({"pareto.factors", JoinWords(factors), false});
-  table_.Add({"pareto.max_iterations", std::to_string(pareto.max_iterations)});
+  table_.Add({"pareto.factors", JoinWords(factors), false})
+      .Doc("1", "the effort limits of the sweep, as factors of the tuned set's effort");
+  table_.Add({"pareto.max_iterations", std::to_string(pareto.max_iterations)})
+      .Doc("1", "local iterations per point of the sweep");
   table_.Add({"pareto.on_unreached", pareto.stop_at_unreached ? "stop" : "continue", false,
-              {"stop", "continue"}});
+              {"stop", "continue"}})
+      .Doc("", "what the sweep does after a limit it cannot reach");
 }
 
 // Search ranges of every controller that can drive this plant's chain order.
@@ -261,22 +346,29 @@ void TuneLoader::DeclareBounds(const PlantEntry& plant) {
     }
     for (const auto& g : laws_[std::string(entry.name)]->gain_specs()) {
       table_.Add({"bounds." + std::string(entry.name) + "." + g.name,
-                  FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false});
+                  FormatNumber(g.search_lower) + " " + FormatNumber(g.search_upper), false})
+          .Doc(g.unit, "the gain's search range (lower upper), inside its admissible range");
       table_.Add({"scale." + std::string(entry.name) + "." + g.name,
                   std::string(ToString(g.log_scale ? GainScale::kLog : GainScale::kLinear)), false,
-                  GainScaleNames()});
+                  GainScaleNames()})
+          .Doc("", "the coordinate the gain is searched in");
     }
     // Where the law's search starts: "" for its published gains (else the box's centre), or
     // every gain as NAME=VALUE (tune --start-from writes these from a gains.json).
-    table_.Add({"start." + std::string(entry.name), "", false});
+    table_.Add({"start." + std::string(entry.name), "", false})
+        .Doc("",
+             "where the law's search starts: empty for its published gains, or every gain as "
+             "NAME=VALUE");
   }
 }
 
 void TuneLoader::DeclareSimulationAndHeldOut(const PlantEntry& plant) {
   DeclareSimulation(plant);
   const HeldOutOptions held_out;
-  table_.Add({"held_out.members", std::to_string(held_out.members)});
-  table_.Add({"held_out.seed", std::to_string(held_out.seed)});
+  table_.Add({"held_out.members", std::to_string(held_out.members)})
+      .Doc("1", "held-out true plants per scenario, for the report");
+  table_.Add({"held_out.seed", std::to_string(held_out.seed)})
+      .Doc("1", "the held-out points' seed");
   // A declared held-out range; else, for a truth deviation, its uncertainty range (Latin
   // hypercube points inside it, disjoint from the tuning set's corners and grid); else fixed.
   const auto held_out_text = [](const ParamSpec& spec) {
@@ -289,11 +381,14 @@ void TuneLoader::DeclareSimulationAndHeldOut(const PlantEntry& plant) {
     return FormatNumber(spec.default_value);
   };
   for (const auto& spec : plant.truth) {
-    table_.Add({"held_out." + spec.name, held_out_text(spec), false});
+    table_.Add({"held_out." + spec.name, held_out_text(spec), false})
+        .Doc(spec.unit, "the held-out range of a truth deviation (lower upper) or one fixed value");
   }
   for (const auto& scenario : plant.scenarios) {
     for (const auto& spec : scenario.params) {
-      table_.Add({"held_out." + scenario.name + "." + spec.name, held_out_text(spec), false});
+      table_.Add({"held_out." + scenario.name + "." + spec.name, held_out_text(spec), false})
+          .Doc(spec.unit,
+               "the held-out range of a scenario setting (lower upper) or one fixed value");
     }
   }
 }
@@ -751,6 +846,15 @@ TuneConfig TuneLoader::Load() {
 
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
   return TuneLoader(ResolveConfigPath(path), overrides).Load();
+}
+
+std::vector<KeyDescription> DescribeTuneKeys(const std::string& path,
+                                             const std::vector<std::string>& overrides) {
+  TuneLoader loader(ResolveConfigPath(path), overrides);
+  loader.Load();
+  return loader.Describe(overrides, [&](const std::vector<std::string>& probe) {
+    TuneLoader(ResolveConfigPath(path), probe).Load();
+  });
 }
 
 namespace {

@@ -21,6 +21,10 @@ struct TuneConfig {
 // Loads and validates a tune config plus "KEY=VALUE" overrides (they win over the file).
 // Throws ConfigError with one line per violated rule.
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides);
+// Every key of that config (plant-dependent keys for its plant), with its value, unit, meaning
+// and the rules the loader enforces: `smctune list keys` and docs/config-reference.md.
+std::vector<KeyDescription> DescribeTuneKeys(const std::string& path,
+                                             const std::vector<std::string>& overrides);
 
 // The tune config stored in a tuning result (its effective config), validated again. Throws
 // ConfigError naming `source`.

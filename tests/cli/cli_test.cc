@@ -23,6 +23,7 @@ namespace {
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 
 std::string ReadAll(const std::string& path) {
@@ -331,6 +332,41 @@ TEST(Cli, HelpAndListSucceed) {
   const auto list = test::RunCliCaptured({"list"});
   EXPECT_EQ(list.code, 0);
   EXPECT_THAT(list.out, AllOf(HasSubstr("hydraulic_axis"), HasSubstr("alpha1"), HasSubstr("k0")));
+}
+
+// `list keys`: every key with its value, unit, meaning and enforced rules, for any config and
+// group; the committed docs/config-reference.md is what --markdown generates now.
+TEST(Cli, ListKeysShowsEveryKeyAndTheCommittedReferenceIsCurrent) {
+  const auto global = test::RunCliCaptured({"list", "keys", "global"});
+  ASSERT_EQ(global.code, 0) << global.err;
+  EXPECT_THAT(global.out, HasSubstr("global.max_evaluations = 400\n"
+                                    "    the first search's global budget (exploration included)\n"
+                                    "    rule: a whole number in [1, 100000000]\n"));
+  EXPECT_THAT(global.out, Not(HasSubstr("local.")));
+  // A config's own values and plant-dependent keys, and a simulate config's.
+  const auto hydraulic = test::RunCliCaptured(
+      {"list", "keys", "bounds.ntsmc", "--config", test::ConfigPath("hydraulic_axis.tune.ini"),
+       "--set", "bounds.ntsmc.K=1 2"});
+  ASSERT_EQ(hydraulic.code, 0) << hydraulic.err;
+  EXPECT_THAT(hydraulic.out, AllOf(HasSubstr("bounds.ntsmc.k0 = "), HasSubstr("bounds.ntsmc.K = 1 2")));
+  const auto simulate = test::RunCliCaptured({"list", "keys", "simulation", "--simulate"});
+  EXPECT_THAT(simulate.out, HasSubstr("simulation.rel_tol = 1e-06\n"
+                                      "    relative tolerance of the integrator\n"
+                                      "    rule: 0 < simulation.rel_tol <= 1e-3"));
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"list", "keys", "nosuchgroup"},
+        std::vector<std::string>{"list", "gains"},
+        std::vector<std::string>{"list", "--simulate"},
+        std::vector<std::string>{"list", "keys", "global", "--markdown"}}) {
+    const auto r = test::RunCliCaptured(bad);
+    EXPECT_EQ(r.code, 2) << bad.back();
+    EXPECT_THAT(r.err, HasSubstr("violates: ")) << bad.back();
+  }
+  const auto reference = test::RunCliCaptured({"list", "keys", "--markdown"});
+  ASSERT_EQ(reference.code, 0) << reference.err;
+  EXPECT_TRUE(reference.out == ReadAll(std::string(SMCTUNE_SOURCE_DIR) + "/docs/config-reference.md"))
+      << "docs/config-reference.md is out of date: regenerate it with "
+         "`build/smctune list keys --markdown > docs/config-reference.md`";
 }
 
 TEST(Cli, AFailedSimulationExitsOneButReportsItsStatus) {

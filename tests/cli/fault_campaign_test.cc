@@ -4,6 +4,7 @@
 // resumed. Every outcome must be one of two: the uninterrupted run's gains.json (every field but
 // the wall times), or a refusal (exit 2) with a message naming the journal or the plant file.
 // The counts are printed and recorded as test properties (docs/commands.md quotes them).
+// SMCTUNE_FAULT_KILLS=N sets the kills per signal (default 4).
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -66,6 +68,13 @@ int CostLines(const std::string& journal) {
   return n;
 }
 
+// Kills per signal: 4 in the suite; SMCTUNE_FAULT_KILLS=N for a longer campaign by hand.
+int KillsPerSignal() {
+  const char* given = std::getenv("SMCTUNE_FAULT_KILLS");
+  const int n = given != nullptr ? std::atoi(given) : 0;
+  return n > 0 ? n : 4;
+}
+
 struct Outcomes {
   int equal = 0, refused = 0, other = 0;
 };
@@ -108,7 +117,7 @@ TEST(FaultCampaign, EveryKillAndEveryDamagedJournalEndsEqualOrRefused) {
   std::uniform_int_distribution<int> point(1, costs - 1);
   int n = 0;
   for (int signal : {SIGKILL, SIGTERM, SIGINT}) {
-    for (int k = 0; k < 4; ++k, ++n) {
+    for (int k = 0; k < KillsPerSignal(); ++k, ++n) {
       const int at = point(rng);
       const std::string dir = root + "/kill_" + std::to_string(n);
       const int pid = test::SpawnSmctune(Tune(plant, dir), dir + ".log");
