@@ -51,6 +51,7 @@ endfunction()
 
 smctune_add_test(docs_test docs/docs_test.cc)
 smctune_add_test(violations_test core/violations_test.cc LINK smctune_core)
+smctune_add_test(enum_names_test core/enum_names_test.cc LINK smctune_core)
 smctune_add_test(signed_power_test core/signed_power_test.cc LINK smctune_core)
 smctune_add_test(parallel_test core/parallel_test.cc LINK smctune_core)
 smctune_add_test(atomic_file_test core/atomic_file_test.cc)

@@ -222,7 +222,7 @@ class KeyReader {
     };
     table_.Add({"simulation.method",
                 recommended("simulation.method", std::string(ToString(defaults.method))), false,
-                IntegrationMethodNames()})
+                NamesOf<IntegrationMethod>()})
         .Doc("", "the integrator; auto compares a non-stiff method with BDF (docs/accuracy.md)");
     struct Numeric {
       const char* key;
@@ -257,7 +257,7 @@ class KeyReader {
   }
   SimulationOptions ReadSimulation() {
     SimulationOptions o;
-    o.method = Choice("simulation.method", o.method, &ParseIntegrationMethod);
+    o.method = Choice("simulation.method", o.method, &ParseName<IntegrationMethod>);
     o.rel_tol = Number("simulation.rel_tol");
     o.abs_tol = Number("simulation.abs_tol");
     o.newton_coef = Number("simulation.newton_coef");
@@ -278,14 +278,14 @@ class KeyReader {
     table_.Add({"controller.singularity_guard", FormatNumber(defaults.singularity_guard)})
         .Doc("1", "the guard of the INTSMC's 3rd-order law; 0: the unguarded law");
     table_.Add({"controller.surface", std::string(ToString(defaults.surface)), false,
-                IntsmcSurfaceNames()})
+                NamesOf<IntsmcSurface>()})
         .Doc("", "the INTSMC's surface for chain order 3 (the same for order 2)");
   }
   ControllerOptions ReadControllerOptions() {
     ControllerOptions o;
     o.smoothing_width = Number("controller.smoothing_width");
     o.singularity_guard = Number("controller.singularity_guard");
-    o.surface = Choice("controller.surface", o.surface, &ParseIntsmcSurface);
+    o.surface = Choice("controller.surface", o.surface, &ParseName<IntsmcSurface>);
     AddSourced(FindViolations(o, "controller"));
     return o;
   }

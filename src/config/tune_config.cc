@@ -170,7 +170,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   const auto list = plant.recommended.find("tune.sampling");
   table_.Add({"tune.sampling",
               list != plant.recommended.end() ? list->second : std::string(ToString(problem.sampling)),
-              false, SamplingNames()})
+              false, NamesOf<Sampling>()})
       .Doc("", "how the uncertainty box becomes the tuning set of true plants");
   table_.Add({"tune.grid_points", FormatNumber(problem.grid_points)})
       .Doc("1", "points per uncertain parameter (sampling = grid)");
@@ -179,7 +179,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   table_.Add({"tune.seed", FormatNumber(options.global.seed)})
       .Doc("1", "the seed of NLopt and of the random sampling");
   table_.Add({"tune.aggregation", std::string(ToString(problem.objective.aggregation)), false,
-              AggregationNames()})
+              NamesOf<Aggregation>()})
       .Doc("", "how the members' costs make one cost");
   table_.Add({"tune.cvar_level", FormatNumber(problem.objective.cvar_level)})
       .Doc("1", "the CVaR level (aggregation = cvar)");
@@ -187,7 +187,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
               {"published", "none"}})
       .Doc("", "each scenario's error divided by the published gains' (published) or not (none)");
   table_.Add({"tune.objective", std::string(ToString(problem.objective.measure)), false,
-              ErrorMeasureNames()})
+              NamesOf<ErrorMeasure>()})
       .Doc("", "the error measure minimised");
   // The machine's cores (recorded in the effective config; results do not depend on it).
   table_.Add({"tune.threads", std::to_string(std::max(1u, std::thread::hardware_concurrency()))})
@@ -222,7 +222,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
              "an effort limit: published, none, or numbers (one for all inputs, or one each)");
   }
   table_.Add({"constraints.on", std::string(ToString(problem.constraints_on)), false,
-              ConstraintScopeNames()})
+              NamesOf<ConstraintScope>()})
       .Doc("", "the members the effort limits apply to");
   table_.Add({"constraints.tolerance", FormatNumber(problem.objective.limit_tolerance)})
       .Doc("1", "a limit counts as broken above limit times (1 + this)");
@@ -231,7 +231,7 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
       .Doc("", "the command before saturation stays in the input range on every member");
   const AdversarialOptions& adversarial = options.adversarial;
   table_.Add({"adversarial.mode", std::string(ToString(adversarial.mode)), false,
-              AdversarialModeNames()})
+              NamesOf<AdversarialMode>()})
       .Doc("",
            "the worst-case search over the uncertainty box after tuning (check) or inside it "
            "(refine)");
@@ -321,7 +321,7 @@ void TuneLoader::DeclareStages() {
   const ParetoOptions pareto;
   table_.Add({"pareto.enabled", pareto.enabled ? "true" : "false", false, {"true", "false"}})
       .Doc("", "the Pareto sweep of cost against effort after tuning");
-  table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, EffortMeasureNames()})
+  table_.Add({"pareto.measure", std::string(ToString(pareto.measure)), false, NamesOf<EffortMeasure>()})
       .Doc("", "the effort measure of the sweep");
   std::vector<std::string> factors;
   for (double f : pareto.factors) factors.push_back(FormatNumber(f));
@@ -350,7 +350,7 @@ void TuneLoader::DeclareBounds(const PlantEntry& plant) {
           .Doc(g.unit, "the gain's search range (lower upper), inside its admissible range");
       table_.Add({"scale." + std::string(entry.name) + "." + g.name,
                   std::string(ToString(g.log_scale ? GainScale::kLog : GainScale::kLinear)), false,
-                  GainScaleNames()})
+                  NamesOf<GainScale>()})
           .Doc("", "the coordinate the gain is searched in");
     }
     // Where the law's search starts: "" for its published gains (else the box's centre), or
@@ -487,7 +487,7 @@ void TuneLoader::ReadTuning() {
                              JoinNames(LawNames()));
     }
   }
-  config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseSampling);
+  config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseName<Sampling>);
   ReadScenarioList();
   config.problem.grid_points = static_cast<int>(Whole("tune.grid_points", 2, 100, problem.grid_points));
   config.problem.random_samples =
@@ -495,7 +495,7 @@ void TuneLoader::ReadTuning() {
   config.problem.sampling_seed = static_cast<unsigned>(Whole("tune.seed", 0, 4294967295L, options.global.seed));
   config.options.global.seed = config.problem.sampling_seed;
   config.problem.objective.aggregation =
-      Choice("tune.aggregation", problem.objective.aggregation, &ParseAggregation);
+      Choice("tune.aggregation", problem.objective.aggregation, &ParseName<Aggregation>);
   config.problem.objective.cvar_level = Number("tune.cvar_level");
   config.problem.objective.failure_penalty = Number("tune.failure_penalty");
   config.problem.objective.constraint_weight = Number("tune.constraint_weight");
@@ -508,7 +508,7 @@ void TuneLoader::ReadTuning() {
   config.options.budget_growth = Number("tune.budget_growth");
   config.problem.normalise = Text("tune.normalisation") == "published";
   config.problem.objective.measure =
-      Choice("tune.objective", problem.objective.measure, &ParseErrorMeasure);
+      Choice("tune.objective", problem.objective.measure, &ParseName<ErrorMeasure>);
   for (const auto& scenario : config.problem.scenario_names) {
     Requirements q;
     double* fields[] = {&q.overshoot,  &q.settling_time_s,    &q.settling_band,
@@ -546,10 +546,10 @@ void TuneLoader::ReadTuning() {
   config.problem.saturated_fraction = Limit("constraints.saturated_fraction", inputs);
   config.problem.command_in_range = Text("constraints.command_in_range") == "true";
   config.problem.constraints_on =
-      Choice("constraints.on", problem.constraints_on, &ParseConstraintScope);
+      Choice("constraints.on", problem.constraints_on, &ParseName<ConstraintScope>);
   config.problem.objective.limit_tolerance = Number("constraints.tolerance");
   AdversarialOptions& adversarial = config.options.adversarial;
-  adversarial.mode = Choice("adversarial.mode", options.adversarial.mode, &ParseAdversarialMode);
+  adversarial.mode = Choice("adversarial.mode", options.adversarial.mode, &ParseName<AdversarialMode>);
   adversarial.search.algorithm = Text("adversarial.algorithm");
   adversarial.search.max_evaluations = Whole("adversarial.max_evaluations", 1, 100000000,
                                              options.adversarial.search.max_evaluations);
@@ -705,9 +705,9 @@ void TuneLoader::ReadStages() {
   {
     ParetoOptions& pareto = config.options.pareto;
     pareto.enabled = Text("pareto.enabled") == "true";
-    const auto names = EffortMeasureNames();
+    const auto names = NamesOf<EffortMeasure>();
     if (std::find(names.begin(), names.end(), Text("pareto.measure")) != names.end()) {
-      pareto.measure = ParseEffortMeasure(Text("pareto.measure"), "pareto.measure");
+      pareto.measure = ParseName<EffortMeasure>(Text("pareto.measure"), "pareto.measure");
     }
     pareto.max_iterations =
         static_cast<int>(Whole("pareto.max_iterations", 1, 1000, pareto.max_iterations));
@@ -736,7 +736,7 @@ void TuneLoader::ReadStages() {
       config.problem.bounds[name][g.name] = Range(key, false);
       const std::string scale_key = "scale." + name + "." + g.name;
       config.problem.scales[name][g.name] = Choice(
-          scale_key, g.log_scale ? GainScale::kLog : GainScale::kLinear, &ParseGainScale);
+          scale_key, g.log_scale ? GainScale::kLog : GainScale::kLinear, &ParseName<GainScale>);
     }
     ReadStart(name, *law);
   }

@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/core/violations.h"
 
 namespace smctune {
@@ -30,9 +31,10 @@ struct ControllerOptions {
 
 Violations FindViolations(const ControllerOptions& options, const std::string& section);
 
-std::string_view ToString(IntsmcSurface surface);
-// Throws ConfigError listing the valid choices.
-IntsmcSurface ParseIntsmcSurface(std::string_view text, const std::string& key);
-std::vector<std::string> IntsmcSurfaceNames();
+template <>
+struct EnumTable<IntsmcSurface> {
+  static constexpr EnumName<IntsmcSurface> kNames[] = {
+      {IntsmcSurface::kPublished, "published"}, {IntsmcSurface::kNonsingular, "nonsingular"}};
+};
 
 }  // namespace smctune

@@ -33,19 +33,6 @@ Violations FindViolations(const ControllerOptions& options, const std::string& s
   return v;
 }
 
-std::string_view ToString(IntsmcSurface surface) {
-  return surface == IntsmcSurface::kPublished ? "published" : "nonsingular";
-}
-
-std::vector<std::string> IntsmcSurfaceNames() { return {"published", "nonsingular"}; }
-
-IntsmcSurface ParseIntsmcSurface(std::string_view text, const std::string& key) {
-  if (text == "published") return IntsmcSurface::kPublished;
-  if (text == "nonsingular") return IntsmcSurface::kNonsingular;
-  throw ConfigError(key + " = " + std::string(text) +
-                    " violates: valid choices are: " + JoinNames(IntsmcSurfaceNames()));
-}
-
 const std::vector<ControllerEntry>& ControllerTable() {
   static const std::vector<ControllerEntry> table = {
       {"intsmc", "integral non-singular terminal SMC (the seed paper, Eqs. 3-14)", &Make<Intsmc>},

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include "smctune/core/enum_names.h"
 
 namespace smctune {
 namespace {
@@ -67,27 +66,6 @@ InputEffort ComputeEffort(const Eigen::Ref<const Eigen::VectorXd>& time, const E
   e.total_variation_per_s = variation / (window.end_s - window.start_s);
   e.saturated_fraction = static_cast<double>(saturated) / static_cast<double>(count);
   return e;
-}
-
-namespace {
-constexpr std::initializer_list<ErrorMeasure> kMeasures = {
-    ErrorMeasure::kRmse, ErrorMeasure::kIae, ErrorMeasure::kItae, ErrorMeasure::kMaxAbs};
-}  // namespace
-
-std::string_view ToString(ErrorMeasure measure) {
-  switch (measure) {
-    case ErrorMeasure::kRmse: return "rmse";
-    case ErrorMeasure::kIae: return "iae";
-    case ErrorMeasure::kItae: return "itae";
-    case ErrorMeasure::kMaxAbs: return "max";
-  }
-  return "?";
-}
-
-std::vector<std::string> ErrorMeasureNames() { return EnumNames(kMeasures); }
-
-ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kMeasures);
 }
 
 double MeasureError(ErrorMeasure measure, const Eigen::Ref<const Eigen::VectorXd>& time,

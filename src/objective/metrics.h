@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/core/violations.h"
 #include "smctune/model/plant.h"
 #include "smctune/sim/simulate.h"
@@ -70,9 +71,12 @@ double RangeScale(double lower, double upper);
 //   ITAE   integral t |e| dt      (trapezoid rule, t from 0; output unit x s^2)
 //   max    max_k |e_k|                            (output unit)
 enum class ErrorMeasure { kRmse, kIae, kItae, kMaxAbs };
-std::string_view ToString(ErrorMeasure measure);
-std::vector<std::string> ErrorMeasureNames();
-ErrorMeasure ParseErrorMeasure(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<ErrorMeasure> {
+  static constexpr EnumName<ErrorMeasure> kNames[] = {
+      {ErrorMeasure::kRmse, "rmse"}, {ErrorMeasure::kIae, "iae"}, {ErrorMeasure::kItae, "itae"},
+      {ErrorMeasure::kMaxAbs, "max"}};
+};
 double MeasureError(ErrorMeasure measure, const Eigen::Ref<const Eigen::VectorXd>& time,
                     const Eigen::Ref<const Eigen::VectorXd>& e, const TimeWindow& window);
 

@@ -8,7 +8,6 @@
 #include <optional>
 
 #include "smctune/core/config_error.h"
-#include "smctune/core/enum_names.h"
 #include "smctune/core/parallel.h"
 #include "smctune/core/same_bits.h"
 #include "smctune/sim/simulate.h"
@@ -29,26 +28,6 @@ Violations FindViolations(const RobustObjectiveOptions& o) {
     v.Add("constraints.tolerance", o.limit_tolerance, "constraints.tolerance >= 0");
   }
   return v;
-}
-
-std::string_view ToString(Aggregation a) {
-  switch (a) {
-    case Aggregation::kWorst: return "worst";
-    case Aggregation::kMean: return "mean";
-    case Aggregation::kCvar: return "cvar";
-  }
-  return "worst";
-}
-
-namespace {
-constexpr std::initializer_list<Aggregation> kAggregations = {
-    Aggregation::kWorst, Aggregation::kMean, Aggregation::kCvar};
-}  // namespace
-
-std::vector<std::string> AggregationNames() { return EnumNames(kAggregations); }
-
-Aggregation ParseAggregation(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kAggregations);
 }
 
 std::vector<std::string> EffortLimitNames() {

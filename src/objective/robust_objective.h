@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/model/plant_entry.h"
 #include "smctune/model/controller.h"
 #include "smctune/objective/metrics.h"
@@ -47,10 +48,11 @@
 namespace smctune {
 
 enum class Aggregation { kWorst, kMean, kCvar };
-std::string_view ToString(Aggregation a);
-std::vector<std::string> AggregationNames();
-// Throws ConfigError naming `key` and listing the valid choices.
-Aggregation ParseAggregation(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<Aggregation> {
+  static constexpr EnumName<Aggregation> kNames[] = {
+      {Aggregation::kWorst, "worst"}, {Aggregation::kMean, "mean"}, {Aggregation::kCvar, "cvar"}};
+};
 
 // Effort limits per input (NaN: no limit).
 struct EffortLimits {

@@ -740,7 +740,7 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
     r.adversarial = ReadAdversarial(doc.at("adversarial"));
     if (doc.contains("pareto")) {
       const auto& front = doc.at("pareto");
-      r.pareto.measure = ParseEffortMeasure(front.at("measure").get<std::string>(), "pareto.measure");
+      r.pareto.measure = ParseName<EffortMeasure>(front.at("measure").get<std::string>(), "pareto.measure");
       r.pareto.reference = front.at("reference").get<std::string>();
       for (const auto& j : front.at("points")) {
         ParetoPoint p;
@@ -780,7 +780,7 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
       method = doc.at("integrator").at("method").get<std::string>();
       r.method_choice = doc.at("integrator").at("choice").get<std::string>();
     }
-    if (!method.empty()) r.simulation_method = ParseIntegrationMethod(method, "integrator.method");
+    if (!method.empty()) r.simulation_method = ParseName<IntegrationMethod>(method, "integrator.method");
     const auto& timing = doc.at("timing");
     r.wall_time_s = timing.value("total_wall_time_s", 0.0);
     for (auto& g : r.gain_sets) g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);

@@ -41,25 +41,4 @@ Violations FindViolations(const SimulationOptions& o, const std::string& section
   return v;
 }
 
-std::string_view ToString(IntegrationMethod method) {
-  switch (method) {
-    case IntegrationMethod::kBdf: return "bdf";
-    case IntegrationMethod::kAdams: return "adams";
-    case IntegrationMethod::kErk: return "erk";
-    case IntegrationMethod::kAuto: return "auto";
-  }
-  return "unknown";
-}
-
-std::vector<std::string> IntegrationMethodNames() { return {"auto", "adams", "bdf", "erk"}; }
-
-IntegrationMethod ParseIntegrationMethod(std::string_view text, const std::string& key) {
-  if (text == "auto") return IntegrationMethod::kAuto;
-  if (text == "bdf") return IntegrationMethod::kBdf;
-  if (text == "adams") return IntegrationMethod::kAdams;
-  if (text == "erk") return IntegrationMethod::kErk;
-  throw ConfigError(key + " = " + std::string(text) +
-                    " violates: valid choices are: " + JoinNames(IntegrationMethodNames()));
-}
-
 }  // namespace smctune

@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/core/config_entry.h"
 #include "smctune/core/violations.h"
 
@@ -72,9 +73,11 @@ inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
 
 Violations FindViolations(const SimulationOptions& options, const std::string& section);
 
-std::string_view ToString(IntegrationMethod method);
-std::vector<std::string> IntegrationMethodNames();
-// Throws ConfigError naming `key` and listing the valid choices.
-IntegrationMethod ParseIntegrationMethod(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<IntegrationMethod> {
+  static constexpr EnumName<IntegrationMethod> kNames[] = {
+      {IntegrationMethod::kAuto, "auto"}, {IntegrationMethod::kAdams, "adams"},
+      {IntegrationMethod::kBdf, "bdf"}, {IntegrationMethod::kErk, "erk"}};
+};
 
 }  // namespace smctune

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <mutex>
 
-#include "smctune/core/enum_names.h"
 #include "smctune/core/parallel.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
@@ -12,9 +11,6 @@
 
 namespace smctune {
 namespace {
-
-constexpr std::initializer_list<AdversarialMode> kModes = {
-    AdversarialMode::kOff, AdversarialMode::kCheck, AdversarialMode::kRefine};
 
 // The score of a member's error measures against a fixed normalisation.
 double ScoreAgainst(const std::vector<double>& measure, const std::vector<double>& norm) {
@@ -213,21 +209,6 @@ AdversaryFinding SearchOne(const TuningProblem& problem, const AdversarialOption
 }
 
 }  // namespace
-
-std::string_view ToString(AdversarialMode mode) {
-  switch (mode) {
-    case AdversarialMode::kOff: return "off";
-    case AdversarialMode::kCheck: return "check";
-    case AdversarialMode::kRefine: return "refine";
-  }
-  return "?";
-}
-
-std::vector<std::string> AdversarialModeNames() { return EnumNames(kModes); }
-
-AdversarialMode ParseAdversarialMode(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kModes);
-}
 
 std::vector<BoxDimension> AdversarialBox(const TuningProblem& problem, const std::string& scenario) {
   std::vector<BoxDimension> box;

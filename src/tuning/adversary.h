@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/model/controller.h"
 #include "smctune/objective/robust_objective.h"
 #include "smctune/optim/global_search.h"
@@ -42,9 +43,12 @@ enum class AdversarialMode {
   kCheck,   // search every gain set's worst case after tuning, and report it
   kRefine,  // also add flagged worst cases to the tuning set and re-tune, warm-started
 };
-std::string_view ToString(AdversarialMode mode);
-std::vector<std::string> AdversarialModeNames();
-AdversarialMode ParseAdversarialMode(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<AdversarialMode> {
+  static constexpr EnumName<AdversarialMode> kNames[] = {
+      {AdversarialMode::kOff, "off"}, {AdversarialMode::kCheck, "check"},
+      {AdversarialMode::kRefine, "refine"}};
+};
 
 struct AdversarialOptions {
   AdversarialMode mode = AdversarialMode::kCheck;

@@ -4,26 +4,13 @@
 #include <cmath>
 #include <memory>
 
-#include "smctune/core/enum_names.h"
 #include "smctune/optim/local_refine.h"
 #include "smctune/tuning/search_space.h"
 #include "smctune/tuning/tune.h"
 
 namespace smctune {
 
-std::string_view ToString(EffortMeasure m) {
-  switch (m) {
-    case EffortMeasure::kMaxAbs: return "max_abs";
-    case EffortMeasure::kRms: return "rms";
-    case EffortMeasure::kTotalVariation: return "total_variation_per_s";
-  }
-  return "rms";
-}
-
 namespace {
-
-constexpr std::initializer_list<EffortMeasure> kMeasures = {
-    EffortMeasure::kMaxAbs, EffortMeasure::kRms, EffortMeasure::kTotalVariation};
 
 // The measures are the first three effort limits (EffortLimitNames() order, as the enum).
 double InputEffort::*EffortField(EffortMeasure m) { return EffortMember(static_cast<int>(m)); }
@@ -126,11 +113,6 @@ void MarkDominated(ParetoFront* front) {
 
 }  // namespace
 
-std::vector<std::string> EffortMeasureNames() { return EnumNames(kMeasures); }
-
-EffortMeasure ParseEffortMeasure(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kMeasures);
-}
 
 ParetoFront TraceParetoFront(const TuningProblem& problem, const TuningOptions& options,
                              std::vector<TuningScenario>& members,

@@ -6,62 +6,11 @@
 
 #include "smctune/controllers/controller_table.h"
 #include "smctune/core/config_error.h"
-#include "smctune/core/enum_names.h"
 #include "smctune/sim/simulate.h"
 #include "smctune/tuning/scenario_set.h"
 #include "smctune/tuning/search_space.h"
 
 namespace smctune {
-
-std::string_view ToString(Sampling sampling) {
-  switch (sampling) {
-    case Sampling::kCorners: return "corners";
-    case Sampling::kGrid: return "grid";
-    case Sampling::kRandom: return "random";
-    case Sampling::kList: return "list";
-  }
-  return "?";
-}
-
-namespace {
-constexpr std::initializer_list<Sampling> kSamplings = {Sampling::kCorners, Sampling::kGrid,
-                                                       Sampling::kRandom, Sampling::kList};
-constexpr std::initializer_list<ConstraintScope> kScopes = {ConstraintScope::kNominal,
-                                                           ConstraintScope::kAll};
-constexpr std::initializer_list<GainScale> kScales = {GainScale::kLinear, GainScale::kLog,
-                                                      GainScale::kLogExcess};
-}  // namespace
-
-std::string_view ToString(GainScale scale) {
-  switch (scale) {
-    case GainScale::kLinear: return "linear";
-    case GainScale::kLog: return "log";
-    case GainScale::kLogExcess: return "log_excess";
-  }
-  return "?";
-}
-
-std::vector<std::string> GainScaleNames() { return EnumNames(kScales); }
-
-GainScale ParseGainScale(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kScales);
-}
-
-std::vector<std::string> SamplingNames() { return EnumNames(kSamplings); }
-
-Sampling ParseSampling(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kSamplings);
-}
-
-std::string_view ToString(ConstraintScope scope) {
-  return scope == ConstraintScope::kAll ? "all" : "nominal";
-}
-
-std::vector<std::string> ConstraintScopeNames() { return EnumNames(kScopes); }
-
-ConstraintScope ParseConstraintScope(std::string_view text, const std::string& key) {
-  return ParseEnum(text, key, kScopes);
-}
 
 double TuningSetSize(const TuningProblem& c) {
   int d = 0;

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "smctune/core/enum_names.h"
 #include "smctune/controllers/controller_options.h"
 #include "smctune/model/plant_entry.h"
 #include "smctune/objective/robust_objective.h"
@@ -35,10 +36,12 @@ struct ListedMember {
   ParamValues truth;
 };
 
-std::string_view ToString(Sampling sampling);
-std::vector<std::string> SamplingNames();
-// Throws ConfigError naming `key` and listing the valid choices.
-Sampling ParseSampling(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<Sampling> {
+  static constexpr EnumName<Sampling> kNames[] = {
+      {Sampling::kCorners, "corners"}, {Sampling::kGrid, "grid"}, {Sampling::kRandom, "random"},
+      {Sampling::kList, "list"}};
+};
 
 // One effort limit: the published INTSMC gains' value on the nominal member of the same named
 // scenario, none, or numbers in the input's unit (one for every input, or one per input).
@@ -52,9 +55,11 @@ enum class ConstraintScope {
   kNominal,  // the nominal member of every named scenario
   kAll,      // every member
 };
-std::string_view ToString(ConstraintScope scope);
-std::vector<std::string> ConstraintScopeNames();
-ConstraintScope ParseConstraintScope(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<ConstraintScope> {
+  static constexpr EnumName<ConstraintScope> kNames[] = {
+      {ConstraintScope::kNominal, "nominal"}, {ConstraintScope::kAll, "all"}};
+};
 
 // The coordinate a gain is searched in (SearchDimension): g itself, ln g, or ln(g - lower) with
 // `lower` the gain's admissible lower bound (an exponent near 1: p/q - 1 spans 1e-4 ... 0.9).
@@ -63,9 +68,12 @@ enum class GainScale {
   kLog,
   kLogExcess,
 };
-std::string_view ToString(GainScale scale);
-std::vector<std::string> GainScaleNames();
-GainScale ParseGainScale(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<GainScale> {
+  static constexpr EnumName<GainScale> kNames[] = {
+      {GainScale::kLinear, "linear"}, {GainScale::kLog, "log"},
+      {GainScale::kLogExcess, "log_excess"}};
+};
 
 // The held-out evaluation of a tuning (the report's): per named scenario, `members` draws of a
 // Latin hypercube over every varying range (truth deviations and that scenario's settings),
@@ -130,10 +138,12 @@ struct TuningProblem {
 // The accuracy-effort front (pareto.h).
 // In EffortLimitNames() order (robust_objective.h): the measure k is limit k.
 enum class EffortMeasure { kMaxAbs, kRms, kTotalVariation };
-std::string_view ToString(EffortMeasure m);  // "max_abs", "rms", "total_variation_per_s"
-std::vector<std::string> EffortMeasureNames();
-// Throws ConfigError naming `key` and listing the valid choices.
-EffortMeasure ParseEffortMeasure(std::string_view text, const std::string& key);
+template <>
+struct EnumTable<EffortMeasure> {
+  static constexpr EnumName<EffortMeasure> kNames[] = {
+      {EffortMeasure::kMaxAbs, "max_abs"}, {EffortMeasure::kRms, "rms"},
+      {EffortMeasure::kTotalVariation, "total_variation_per_s"}};
+};
 
 struct ParetoOptions {
   bool enabled = false;
