@@ -2,7 +2,9 @@
 // The signals that stop a tuning or a seed study cleanly: SIGINT (Ctrl-C), SIGTERM (kill,
 // systemd, Slurm, Kubernetes) and SIGHUP (a closed terminal). Each sets one flag that the
 // searches poll between simulations; the command then writes the best gains so far and the
-// report of what finished, and exits with kExitInterrupted (130), resumable.
+// report of what finished, and exits with kExitInterrupted (130), resumable. A second stop
+// signal ends the process at once (every output file is written atomically, and the journal
+// resumes it).
 
 #include <atomic>
 #include <csignal>
@@ -19,11 +21,10 @@ class StopSignals {
   ~StopSignals();
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
-  // After a stop: the default actions again, so that a second signal ends the process at once.
+  // The default actions again (the handler does this itself on the first signal).
   void Default();
 
  private:
-  static constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
   void (*previous_[3])(int) = {};
 };
 

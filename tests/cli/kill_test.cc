@@ -275,6 +275,37 @@ TEST(Signals, InterruptWritesTheBestSoFarAndTheReportOfWhatFinishedAndExits130) 
   }
 }
 
+// A second signal ends the process at once: here during the report of what finished, which a
+// first SIGINT started (the log's "interrupted; writing the report" line is the event). The
+// best-so-far gains.json, written before, stays whole.
+TEST(Signals, ASecondSignalEndsTheRunAtOnce) {
+  const std::string out = test::FreshOutputDir("tune_second_signal");
+  const std::string log = out + ".log";
+  const int pid = test::SpawnSmctune({"tune", test::ConfigPath("robot_2dof.tune.ini"), "--out", out,
+                                      "--set", "global.max_evaluations=100000", "--set",
+                                      "global.max_time_s=120", "--set", "tune.controllers=intsmc"},
+                                     log);
+  const auto lines = [&](const std::string& file, const std::string& text) {
+    std::ifstream in(file);
+    int n = 0;
+    for (std::string line; std::getline(in, line);) n += line.find(text) != std::string::npos;
+    return n;
+  };
+  const std::string journal = out + "/journal.jsonl";
+  for (int i = 0; i < 3000 && lines(journal, "\"type\":\"cost\"") < 5; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGINT);
+  for (int i = 0; i < 30000 && lines(log, "writing the report of what finished") == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_EQ(lines(log, "writing the report of what finished"), 1) << ReadAll(log);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(test::WaitExit(pid), 128 + SIGTERM) << ReadAll(log);
+  EXPECT_EQ(nlohmann::json::parse(ReadAll(out + "/gains.json"))["status"], "interrupted");
+  EXPECT_EQ(ExpectOnlyCompleteFiles(out, "after the second signal"), 0);
+}
+
 // Two runs into one folder: the second is refused with exit 2 while the first holds the lock;
 // once the first is killed (the kernel drops its lock), a run into the folder succeeds.
 TEST(FolderLock, ASecondRunIntoTheSameFolderIsRefusedUntilTheFirstEnds) {
