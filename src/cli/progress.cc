@@ -45,9 +45,11 @@ void Progress::OnEvaluation(long done, double best) {
   const double eta = in_stage > 0 && budget_ > done ? elapsed / in_stage * (budget_ - done) : 0;
   char cost[64] = "";
   if (std::isfinite(best)) std::snprintf(cost, sizeof(cost), ", best cost %.6g", best);
+  char eta_text[64] = "";  // none before the stage's first part has finished
+  if (in_stage > 0) std::snprintf(eta_text, sizeof(eta_text), ", ETA %.0f s", eta);
   char line[512];
-  std::snprintf(line, sizeof(line), "%s: %ld/%ld %s%s, %.0f s, ETA %.0f s", stage_.c_str(), done,
-                budget_, unit_, cost, elapsed, eta);
+  std::snprintf(line, sizeof(line), "%s: %ld/%ld %s%s, %.0f s%s", stage_.c_str(), done, budget_,
+                unit_, cost, elapsed, eta_text);
   std::unique_lock<std::mutex> lock;
   if (shared_ != nullptr) lock = std::unique_lock<std::mutex>(*shared_);
   if (in_place_) {
@@ -59,6 +61,20 @@ void Progress::OnEvaluation(long done, double best) {
 
 void Progress::OnStageEnd() {
   if (!quiet_ && in_place_) err_ << "\n";
+}
+
+void Progress::OnReportStep(const std::string& step, int done, int total) {
+  const std::string stage = plant_ + " report (" + step + ")";
+  if (stage != stage_) {
+    if (!stage_.empty()) OnStageEnd();
+    stage_ = stage;
+    unit_ = step == "figures" ? "figures" : step == "held-out members" ? "gain sets" : "steps";
+    budget_ = total;
+    stage_first_ = done;  // counts start at this step
+    start_ = Clock::now();
+    last_ = start_ - std::chrono::hours(1);
+  }
+  OnEvaluation(done, std::nan(""));
 }
 
 }  // namespace smctune

@@ -20,6 +20,9 @@ class Progress final : public TuningObserver {
                     long budget) override;
   void OnEvaluation(long evaluations, double best_cost) override;
   void OnStageEnd() override;
+  // A step of `smctune report` (ReportProgress): "PLANT report (STEP): done/total UNIT", a line at
+  // each step's start and then as OnEvaluation prints them.
+  void OnReportStep(const std::string& step, int done, int total);
 
  private:
   using Clock = std::chrono::steady_clock;

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/cli/progress.h"
 #include "smctune/config/gain_set_run.h"
 #include "smctune/config/tune_config.h"
 #include "smctune/core/config_error.h"
@@ -55,7 +56,11 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   for (const auto& [set, file] : chosen) {
     result.gain_sets.push_back(ImportedGainSet(config.problem, config.options, result, set, file));
   }
-  ReportData data = BuildReport(config.problem, config.options, result);
+  Progress progress(err, result.plant, quiet);
+  const ReportProgress on_step = [&](const std::string& step, int done, int total) {
+    progress.OnReportStep(step, done, total);
+  };
+  ReportData data = BuildReport(config.problem, config.options, result, on_step);
   // DIR/seed_study.json: shown only if it studied this tuning's config.
   const std::string study_path = dir + "/seed_study.json";
   if (std::filesystem::exists(study_path)) {
@@ -96,7 +101,8 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
                              "); run `smctune seed-study " + result.config_source + "` again";
     }
   }
-  const RenderedFigures rendered = WriteReport(data, dir);
+  const RenderedFigures rendered = WriteReport(data, dir, on_step);
+  progress.OnStageEnd();
   const auto& skipped = rendered.skipped;
   if (!skipped.empty()) {
     err << "smctune report: " << skipped.size() << " figures skipped: "

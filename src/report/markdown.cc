@@ -849,10 +849,13 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& render
   return md.str();
 }
 
-RenderedFigures WriteReport(const ReportData& data, const std::string& dir) {
+RenderedFigures WriteReport(const ReportData& data, const std::string& dir,
+                            const ReportProgress& progress) {
   RenderedFigures rendered;
   rendered.gnuplot = FindGnuplot();
+  const int total = static_cast<int>(data.figures.size());
   for (const auto& f : data.figures) {
+    if (progress) progress("figures", static_cast<int>(rendered.results.size()), total);
     rendered.results.push_back(RenderFigure(dir + "/figures", f, rendered.gnuplot));
     if (!rendered.results.back().rendered) rendered.skipped.push_back(f.name);
   }

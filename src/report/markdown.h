@@ -46,6 +46,8 @@ std::string ReportMarkdown(const ReportData& data, const RenderedFigures& figure
 // Writes DIR/figures/NAME.{csv,gp,png}, DIR/held_out.csv and DIR/report.md, each atomically.
 // Without gnuplot the figures' CSV and scripts are written and the report says what was
 // skipped. Throws std::runtime_error if a file cannot be written.
-RenderedFigures WriteReport(const ReportData& data, const std::string& dir);
+// `progress` (may be empty) is told ("figures", drawn, in all) before and after each figure.
+RenderedFigures WriteReport(const ReportData& data, const std::string& dir,
+                            const ReportProgress& progress = {});
 
 }  // namespace smctune

@@ -119,7 +119,8 @@ void CheckNominal(const TuningProblem& problem, const TuningOptions& options,
 // The held-out set, normalised by the published INTSMC RMSE of each scenario's nominal member,
 // and every gain set's evaluation on it (no effort limits: scores only).
 HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions& tuning_options,
-                              const TuningResult& tuned, const std::vector<ReportGainSet>& sets) {
+                              const TuningResult& tuned, const std::vector<ReportGainSet>& sets,
+                              const ReportProgress& progress) {
   std::map<std::string, std::vector<double>> normalisation;
   for (const auto& m : tuned.members) {
     if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
@@ -137,6 +138,8 @@ HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions&
                                                           held_out.members, g.result->gains,
                                                           held_out.evaluations.back()));
     }
+    progress("held-out members", static_cast<int>(held_out.evaluations.size()),
+             static_cast<int>(sets.size()));
   }
   return held_out;
 }
@@ -255,7 +258,8 @@ std::vector<GuardedNumbers> ReportGuards(const ReportData& data) {
 }
 
 ReportData BuildReport(const TuningProblem& problem, const TuningOptions& options,
-                       const TuningResult& result) {
+                       const TuningResult& result, const ReportProgress& given) {
+  const ReportProgress progress = given ? given : [](const std::string&, int, int) {};
   ReportData data;
   data.problem = &problem;
   data.tuning = &result;
@@ -263,14 +267,17 @@ ReportData BuildReport(const TuningProblem& problem, const TuningOptions& option
   TuningOptions o = options;
   o.threads = std::max(1, o.threads);
   data.tuning_set = BuildTuningSet(problem);
+  progress("nominal runs", 0, 1);
   data.nominal = RunNominal(problem, data.tuning_set, data.sets, o.threads);
   if (o.accuracy_check) {
+    progress("accuracy guard of the nominal runs", 0, 1);
     CheckNominal(problem, o, data.sets, &data.nominal);
     for (const auto& r : AccuracyReferences(problem.simulation, o.accuracy_factor)) {
       data.accuracy_references.push_back(r.first);
     }
   }
-  data.held_out = EvaluateHeldOut(problem, o, result, data.sets);
+  progress("held-out members", 0, static_cast<int>(data.sets.size()));
+  data.held_out = EvaluateHeldOut(problem, o, result, data.sets, progress);
   const bool confirmed = o.accuracy_check && problem.objective.measure == ErrorMeasure::kRmse;
   data.score_tolerance = confirmed ? o.accuracy_bound : 0;
   data.flags = WorseThanPublished(data.held_out, data.sets, data.score_tolerance);

@@ -4,6 +4,7 @@
 // held-out set, with the statistics and the figure data. Writers (report_markdown.h) turn it
 // into report.md, held_out.csv and the figures.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -97,7 +98,10 @@ std::vector<GuardedNumbers> ReportGuards(const ReportData& data);
 // with options.accuracy_check the accuracy guard of the nominal tables and the held-out set. The
 // problem and the result must outlive the data. Throws ConfigError if a gain set of the result
 // does not list its controller's gains in their order.
+// `progress` (may be empty) is told each step as it starts and as its parts finish: (step,
+// parts done, parts in all), e.g. ("held-out members", 1, 4) after the first of four gain sets.
+using ReportProgress = std::function<void(const std::string& step, int done, int total)>;
 ReportData BuildReport(const TuningProblem& problem, const TuningOptions& options,
-                       const TuningResult& result);
+                       const TuningResult& result, const ReportProgress& progress = {});
 
 }  // namespace smctune

@@ -369,6 +369,21 @@ TEST(Cli, ListKeysShowsEveryKeyAndTheCommittedReferenceIsCurrent) {
          "`build/smctune list keys --markdown > docs/config-reference.md`";
 }
 
+// The committed results/validate/ is what `smctune validate` writes now, byte for byte: a change
+// that moves a reproduced RMSE fails here until the tables are regenerated
+// (`build/smctune validate --out results/validate`).
+TEST(Cli, TheCommittedValidateTablesAreCurrent) {
+  const std::string out = test::FreshOutputDir("cli_validate_current");
+  const auto r = test::RunCliCaptured({"validate", "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* file : {"validate.csv", "validate.md"}) {
+    EXPECT_TRUE(ReadAll(out + "/" + file) ==
+                ReadAll(std::string(SMCTUNE_SOURCE_DIR) + "/results/validate/" + file))
+        << "results/validate/" << file << " is stale: regenerate it with "
+           "`build/smctune validate --out results/validate`";
+  }
+}
+
 TEST(Cli, AFailedSimulationExitsOneButReportsItsStatus) {
   const std::string out = test::FreshOutputDir("cli_simulate_singular");
   const auto r = test::RunCliCaptured(

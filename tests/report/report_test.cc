@@ -91,7 +91,13 @@ test::CliResult* ReportOnFixture::result_ = nullptr;
 
 TEST_F(ReportOnFixture, WritesEveryListedFileWithValidPngs) {
   ASSERT_EQ(result_->code, 0) << result_->err;
-  EXPECT_EQ(result_->err, "");
+  // Nothing on stderr but the progress of its steps (a line as each starts).
+  std::istringstream err(result_->err);
+  int steps = 0;
+  for (std::string line; std::getline(err, line); ++steps) {
+    EXPECT_THAT(line, ::testing::StartsWith("robot_2dof report (")) << line;
+  }
+  EXPECT_GE(steps, 4) << "nominal runs, accuracy guard, held-out members, figures";
   const std::string md = test::ReadFile(*dir_ + "/report.md");
   EXPECT_TRUE(fs::exists(*dir_ + "/held_out.csv"));
   for (const auto& name : kRobotFigures) {
