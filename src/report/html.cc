@@ -127,7 +127,8 @@ nav{position:fixed;top:0;left:0;bottom:0;width:15rem;overflow-y:auto;background:
     border-right:1px solid #ddd;padding:1rem;font-size:.9rem}
 nav a{display:block;color:#1f4e8c;text-decoration:none;padding:.15rem 0}
 main{margin-left:17rem;padding:1rem 2rem 4rem;max-width:80rem}
-table{border-collapse:collapse;margin:.8rem 0;font-size:.85rem}
+table{border-collapse:collapse;margin:.8rem 0;font-size:.85rem;display:block;max-width:100%;
+      overflow-x:auto}
 th,td{border:1px solid #ccc;padding:.25rem .5rem;text-align:left;vertical-align:top}
 th{background:#eef1f5}
 img.figure{max-width:100%;height:auto;border:1px solid #eee}
@@ -136,14 +137,27 @@ pre{padding:.6rem;overflow-x:auto;white-space:pre-wrap}
 button.copy{float:right;font-size:.8rem}
 )";
 
-// Runs on load: every figure decoded, at least one table; the outcome in data-selfcheck.
+// Runs on load: every figure decoded, at least one table, the results card (the first table
+// after the "Results" heading) inside the first screen, and no element wider than the window;
+// the outcome in data-selfcheck.
 constexpr const char* kSelfCheck = R"(
 window.addEventListener('load', function () {
   var images = Array.prototype.slice.call(document.querySelectorAll('img.figure'));
   var broken = images.filter(function (i) { return !(i.complete && i.naturalWidth > 0); });
   var tables = document.querySelectorAll('table').length;
-  document.body.setAttribute('data-selfcheck', (broken.length === 0 && tables > 0 ? 'ok' : 'failed') +
-      ' figures=' + images.length + ' broken=' + broken.length + ' tables=' + tables);
+  var heading = document.querySelector('main h2');
+  var card = heading && heading.textContent === 'Results' ? heading.nextElementSibling : null;
+  var onScreen = card && card.tagName === 'TABLE' &&
+      card.getBoundingClientRect().bottom <= window.innerHeight ? 1 : 0;
+  var width = document.documentElement.clientWidth;
+  // The page's blocks (a wide table scrolls inside its own box) and the page itself.
+  var wide = Array.prototype.filter.call(document.querySelectorAll('main > *'), function (e) {
+    return e.getBoundingClientRect().right > width + 1;
+  }).length + (document.documentElement.scrollWidth > width ? 1 : 0);
+  var ok = broken.length === 0 && tables > 0 && onScreen === 1 && wide === 0;
+  document.body.setAttribute('data-selfcheck', (ok ? 'ok' : 'failed') +
+      ' figures=' + images.length + ' broken=' + broken.length + ' tables=' + tables +
+      ' card=' + onScreen + ' overflowing=' + wide + ' width=' + width);
   document.querySelectorAll('button.copy').forEach(function (b) {
     b.addEventListener('click', function () {
       var text = document.getElementById(b.getAttribute('data-target')).textContent;
@@ -193,11 +207,30 @@ std::string ReportHtml(const std::string& markdown, const std::string& dir,
   for (std::string line; std::getline(in, line);) lines.push_back(line);
   std::ostringstream body, nav;
   std::string title = "smctune report";
-  bool in_list = false, in_paragraph = false;
+  // The open list, if any: "ul" for "- " items, "ol" for "1. " items.
+  std::string list;
+  bool in_paragraph = false;
+  const auto close_list = [&] {
+    if (!list.empty()) body << "</" << list << ">\n";
+    list.clear();
+  };
   const auto close_blocks = [&] {
-    if (in_list) body << "</ul>\n";
+    close_list();
     if (in_paragraph) body << "</p>\n";
-    in_list = in_paragraph = false;
+    in_paragraph = false;
+  };
+  // The text of a list item, and its kind ("" for a line that is none).
+  const auto item = [](const std::string& line, std::string* text) -> std::string {
+    if (line.rfind("- ", 0) == 0) {
+      *text = line.substr(2);
+      return "ul";
+    }
+    const std::size_t digits = line.find_first_not_of("0123456789");
+    if (digits > 0 && digits != std::string::npos && line.compare(digits, 2, ". ") == 0) {
+      *text = line.substr(digits + 2);
+      return "ol";
+    }
+    return "";
   };
   for (std::size_t k = 0; k < lines.size(); ++k) {
     const std::string& line = lines[k];
@@ -212,12 +245,16 @@ std::string ReportHtml(const std::string& markdown, const std::string& dir,
       body << "<h" << level << " id=\"" << id << "\">" << Inline(text, dir) << "</h" << level
            << ">\n";
       if (level == 2) nav << "<a href=\"#" << id << "\">" << HtmlEscaped(text) << "</a>\n";
-    } else if (line.rfind("- ", 0) == 0) {
+    } else if (std::string text; !item(line, &text).empty()) {
       if (in_paragraph) body << "</p>\n";
       in_paragraph = false;
-      if (!in_list) body << "<ul>\n";
-      in_list = true;
-      body << "<li>" << Inline(line.substr(2), dir) << "</li>\n";
+      const std::string kind = item(line, &text);
+      if (kind != list) {
+        close_list();
+        body << "<" << kind << (kind == "ol" ? " class=\"findings\"" : "") << ">\n";
+        list = kind;
+      }
+      body << "<li>" << Inline(text, dir) << "</li>\n";
     } else if (line[0] == '|' && k + 1 < lines.size() && lines[k + 1].rfind("|---", 0) == 0) {
       close_blocks();
       body << "<table>\n<thead><tr>";
@@ -231,8 +268,7 @@ std::string ReportHtml(const std::string& markdown, const std::string& dir,
       --k;
       body << "</tbody></table>\n";
     } else {
-      if (in_list) body << "</ul>\n";
-      in_list = false;
+      close_list();
       body << (in_paragraph ? "\n" : "<p>") << Inline(line, dir);
       in_paragraph = true;
     }

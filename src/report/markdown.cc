@@ -61,114 +61,118 @@ std::string GainValues(const GainSetResult& g) {
 
 // ---- report.md sections, in order ------------------------------------------------------------
 
+// The gain sets in the card's order: the tuned ones by robust objective, then the others.
+std::vector<std::size_t> CardOrder(const std::vector<ReportGainSet>& sets) {
+  std::vector<std::size_t> order(sets.size());
+  for (std::size_t g = 0; g < sets.size(); ++g) order[g] = g;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const GainSetResult& x = *sets[a].result;
+    const GainSetResult& y = *sets[b].result;
+    if (x.tuned != y.tuned) return x.tuned;
+    return x.tuned && x.evaluation.cost < y.evaluation.cost;
+  });
+  return order;
+}
+
+// The largest effort / limit over the members that ran and their inputs, with its measure
+// ("99.8 % of RMS u"), or "" where no limit applies.
+std::string LargestEffortShare(const GainSetResult& g, const TuningResult& tuned) {
+  const char* names[] = {"max \\|u\\|", "RMS u", "TV/s of u"};  // EffortLimitNames() 0..2, as cells
+  double worst = -1;
+  int which = 0;
+  for (int k = 0; k < 3; ++k) {
+    for (std::size_t m = 0; m < tuned.members.size() && m < g.evaluation.effort.size(); ++m) {
+      const auto& limit = tuned.members[m].limits.*LimitMember(k);
+      for (std::size_t j = 0; j < limit.size() && j < g.evaluation.effort[m].size(); ++j) {
+        const double share = g.evaluation.effort[m][j].*EffortMember(k) / limit[j];
+        if (limit[j] > 0 && share > worst) {
+          worst = share;
+          which = k;
+        }
+      }
+    }
+  }
+  return worst < 0 ? "" : Percent(worst) + " of " + names[which];
+}
+
+// The results card: one row per gain set, then the findings that bear on the choice between
+// them (at most kCardFindings; the rest go to the notes).
+constexpr std::size_t kCardFindings = 5;
+
 void Summary(const ReportData& data, const std::string& dir, std::ostringstream& md) {
   const TuningResult& tuned = *data.tuning;
   const std::vector<ReportGainSet>& sets = data.sets;
-  // Summary.
-  md << "## Summary\n\n";
-  std::vector<const ReportGainSet*> tuned_sets;
-  for (const auto& g : sets) {
-    if (g.result->tuned) tuned_sets.push_back(&g);
-  }
-  std::sort(tuned_sets.begin(), tuned_sets.end(), [](const ReportGainSet* a, const ReportGainSet* b) {
-    return a->result->evaluation.cost < b->result->evaluation.cost;
-  });
-  const auto held_out_scores = [&](std::size_t g) { return Summarise(data.held_out.evaluations[g].scenario_score); };
   const std::size_t members = tuned.members.size();
-  if (!tuned_sets.empty()) {
-    // The answer first, in the engineer's terms: which gains, how much better in SI, how much of
-    // the effort limits they use.
-    const GainSetResult& use = *tuned_sets.front()->result;
-    md << "- **Use " << use.name << "**: " << GainValues(use)
-       << " (keys to copy in report.html; `smctune simulate --gains " << dir
-       << "/gains.json` runs it). "
-          "Worst-case RMSE over the "
-       << tuned.members.size() << " tuning-set members:";
-    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
-      const double mine = WorstRmse(use, c);
-      md << (c ? ";" : "") << " e_" << tuned.output_names[c] << " "
-         << WorstRmseText(use, c, tuned.output_units[c], members);
-      for (const auto& g : sets) {
-        if (g.result->tuned) continue;
-        const double theirs = WorstRmse(*g.result, c);
-        if (std::isnan(mine) || std::isnan(theirs)) {  // no worst to compare with
-          md << "; " << g.result->name << ": "
-             << WorstRmseText(*g.result, c, tuned.output_units[c], members);
-          continue;
-        }
-        md << ", " << (mine <= theirs ? Percent(1 - mine / theirs) + " below "
-                                      : Percent(mine / theirs - 1) + " above ")
-           << g.result->name << " (" << Sig(theirs) << ")";
-      }
-    }
-    md << ".";
-    // Effort against the limits: the largest value / limit over members and inputs.
-    const char* names[] = {"max |u|", "RMS u", "TV/s of u"};  // EffortLimitNames() 0..2
-    std::string effort;
-    for (int k = 0; k < 3; ++k) {
-      double ratio = -1;
-      for (std::size_t m = 0; m < tuned.members.size() && m < use.evaluation.effort.size(); ++m) {
-        const auto& limit = tuned.members[m].limits.*LimitMember(k);
-        for (std::size_t j = 0; j < limit.size() && j < use.evaluation.effort[m].size(); ++j) {
-          if (limit[j] > 0) {
-            ratio = std::max(ratio, use.evaluation.effort[m][j].*EffortMember(k) / limit[j]);
-          }
-        }
-      }
-      if (ratio >= 0) effort += std::string(effort.empty() ? "" : ", ") + Percent(ratio) + " of its " + names[k] + " limit";
-    }
-    if (!effort.empty()) {
-      md << " Effort: " << effort << " (the largest over "
-         << (use.evaluation.failures.empty() ? "members" : "the members that ran") << " and inputs).";
-    }
-    md << "\n";
-    const GainSetResult& best = *tuned_sets.front()->result;
-    const bool normalised = data.problem->normalise;
-    const std::string aggregation(ToString(data.problem->objective.aggregation));
-    md << "- **Winner: " << best.name << "**: J = " << ObjectiveSummary(best.evaluation, members)
-       << " (the " << aggregation << " of the members' scores"
-       << (normalised ? "; 1 = the published INTSMC gains on every member" : ", RMSE in SI")
-       << "; lower is better)";
-    if (tuned_sets.size() > 1) {
-      const GainSetResult& second = *tuned_sets[1]->result;
-      if (best.evaluation.ok && second.evaluation.ok) {
-        // Ranked by the robust objective: a lower J may lose on its penalty terms.
-        const double ratio = std::sqrt(best.evaluation.aggregate / second.evaluation.aggregate);
-        md << ", " << (ratio <= 1 ? Percent(1 - ratio) + " below " : Percent(ratio - 1) + " above ")
-           << second.name << " (" << ObjectiveSummary(second.evaluation, members) << ")";
-        if (ratio > 1) md << ", first on the robust objective with its penalty terms";
-      } else {
-        md << "; " << second.name << ": " << ObjectiveSummary(second.evaluation, members);
-      }
-    }
-    md << ";";
-    for (const auto& g : sets) {
-      if (!g.result->tuned) {
-        md << " " << g.result->name << ": " << ObjectiveSummary(g.result->evaluation, members) << ";";
-      }
-    }
-    md << " worst tracking RMSE over the " << tuned.members.size() << " tuning-set members:";
-    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
-      md << (c ? "," : "") << " e_" << tuned.output_names[c];
-      for (const auto& g : sets) {
-        md << " " << WorstRmseText(*g.result, c, tuned.output_units[c], members) << " ("
-           << g.result->name << ")";
-      }
-    }
-    md << ". Robust objective (0.5 J² + the penalty terms) " << Sig(best.evaluation.cost) << ".\n";
-    md << "- **Held out** (" << data.held_out.members.size() << " cases never seen by the tuner; score "
-       << "= RMSE relative to the published INTSMC on the nominal case, mean / 95th percentile / "
-          "worst):";
-    for (std::size_t g = 0; g < sets.size(); ++g) {
-      const Statistics h = held_out_scores(g);
-      md << (g ? ";" : "") << " " << sets[g].result->name << " " << Sig(h.mean, 3) << " / "
-         << Sig(h.p95, 3) << " / " << Sig(h.worst, 3)
-         << (h.failures ? " (" + std::to_string(h.failures) + " failed)" : "");
-    }
-    md << ".\n";
+  const std::vector<std::size_t> order = CardOrder(sets);
+  const GainSetResult* use = sets.empty() || !sets[order.front()].result->tuned
+                                 ? nullptr
+                                 : sets[order.front()].result;
+  md << "## Results\n\n| gain set |";
+  for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+    md << " worst RMSE e_" << tuned.output_names[c] << " |";
   }
-  // Effort limits on every member, the adversarial worst cases, gains at a bound.
-  for (const auto& line : LimitFindings(tuned)) md << "- " << line << "\n";
+  md << " J | feasible members | held out: mean / p95 / worst | largest effort share |\n|---|";
+  for (std::size_t c = 0; c < tuned.output_names.size(); ++c) md << "---|";
+  md << "---|---|---|---|\n";
+  for (const std::size_t g : order) {
+    const GainSetResult& r = *sets[g].result;
+    const std::vector<bool> feasible = FeasibleMembers(r.evaluation);
+    const auto count = std::count(feasible.begin(), feasible.end(), true);
+    const Statistics h = Summarise(data.held_out.evaluations[g].scenario_score);
+    const std::string effort = LargestEffortShare(r, tuned);
+    md << "| " << (&r == use ? "**" + r.name + "** (use)" : r.name) << " |";
+    for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
+      md << " " << WorstRmseText(r, c, tuned.output_units[c], members) << " |";
+    }
+    md << " " << ObjectiveSummary(r.evaluation, members) << " | " << count << "/"
+       << feasible.size() << " | " << Sig(h.mean, 3) << " / " << Sig(h.p95, 3) << " / "
+       << Sig(h.worst, 3) << (h.failures ? " (" + std::to_string(h.failures) + " failed)" : "")
+       << " | " << (effort.empty() ? "no limit" : effort) << " |\n";
+  }
+  const bool normalised = data.problem->normalise;
+  md << "\nWorst RMSE: over the " << members << " tuning-set members. J: the "
+     << ToString(data.problem->objective.aggregation) << " of the members' scores"
+     << (normalised ? " (1 = the published INTSMC gains on every member)" : " (RMSE in SI)")
+     << ", lower is better; the robust objective adds the penalty terms (0.5 J² + penalties). "
+        "Held out: the scores of "
+     << data.held_out.members.size()
+     << " cases never seen by the tuner, relative to the published INTSMC on the nominal case. "
+        "Largest effort share: the highest value / limit of max |u|, RMS u and TV/s over the "
+        "members and inputs.\n\n";
+  // The findings, those that decide between the sets first: the set to use, then any set that
+  // fails, breaks a limit, or is worse than a published set somewhere.
+  std::vector<std::string> findings;
+  if (use != nullptr) {
+    std::string line = "**Use " + use->name + "**: " + GainValues(*use) +
+                       " (`smctune simulate --gains " + dir + "/gains.json` runs it)";
+    if (order.size() > 1) {
+      const GainSetResult& second = *sets[order[1]].result;
+      if (use->evaluation.ok && second.evaluation.ok) {
+        // Ranked by the robust objective: a lower J may lose on its penalty terms.
+        const double ratio = std::sqrt(use->evaluation.aggregate / second.evaluation.aggregate);
+        line += "; J " + (ratio <= 1 ? Percent(1 - ratio) + " below " : Percent(ratio - 1) + " above ") +
+                second.name + (ratio > 1 ? ", first on the robust objective with its penalty terms" : "");
+      }
+    }
+    findings.push_back(line + ".");
+  }
+  for (const auto& r : data.nominal) {
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      if (!r.results[g].ok()) {
+        findings.push_back("**" + sets[g].result->name + " fails on the nominal " +
+                           r.member->scenario.name + " case: " + r.results[g].message + "**");
+      }
+    }
+  }
+  for (const auto& line : LimitFindings(tuned)) findings.push_back(line);
+  for (const auto& f : data.flags) findings.push_back(f);
+  const std::size_t shown = std::min(findings.size(), kCardFindings);
+  for (std::size_t k = 0; k < shown; ++k) md << k + 1 << ". " << findings[k] << "\n";
+  if (findings.size() > shown) {
+    md << "\n" << findings.size() - shown << " more findings of this kind are in the notes below.\n";
+  }
+  md << "\n## Notes\n\n";
+  // The effort limits, the adversarial worst cases, the integrator, the guard, the searches.
   md << "- Effort limits, on every member:";
   const TuningProblem& problem = *data.problem;
   const std::pair<const char*, const LimitSetting*> limits[] = {
@@ -213,16 +217,9 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
                : std::string())
        << " on any tuning or held-out case.\n";
   }
-  for (const auto& f : flags) md << "- " << f << "\n";
-  for (const auto& r : data.nominal) {
-    for (std::size_t g = 0; g < sets.size(); ++g) {
-      if (!r.results[g].ok()) {
-        md << "- **" << sets[g].result->name << " fails on the nominal " << r.member->scenario.name
-           << " case: " << r.results[g].message << "**\n";
-      }
-    }
-  }
+  for (std::size_t k = shown; k < findings.size(); ++k) md << "- " << findings[k] << "\n";
 }
+
 
 void GainTable(const ReportData& data, std::ostringstream& md) {
   const std::vector<ReportGainSet>& sets = data.sets;

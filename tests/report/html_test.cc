@@ -80,8 +80,10 @@ TEST_P(CommittedHtmlReport, RendersInHeadlessChromiumWithACleanConsole) {
       " --headless=new --no-sandbox --disable-gpu --no-first-run --user-data-dir=" + out +
       "/profile --virtual-time-budget=10000 ";
   const std::string log = out + "/chromium.log";
+  // The first screen of a 1280 x 800 window: the results card in it, nothing wider than it.
   const std::string dom =
-      Capture("chromium" + flags + "--enable-logging=stderr --v=0 --dump-dom 'file://" + page +
+      Capture("chromium" + flags + "--window-size=1280,800 --enable-logging=stderr --v=0 "
+                  "--dump-dom 'file://" + page +
                   "' 2> '" + log + "'",
               &status);
   ASSERT_EQ(status, 0) << test::ReadFile(log);
@@ -96,6 +98,7 @@ TEST_P(CommittedHtmlReport, RendersInHeadlessChromiumWithACleanConsole) {
   std::size_t figures = 0;
   for (std::size_t at = 0; (at = md.find("![", at)) != std::string::npos; ++at) ++figures;
   EXPECT_THAT(check, HasSubstr(" figures=" + std::to_string(figures) + " broken=0 "));
+  EXPECT_THAT(check, HasSubstr(" card=1 overflowing=0 "));
   EXPECT_GT(figures, 5u);
   // A clean console: the page logs nothing, so any console line is an error or a warning.
   const std::string console = test::ReadFile(log);

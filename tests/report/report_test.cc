@@ -120,11 +120,17 @@ TEST_F(ReportOnFixture, WritesEveryListedFileWithValidPngs) {
   EXPECT_THAT(result_->out, HasSubstr("7 rendered"));
 }
 
-TEST_F(ReportOnFixture, ReportLeadsWithTheSummaryThenTablesThenFigures) {
+// The results card first: a row per gain set (the set to use first, marked), the findings that
+// decide between the sets (at most five, numbered), then the notes, tables and figures.
+TEST_F(ReportOnFixture, ReportLeadsWithTheResultsCardThenNotesTablesAndFigures) {
   ASSERT_EQ(result_->code, 0) << result_->err;
   const std::string md = test::ReadFile(*dir_ + "/report.md");
   const std::vector<std::string> order = {
-      "## Summary",          "**Winner: ",           "**Held out**",
+      "## Results",
+      "| gain set | worst RMSE e_q1 | worst RMSE e_q2 | J | feasible members | held out: mean / "
+      "p95 / worst | largest effort share |",
+      "| **tuned_intsmc** (use) |", "| published_intsmc |", "1. **Use tuned_intsmc**: c1 = ",
+      "## Notes",
       "## Gain sets",        "## Nominal tracking",  "RMSE of each error state",
       "## Tuning scenario",  "## Held-out evaluation", "## Sensitivity at the optimum",
       "### tuned_intsmc",    "### tuned_ntsmc",      "## Convergence",
