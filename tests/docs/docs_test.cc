@@ -3,6 +3,7 @@
 // the README stays a quick start (at most 15 000 bytes), and no page cites a document the
 // repository does not hold ("spec §") or a commit id.
 
+#include <algorithm>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -93,6 +94,32 @@ TEST(Docs, TheReadmeIsAQuickStartAndNoPageCitesWhatTheRepositoryLacks) {
     std::smatch m;
     EXPECT_FALSE(std::regex_search(text, m, commit))
         << page.filename() << ": " << (m.empty() ? "" : m.str());
+  }
+}
+
+// Every shipped plant file is listed where a reader looks for them (docs/plant-files.md and
+// problems/README.md), and nothing is listed that is not shipped.
+TEST(Docs, EveryShippedPlantFileIsListedAndNoOther) {
+  const fs::path root(SMCTUNE_SOURCE_DIR);
+  std::vector<std::string> shipped;
+  for (const auto& e : fs::directory_iterator(root / "problems")) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 10 && name.compare(name.size() - 10, 10, ".plant.ini") == 0) shipped.push_back(name);
+  }
+  EXPECT_GE(shipped.size(), 8u);
+  static const std::regex listed(R"(`(?:problems/)?([a-z0-9_]+\.plant\.ini)`)");
+  for (const char* page : {"docs/plant-files.md", "problems/README.md"}) {
+    const std::string text = test::ReadFile((root / page).string());
+    std::vector<std::string> named;
+    for (std::sregex_iterator it(text.begin(), text.end(), listed), end; it != end; ++it) {
+      named.push_back((*it)[1]);
+    }
+    for (const auto& file : shipped) {
+      EXPECT_NE(std::find(named.begin(), named.end(), file), named.end()) << page << " lacks " << file;
+    }
+    for (const auto& file : named) {
+      EXPECT_TRUE(fs::exists(root / "problems" / file)) << page << " names " << file;
+    }
   }
 }
 
