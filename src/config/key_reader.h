@@ -307,4 +307,16 @@ class KeyReader {
   Violations violations_;
 };
 
+// The keys of the config a `Loader` (a KeyReader with Load()) reads from `path` and `overrides`,
+// with the rules each reports for the probe value (KeyReader::Describe).
+template <typename Loader>
+std::vector<KeyDescription> DescribeKeysOf(const std::string& path,
+                                           const std::vector<std::string>& overrides) {
+  Loader loader(path, overrides);
+  loader.Load();
+  return loader.Describe(overrides, [&](const std::vector<std::string>& probe) {
+    Loader(path, probe).Load();
+  });
+}
+
 }  // namespace smctune

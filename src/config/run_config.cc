@@ -172,11 +172,7 @@ RunConfig LoadRunConfig(const std::string& path, const std::vector<std::string>&
 
 std::vector<KeyDescription> DescribeRunKeys(const std::string& path,
                                             const std::vector<std::string>& overrides) {
-  Loader loader(ResolveConfigPath(path), overrides);
-  loader.Load();
-  return loader.Describe(overrides, [&](const std::vector<std::string>& probe) {
-    Loader(ResolveConfigPath(path), probe).Load();
-  });
+  return DescribeKeysOf<Loader>(ResolveConfigPath(path), overrides);
 }
 
 RunConfig LoadNamedRun(const std::string& plant, const std::string& controller,

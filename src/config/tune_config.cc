@@ -850,11 +850,7 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
 
 std::vector<KeyDescription> DescribeTuneKeys(const std::string& path,
                                              const std::vector<std::string>& overrides) {
-  TuneLoader loader(ResolveConfigPath(path), overrides);
-  loader.Load();
-  return loader.Describe(overrides, [&](const std::vector<std::string>& probe) {
-    TuneLoader(ResolveConfigPath(path), probe).Load();
-  });
+  return DescribeKeysOf<TuneLoader>(ResolveConfigPath(path), overrides);
 }
 
 namespace {
