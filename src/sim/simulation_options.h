@@ -68,6 +68,10 @@ struct SimulationOptions {
 
 // The loosest rel_tol and abs_tol accepted (FindViolations gives the reason).
 inline constexpr double kMaxTolerance = 1e-3;
+// The rules of an integrator's relative and absolute tolerance (0 < tol <= kMaxTolerance, with
+// the reasons), for simulation.* and for any other pair of tolerance keys (local.*).
+void RequireTolerances(const std::string& rel_key, double rel_tol, const std::string& abs_key,
+                       double abs_tol, Violations* v);
 
 inline constexpr const char* kStiffSwitchKey = "simulation.stiff_switch_steps";
 

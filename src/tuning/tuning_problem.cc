@@ -89,16 +89,7 @@ bool LastBudgetTooLarge(const TuningOptions& o) {
 
 Violations FindOwnViolations(const TuningOptions& o) {
   Violations v;
-  // The bounds of simulation.rel_tol and abs_tol (simulation_options.cc gives the reason).
-  if (!(o.local_rel_tol > 0 && o.local_rel_tol <= kMaxTolerance)) {
-    v.Add("local.rel_tol", o.local_rel_tol,
-          "0 < local.rel_tol <= 1e-3 (looser, the integration error is no longer below the "
-          "1e-3 the results are checked to)");
-  }
-  if (!(o.local_abs_tol > 0 && o.local_abs_tol <= kMaxTolerance)) {
-    v.Add("local.abs_tol", o.local_abs_tol,
-          "0 < local.abs_tol <= 1e-3 (it is relative to each state's scale)");
-  }
+  RequireTolerances("local.rel_tol", o.local_rel_tol, "local.abs_tol", o.local_abs_tol, &v);
   v.RequireWhole("tune.searches", o.searches, 1, 100);
   v.RequireWhole("tune.agreeing", o.agreeing, 2, 100);
   v.RequireInRange("tune.agreement", o.agreement, 0.0, 1.0, true, true);
