@@ -330,16 +330,19 @@ RobustObjective::ScenarioRun RobustObjective::RunMember(
     const std::atomic<double>* worst_lost) const {
   ScenarioRun run;
   const auto start = std::chrono::steady_clock::now();
-  struct Timed {  // the run's wall time, whichever way it returns
+  struct Timed {  // the run's wall time and outcome, whichever way it returns
+    const RobustObjective& objective;
     std::atomic<long long>& ns;
     std::chrono::steady_clock::time_point start;
+    const ScenarioRun& run;
     ~Timed() {
-      ns.store(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                   std::chrono::steady_clock::now() - start)
-                   .count(),
-               std::memory_order_relaxed);
+      const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::steady_clock::now() - start)
+                               .count();
+      ns.store(elapsed, std::memory_order_relaxed);
+      objective.RecordRun(run.ok, run.abandoned, 1e-9 * static_cast<double>(elapsed));
     }
-  } timed{member_ns_[i], start};
+  } timed{*this, member_ns_[i], start, run};
   member_runs_->fetch_add(1, std::memory_order_relaxed);
   const TuningScenario& s = scenarios_[i];
   const Plant& truth = *s.plants.truth;
@@ -706,6 +709,32 @@ IntegrationMethod RobustObjective::RetryMethod() const {
   if (simulation_.method == IntegrationMethod::kAdams) return IntegrationMethod::kBdf;
   if (simulation_.method == IntegrationMethod::kBdf) return IntegrationMethod::kAdams;
   return IntegrationMethod::kAuto;
+}
+
+void RobustObjective::RecordRun(bool ok, bool abandoned, double seconds) const {
+  const std::string settings =
+      std::string(ToString(simulation_.method)) + " at rel_tol " + FormatNumber(simulation_.rel_tol);
+  std::lock_guard<std::mutex> lock(runs_->mutex);
+  auto& table = runs_->settings;
+  auto it = std::find_if(table.begin(), table.end(),
+                         [&](const RunStatistics& r) { return r.settings == settings; });
+  if (it == table.end()) it = table.insert(table.end(), RunStatistics{settings});
+  if (ok) {
+    ++it->ok;
+    it->ok_s += seconds;
+  } else if (abandoned) {
+    ++it->abandoned;
+    it->abandoned_s += seconds;
+  } else {
+    ++it->failed;
+    it->failed_s += seconds;
+    it->failed_max_s = std::max(it->failed_max_s, seconds);
+  }
+}
+
+std::vector<RunStatistics> RobustObjective::run_statistics() const {
+  std::lock_guard<std::mutex> lock(runs_->mutex);
+  return runs_->settings;
 }
 
 std::string RobustObjective::WorkKey(const SimulationOptions& o) const {

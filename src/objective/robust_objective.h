@@ -35,6 +35,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -193,6 +194,15 @@ class CostMemo {
                           const GainEvaluation& e) = 0;
 };
 
+// What the member runs of an objective cost under one integrator setting, by outcome: the cost
+// of failing trial points against successful ones (wall times in s).
+struct RunStatistics {
+  std::string settings;  // "erk at rel_tol 1e-06"
+  long ok = 0, failed = 0, abandoned = 0;  // abandoned: cut short beside a failed member
+  double ok_s = 0, failed_s = 0, abandoned_s = 0;  // total wall time of each kind
+  double failed_max_s = 0;                          // the longest failed run
+};
+
 class RobustObjective final : public LeastSquaresObjective {
  public:
   RobustObjective(const Controller& controller, const std::vector<TuningScenario>& scenarios,
@@ -255,6 +265,9 @@ class RobustObjective final : public LeastSquaresObjective {
   // Counts evaluations made elsewhere (a local start replayed from a journal) as if made here.
   void CountReplayed(long evaluations, double best_cost);
   double best_cost() const { return best_cost_; }
+  // The member runs of the evaluations so far (work-limit references not included), one entry
+  // per integrator setting in the order first used.
+  std::vector<RunStatistics> run_statistics() const;
   // Where best_cost() was evaluated (search coordinates); empty before the first evaluation and
   // where the best came from CountReplayed (a journal records costs, not the points).
   const Eigen::VectorXd& best_point() const { return best_x_; }
@@ -321,6 +334,12 @@ class RobustObjective final : public LeastSquaresObjective {
   std::vector<PrefetchedPoint> prefetched_;
   std::unique_ptr<PrefetchedPoint> last_residuals_;  // the last Residuals call's point and runs
   std::unique_ptr<std::atomic<long>> member_runs_ = std::make_unique<std::atomic<long>>(0);
+  struct RunTable {
+    std::mutex mutex;
+    std::vector<RunStatistics> settings;
+  };
+  std::unique_ptr<RunTable> runs_ = std::make_unique<RunTable>();
+  void RecordRun(bool ok, bool abandoned, double seconds) const;
   // The wall time of each member's last run (ns). RunAll and PrefetchResiduals hand the members
   // out costliest first, so that a long run does not start last while the other threads idle
   // (members differ by up to several times in cost). The results do not depend on the order.

@@ -470,6 +470,20 @@ std::string TuningResultJson(const TuningResult& r) {
             {"poorly_determined", directions}};
       }
       timing[g.name + "_wall_time_s"] = g.wall_time_s;
+      if (!g.runs.empty()) {
+        ordered_json runs = ordered_json::array();
+        for (const auto& s : g.runs) {
+          runs.push_back({{"settings", s.settings},
+                          {"ok", s.ok},
+                          {"ok_s", s.ok_s},
+                          {"failed", s.failed},
+                          {"failed_s", s.failed_s},
+                          {"failed_max_s", s.failed_max_s},
+                          {"abandoned", s.abandoned},
+                          {"abandoned_s", s.abandoned_s}});
+        }
+        timing[g.name + "_runs"] = runs;
+      }
     }
     sets.push_back(set);
   }
@@ -783,7 +797,22 @@ TuningResult ParseTuningResult(const std::string& text, const std::string& sourc
     if (!method.empty()) r.simulation_method = ParseName<IntegrationMethod>(method, "integrator.method");
     const auto& timing = doc.at("timing");
     r.wall_time_s = timing.value("total_wall_time_s", 0.0);
-    for (auto& g : r.gain_sets) g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);
+    for (auto& g : r.gain_sets) {
+      g.wall_time_s = timing.value(g.name + "_wall_time_s", 0.0);
+      if (!timing.contains(g.name + "_runs")) continue;  // absent before runs were counted
+      for (const auto& s : timing.at(g.name + "_runs")) {
+        RunStatistics runs;
+        runs.settings = s.at("settings").get<std::string>();
+        runs.ok = s.at("ok").get<long>();
+        runs.ok_s = s.at("ok_s").get<double>();
+        runs.failed = s.at("failed").get<long>();
+        runs.failed_s = s.at("failed_s").get<double>();
+        runs.failed_max_s = s.at("failed_max_s").get<double>();
+        runs.abandoned = s.at("abandoned").get<long>();
+        runs.abandoned_s = s.at("abandoned_s").get<double>();
+        g.runs.push_back(std::move(runs));
+      }
+    }
     if (timing.contains("phases_s")) {  // absent before the phases were timed
       const auto& phases = timing.at("phases_s");
       r.phase_wall_time.tuning_s = phases.value("tuning", 0.0);

@@ -61,6 +61,31 @@ std::string GainValues(const GainSetResult& g) {
 
 // ---- report.md sections, in order ------------------------------------------------------------
 
+// Per tuned set and integrator setting: what its tuning's member runs cost by outcome, failing
+// trial points against successful ones (gains.json timing.<set>_runs).
+std::vector<std::string> RunCostNotes(const TuningResult& tuned) {
+  std::vector<std::string> notes;
+  const auto ms = [](double total_s, long n) { return Sig(1e3 * total_s / static_cast<double>(n), 3) + " ms"; };
+  for (const auto& g : tuned.gain_sets) {
+    for (const auto& s : g.runs) {
+      if (s.ok == 0) continue;
+      std::string line = g.name + "'s tuning runs (" + s.settings + "): " + std::to_string(s.ok) +
+                         " succeeded (mean " + ms(s.ok_s, s.ok) + ")";
+      if (s.failed > 0) {
+        line += ", " + std::to_string(s.failed) + " failed (mean " + ms(s.failed_s, s.failed) +
+                ", " + Sig((s.failed_s / s.failed) / (s.ok_s / s.ok), 3) +
+                "x a successful one; the longest " + ms(s.failed_max_s, 1) + ")";
+      }
+      if (s.abandoned > 0) {
+        line += ", " + std::to_string(s.abandoned) + " cut short beside a failed member (mean " +
+                ms(s.abandoned_s, s.abandoned) + ")";
+      }
+      notes.push_back(line + ".");
+    }
+  }
+  return notes;
+}
+
 // The gain sets in the card's order: the tuned ones by robust objective, then the others.
 std::vector<std::size_t> CardOrder(const std::vector<ReportGainSet>& sets) {
   std::vector<std::size_t> order(sets.size());
@@ -207,6 +232,7 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     md << "- " << line << "\n";
   }
   for (const auto& line : SearchFindings(tuned)) md << "- " << line << "\n";
+  for (const auto& line : RunCostNotes(tuned)) md << "- " << line << "\n";
   for (const auto& line : BoundFindings(tuned, Spaces(data))) md << "- " << line << "\n";
   const auto& flags = data.flags;
   if (flags.empty()) {

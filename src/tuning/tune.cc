@@ -667,6 +667,7 @@ TuningResult Tune(const TuningProblem& given, const TuningOptions& options,
     bool interrupted = false;
     tuned.push_back(TuneUntilAgreement(problem, options.For(name), *controller, objective,
                                        start_gains, observer, &interrupted, journal));
+    tuned.back().runs = objective.run_statistics();
     // A tuned set is never worse than the published one it started from (compared where the
     // local stage chose it: ComparableCosts): where the search found nothing better, its point
     // is the start up to the rounding of the search coordinates (ln g), which may cost a few

@@ -97,6 +97,9 @@ struct GainSetResult {
   SearchAgreement agreement;
   double wall_time_s = 0;
   AccuracyCheck accuracy;     // of `evaluation`, after tuning (TuningOptions::accuracy_check)
+  // Tuned sets: what the member runs of its tuning cost, by outcome and integrator setting
+  // (written under gains.json's timing: a resumed tuning replays what it can, so it runs less).
+  std::vector<RunStatistics> runs;
 };
 
 // One member of the tuning set, as gains.json records it.

@@ -579,6 +579,35 @@ TEST(RobustObjective, AFailedRunIsAFinitePenaltyThatGrowsWithHowEarlyItFailed) {
   EXPECT_THAT(late.failures.front(), ::testing::HasSubstr("too_much_work"));
 }
 
+// Every member run is counted by outcome under its integrator setting: successes, failures (with
+// the longest) and runs cut short beside a failed member, with their wall times.
+TEST(RobustObjective, CountsItsRunsByOutcomeAndSetting) {
+  Fixture f(Aggregation::kWorst, 2);
+  RobustObjective objective = f.Make();
+  EXPECT_TRUE(objective.run_statistics().empty());
+  objective.Evaluate(f.gains);
+  objective.Evaluate(f.gains);
+  auto runs = objective.run_statistics();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].settings, std::string(ToString(f.simulation.method)) + " at rel_tol " +
+                                  FormatNumber(f.simulation.rel_tol));
+  EXPECT_EQ(runs[0].ok, 2 * static_cast<long>(f.members.size()));
+  EXPECT_EQ(runs[0].failed + runs[0].abandoned, 0);
+  EXPECT_GT(runs[0].ok_s, 0);
+  SimulationOptions failing = f.simulation;
+  failing.max_num_steps = 300;  // the robot needs ~600: every member fails part way
+  failing.rel_tol = 1e-7;       // another setting
+  objective.set_simulation(failing);
+  objective.Evaluate(f.gains);
+  runs = objective.run_statistics();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[1].ok, 0);
+  EXPECT_EQ(runs[1].failed + runs[1].abandoned, static_cast<long>(f.members.size()));
+  EXPECT_GT(runs[1].failed, 0);
+  EXPECT_GT(runs[1].failed_max_s, 0);
+  EXPECT_LE(runs[1].failed_max_s, runs[1].failed_s);
+}
+
 // The number of steps `gains` take on member i (a run outside the objective).
 long StepsOn(const Fixture& f, std::size_t i, const Gains& gains, const SimulationOptions& o) {
   const TuningScenario& m = f.members[i];

@@ -87,6 +87,29 @@ TEST(ParseTuningResult, RejectsOtherDocumentsNamingTheSource) {
   }
 }
 
+// The run statistics of a tuned set (timing.<set>_runs) come back as they were written.
+TEST(ParseTuningResult, RunStatisticsRoundTrip) {
+  const std::string path = std::string(SMCTUNE_SOURCE_DIR) + "/results/robot_2dof/gains.json";
+  TuningResult read = ParseTuningResult(test::ReadFile(path), path);
+  ASSERT_FALSE(read.gain_sets.empty());
+  RunStatistics s;
+  s.settings = "bdf at rel_tol 1e-06";
+  s.ok = 10;
+  s.ok_s = 0.25;
+  s.failed = 2;
+  s.failed_s = 0.5;
+  s.failed_max_s = 0.375;
+  s.abandoned = 1;
+  s.abandoned_s = 0.125;
+  read.gain_sets.back().runs = {s, s};
+  const std::string written = TuningResultJson(read);
+  const TuningResult again = ParseTuningResult(written, path);
+  EXPECT_EQ(TuningResultJson(again), written);
+  ASSERT_EQ(again.gain_sets.back().runs.size(), 2u);
+  EXPECT_EQ(again.gain_sets.back().runs[1].failed_max_s, 0.375);
+  EXPECT_EQ(again.gain_sets.back().runs[1].settings, "bdf at rel_tol 1e-06");
+}
+
 // A document of a format this build does not read (newer, or not a version at all) is refused
 // with its source and the versions that are read; the seed study and the journal header alike.
 TEST(ParseTuningResult, RefusesAFormatVersionItDoesNotRead) {
