@@ -18,12 +18,22 @@ namespace smctune {
 namespace {
 
 // The keys a config with these overrides has: a tune config, or with `simulate` a simulate config
-// (without a file: the built-in robot's, its INTSMC and tracking scenario for a simulate config).
+// (without a file, for the names --set does not give: the built-in robot, its INTSMC and tracking
+// scenario).
 std::vector<KeyDescription> Keys(const std::string& config, bool simulate,
                                  std::vector<std::string> sets) {
   if (config.empty()) {
-    sets.insert(sets.begin(), "plant.name=robot_2dof");
-    if (simulate) sets.insert(sets.begin() + 1, {"controller.name=intsmc", "scenario.name=tracking"});
+    const auto given = [&](const std::string& key) {
+      return std::any_of(sets.begin(), sets.end(),
+                         [&](const std::string& s) { return s.rfind(key + "=", 0) == 0; });
+    };
+    std::vector<std::string> names;
+    if (!given("plant.name") && !given("plant.file")) names.push_back("plant.name=robot_2dof");
+    if (simulate && !given("controller.name")) names.push_back("controller.name=intsmc");
+    if (simulate && !given("scenario.name") && !given("plant.file") && !given("plant.name")) {
+      names.push_back("scenario.name=tracking");
+    }
+    sets.insert(sets.begin(), names.begin(), names.end());
   }
   return simulate ? DescribeRunKeys(config, sets) : DescribeTuneKeys(config, sets);
 }

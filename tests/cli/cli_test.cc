@@ -349,6 +349,12 @@ TEST(Cli, ListKeysShowsEveryKeyAndTheCommittedReferenceIsCurrent) {
        "--set", "bounds.ntsmc.K=1 2"});
   ASSERT_EQ(hydraulic.code, 0) << hydraulic.err;
   EXPECT_THAT(hydraulic.out, AllOf(HasSubstr("bounds.ntsmc.k0 = "), HasSubstr("bounds.ntsmc.K = 1 2")));
+  // A plant named by --set alone (no config file) replaces the default robot.
+  const auto duffing = test::RunCliCaptured(
+      {"list", "keys", "plant", "--set",
+       "plant.file=" + std::string(SMCTUNE_SOURCE_DIR) + "/problems/duffing.plant.ini"});
+  ASSERT_EQ(duffing.code, 0) << duffing.err;
+  EXPECT_THAT(duffing.out, AllOf(HasSubstr("plant.name = duffing"), HasSubstr("plant.k3 = ")));
   const auto simulate = test::RunCliCaptured({"list", "keys", "simulation", "--simulate"});
   EXPECT_THAT(simulate.out, HasSubstr("simulation.rel_tol = 1e-06\n"
                                       "    relative tolerance of the integrator\n"
