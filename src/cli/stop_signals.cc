@@ -39,10 +39,4 @@ StopSignals::~StopSignals() {
   for (int i = 0; i < 3; ++i) std::signal(kStopSignals[i], previous_[i]);
 }
 
-void StopSignals::Default() {
-  for (int i = 0; i < 3; ++i) {
-    if (!g_ignored[i]) std::signal(kStopSignals[i], SIG_DFL);
-  }
-}
-
 }  // namespace smctune

@@ -21,8 +21,6 @@ class StopSignals {
   ~StopSignals();
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
-  // The default actions again (the handler does this itself on the first signal).
-  void Default();
 
  private:
   void (*previous_[3])(int) = {};

@@ -406,7 +406,7 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   }
   const bool quiet = cl.vm.count("quiet") > 0;
   SetOptimiserLogging(cl.vm.count("verbose") > 0);
-  StopSignals signals;
+  const StopSignals signals;  // SIGINT, SIGTERM, SIGHUP: stop after the current simulations
   const std::vector<TuneOutcome> outcomes = TuneAll(loaded, dirs, journals, quiet, err);
   // What every config did, in config order: its table and report (the report of what finished
   // where it was stopped), a line for each config a stop kept from starting, then the first
@@ -428,9 +428,9 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     }
     out << outcomes[i].out;
     if (outcomes[i].code == kExitInterrupted) {
-      // The report of what finished; a second Ctrl-C ends it at once (its files are atomic).
+      // The report of what finished; a second Ctrl-C ends it at once (the handler restored the
+      // default actions on the first; its files are atomic).
       code = kExitInterrupted;
-      signals.Default();
       if (!no_report) {
         err << "smctune tune: interrupted; writing the report of what finished (resume with "
                "`smctune tune --resume " << dir << "`)\n";
