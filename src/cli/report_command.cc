@@ -35,6 +35,7 @@ int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::
   TuningResult result =
       ParseTuningResult(ReadInputFile(path, "gains.json", std::size_t{256} << 20), path);
   TuneConfig config = LoadStoredTuneConfig(result, path);
+  RelabelMembers(config.problem, &result);
   // simulation.method = auto: the report integrates with the tuning's choice.
   if (config.problem.simulation.method == IntegrationMethod::kAuto) {
     config.problem.simulation.method = result.simulation_method;

@@ -154,7 +154,7 @@ std::vector<Figure> ScenarioFigures(const std::string& plant_name, const Nominal
   }
   {
     TimeFigure f(scenario + "_sliding",
-                 "Sliding variables (sigma of INTSMC, s of NTSMC; units in the legend) — " + where,
+                 "Sliding variables (sigma of INTSMC, s of NTSMC) — " + where,
                  results);
     for (std::size_t i = 0; i < shape.outputs.size(); ++i) {
       PlotPanel panel{kTime, "sliding variable of " + shape.outputs[i].name};
@@ -301,7 +301,7 @@ Figure ParetoFigure(const TuningResult& tuned, const std::vector<ReportGainSet>&
     }
     PlotSeries series = Series(s, add(g.controller + "_front", x, y), " front");
     series.x_column = series.y_column - 1;
-    series.label = g.controller + " front (non-dominated, within the limit)";
+    series.label = g.controller + " front";  // its non-dominated points within their limits
     series.with = "linespoints";
     panel.series.push_back(series);
   }
@@ -313,8 +313,7 @@ Figure HeldOutFigure(const std::vector<std::string>& scenario_names, const HeldO
                      const std::vector<ReportGainSet>& sets) {
   Figure f;
   f.name = "held_out";
-  f.title = "Held-out cases: distribution of the score (RMSE / published INTSMC RMSE on the "
-            "nominal member; failed runs omitted)";
+  f.title = "Held-out cases: distribution of the score (failed runs omitted)";
   for (const auto& scenario : scenario_names) {
     const auto index = MembersOf(h.members, scenario);
     PlotPanel panel{"score J (1 = published INTSMC on the nominal " + scenario + " case)",

@@ -28,17 +28,6 @@ std::string LimitUnit(const std::string& limit, const std::string& unit) {
   return " " + unit;
 }
 
-// The point of a finding: its box dimensions' values.
-std::string Point(const AdversaryFinding& f) {
-  std::string s;
-  for (const auto& name : f.box) {
-    const auto t = f.truth.find(name);
-    const double v = t != f.truth.end() ? t->second : f.settings.at(name);
-    s += (s.empty() ? "" : ", ") + name + " = " + Sig(v);
-  }
-  return s;
-}
-
 }  // namespace
 
 std::string DescribeBreak(const LimitBreak& b, const std::string& member_label,
@@ -190,40 +179,6 @@ std::vector<std::string> AccuracyFindings(const std::vector<GuardedNumbers>& gro
                     "); the largest relative difference is " + Sig(a.max_relative_difference, 2) +
                     " (" + a.where + ", " + largest->gain_set + "), within the bound " +
                     Sig(a.bound) + ".");
-  }
-  return lines;
-}
-
-std::vector<std::string> AdversarialFindings(const TuningResult& result) {
-  std::vector<std::string> lines;
-  if (result.adversarial.empty()) return lines;
-  const AdversarialRound& last = result.adversarial.back();
-  for (const auto& g : result.gain_sets) {
-    std::string flagged;
-    int count = 0, scenarios = 0;
-    for (const auto& f : last.findings) {
-      if (f.gain_set != g.name) continue;
-      ++scenarios;
-      if (!f.flagged) continue;
-      ++count;
-      flagged += (flagged.empty() ? " " : "; ") + f.scenario + " at " + Point(f) + ": ";
-      if (!f.failure.empty()) {
-        flagged += "fails (" + f.failure + ")";
-      } else {
-        flagged += "score " + Sig(f.score) + " vs " + Sig(f.tuning_worst) +
-                   " on its worst tuning member (x" + Sig(f.score / f.tuning_worst, 3) + ")";
-        for (const auto& b : f.breaks) flagged += ", breaks " + DescribeBreak(b, "that case", result);
-      }
-    }
-    if (count > 0) {
-      lines.push_back("**Adversarial check: " + g.name + " has a worse case inside the box on " +
-                      std::to_string(count) + " of " + std::to_string(scenarios) +
-                      " scenarios**:" + flagged + ".");
-    } else if (scenarios > 0) {
-      lines.push_back("Adversarial check: the worst case of " + g.name + " found in the box is "
-                      "within the tolerance of its worst tuning member on all " +
-                      std::to_string(scenarios) + " scenarios.");
-    }
   }
   return lines;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The findings a report's summary states about a tuning result, each checked on every member,
 // scenario or gain set it names: broken effort limits and saturated time on any tuning-set
-// member, the adversarial worst cases, and tuned gains at a search bound. A finding that
+// member, the accuracy guard, the searches and tuned gains at a search bound. A finding that
 // something is wrong starts with a bold phrase; the positive statements ("every gain set is
 // within every effort limit on all 4 members") appear only when they hold.
 
@@ -17,8 +17,6 @@ namespace smctune {
 // time, one line per gain set.
 std::vector<std::string> LimitFindings(const TuningResult& result);
 
-// The last adversarial round: per gain set, the flagged worst cases (or that none was found).
-std::vector<std::string> AdversarialFindings(const TuningResult& result);
 // One group of reported numbers the accuracy guard checked, e.g. what = "tuned_intsmc's
 // held-out RMSEs".
 struct GuardedNumbers {

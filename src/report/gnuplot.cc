@@ -32,8 +32,18 @@ std::string GnuplotQuoted(const std::string& text) {
 
 
 constexpr int kPanelHeightPx = 260;
+// The report page's column is about 930 px wide in a 1280 px window (html.cc's style): a figure
+// that fits it is shown at its own size, so its text keeps the sizes below (>= 10 px; the
+// Chromium test checks the rendered scale and the SVGs' font sizes).
+constexpr int kWidthPx = 900;
+constexpr int kFontPx = 11, kKeyFontPx = 11, kTitleFontPx = 13;
 constexpr int kTitleHeightPx = 50;
 constexpr int kMinHeightPx = 420;
+
+std::string KeyCommand() {
+  return "set key outside right top vertical spacing 1.1 font '," + std::to_string(kKeyFontPx) +
+         "'\n";
+}
 
 }  // namespace
 
@@ -65,7 +75,7 @@ std::string GnuplotScript(const Figure& f) {
   const int height = std::max(kMinHeightPx, kTitleHeightPx + kPanelHeightPx * panels);
   // Screen fractions: room for the title at the top and for the legend on the right.
   const double top = 1.0 - static_cast<double>(kTitleHeightPx) / height;
-  const double bottom = 45.0 / height;
+  const double bottom = 58.0 / height;
   const double spacing = 55.0 / height;
   std::ostringstream s;
   s << "# " << f.title << "\n"
@@ -73,16 +83,18 @@ std::string GnuplotScript(const Figure& f) {
     << "if (!exists(\"format\")) format = 'png'\n"
     << "if (!exists(\"outfile\")) outfile = " << GnuplotQuoted(f.name) << " . '.' . format\n"
     << "if (format eq 'svg') {\n"
-    << "  set terminal svg noenhanced size 1100," << height << " font 'sans,10' background '#ffffff'\n"
+    << "  set terminal svg noenhanced size " << kWidthPx << "," << height << " font 'sans," << kFontPx
+    << "' background '#ffffff'\n"
     << "} else {\n"
-    << "  set terminal pngcairo noenhanced size 1100," << height << " font 'sans,10'\n"
+    << "  set terminal pngcairo noenhanced size " << kWidthPx << "," << height << " font 'sans,"
+    << kFontPx << "'\n"
     << "}\n"
     << "set output outfile\n"
     << "set datafile separator ','\n"
     << "set grid\n"
-    << "set key outside right top vertical spacing 1.1 font ',9'\n"
+    << KeyCommand()
     << "set multiplot layout " << panels << ",1 title " << GnuplotQuoted(f.title)
-    << " font ',12' margins 0.10,0.76," << bottom << "," << top << " spacing 0.08," << spacing
+    << " font '," << kTitleFontPx << "' margins 0.10,0.76," << bottom << "," << top << " spacing 0.08," << spacing
     << "\n";
   // A legend only where it differs from the one above (the gain sets repeat in every panel).
   const auto labels = [](const PlotPanel& p) {
@@ -97,7 +109,7 @@ std::string GnuplotScript(const Figure& f) {
     const PlotPanel& p = f.panels[k];
     if (k > 0) {
       s << (labels(p) == labels(f.panels[k - 1]) ? "unset key\n"
-                                                 : "set key outside right top vertical spacing 1.1 font ',9'\n");
+                                                 : KeyCommand());
     }
     s << "set xlabel " << GnuplotQuoted(p.x_label) << "\n"
       << "set ylabel " << GnuplotQuoted(p.y_label) << "\n"

@@ -139,7 +139,7 @@ button.copy{float:right;font-size:.8rem}
 
 // Runs on load: every figure decoded, at least one table, the results card (the first table
 // after the "Results" heading) inside the first screen, and no element wider than the window;
-// the outcome in data-selfcheck.
+// the outcome in data-selfcheck, with the smallest figure text as rendered (px).
 constexpr const char* kSelfCheck = R"(
 window.addEventListener('load', function () {
   var images = Array.prototype.slice.call(document.querySelectorAll('img.figure'));
@@ -154,10 +154,23 @@ window.addEventListener('load', function () {
   var wide = Array.prototype.filter.call(document.querySelectorAll('main > *'), function (e) {
     return e.getBoundingClientRect().right > width + 1;
   }).length + (document.documentElement.scrollWidth > width ? 1 : 0);
+  // The smallest text of the figures as the page shows it: each embedded SVG's smallest font
+  // size times the scale it is rendered at (its width on the page / its own width).
+  var textPx = images.reduce(function (m, i) {
+    var src = i.getAttribute('src');
+    var prefix = 'data:image/svg+xml;base64,';
+    if (i.naturalWidth === 0 || src.indexOf(prefix) !== 0) return m;
+    var sizes = atob(src.substring(prefix.length)).match(/font-size="[0-9.]+"/g) || [];
+    var scale = i.getBoundingClientRect().width / i.naturalWidth;
+    return sizes.reduce(function (n, s) {
+      return Math.min(n, parseFloat(s.substring(11)) * scale);
+    }, m);
+  }, Infinity);
   var ok = broken.length === 0 && tables > 0 && onScreen === 1 && wide === 0;
   document.body.setAttribute('data-selfcheck', (ok ? 'ok' : 'failed') +
       ' figures=' + images.length + ' broken=' + broken.length + ' tables=' + tables +
-      ' card=' + onScreen + ' overflowing=' + wide + ' width=' + width);
+      ' card=' + onScreen + ' overflowing=' + wide + ' width=' + width +
+      ' figure_text_px=' + (isFinite(textPx) ? textPx.toFixed(1) : 'none'));
   document.querySelectorAll('button.copy').forEach(function (b) {
     b.addEventListener('click', function () {
       var text = document.getElementById(b.getAttribute('data-target')).textContent;

@@ -120,6 +120,99 @@ std::string LargestEffortShare(const GainSetResult& g, const TuningResult& tuned
   return worst < 0 ? "" : Percent(worst) + " of " + names[which];
 }
 
+// Every gain set on the adversarial cases, for the card and the notes: where the set to use
+// fails, breaks a limit or is beaten by another set (beyond the score tolerance) the case bears
+// on the choice (a card finding); that every set does worse there than on its own tuning members
+// is true of any box wider than its samples (a note).
+void AdversarialCaseLines(const ReportData& data, const GainSetResult* use,
+                          std::vector<std::string>* card, std::vector<std::string>* notes) {
+  const AdversarialCases& cases = data.adversarial;
+  if (cases.empty()) return;
+  const TuningResult& tuned = *data.tuning;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  const std::size_t n = cases.findings.size();
+  const std::string of = " of " + std::to_string(n) + " adversarial cases";
+  const auto label = [&](std::size_t k) {
+    return cases.members[k].label + " (the worst case of " + cases.findings[k]->gain_set + ")";
+  };
+  for (std::size_t g = 0; g < sets.size(); ++g) {
+    const GainSetResult& set = *sets[g].result;
+    const GainEvaluation& e = cases.evaluations[g];
+    const bool chosen = &set == use;
+    const std::string open = chosen ? "**" : "", close = chosen ? "**" : "";
+    std::vector<std::string>* out = chosen ? card : notes;
+    if (!e.failures.empty()) {
+      out->push_back(open + set.name + " fails on " + std::to_string(e.failures.size()) + of +
+                     close + " (first: " + e.failures.front() + ").");
+    }
+    if (!e.breaks.empty()) {
+      std::vector<bool> broken(n, false);
+      const LimitBreak* largest = &e.breaks.front();
+      const auto excess = [](const LimitBreak& b) { return b.bound > 0 ? b.value / b.bound : HUGE_VAL; };
+      for (const auto& b : e.breaks) {
+        broken[static_cast<std::size_t>(b.member)] = true;
+        if (excess(b) > excess(*largest)) largest = &b;
+      }
+      out->push_back(open + set.name + " breaks an effort limit on " +
+                     std::to_string(std::count(broken.begin(), broken.end(), true)) + of + close +
+                     " (the largest excess: " +
+                     DescribeBreak(*largest,
+                                   cases.members[static_cast<std::size_t>(largest->member)].label,
+                                   tuned) +
+                     ").");
+    }
+  }
+  if (use == nullptr) return;
+  std::size_t u = 0;
+  while (sets[u].result != use) ++u;
+  const auto& own = cases.evaluations[u].scenario_score;
+  const double tolerance = data.score_tolerance;
+  std::vector<std::string> beaten;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::size_t best = u;
+    for (std::size_t g = 0; g < sets.size(); ++g) {
+      const double s = cases.evaluations[g].scenario_score[k];
+      const double b = cases.evaluations[best].scenario_score[k];
+      if (std::isfinite(s) && (!std::isfinite(b) || s < b)) best = g;
+    }
+    const double a = own[k], b = cases.evaluations[best].scenario_score[k];
+    if (best != u && (!std::isfinite(a) || b * (1 + tolerance) < a)) {
+      beaten.push_back(sets[best].result->name + " scores " + Sig(b) + " against " +
+                       (std::isfinite(a) ? Sig(a) + " (x" + Sig(a / b, 3) + ")" : "a failed run") +
+                       " on " + label(k));
+    }
+  }
+  const std::string by = tolerance > 0 ? " by more than " + FormatSignificant(100 * tolerance, 2) +
+                                             " %" : "";
+  if (!beaten.empty()) {
+    std::string line = "**Another set scores lower than " + use->name + by + " on " +
+                       std::to_string(beaten.size()) + of + "**:";
+    for (std::size_t k = 0; k < beaten.size(); ++k) line += (k ? "; " : " ") + beaten[k];
+    card->push_back(line + ".");
+  } else if (cases.evaluations[u].failures.empty() && cases.evaluations[u].breaks.empty()) {
+    notes->push_back("Adversarial cases: " + use->name + " scores lowest (to " +
+                     (tolerance > 0 ? FormatSignificant(100 * tolerance, 2) + " %" : "the bit") +
+                     ") on all " + std::to_string(n) +
+                     " worst cases the search found (one per gain set and scenario) and breaks no "
+                     "limit there, so they do not change the choice (every set on every case: "
+                     "Adversarial worst-case check).");
+  }
+  double low = HUGE_VAL, high = 0;
+  for (const AdversaryFinding* f : cases.findings) {
+    const double r = f->score / f->tuning_worst;
+    if (std::isfinite(r)) {
+      low = std::min(low, r);
+      high = std::max(high, r);
+    }
+  }
+  if (high > 0) {
+    notes->push_back("On the case found for it, each set scores x" + Sig(low, 3) + (high > low ? "–x" + Sig(high, 3) : "") +
+                     " its own worst tuning member's score: the box holds harder cases than the "
+                     "tuning set samples, for every set alike; what matters is how the sets "
+                     "compare there.");
+  }
+}
+
 // The results card: one row per gain set, then the findings that bear on the choice between
 // them (at most kCardFindings; the rest go to the notes).
 constexpr std::size_t kCardFindings = 5;
@@ -190,11 +283,14 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
     }
   }
   for (const auto& line : LimitFindings(tuned)) findings.push_back(line);
+  std::vector<std::string> case_notes;
+  AdversarialCaseLines(data, use, &findings, &case_notes);
   for (const auto& f : data.flags) findings.push_back(f);
   const std::size_t shown = std::min(findings.size(), kCardFindings);
   for (std::size_t k = 0; k < shown; ++k) md << k + 1 << ". " << findings[k] << "\n";
   if (findings.size() > shown) {
-    md << "\n" << findings.size() - shown << " more findings of this kind are in the notes below.\n";
+    md << "\n" << findings.size() - shown << (findings.size() - shown == 1 ? " more finding of this kind is" : " more findings of this kind are")
+       << " in the notes below.\n";
   }
   md << "\n## Notes\n\n";
   // The effort limits, the adversarial worst cases, the integrator, the guard, the searches.
@@ -223,7 +319,7 @@ void Summary(const ReportData& data, const std::string& dir, std::ostringstream&
                                                          : "penalises them on each scenario's nominal member")
      << " (`constraints.on = " << ToString(problem.constraints_on)
      << "`); breaks are checked on every member. Per member: gains.json.\n";
-  for (const auto& line : AdversarialFindings(tuned)) md << "- " << line << "\n";
+  for (const auto& line : case_notes) md << "- " << line << "\n";
   if (!tuned.method_choice.empty()) {
     md << "- Integrator of every simulation of the tuning and of this report: "
        << tuned.method_choice << ".\n";
@@ -334,6 +430,41 @@ void TuningSetTable(const ReportData& data, std::ostringstream& md) {
   }
 }
 
+// Every gain set on each worst case of the last round, relative to the lowest score there.
+void CaseTable(const ReportData& data, std::ostringstream& md) {
+  const AdversarialCases& cases = data.adversarial;
+  if (cases.empty()) return;
+  const std::vector<ReportGainSet>& sets = data.sets;
+  md << "\n### Every gain set on each worst case\n\nEach row is the worst case the search found "
+        "for one gain set and scenario (the last round); every gain set is scored there as on the "
+        "tuning set (score J_s, every effort limit applied), with its ratio to the lowest score on "
+        "that case (**bold**: the lowest). A case bears on the choice where the set ranked first "
+        "is not the lowest there, fails or breaks a limit (the results card says so).\n\n"
+        "| case | found for |";
+  for (const auto& g : sets) md << " " << g.result->name << " |";
+  md << "\n|---|---|";
+  for (std::size_t g = 0; g < sets.size(); ++g) md << "---|";
+  md << "\n";
+  for (std::size_t k = 0; k < cases.findings.size(); ++k) {
+    double lowest = HUGE_VAL;
+    for (const auto& e : cases.evaluations) {
+      if (std::isfinite(e.scenario_score[k])) lowest = std::min(lowest, e.scenario_score[k]);
+    }
+    md << "| " << cases.members[k].label << " | " << cases.findings[k]->gain_set << " |";
+    for (const auto& e : cases.evaluations) {
+      const double s = e.scenario_score[k];
+      int breaks = 0;
+      for (const auto& b : e.breaks) breaks += b.member == static_cast<int>(k);
+      std::string cell = !std::isfinite(s) ? std::string("failed")
+                         : s == lowest      ? "**" + Sig(s) + "** (x1)"
+                                            : Sig(s) + " (x" + Sig(s / lowest, 3) + ")";
+      if (breaks > 0) cell += ", breaks " + std::to_string(breaks) + " limit" + (breaks > 1 ? "s" : "");
+      md << " " << cell << " |";
+    }
+    md << "\n";
+  }
+}
+
 void AdversarialSection(const ReportData& data, std::ostringstream& md) {
   const TuningResult& tuned = *data.tuning;
   if (tuned.adversarial.empty()) return;
@@ -345,8 +476,10 @@ void AdversarialSection(const ReportData& data, std::ostringstream& md) {
         "(so it compares across the box). Flagged: the run fails, an effort limit breaks, or the "
         "score exceeds the set's worst tuning member by more than "
      << Percent(tuned.adversarial.front().tolerance) << " (`adversarial.tolerance`).\n";
+  CaseTable(data, md);
   for (const auto& round : tuned.adversarial) {
-    md << "\n### Round " << round.round << "\n\n| gain set | scenario | worst tuning member | score "
+    md << "\n### Round " << round.round << "\n\nEach set's worst case against its own worst tuning "
+          "member (ratio: of the two scores).\n\n| gain set | scenario | worst tuning member | score "
           "| worst found | score | ratio |";
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) {
       md << " RMSE e_" << tuned.output_names[c] << " (" << tuned.output_units[c] << ") |";
@@ -355,12 +488,7 @@ void AdversarialSection(const ReportData& data, std::ostringstream& md) {
     for (std::size_t c = 0; c < tuned.output_names.size(); ++c) md << "---|";
     md << "---|---|\n";
     for (const auto& f : round.findings) {
-      std::string point;
-      for (const auto& name : f.box) {
-        const auto t = f.truth.find(name);
-        point += (point.empty() ? "" : ", ") + name + " = " +
-                 Sig(t != f.truth.end() ? t->second : f.settings.at(name));
-      }
+      const std::string point = AdversarialPoint(*data.problem, f.scenario, f.truth, f.settings);
       md << "| " << f.gain_set << " | " << f.scenario << " | " << f.tuning_worst_member << " | "
          << Sig(f.tuning_worst) << " | " << (point.empty() ? "—" : point) << " | "
          << (f.failure.empty() ? Sig(f.score) : "failed: " + f.failure) << " | "

@@ -144,6 +144,45 @@ HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions&
   return held_out;
 }
 
+// The last adversarial round's worst cases, every gain set scored on each.
+AdversarialCases EvaluateAdversarialCases(const TuningProblem& problem,
+                                          const TuningOptions& tuning_options,
+                                          const TuningResult& tuned,
+                                          const std::vector<ReportGainSet>& sets,
+                                          const ReportProgress& progress) {
+  AdversarialCases cases;
+  if (tuned.adversarial.empty()) return cases;
+  std::map<std::string, std::vector<double>> normalisation;
+  for (const auto& m : tuned.members) {
+    if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
+  }
+  for (const auto& f : tuned.adversarial.back().findings) {
+    const auto norm = normalisation.find(f.scenario);
+    if (norm == normalisation.end()) continue;  // not a tuned scenario of this result
+    cases.findings.push_back(&f);
+  }
+  cases.members.resize(cases.findings.size());
+  ParallelFor(static_cast<int>(cases.findings.size()), tuning_options.threads, [&](int k) {
+    const AdversaryFinding& f = *cases.findings[static_cast<std::size_t>(k)];
+    cases.members[static_cast<std::size_t>(k)] =
+        WorstCaseMember(problem, f, normalisation.at(f.scenario));
+  });
+  RobustObjectiveOptions options = problem.objective;
+  options.threads = tuning_options.threads;
+  for (const auto& g : sets) {
+    RobustObjective objective(*g.controller, cases.members, g.space, problem.simulation, options);
+    cases.evaluations.push_back(objective.Evaluate(g.result->gains));
+    if (tuning_options.accuracy_check) {
+      cases.accuracy.push_back(CheckEvaluationAccuracy(problem, tuning_options, *g.controller,
+                                                       cases.members, g.result->gains,
+                                                       cases.evaluations.back()));
+    }
+    progress("adversarial cases", static_cast<int>(cases.evaluations.size()),
+             static_cast<int>(sets.size()));
+  }
+  return cases;
+}
+
 }  // namespace
 
 std::vector<std::string> WorseThanPublished(const HeldOutResult& h,
@@ -253,6 +292,9 @@ std::vector<GuardedNumbers> ReportGuards(const ReportData& data) {
     if (g < data.held_out.accuracy.size()) {
       groups.push_back({name, "held-out RMSEs", data.held_out.accuracy[g]});
     }
+    if (g < data.adversarial.accuracy.size()) {
+      groups.push_back({name, "RMSEs on the adversarial cases", data.adversarial.accuracy[g]});
+    }
   }
   return groups;
 }
@@ -278,6 +320,10 @@ ReportData BuildReport(const TuningProblem& problem, const TuningOptions& option
   }
   progress("held-out members", 0, static_cast<int>(data.sets.size()));
   data.held_out = EvaluateHeldOut(problem, o, result, data.sets, progress);
+  if (!result.adversarial.empty()) {
+    progress("adversarial cases", 0, static_cast<int>(data.sets.size()));
+    data.adversarial = EvaluateAdversarialCases(problem, o, result, data.sets, progress);
+  }
   const bool confirmed = o.accuracy_check && problem.objective.measure == ErrorMeasure::kRmse;
   data.score_tolerance = confirmed ? o.accuracy_bound : 0;
   data.flags = WorseThanPublished(data.held_out, data.sets, data.score_tolerance);

@@ -44,6 +44,17 @@ struct HeldOutResult {
   std::vector<AccuracyCheck> accuracy;      // per gain set (empty: TuningOptions::accuracy_check off)
 };
 
+// Every gain set on every worst case of the last adversarial round (one per gain set and named
+// scenario), scored as on the tuning set (normalised by the scenario's nominal member, every
+// effort limit applied), so that the sets compare with each other on each case.
+struct AdversarialCases {
+  std::vector<const AdversaryFinding*> findings;  // into the tuning result's last round
+  std::vector<TuningScenario> members;            // per finding, at its point
+  std::vector<GainEvaluation> evaluations;        // per gain set
+  std::vector<AccuracyCheck> accuracy;            // per gain set (empty: the guard is off)
+  bool empty() const { return findings.empty(); }
+};
+
 // One bold line per tuned set and published set (of `sets`) where the tuned one scores worse on
 // a tuning member or held-out case by more than `tolerance` (relative: ReportData::
 // score_tolerance; a smaller difference is not resolved by the confirmed scores), e.g.
@@ -71,6 +82,7 @@ struct ReportData {
   std::vector<TuningScenario> tuning_set;
   std::vector<NominalRuns> nominal;  // per problem scenario
   HeldOutResult held_out;
+  AdversarialCases adversarial;
   // The accuracy guard's reference settings (AccuracyReferences' labels; empty if it is off).
   std::vector<std::string> accuracy_references;
   // The relative difference below which a tuned set's score is not called worse than a published
@@ -91,7 +103,8 @@ struct ReportData {
 };
 
 // The accuracy guard's groups of the report: the tuning result's (TuningGuards), then per gain
-// set its nominal tables (merged over the scenarios) and its held-out RMSEs.
+// set its nominal tables (merged over the scenarios), its held-out RMSEs and its RMSEs on the
+// adversarial cases.
 std::vector<GuardedNumbers> ReportGuards(const ReportData& data);
 
 // Re-simulates and evaluates everything (members in parallel on options.threads threads), and

@@ -20,27 +20,18 @@ double ScoreAgainst(const std::vector<double>& measure, const std::vector<double
   return std::sqrt(mean_sq / static_cast<double>(measure.size()));
 }
 
-std::string PointLabel(const std::string& scenario, const std::vector<BoxDimension>& box,
-                       const ParamValues& truth, const ParamValues& settings) {
-  std::string label = scenario + ", adversarial";
-  for (std::size_t i = 0; i < box.size(); ++i) {
-    const auto& d = box[i];
-    label += (i ? ", " : ": ") + d.name + " = " +
-             FormatSignificant(d.setting ? settings.at(d.name) : truth.at(d.name), 4);
-  }
-  return label;
-}
 
-// The member of `nominal`'s scenario at (truth, settings), normalised like `nominal`, with the
-// absolute effort limits and, if `published_limits`, also those relative to the published INTSMC
-// gains (one more simulation: their effort on this member), constrained.
-TuningScenario MemberAt(const TuningProblem& problem, const TuningScenario& nominal,
-                        const std::vector<BoxDimension>& box, const ParamValues& truth,
+// The member of `scenario` at (truth, settings), normalised by `normalisation` (the scenario's
+// nominal member's), with the absolute effort limits and, if `published_limits`, also those
+// relative to the published INTSMC gains (one more simulation: their effort on this member),
+// constrained.
+TuningScenario MemberAt(const TuningProblem& problem, const std::string& scenario,
+                        const std::vector<double>& normalisation, const ParamValues& truth,
                         const ParamValues& settings, bool published_limits) {
-  const std::string& scenario = nominal.scenario.name;
-  TuningScenario m = MakeTuningMember(problem, scenario, PointLabel(scenario, box, truth, settings),
-                                      truth, settings);
-  m.normalisation = nominal.normalisation;
+  TuningScenario m = MakeTuningMember(problem, scenario,
+                                      AdversarialLabel(problem, scenario, truth, settings), truth,
+                                      settings);
+  m.normalisation = normalisation;
   m.constrained = true;
   const int inputs = m.plants.truth->num_inputs();
   m.limits = MemberLimits(problem, inputs, nullptr);
@@ -102,7 +93,8 @@ class AdversaryObjective final : public LeastSquaresObjective {
       (box_[i].setting ? p.settings : p.truth)[box_[i].name] = v;
     }
     std::vector<TuningScenario> one;
-    one.push_back(MemberAt(problem_, nominal_, box_, p.truth, p.settings, published_limits));
+    one.push_back(MemberAt(problem_, nominal_.scenario.name, nominal_.normalisation, p.truth,
+                           p.settings, published_limits));
     RobustObjective objective(controller_, one, SearchSpace(controller_, problem_),
                               problem_.simulation, options_);
     p.evaluation = objective.Evaluate(gains_);
@@ -233,6 +225,34 @@ std::vector<BoxDimension> AdversarialBox(const TuningProblem& problem, const std
   return box;
 }
 
+std::string AdversarialPoint(const TuningProblem& problem, const std::string& scenario,
+                             const ParamValues& truth, const ParamValues& settings) {
+  std::string point;
+  for (const auto& d : AdversarialBox(problem, scenario)) {
+    const ParamValues& values = d.setting ? settings : truth;
+    const auto it = values.find(d.name);
+    const double v = it != values.end()
+                         ? it->second
+                         : Get(DefaultValues(d.setting ? problem.plant->FindScenario(
+                                                             scenario, "scenario.names").params
+                                                       : problem.plant->truth),
+                               d.name);
+    point += (point.empty() ? "" : ", ") + ValueText(problem, scenario, d.name, v);
+  }
+  return point;
+}
+
+std::string AdversarialLabel(const TuningProblem& problem, const std::string& scenario,
+                             const ParamValues& truth, const ParamValues& settings) {
+  const std::string point = AdversarialPoint(problem, scenario, truth, settings);
+  return scenario + ", adversarial" + (point.empty() ? "" : ": " + point);
+}
+
+TuningScenario WorstCaseMember(const TuningProblem& problem, const AdversaryFinding& finding,
+                               const std::vector<double>& normalisation) {
+  return MemberAt(problem, finding.scenario, normalisation, finding.truth, finding.settings, true);
+}
+
 std::vector<AdversaryFinding> FindWorstCases(const TuningProblem& problem,
                                              const AdversarialOptions& options,
                                              const std::vector<TuningScenario>& tuning,
@@ -271,8 +291,7 @@ TuningScenario AdversarialMember(const TuningProblem& problem,
     if (m.nominal && m.scenario.name == finding.scenario) nominal = &m;
   }
   SMCTUNE_CHECK(nominal != nullptr);
-  const auto box = AdversarialBox(problem, finding.scenario);
-  TuningScenario m = MemberAt(problem, *nominal, box, finding.truth, finding.settings, true);
+  TuningScenario m = WorstCaseMember(problem, finding, nominal->normalisation);
   m.constrained = problem.constraints_on == ConstraintScope::kAll || !finding.breaks.empty();
   m.origin = "adversarial round " + std::to_string(round) + " (" + finding.gain_set + ")";
   return m;

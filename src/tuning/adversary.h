@@ -136,6 +136,19 @@ std::vector<AdversaryFinding> FindWorstCases(const TuningProblem& problem,
                                              const std::atomic<bool>* stop = nullptr,
                                              const std::function<void(long)>& searched = {});
 
+// "delta = 42.16 kg, x0_position = 0.3 m": a point of the scenario's box (AdversarialBox), and
+// the label of its member, "tracking, adversarial: delta = 42.16 kg, x0_position = 0.3 m".
+std::string AdversarialPoint(const TuningProblem& problem, const std::string& scenario,
+                             const ParamValues& truth, const ParamValues& settings);
+std::string AdversarialLabel(const TuningProblem& problem, const std::string& scenario,
+                             const ParamValues& truth, const ParamValues& settings);
+
+// The member at a finding's point, normalised by `normalisation` (its scenario's nominal
+// member's), with every effort limit (the published gains' effort there for "published" ones;
+// one simulation), constrained: how every gain set is scored on the case (the report).
+TuningScenario WorstCaseMember(const TuningProblem& problem, const AdversaryFinding& finding,
+                               const std::vector<double>& normalisation);
+
 // The tuning member at a finding's point (for refine): normalised like the scenario's nominal
 // member, with its limits (the published gains' effort there for "published" ones); constrained if the problem constrains every member or the finding
 // broke a limit.

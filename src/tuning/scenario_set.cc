@@ -80,14 +80,6 @@ std::vector<SamplePoint> SamplePoints(const TuningProblem& c) {
   return points;
 }
 
-std::string Label(const std::string& scenario, const ParamValues& point, const TuningProblem& c) {
-  std::string label = scenario;
-  for (const auto& [name, range] : c.uncertainty) {
-    if (range.first < range.second) label += ", " + name + " = " + FormatSignificant(point.at(name), 4);
-  }
-  return label;
-}
-
 // A random permutation of 0..n-1 (Fisher-Yates on Uniform: the same on every platform, unlike
 // std::shuffle).
 std::vector<int> Permutation(int n, std::mt19937_64& rng) {
@@ -147,6 +139,28 @@ TuningScenario MakeTuningMember(const TuningProblem& c, const std::string& scena
   return m;
 }
 
+std::string ValueText(const TuningProblem& c, const std::string& scenario, const std::string& name,
+                      double value) {
+  const std::vector<ParamSpec>* lists[] = {&c.plant->truth,
+                                           &c.plant->FindScenario(scenario, "scenario.names").params};
+  std::string unit;
+  for (const auto* specs : lists) {
+    for (const auto& spec : *specs) {
+      if (spec.name == name && unit.empty()) unit = spec.unit;
+    }
+  }
+  return name + " = " + FormatSignificant(value, 4) + (unit.empty() || unit == "1" ? "" : " " + unit);
+}
+
+std::string SampledLabel(const TuningProblem& c, const std::string& scenario,
+                         const ParamValues& truth) {
+  std::string label = scenario;
+  for (const auto& [name, range] : c.uncertainty) {
+    if (range.first < range.second) label += ", " + ValueText(c, scenario, name, truth.at(name));
+  }
+  return label;
+}
+
 ParamValues NominalTruth(const TuningProblem& c) { return SamplePoints(c).front().truth; }
 
 std::vector<TuningScenario> BuildTuningSet(const TuningProblem& c) {
@@ -155,7 +169,7 @@ std::vector<TuningScenario> BuildTuningSet(const TuningProblem& c) {
   for (const auto& name : c.scenario_names) {
     const ScenarioEntry& entry = c.plant->FindScenario(name, "scenario.names");
     for (std::size_t k = 0; k < points.size(); ++k) {
-      const std::string label = points[k].label.empty() ? Label(name, points[k].truth, c)
+      const std::string label = points[k].label.empty() ? SampledLabel(c, name, points[k].truth)
                                                         : name + ", " + points[k].label;
       members.push_back(MakeTuningMember(c, name, label, points[k].truth,
                                          DefaultValues(entry.params)));

@@ -23,6 +23,16 @@ TuningScenario MakeTuningMember(const TuningProblem& problem, const std::string&
                                 std::string label, const ParamValues& truth,
                                 const ParamValues& settings);
 
+// "delta = 60 kg": a truth deviation's or scenario setting's value with its SI unit (none for a
+// dimensionless "1"), as every label and report line shows a point.
+std::string ValueText(const TuningProblem& problem, const std::string& scenario,
+                      const std::string& name, double value);
+
+// The label of a sampled member: "tracking, delta = 60 kg" (the scenario, then every truth
+// deviation with a range).
+std::string SampledLabel(const TuningProblem& problem, const std::string& scenario,
+                         const ParamValues& truth);
+
 // The truth deviations of the nominal members.
 ParamValues NominalTruth(const TuningProblem& problem);
 

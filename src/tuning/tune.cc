@@ -548,6 +548,29 @@ void AdversarialLoop(const TuningProblem& problem, const TuningOptions& options,
 
 }  // namespace
 
+void RelabelMembers(const TuningProblem& problem, TuningResult* result) {
+  std::map<std::string, std::string> relabelled;
+  for (auto& m : result->members) {
+    std::string label = m.label;
+    if (m.origin.rfind("adversarial", 0) == 0) {
+      label = AdversarialLabel(problem, m.scenario, m.truth, m.settings);
+    } else if (problem.sampling != Sampling::kList) {
+      label = SampledLabel(problem, m.scenario, m.truth);
+    }
+    relabelled.emplace(m.label, label);
+    m.label = std::move(label);
+  }
+  // The adversarial rounds name members by label too.
+  const auto current = [&](std::string* label) {
+    const auto it = relabelled.find(*label);
+    if (it != relabelled.end()) *label = it->second;
+  };
+  for (auto& round : result->adversarial) {
+    for (auto& f : round.findings) current(&f.tuning_worst_member);
+    for (auto& added : round.added_members) current(&added);
+  }
+}
+
 MemberRecord Record(const TuningScenario& m) {
   MemberRecord r;
   r.label = m.label;

@@ -171,6 +171,11 @@ class TuningObserver {
 MemberRecord Record(const TuningScenario& member);
 TuningScenario MemberFromRecord(const TuningProblem& problem, const MemberRecord& record);
 
+// Every sampled and adversarial member's label derived again from its values (SampledLabel,
+// AdversarialLabel; a listed member keeps its name): the report of a gains.json written before a
+// label's form changed shows today's, units included.
+void RelabelMembers(const TuningProblem& problem, TuningResult* result);
+
 // The accuracy guard of one gain set on `members` (the set its evaluation was made on): see
 // AccuracyCheck and TuningOptions::accuracy_*.
 AccuracyCheck CheckAccuracy(const TuningProblem& problem, const TuningOptions& options,

@@ -100,6 +100,10 @@ TEST_P(CommittedHtmlReport, RendersInHeadlessChromiumWithACleanConsole) {
   EXPECT_THAT(check, HasSubstr(" figures=" + std::to_string(figures) + " broken=0 "));
   EXPECT_THAT(check, HasSubstr(" card=1 overflowing=0 "));
   EXPECT_GT(figures, 5u);
+  // Figure text legible where the page shows it: the smallest font of the embedded SVGs times
+  // the scale each is rendered at, >= 10 px.
+  ASSERT_TRUE(std::regex_search(check, m, std::regex(" figure_text_px=([0-9.]+)"))) << check;
+  EXPECT_GE(std::stod(m[1]), 10.0) << check;
   // A clean console: the page logs nothing, so any console line is an error or a warning.
   const std::string console = test::ReadFile(log);
   EXPECT_THAT(console, Not(HasSubstr(":CONSOLE"))) << console;

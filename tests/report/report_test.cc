@@ -108,12 +108,12 @@ TEST_F(ReportOnFixture, WritesEveryListedFileWithValidPngs) {
     EXPECT_FALSE(fs::exists(base + ".png.part"));
     EXPECT_THAT(md, HasSubstr("![" + name + "](figures/" + name + ".png)"));
     // A PNG: signature, IHDR first with the scripted width, IEND last, and more than an empty
-    // canvas (a blank 1100 x 420 pngcairo image is ~4 kB; these hold curves, ticks and text).
+    // canvas (a blank 900 x 420 pngcairo image is ~4 kB; these hold curves, ticks and text).
     const std::string png = test::ReadFile(base + ".png");
     ASSERT_GT(png.size(), 20000u);
     EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
     EXPECT_EQ(png.substr(12, 4), "IHDR");
-    EXPECT_EQ(BigEndian32(png, 16), 1100u);
+    EXPECT_EQ(BigEndian32(png, 16), 900u);
     EXPECT_GE(BigEndian32(png, 20), 420u);
     EXPECT_EQ(png.substr(png.size() - 8, 4), "IEND");
   }
@@ -151,11 +151,57 @@ TEST_F(ReportOnFixture, ReportLeadsWithTheResultsCardThenNotesTablesAndFigures) 
 TEST_F(ReportOnFixture, AccuracyGuardCoversTheNominalTablesAndTheHeldOutSet) {
   ASSERT_EQ(result_->code, 0) << result_->err;
   const std::string md = test::ReadFile(*dir_ + "/report.md");
-  EXPECT_THAT(md, HasSubstr("comparisons of reported numbers (every gain set's nominal tables and "
-                            "held-out RMSEs) with the same runs simulated again (bdf, rel_tol "
+  EXPECT_THAT(md, HasSubstr("comparisons of reported numbers (every gain set's nominal tables, "
+                            "held-out RMSEs and RMSEs on the adversarial cases) with the same runs "
+                            "simulated again (bdf, rel_tol "
                             "1e-08, abs_tol 1e-10; adams, rel_tol 1e-08, abs_tol 1e-10: each "
                             "number at each)"));
   EXPECT_THAT(md, HasSubstr("within the bound 0.001"));
+}
+
+// Every gain set is scored on each worst case of the adversarial check, so the sets compare there:
+// a row per finding, the set it was found for scoring what the search found (the same run), the
+// lowest score in bold; the points and the members' labels (made before labels had units, in
+// the fixture) carry their units.
+TEST_F(ReportOnFixture, EveryGainSetIsScoredOnEachAdversarialCase) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string md = test::ReadFile(*dir_ + "/report.md");
+  const TuningResult fixture = ParseTuningResult(test::ReadFile(kFixture), kFixture);
+  const auto& findings = fixture.adversarial.back().findings;
+  ASSERT_FALSE(findings.empty());
+  const auto table = md.find("### Every gain set on each worst case");
+  ASSERT_NE(table, std::string::npos);
+  std::istringstream lines(md.substr(table));
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("| ", 0) != 0 || line.rfind("| case |", 0) == 0) {
+      if (!rows.empty()) break;
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::istringstream row(line.substr(2));
+    for (std::string cell; std::getline(row, cell, '|');) cells.push_back(cell.substr(0, cell.size() - 1));
+    rows.push_back(cells);
+  }
+  ASSERT_EQ(rows.size(), findings.size());
+  for (std::size_t k = 0; k < findings.size(); ++k) {
+    SCOPED_TRACE(findings[k].gain_set);
+    const auto& cells = rows[k];
+    ASSERT_EQ(cells.size(), 2 + fixture.gain_sets.size());
+    EXPECT_THAT(cells[0], ::testing::StartsWith("tracking, adversarial: disturbance_amplitude = "));
+    EXPECT_THAT(cells[0], HasSubstr(" rad/s^2, "));
+    EXPECT_THAT(cells[0], ::testing::ContainsRegex("q1_0 = [-0-9.e]+ rad"));
+    EXPECT_EQ(cells[1].substr(1), findings[k].gain_set);
+    int lowest = 0;
+    for (std::size_t g = 0; g < fixture.gain_sets.size(); ++g) {
+      lowest += cells[2 + g].find("**") != std::string::npos;
+      if (fixture.gain_sets[g].name != findings[k].gain_set) continue;
+      EXPECT_THAT(cells[2 + g], HasSubstr(FormatSignificant(findings[k].score, 4)));
+    }
+    EXPECT_GE(lowest, 1);
+  }
+  EXPECT_THAT(md, HasSubstr("| #1 tracking, disturbance_amplitude = 10 rad/s^2, m2_scale = 1 |"));
+  EXPECT_THAT(md, Not(HasSubstr("disturbance_amplitude = 10, ")));
 }
 
 TEST(AccuracyFindings, AFlaggedGroupIsABoldLineNamingTheSetTheNumbersAndTheNote) {

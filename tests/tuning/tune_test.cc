@@ -141,7 +141,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"meaningless_scale", "uncertainty.m2_scale=1e-300 1",
                 "uncertainty.m2_scale = 1e-300 violates: 0.1 <= uncertainty.m2_scale <= 10"},
         BadTune{"output_grid_beyond_memory", "simulation.output_interval_s=1e-12",
-                "--set: tracking, disturbance_amplitude = 10, m2_scale = 1: scenario.horizon_s = 20 "
+                "--set: tracking, disturbance_amplitude = 10 rad/s^2, m2_scale = 1: scenario.horizon_s = 20 "
                 "with simulation.output_interval_s = 1e-12 violates: 5 trajectories held at once "
                 "(tune.threads = 2, plus 3 for the report) would need"},
         BadTune{"held_out_text", "held_out.tracking.q1_0=abc",

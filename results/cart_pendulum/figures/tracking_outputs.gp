@@ -3,15 +3,15 @@
 if (!exists("format")) format = 'png'
 if (!exists("outfile")) outfile = 'tracking_outputs' . '.' . format
 if (format eq 'svg') {
-  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+  set terminal svg noenhanced size 900,420 font 'sans,11' background '#ffffff'
 } else {
-  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+  set terminal pngcairo noenhanced size 900,420 font 'sans,11'
 }
 set output outfile
 set datafile separator ','
 set grid
-set key outside right top vertical spacing 1.1 font ',9'
-set multiplot layout 1,1 title 'Tracked outputs vs reference — cart_pendulum, tracking (nominal member)' font ',12' margins 0.10,0.76,0.107143,0.880952 spacing 0.08,0.130952
+set key outside right top vertical spacing 1.1 font ',11'
+set multiplot layout 1,1 title 'Tracked outputs vs reference — cart_pendulum, tracking (nominal member)' font ',13' margins 0.10,0.76,0.138095,0.880952 spacing 0.08,0.130952
 set xlabel 'time (s)'
 set ylabel 'theta (rad)'
 unset logscale y

@@ -3,15 +3,15 @@
 if (!exists("format")) format = 'png'
 if (!exists("outfile")) outfile = 'regulation_inputs' . '.' . format
 if (format eq 'svg') {
-  set terminal svg noenhanced size 1100,570 font 'sans,10' background '#ffffff'
+  set terminal svg noenhanced size 900,570 font 'sans,11' background '#ffffff'
 } else {
-  set terminal pngcairo noenhanced size 1100,570 font 'sans,10'
+  set terminal pngcairo noenhanced size 900,570 font 'sans,11'
 }
 set output outfile
 set datafile separator ','
 set grid
-set key outside right top vertical spacing 1.1 font ',9'
-set multiplot layout 2,1 title 'Applied (saturated) inputs — hydraulic_axis, regulation (nominal member)' font ',12' margins 0.10,0.76,0.0789474,0.912281 spacing 0.08,0.0964912
+set key outside right top vertical spacing 1.1 font ',11'
+set multiplot layout 2,1 title 'Applied (saturated) inputs — hydraulic_axis, regulation (nominal member)' font ',13' margins 0.10,0.76,0.101754,0.912281 spacing 0.08,0.0964912
 set xlabel 'time (s)'
 set ylabel 'u (V)'
 unset logscale y

@@ -1,17 +1,17 @@
-# Held-out cases: distribution of the score (RMSE / published INTSMC RMSE on the nominal member; failed runs omitted)
+# Held-out cases: distribution of the score (failed runs omitted)
 # Written by smctune report; re-render with `gnuplot held_out.gp`.
 if (!exists("format")) format = 'png'
 if (!exists("outfile")) outfile = 'held_out' . '.' . format
 if (format eq 'svg') {
-  set terminal svg noenhanced size 1100,420 font 'sans,10' background '#ffffff'
+  set terminal svg noenhanced size 900,420 font 'sans,11' background '#ffffff'
 } else {
-  set terminal pngcairo noenhanced size 1100,420 font 'sans,10'
+  set terminal pngcairo noenhanced size 900,420 font 'sans,11'
 }
 set output outfile
 set datafile separator ','
 set grid
-set key outside right top vertical spacing 1.1 font ',9'
-set multiplot layout 1,1 title 'Held-out cases: distribution of the score (RMSE / published INTSMC RMSE on the nominal member; failed runs omitted)' font ',12' margins 0.10,0.76,0.107143,0.880952 spacing 0.08,0.130952
+set key outside right top vertical spacing 1.1 font ',11'
+set multiplot layout 1,1 title 'Held-out cases: distribution of the score (failed runs omitted)' font ',13' margins 0.10,0.76,0.138095,0.880952 spacing 0.08,0.130952
 set xlabel 'score J (1 = published INTSMC on the nominal tracking case)'
 set ylabel 'fraction of tracking cases <= J'
 unset logscale y

@@ -3,15 +3,15 @@
 if (!exists("format")) format = 'png'
 if (!exists("outfile")) outfile = 'tracking_states' . '.' . format
 if (format eq 'svg') {
-  set terminal svg noenhanced size 1100,1090 font 'sans,10' background '#ffffff'
+  set terminal svg noenhanced size 900,1090 font 'sans,11' background '#ffffff'
 } else {
-  set terminal pngcairo noenhanced size 1100,1090 font 'sans,10'
+  set terminal pngcairo noenhanced size 900,1090 font 'sans,11'
 }
 set output outfile
 set datafile separator ','
 set grid
-set key outside right top vertical spacing 1.1 font ',9'
-set multiplot layout 4,1 title 'Physical states of the true plant — robot_2dof, tracking (nominal member)' font ',12' margins 0.10,0.76,0.0412844,0.954128 spacing 0.08,0.0504587
+set key outside right top vertical spacing 1.1 font ',11'
+set multiplot layout 4,1 title 'Physical states of the true plant — robot_2dof, tracking (nominal member)' font ',13' margins 0.10,0.76,0.053211,0.954128 spacing 0.08,0.0504587
 set xlabel 'time (s)'
 set ylabel 'q1 (rad)'
 unset logscale y
