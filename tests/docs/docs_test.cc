@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "smctune/core/violations.h"
+#include "smctune/report/json_io.h"
 #include "tests/test_util.h"
 
 namespace smctune {
@@ -219,6 +221,159 @@ TEST(Docs, TheResultsPageQuotesTheCommittedReports) {
     }
   }
   EXPECT_GE(checked, 8 + 6 * 4);
+}
+
+std::string Committed(const std::string& path) {
+  return test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + "/" + path);
+}
+TuningResult CommittedTuning(const std::string& plant) {
+  const std::string path = "results/" + plant + "/gains.json";
+  return ParseTuningResult(Committed(path), path);
+}
+const GainSetResult& SetNamed(const TuningResult& r, const std::string& name) {
+  for (const auto& g : r.gain_sets) {
+    if (g.name == name) return g;
+  }
+  throw std::runtime_error("no gain set " + name);
+}
+std::string Rounded(double v) { return FormatFixed(v, 0); }
+// "24 995": thousands grouped by a space, as the pages write counts.
+std::string Grouped(long n) {
+  std::string digits = std::to_string(n), out;
+  for (std::size_t k = 0; k < digits.size(); ++k) {
+    if (k > 0 && (digits.size() - k) % 3 == 0) out += ' ';
+    out += digits[k];
+  }
+  return out;
+}
+
+// Every number the pages other than docs/results.md quote from a committed file under results/
+// is that file's: the seed studies, the main job's run statistics and phase times, the
+// integrator choice, the accuracy guard's count, the example tuning's wall time.
+TEST(Docs, TheNumbersQuotedFromResultsAreTheCommittedFiles) {
+  int checked = 0;
+  // Compared with every run of white space as one space (a quote may wrap).
+  const auto flat = [](const std::string& text) {
+    return std::regex_replace(text, std::regex("\\s+"), " ");
+  };
+  const auto quotes = [&](const std::string& page, const std::string& text) {
+    EXPECT_NE(flat(Committed(page)).find(text), std::string::npos)
+        << page << " does not quote \"" << text << "\"";
+    ++checked;
+  };
+  // docs/seed-robustness.md: the committed studies' table.
+  const std::string robustness = Committed("docs/seed-robustness.md");
+  for (const auto& [label, plant] : {std::pair<std::string, std::string>{"robot", "robot_2dof"},
+                                     {"hydraulic", "hydraulic_axis"}}) {
+    const std::string path = "results/" + plant + "/seed_study.json";
+    const SeedStudyResult study = ParseSeedStudy(Committed(path), path).study;
+    for (const auto& set : study.sets) {
+      std::string controller = set.name.substr(set.name.find('_') + 1);
+      for (auto& c : controller) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      std::string row = "| " + label + ", tuned " + controller + " |";
+      for (double cost : set.costs) row += " " + FormatFixed(cost, 5) + " |";
+      row += " " + FormatFixed(set.reference_cost, 5) + " | " + FormatFixed(100 * set.spread(), 2) +
+             " % | " + FormatFixed(100 * set.worst_gap(), 2) + " % |";
+      quotes("docs/seed-robustness.md", row);
+      const auto [fewest, most] = std::minmax_element(set.evaluations.begin(), set.evaluations.end());
+      quotes("docs/seed-robustness.md", std::to_string(*fewest) + "–" + std::to_string(*most) +
+                                            (set.name == "tuned_intsmc" ? " evaluations per seed"
+                                                                        : " for the NTSMC"));
+    }
+  }
+  // docs/tuning.md: the main job's failed runs at the global stage's setting.
+  for (const auto& [plant, set_name, words] :
+       {std::tuple<std::string, std::string, std::string>{"robot_2dof", "tuned_ntsmc", "its NTSMC "},
+        {"hydraulic_axis", "tuned_intsmc", "INTSMC "},
+        {"hydraulic_axis", "tuned_ntsmc", "its NTSMC "}}) {
+    const RunStatistics& runs = SetNamed(CommittedTuning(plant), set_name).runs.front();
+    const double ratio = (runs.failed_s / runs.failed) / (runs.ok_s / runs.ok);
+    quotes("docs/tuning.md", words + std::to_string(runs.failed) + " of " +
+                                 Grouped(runs.ok + runs.failed + runs.abandoned));
+    quotes("docs/tuning.md", FormatFixed(ratio, 1) + "×");
+    if (set_name != "tuned_ntsmc" || plant == "robot_2dof") {
+      quotes("docs/tuning.md", "the longest " + Rounded(1000 * runs.failed_max_s) + " ms");
+    }
+  }
+  // docs/benchmarks.md: the main job's phases.
+  for (const auto& [label, plant] : {std::pair<std::string, std::string>{"robot", "robot_2dof"},
+                                     {"hydraulic axis", "hydraulic_axis"}}) {
+    const TuningResult r = CommittedTuning(plant);
+    const auto& p = r.phase_wall_time;
+    quotes("docs/benchmarks.md",
+           "| " + label + " | " + Rounded(p.tuning_s) + " s (" +
+               Rounded(SetNamed(r, "tuned_intsmc").wall_time_s) + " + " +
+               Rounded(SetNamed(r, "tuned_ntsmc").wall_time_s) + ") | " +
+               FormatFixed(p.adversarial_s, 1) + " s | " + FormatFixed(p.accuracy_s, 1) + " s | " +
+               Rounded(p.pareto_s) + " s |");
+  }
+  quotes("docs/tuning.md",
+         "(committed runs: " + Rounded(CommittedTuning("robot_2dof").phase_wall_time.pareto_s) +
+             " s for the robot, " + Rounded(CommittedTuning("hydraulic_axis").phase_wall_time.pareto_s) +
+             " s for the hydraulic axis)");
+  // docs/accuracy.md: the hydraulic axis's integrator choice and its report's accuracy guard.
+  const TuningResult hydraulic = CommittedTuning("hydraulic_axis");
+  const std::string choice = hydraulic.method_choice;
+  const auto from = choice.find("not stiff: ");
+  ASSERT_NE(from, std::string::npos) << choice;
+  quotes("docs/accuracy.md", choice.substr(from, choice.find(')', from) + 1 - from));
+  std::smatch m;
+  const std::string report = Committed("results/hydraulic_axis/report.md");
+  ASSERT_TRUE(std::regex_search(report, m,
+                                std::regex("Accuracy guard: ([0-9]+) comparisons.* the largest "
+                                           "relative difference is ([0-9.e+-]+)")));
+  quotes("docs/accuracy.md",
+         "(`results/hydraulic_axis/report.md`: " + m[1].str() + " comparisons, largest " + m[2].str());
+  // docs/benchmarks.md: every search's evaluations to target and median of the committed
+  // sample-efficiency tables (bold dropped; ">N on every seed" where every seed ran out).
+  for (const std::string plant : {"robot_2dof", "hydraulic_axis"}) {
+    const std::string path = "results/benchmarks/sample_efficiency_" + plant + ".md";
+    std::istringstream rows(Committed(path));
+    int searches = 0;
+    for (std::string line; std::getline(rows, line);) {
+      if (line.rfind("| " + plant + " |", 0) != 0) continue;
+      const std::vector<std::string> cells = Cells(line);
+      ASSERT_GE(cells.size(), 5u) << line;
+      std::istringstream seeds(cells[3]);
+      std::set<std::string> distinct;
+      for (std::string v; seeds >> v;) distinct.insert(v);
+      const bool none = distinct.size() == 1 && distinct.begin()->front() == '>';
+      const std::string quoted = "| " + (none ? *distinct.begin() + " on every seed" : cells[3]) +
+                                 " | " + cells[4] + " |";
+      EXPECT_NE(std::regex_replace(flat(Committed("docs/benchmarks.md")), std::regex("\\*\\*"), "")
+                    .find(quoted),
+                std::string::npos)
+          << "docs/benchmarks.md does not quote \"" << quoted << "\" of " << path;
+      ++searches;
+    }
+    EXPECT_GE(searches, 8) << path;
+  }
+  // docs/benchmarks.md: the thread-scaling table, row by row from scaling.csv.
+  {
+    std::istringstream csv(Committed("results/benchmarks/scaling.csv"));
+    std::string line;
+    std::getline(csv, line);  // header: members, then 4 columns per plant
+    int rows = 0;
+    for (; std::getline(csv, line); ++rows) {
+      std::vector<double> v;
+      std::istringstream cells(line);
+      for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
+      ASSERT_EQ(v.size(), 9u) << line;
+      const std::string members = FormatFixed(v[0], 0) + (v[0] == 1000 ? " (held-out)" : "");
+      for (const auto& [label, at] : {std::pair<std::string, int>{"robot", 1}, {"hydraulic", 5}}) {
+        quotes("docs/benchmarks.md", "| " + label + " | " + members + " | " +
+                                         FormatFixed(v[at], 2) + " / " + FormatFixed(v[at + 1], 2) +
+                                         " ms | " + FormatFixed(v[at + 2], 2) + " ms | " +
+                                         FormatFixed(v[at + 3], 2) + " |");
+      }
+    }
+    EXPECT_EQ(rows, 6);
+    checked -= 2 * rows;  // counted apart from the fixed quotes below
+  }
+  // README.md: the example plant's committed tuning time.
+  quotes("README.md", "took " + Rounded(CommittedTuning("duffing").wall_time_s) +
+                          " s on 2 cores (`results/duffing/gains.json`, `timing.total_wall_time_s`)");
+  EXPECT_EQ(checked, 4 * 2 + 3 * 2 + 2 + 2 + 1 + 2 + 1);
 }
 
 }  // namespace
