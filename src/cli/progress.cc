@@ -68,7 +68,9 @@ void Progress::OnReportStep(const std::string& step, int done, int total) {
   if (stage != stage_) {
     if (!stage_.empty()) OnStageEnd();
     stage_ = stage;
-    unit_ = step == "figures" ? "figures" : step == "held-out members" ? "gain sets" : "steps";
+    unit_ = step == "figures"                                               ? "figures"
+            : step == "held-out members" || step == "adversarial cases" ? "gain sets"
+                                                                          : "steps";
     budget_ = total;
     stage_first_ = done;  // counts start at this step
     start_ = Clock::now();

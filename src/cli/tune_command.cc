@@ -278,6 +278,9 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "config", po::value<std::vector<std::string>>(), "tune config files")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a key of every config, e.g. --set global.max_evaluations=50")(
+      "budget", po::value<long>(),
+      "N: N global evaluations per search, every other simulation budget of the config (local "
+      "iterations, polish, Pareto sweep, adversarial check) scaled by the same factor")(
       "out", po::value<std::string>(),
       "output folder (one config) or parent of <plant>/ folders (several); default results/")(
       "resume", po::value<std::vector<std::string>>()->composing(),
@@ -313,6 +316,10 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     sets.insert(sets.begin(), starts.begin(), starts.end());
   }
   const bool resume = cl.vm.count("resume") > 0;
+  if (resume && cl.vm.count("budget")) {
+    throw ConfigError("--budget violates: --resume continues the stored config (its budgets "
+                      "included)");
+  }
   // What runs, into which folder: each CONFIG (fresh runs), or each DIR of --resume.
   std::vector<TuneConfig> loaded;
   std::vector<std::string> dirs;
@@ -358,7 +365,16 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
     configs = cl.vm.count("config") ? cl.vm["config"].as<std::vector<std::string>>()
                                     : std::vector<std::string>{"robot_2dof", "hydraulic_axis"};
     // Load and validate every config before the first simulation.
-    for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, sets));
+    for (const auto& path : configs) {
+      loaded.push_back(LoadTuneConfig(path, sets));
+      if (cl.vm.count("budget")) {
+        std::vector<std::string> scaled = sets;
+        for (auto& o : BudgetOverrides(loaded.back(), cl.vm["budget"].as<long>(), sets)) {
+          scaled.push_back(std::move(o));
+        }
+        loaded.back() = LoadTuneConfig(path, scaled);
+      }
+    }
     // (A name is a shipped config: messages name the file it found.)
     for (std::size_t i = 0; i < loaded.size(); ++i) configs[i] = loaded[i].source;
     for (std::size_t i = 0; i < loaded.size(); ++i) {

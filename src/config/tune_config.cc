@@ -887,4 +887,45 @@ std::vector<ConfigEntry> CompletedEffectiveConfig(const std::vector<ConfigEntry>
   return LoadStored(stored, source).effective;
 }
 
+std::vector<std::string> BudgetOverrides(const TuneConfig& config, long budget,
+                                         const std::vector<std::string>& given) {
+  const auto set_by_user = [&](const std::string& key) {
+    for (const auto& s : given) {
+      if (s.compare(0, key.size() + 1, key + "=") == 0) return true;
+    }
+    return false;
+  };
+  if (!(budget >= 1 && budget <= 1000000000)) {
+    throw ConfigError("--budget = " + std::to_string(budget) + " violates: 1 <= --budget <= 1e9");
+  }
+  if (set_by_user("global.max_evaluations")) {
+    throw ConfigError("--budget violates: --set global.max_evaluations gives the same budget; "
+                      "give one of them");
+  }
+  double configured = 0;
+  for (const auto& e : config.effective) {
+    if (e.key == "global.max_evaluations") configured = std::stod(e.value);
+  }
+  SMCTUNE_CHECK(configured >= 1);
+  const double factor = static_cast<double>(budget) / configured;
+  // The keys scaled, by their name after an optional "search.<controller>." prefix.
+  const std::vector<std::string> scaled = {"global.max_evaluations", "local.max_iterations",
+                                           "local.polish_evaluations", "pareto.max_iterations",
+                                           "adversarial.max_evaluations",
+                                           "adversarial.refine_evaluations"};
+  std::vector<std::string> overrides = {"global.max_evaluations=" + std::to_string(budget)};
+  for (const auto& e : config.effective) {
+    const bool per_controller = e.key.rfind("search.", 0) == 0;
+    const std::string name =
+        per_controller ? e.key.substr(e.key.find('.', 7) + 1) : e.key;  // after search.<c>.
+    if (std::find(scaled.begin(), scaled.end(), name) == scaled.end()) continue;
+    if ((!per_controller && name == "global.max_evaluations") || set_by_user(e.key)) continue;
+    const double value = std::stod(e.value);
+    if (value == 0) continue;  // none
+    const long scaled_value = std::max(1L, std::lround(factor * value));
+    overrides.push_back(e.key + "=" + std::to_string(scaled_value));
+  }
+  return overrides;
+}
+
 }  // namespace smctune

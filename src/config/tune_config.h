@@ -26,6 +26,16 @@ TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string
 std::vector<KeyDescription> DescribeTuneKeys(const std::string& path,
                                              const std::vector<std::string>& overrides);
 
+// `smctune tune --budget N`: the overrides that give the default stages N global evaluations
+// and scale every other budget of `config` that spends simulations by N / its
+// global.max_evaluations, rounded, at least 1 (a per-controller stage's global budget, the local
+// iterations and polish evaluations, the Pareto sweep's iterations, the adversarial search's
+// evaluations and re-tuning budget; a budget of 0, "none", stays 0). A key of `given` (the
+// --set overrides, "KEY=VALUE") keeps its value. Throws ConfigError if `given` sets
+// global.max_evaluations too or N is not in [1, 1e9].
+std::vector<std::string> BudgetOverrides(const TuneConfig& config, long budget,
+                                         const std::vector<std::string>& given);
+
 // The tune config stored in a tuning result (its effective config), validated again. Throws
 // ConfigError naming `source`.
 TuneConfig LoadStoredTuneConfig(const TuningResult& result, const std::string& source);

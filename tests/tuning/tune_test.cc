@@ -209,6 +209,45 @@ INSTANTIATE_TEST_SUITE_P(
 // Resource rules from the config alone, before any member is built: the tuning set's size
 // (2^d corners, g^d grid points overflow long before memory does) and the trajectories held at
 // once (one per thread, plus the report's).
+// `tune --budget N`: N global evaluations, and every other simulation budget scaled by N / the
+// config's global.max_evaluations (at least 1, a budget of 0 kept), a key given with --set kept.
+TEST(Budget, ScalesEverySimulationBudgetOfTheConfigAndKeepsWhatSetGives) {
+  const std::string hydraulic = std::string(SMCTUNE_SOURCE_DIR) + "/configs/hydraulic_axis.tune.ini";
+  const TuneConfig config = LoadTuneConfig(hydraulic, {"pareto.max_iterations=9"});
+  // 250 global evaluations in the config: a factor of 0.4.
+  const auto overrides = BudgetOverrides(config, 100, {"pareto.max_iterations=9"});
+  EXPECT_THAT(overrides, ::testing::Contains("global.max_evaluations=100"));
+  EXPECT_THAT(overrides, ::testing::Contains("local.max_iterations=16"));        // 40
+  EXPECT_THAT(overrides, ::testing::Contains("local.polish_evaluations=120"));   // 300
+  EXPECT_THAT(overrides, ::testing::Contains("adversarial.max_evaluations=32"));  // 80
+  EXPECT_THAT(overrides, ::testing::Contains("search.ntsmc.global.max_evaluations=300"));  // 750
+  for (const auto& o : overrides) {
+    EXPECT_EQ(o.rfind("pareto.max_iterations=", 0), std::string::npos) << "--set keeps it";
+    EXPECT_EQ(o.rfind("adversarial.refine_evaluations=", 0), std::string::npos) << "0 stays 0";
+  }
+  // Applied: what the run uses and the effective config it writes.
+  std::vector<std::string> sets = {"pareto.max_iterations=9"};
+  sets.insert(sets.end(), overrides.begin(), overrides.end());
+  const TuneConfig scaled = LoadTuneConfig(hydraulic, sets);
+  EXPECT_EQ(scaled.options.global.max_evaluations, 100);
+  EXPECT_EQ(scaled.options.pareto.max_iterations, 9);
+  EXPECT_EQ(scaled.options.adversarial.search.max_evaluations, 32);
+  // Upwards too, and never below 1.
+  EXPECT_THAT(BudgetOverrides(config, 2500, {}), ::testing::Contains("local.max_iterations=400"));
+  EXPECT_THAT(BudgetOverrides(config, 1, {}), ::testing::Contains("local.max_iterations=1"));
+  // Refused: a second way to give the budget, a budget below 1, and with --resume.
+  EXPECT_THROW(BudgetOverrides(config, 100, {"global.max_evaluations=50"}), ConfigError);
+  EXPECT_THROW(BudgetOverrides(config, 0, {}), ConfigError);
+  const std::string out = test::FreshOutputDir("tune_budget");
+  auto r = test::RunCliCaptured({"tune", RobotConfig(), "--out", out, "--budget", "0"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--budget = 0 violates: 1 <= --budget <= 1e9"));
+  r = test::RunCliCaptured({"tune", "--resume", out, "--budget", "10"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--budget violates: --resume continues the stored config"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Resources, TuningSetsTooLargeAreRefusedBeforeTheyAreBuilt) {
   const struct {
     std::vector<std::string> set;
