@@ -1,6 +1,7 @@
 // Valve-controlled single-rod cylinder: see hydraulic_axis.h for the equations and sources.
 //
-// Stiffness (spec §4.7): the hydraulic spring gives omega_h = 59-94 rad/s, lightly damped, and
+// Stiffness (docs/models.md, hydraulic axis): the hydraulic spring gives omega_h = 59-94 rad/s,
+// lightly damped, and
 // the Jacobian eigenvalues reach -830 1/s near the pressure limits: integrate with BDF.
 
 #include "smctune/problems/hydraulic_axis.h"
@@ -88,7 +89,7 @@ void HydraulicAxis::DoCalcChainState(double /*t*/, const Eigen::Ref<const Eigen:
                                      Eigen::Ref<Eigen::VectorXd> chain) const {
   chain[0] = x[0];
   chain[1] = x[1];
-  chain[2] = Acceleration(x);  // measured acceleration of the true plant (spec §4.4 [A])
+  chain[2] = Acceleration(x);  // measured acceleration of the true plant ([A], docs/models.md)
 }
 
 bool HydraulicAxis::DoCalcInput(double /*t*/, const Eigen::Ref<const Eigen::VectorXd>& x,

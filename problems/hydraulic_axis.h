@@ -1,5 +1,6 @@
 #pragma once
-// Valve-controlled single-rod hydraulic cylinder (spec §4; paper Eqs. 19-30, Tables 4-5).
+// Valve-controlled single-rod hydraulic cylinder (docs/models.md, hydraulic axis; paper Eqs. 19-30,
+// Tables 4-5).
 //
 // Truth model, physical order 4, state x = [x_p (m), v (m/s), p1 (Pa), p2 (Pa)], input u (V):
 //   V1 = A1 x_p + v01,   V2 = A2 (L - x_p) + v02                                    (Eq. 22)
@@ -13,7 +14,8 @@
 // the regularised dp / (dp^2 + dpt^2)^(1/4), smooth through dp = 0 (for variable-step solvers).
 // The input is saturated to +-u_max by the simulator.
 //
-// Third-order chain form used by the controller (exact, spec §4.4; E13 corrected):
+// Third-order chain form used by the controller (exact, docs/models.md, hydraulic axis; E13
+// corrected):
 //   x3 = x_p'' = (-b v + A1 p1 - A2 p2 - Fe) / (M + delta)       (measured)
 //   x3' = (-b x3 + phi(x, sgn u) u + psi(x)) / (M + delta)
 //   phi = Cs be (A1 g1/V1 + A2 g2/V2) > 0 for Pa < p1, p2 < Ps
@@ -63,7 +65,8 @@ class HydraulicAxis final : public Plant {
   double Psi(const Eigen::Ref<const Eigen::VectorXd>& x) const;
   double OrificeRoot(double dp) const;
 
-  // Chamber pressures of steady, load-free motion consistent with (x_p, v, x3) (spec §4.6):
+  // Chamber pressures of steady, load-free motion consistent with (x_p, v, x3) (docs/models.md,
+  // hydraulic axis):
   //   A1 p1 - A2 p2 = F0 = b v + Fe + (M + delta) x3,   (Ps - p1)/(p2 - Pa) = (A1/A2)^2.
   // p1 is then polished by a few ulps so that Acceleration() returns x3 exactly in floating
   // point: the regulation scenario starts with e''(0) = 0 exactly, as the paper states.

@@ -100,8 +100,8 @@ std::vector<ParamSpec> HydraulicScenarioSpecs(double offset, double amplitude, d
       {"horizon_s", 10, "s", "simulated time span", "[A] (the paper states none)", 0, kInf, true},
       WithHeldOut({"x0_position", 0.4, "m", "initial piston position x1(0)", "[P] X0"}, 0.3, 0.5),
       {"x0_velocity", 0.005, "m/s", "initial velocity x2(0)", "[P] X0"},
-      {"x0_acceleration", 0.0, "m/s^2", "initial acceleration x3(0); pressures follow (spec 4.6)",
-       "[P] X0"},
+      {"x0_acceleration", 0.0, "m/s^2",
+       "initial acceleration x3(0); pressures follow (docs/models.md)", "[P] X0"},
       {"x0_pressure_offset", 0.0, "Pa",
        "raises p2(0) by this and p1(0) by A2/A1 of it (same force balance, x3(0) unchanged)",
        "[A] (E15: the paper gives no initial pressures)"},
@@ -116,10 +116,10 @@ std::vector<PlantEntry> BuildTable() {
   {
     PlantEntry e;
     e.name = "robot_2dof";
-    e.chain_order = 2;      // joint angles, 2nd order (spec §2)
+    e.chain_order = 2;      // joint angles, 2nd order (docs/models.md, NTSMC)
     e.output_unit = "rad";
     e.num_inputs = 2;       // joint torques
-    e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (spec 3, paper Eqs. 16-18)";
+    e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (paper Eqs. 16-18)";
     e.params = Robot2Dof::ParamSpecs();
     e.truth = Robot2Dof::TruthSpecs();
     e.scenarios = {{"tracking", "Eq. 18 joint trajectories from x0 = [1, 1.5, 0, 0]",
@@ -130,7 +130,7 @@ std::vector<PlantEntry> BuildTable() {
         {"ntsmc", "paper", "Table 2 with 1/beta = c1, p/q = alpha1 (E10), same K",
          {{"beta", 10}, {"p_over_q", 1.001}, {"K", 50}}},
     };
-    // Not stiff: Adams (spec §9), control evaluated continuously.
+    // Not stiff: Adams (docs/accuracy.md), control evaluated continuously.
     e.recommended = {{"simulation.method", "auto"}, {"simulation.control_period_s", "0"}};
     e.paper_figures = {{"tracking_outputs", "paper Fig. 2"},
                        {"tracking_errors", "paper Fig. 3"},
@@ -143,10 +143,10 @@ std::vector<PlantEntry> BuildTable() {
   {
     PlantEntry e;
     e.name = "hydraulic_axis";
-    e.chain_order = 3;      // position, controlled in 3rd-order form (spec §4.4)
+    e.chain_order = 3;      // position, controlled in 3rd-order form (docs/models.md)
     e.output_unit = "m";
     e.num_inputs = 1;       // valve command
-    e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (spec 4, paper Eqs. 19-30)";
+    e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (paper Eqs. 19-30)";
     e.params = HydraulicAxis::ParamSpecs();
     e.truth = HydraulicAxis::TruthSpecs();
     e.scenarios = {
@@ -158,14 +158,15 @@ std::vector<PlantEntry> BuildTable() {
     e.presets = {
         {"intsmc", "paper", "Table 4",
          {{"c1", 2.1}, {"c2", 4.7}, {"c3", 1.5}, {"alpha1", 1.001}, {"lambda", 3}, {"K", 10}}},
-        {"ntsmc", "paper", "Table 4 with 1/beta = c1, p/q = alpha1, k0 = c3 [A, spec 1.4]",
+        {"ntsmc", "paper", "Table 4 with 1/beta = c1, p/q = alpha1, k0 = c3 [A]",
          {{"beta", 1.0 / 2.1}, {"p_over_q", 1.001}, {"k0", 1.5}, {"K", 10}}},
     };
-    // 1 kHz zero-order hold as on the LUT dSPACE (spec §4.7). The axis is moderately stiff
+    // 1 kHz zero-order hold as on the LUT dSPACE (docs/models.md, hydraulic axis). The axis is
+    // moderately stiff
     // (eigenvalues to -830 1/s), but the hold restarts the integrator every 1 ms, which bounds
     // the step so that |h lambda| stays small: Adams is then faster than BDF at equal accuracy
     // (measured: tests/sim/convergence_test.cc, tests/bench). BDF remains selectable and every
-    // plant x controller is cross-checked BDF vs Adams vs fixed-step RK4 (spec §9).
+    // plant x controller is cross-checked BDF vs Adams vs fixed-step RK4 (docs/accuracy.md).
     e.recommended = {{"simulation.method", "auto"}, {"simulation.control_period_s", "0.001"}};
     e.paper_figures = {{"regulation_states", "paper Figs. 7 and 9"},
                        {"regulation_inputs", "paper Fig. 8"},

@@ -1,6 +1,7 @@
 // 2-DoF planar rigid manipulator: see robot_2dof.h for the equations.
 //
-// Key fact (spec §3.3): both controllers cancel f and b exactly (computed torque), so with plant
+// Key fact (docs/models.md, robot): both controllers cancel f and b exactly (computed torque), so
+// with plant
 // and controller sharing one model and d acting at acceleration level, the joint errors do not
 // depend on m, L, g or the E3/E4 typos; those change the torque levels only.
 

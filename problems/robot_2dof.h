@@ -1,10 +1,11 @@
 #pragma once
-// 2-DoF planar rigid manipulator (spec §3; paper Eqs. 16-18, Tables 1-2).
+// 2-DoF planar rigid manipulator (docs/models.md, robot; paper Eqs. 16-18, Tables 1-2).
 //
 //   D(q) q'' + C(q, q') q' + G(q) = tau + D(q) d(t)       (d in the acceleration channel [A])
 //   D11 = (m1+m2) L1^2 + m2 L2^2 + 2 m2 L1 L2 cos q2,  D12 = D21 = m2 L2^2 + m2 L1 L2 cos q2,
 //   D22 = m2 L2^2,   det D = m2 L1^2 L2^2 (m1 + m2 sin^2 q2) > 0
-//   corrected (E3, E4):   (C q')1 = -h (2 q1' q2' + q2'^2),  (C q')2 = h q1'^2,   h = m2 L1 L2 sin q2
+//   corrected (E3, E4):   (C q')1 = -h (2 q1' q2' + q2'^2),  (C q')2 = h q1'^2,   h = m2 L1 L2 sin
+// q2
 //                         G1 = [(m1+m2) L1 cos q1 + m2 L2 cos(q1+q2)] g,  G2 = m2 L2 cos(q1+q2) g
 //   as published:         (C q')1 = -h q1'^2 - 2 h q1' q2',  (C q')2 = h q2'^2,
 //                         G1 = [(m1+m2) L1 cos q2 + m2 L2 cos(q1+q2)] g

@@ -15,7 +15,7 @@ std::string Sig(double v, int digits = 4) { return FormatSignificant(v, digits);
 
 namespace {
 
-// A run and the same run at 100x tighter tolerances (spec §9: a reported number is checked
+// A run and the same run at 100x tighter tolerances (docs/accuracy.md: a reported number is checked
 // at a tighter tolerance).
 struct CheckedRun {
   SimulationResult result;

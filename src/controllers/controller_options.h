@@ -10,7 +10,8 @@
 
 namespace smctune {
 
-// Which INTSMC surface (spec §1.2) a 3rd- or higher-order law uses. For n = 2 both are Eq. 3.
+// Which INTSMC surface (docs/models.md, INTSMC) a 3rd- or higher-order law uses. For n = 2 both are
+// Eq. 3.
 enum class IntsmcSurface {
   kPublished,    // s = e + z, law of Eq. 14 with the eps_s guard on |e^(n-1)|^(1-alpha1)
   kNonsingular,  // s = e^(n-2) + z, the exact analogue of Eq. 5 (no singular factor)

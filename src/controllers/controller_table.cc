@@ -14,7 +14,8 @@ std::unique_ptr<Controller> Make(int order, const ControllerOptions& options,
   return std::make_unique<T>(order, options, output_unit);
 }
 
-// The INTSMC with the non-singular surface s = e^(n-2) + z (spec §1.2) as an entry of its own,
+// The INTSMC with the non-singular surface s = e^(n-2) + z (docs/models.md, INTSMC) as an entry of
+// its own,
 // so that a plant file can carry its preset ([preset.intsmc_ns]) and its gain sets are named
 // apart from the published surface's. For n = 2 both surfaces coincide.
 std::unique_ptr<Controller> MakeIntsmcNs(int order, const ControllerOptions& options,
@@ -37,8 +38,8 @@ const std::vector<ControllerEntry>& ControllerTable() {
   static const std::vector<ControllerEntry> table = {
       {"intsmc", "integral non-singular terminal SMC (the seed paper, Eqs. 3-14)", &Make<Intsmc>},
       {"intsmc_ns",
-       "the INTSMC with the non-singular surface s = e^(n-2) + z (spec 1.2; controller.surface "
-       "is fixed)",
+       "the INTSMC with the non-singular surface s = e^(n-2) + z (docs/models.md; "
+       "controller.surface is fixed)",
        &MakeIntsmcNs},
       {"ntsmc", "non-singular terminal SMC of Feng, Yu, Man (2002), the baseline", &Make<Ntsmc>},
   };

@@ -1,5 +1,5 @@
 #pragma once
-// Integral non-singular terminal sliding-mode control (INTSMC), spec §1.1-§1.2.
+// Integral non-singular terminal sliding-mode control (INTSMC), docs/models.md, INTSMC.
 //
 // Per channel, with e[k] = e^(k) (k < n), one integral state z (z(0) = 0):
 //   z'    = sum_{i=1..n} c_i sig(e^(n-i))^alpha_i

@@ -18,8 +18,9 @@ Ntsmc::Ntsmc(int order, const ControllerOptions& options, const std::string& out
   specs_.push_back({"p_over_q", "1", "terminal exponent p/q of Feng et al. (2002)", 1.0, 2.0,
                     true, true, 1.0001, 1.9, false});
   if (order == 3) {
-    specs_.push_back({"k0", "1/s", "filter E = e' + k0 e of the 3rd-order extension (spec 1.4)",
-                      0.0, HUGE_VAL, true, true, 1e-2, 1e2, true});
+    specs_.push_back({"k0", "1/s",
+                      "filter E = e' + k0 e of the 3rd-order extension (docs/models.md)", 0.0,
+                      HUGE_VAL, true, true, 1e-2, 1e2, true});
   }
   specs_.push_back({"K", output_unit + "/s^" + std::to_string(order),
                     "switching gain K = zeta_d + eta", 0.0, HUGE_VAL, true, true, 1e-1, 1e3,

@@ -1,10 +1,11 @@
 #pragma once
-// Non-singular terminal sliding-mode control of Feng, Yu & Man (2002), the baseline (spec §1.3-4).
+// Non-singular terminal sliding-mode control of Feng, Yu & Man (2002), the baseline
+// (docs/models.md, NTSMC).
 //
 // n = 2, per channel (no internal state):
 //   s  = e + (1/beta) sig(e')^(p/q),                 beta > 0, 1 < p/q < 2
 //   nu = y_d'' - beta (q/p) sig(e')^(2-p/q) - K tanh(s/eps_sigma)
-// n = 3, Feng's law on the filtered error E = e' + k0 e (spec §1.4, recommended form):
+// n = 3, Feng's law on the filtered error E = e' + k0 e (docs/models.md, NTSMC, recommended form):
 //   s  = E + (1/beta) sig(E')^(p/q),                  E' = e'' + k0 e'
 //   nu = y_d''' - k0 e'' - beta (q/p) sig(E')^(2-p/q) - K tanh(s/eps_sigma)
 // Both laws are bounded (2 - p/q > 0) and non-singular.

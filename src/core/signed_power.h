@@ -1,10 +1,11 @@
 #pragma once
-// Signed and absolute fractional powers (spec §1 and §9).
+// Signed and absolute fractional powers (docs/models.md, INTSMC; docs/accuracy.md).
 //
 //   SignedPower(x, a) = sig(x)^a = |x|^a sgn(x),   SignedPower(0, a) = 0,
 //   AbsPower(x, a)    = |x|^a,                      AbsPower(0, a) = 0 for a > 0.
 //
-// Note the hazard of spec §9: for a slightly above 1, |x|^(a-1) jumps from exactly 0 at x = 0 to
+// Note the hazard of docs/accuracy.md: for a slightly above 1, |x|^(a-1) jumps from exactly 0 at x
+// = 0 to
 // about 0.97 at |x| = 1e-12 (a = 1.001). std::pow(0, a) returns exactly 0 for a > 0 and +inf for
 // a < 0, which is what the laws need (the INTSMC guard handles negative exponents).
 

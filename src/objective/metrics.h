@@ -2,7 +2,7 @@
 // Scalar metrics of a simulated trajectory over a closed time window [start_s, end_s].
 //
 // RMSE of e on the uniform grid: sqrt(mean_k e(t_k)^2) over the grid points inside the window,
-// both ends included (spec §1, §8). Effort metrics of an input u over the same points:
+// both ends included (docs/models.md). Effort metrics of an input u over the same points:
 //   max |u|, RMS u, total variation per second sum_k |u_{k+1} - u_k| / (end - start) (a measure of
 //   chattering), and the fraction of points at the saturation limits.
 

@@ -53,7 +53,8 @@ struct SweepRow {
   double tight_change = 0;
 };
 
-// The erratum or assumption behind the difference of a row (spec §3.8, §4.10, errata), and what
+// The erratum or assumption behind the difference of a row (docs/models.md: errata and
+// assumptions), and what
 // the sweeps of the row's case (same plant, controller, scenario, window and signal) measured:
 // how far they move its RMSE, whether any moves it toward the paper, and, where none brings it
 // within 25 % of the paper, that the rest of the gap is unexplained.

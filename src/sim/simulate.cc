@@ -311,7 +311,8 @@ class ErkIntegrator final : public Integrator {
     max_steps_per_call_ = per_call;
     if (flag == ARK_SUCCESS) flag = ERKStepSetMaxNumSteps(mem, per_call);
     if (flag == ARK_SUCCESS && options.max_step_s > 0) flag = ERKStepSetMaxStep(mem, options.max_step_s);
-    // Where the right-hand side jumps (|x|^(alpha-1) at x = 0, spec §9; a switching plant) the
+    // Where the right-hand side jumps (|x|^(alpha-1) at x = 0, docs/accuracy.md; a switching plant)
+    // the
     // step must shrink by orders of magnitude to pass; ARKODE's default of 7 failures (each
     // shrinking the step at most 0.3x) ends the run before it does. CVODE's 7 suffice there
     // because it also drops to order 1.

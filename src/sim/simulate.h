@@ -136,7 +136,7 @@ class OutputSink {
 // included), or the ERK run handed over to BDF (SimulationOptions::stiff_switch_steps) where BDF
 // succeeds: the plant is stiff. The non-stiff method is preferred at equal cost because BDF's
 // Newton iteration relies on difference-quotient Jacobians, which the |x|^(alpha-1) terms of
-// the laws can spoil (spec §9); the accuracy guard cross-checks BDF and ERK with Adams.
+// the laws can spoil (docs/accuracy.md); the accuracy guard cross-checks BDF and ERK with Adams.
 inline constexpr double kStiffnessRatio = 3;
 struct MethodChoice {
   IntegrationMethod method = IntegrationMethod::kAdams;

@@ -13,7 +13,7 @@ namespace smctune {
 
 enum class IntegrationMethod {
   kBdf,    // CVODE BDF + Newton with a dense direct solver: stiff plants
-  kAdams,  // CVODE Adams-Moulton + fixed-point iteration: non-stiff plants (spec §9)
+  kAdams,  // CVODE Adams-Moulton + fixed-point iteration: non-stiff plants (docs/accuracy.md)
   kErk,    // ARKODE explicit Runge-Kutta (Dormand-Prince 5(4)): non-stiff, cheap restarts
   // ERK under a zero-order hold, Adams under continuous control, unless the plant is stiff:
   // that method and BDF run and ChooseMethod (simulate.h) picks one.
@@ -23,9 +23,11 @@ enum class IntegrationMethod {
 };
 
 struct SimulationOptions {
-  // Config values "auto", "adams", "bdf", "erk"; a plant may recommend one (its file's [simulation]).
+  // Config values "auto", "adams", "bdf", "erk"; a plant may recommend one (its file's
+  // [simulation]).
   IntegrationMethod method = IntegrationMethod::kAuto;
-  // Integrator relative tolerance, 0 < rel_tol <= kMaxTolerance (1e-3). Against 100x tighter tolerances, 1e-6 changes
+  // Integrator relative tolerance, 0 < rel_tol <= kMaxTolerance (1e-3). Against 100x tighter
+  // tolerances, 1e-6 changes
   // every RMSE and input peak of the seed cases by < 1e-5 (robot) and < 2e-3 (hydraulic axis
   // under its 1 kHz hold) relative (tests/sim/convergence_test.cc).
   double rel_tol = 1e-6;
@@ -35,7 +37,8 @@ struct SimulationOptions {
   // BDF only: CVODE's nonlinear convergence coefficient (CVodeSetNonlinConvCoef), the bound on
   // the Newton iteration's error as a fraction of the local error test's; 0 < newton_coef <= 1.
   // CVODE's default 0.1 lets Newton stop early where the |x|^(alpha-1) terms of the laws make
-  // the difference-quotient Jacobian poor (spec §9). Measured on the hydraulic tracking case
+  // the difference-quotient Jacobian poor (docs/accuracy.md). Measured on the hydraulic tracking
+  // case
   // with continuous control and c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8, x RMSE
   // against Adams at 1e-10: at rel_tol 1e-6 the error is 4.2 % with 0.1, 7e-6 with 1e-3 and
   // < 1e-6 with 1e-4; at rel_tol 1e-5, 6 % with 1e-3 and 1.5e-5 with 1e-4 (the Newton error,
@@ -43,7 +46,8 @@ struct SimulationOptions {
   double newton_coef = 1e-4;
   // Largest integrator step in s; 0 = no limit. Must be >= 0.
   double max_step_s = 0;
-  // Total integrator steps allowed over the whole run (summed over restarts); beyond it the run ends
+  // Total integrator steps allowed over the whole run (summed over restarts); beyond it the run
+  // ends
   // with kTooMuchWork. CVODE's default (500 per output) is far too low for switching laws; the
   // seed cases need 2e3 (robot) to 1.5e5 (hydraulic, BDF at 1e-8) steps.
   long max_num_steps = 500000;

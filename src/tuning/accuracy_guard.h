@@ -1,5 +1,6 @@
 #pragma once
-// The accuracy guard (spec §9). A number smctune reports is confirmed by simulating it again at
+// The accuracy guard (docs/accuracy.md). A number smctune reports is confirmed by simulating it
+// again at
 // TuningOptions::accuracy_factor times the tolerances and, where the problem integrates with
 // BDF, with Adams as well (BDF's difference-quotient Jacobian is the suspect there). A relative
 // difference above TuningOptions::accuracy_bound, or a run that succeeds at one setting and fails

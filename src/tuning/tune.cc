@@ -43,7 +43,8 @@ GainSetResult Describe(const std::string& name, const Controller& controller, co
 // before a re-tuning its own previous gains), where the comparison is fair: where the local
 // stage ran, at its tolerances, at which it chose the point; else the final evaluations, at the
 // tuning's. At the tuning's looser tolerances an inaccurate integration can rank the two the
-// other way (spec §9). Measured: robot NTSMC, seed 3, 1000 global evaluations, BDF at rel_tol
+// other way (docs/accuracy.md). Measured: robot NTSMC, seed 3, 1000 global evaluations, BDF at
+// rel_tol
 // 1e-6 put the local stage's point at >= 0.6337, the published cost, while it costs 0.5357 at
 // 1e-8, and the published gains were silently kept. The reported numbers stay at the tuning's
 // tolerances, where the accuracy guard checks them.
@@ -179,7 +180,8 @@ struct SearchOutcome {
 };
 
 // One search of a controller: global stage from `start`, local stage. `label` (may be empty)
-// names the search in the journal and the progress lines. Sets *interrupted if a stop was requested.
+// names the search in the journal and the progress lines. Sets *interrupted if a stop was
+// requested.
 SearchOutcome RunSearch(const TuningProblem& problem, const TuningOptions& options,
                         const Controller& controller, RobustObjective& objective,
                         const Gains& start, TuningObserver* observer, bool* interrupted,

@@ -102,7 +102,8 @@ Gains RandomGains(const Controller& law, std::mt19937& rng) {
 }
 
 // One component of an error chain or internal state: exactly 0 with probability 0.2 (the
-// fractional powers |x|^(a-1) jump at 0, spec §9; regulation starts at e' = e'' = z = 0), a tiny
+// fractional powers |x|^(a-1) jump at 0, docs/accuracy.md; regulation starts at e' = e'' = z = 0),
+// a tiny
 // +-1e-12..2e-12 with probability 0.1 (where |x|^(a-1) already is ~0.97 for a = 1.001), else
 // uniform in [-1, 1].
 double RandomComponent(std::mt19937& rng) {

@@ -25,7 +25,8 @@ Gains PaperHydraulicGains() {
 
 TEST(Intsmc, AlphaRecursionAndTable4Values) {
   const auto a = Intsmc::Alphas(1.001, 3);
-  // Spec §2 quotes alpha2 = 1.002002, alpha3 = 1.004012 (7 digits: half-unit 5e-7).
+  // Independent values of the recursion: alpha2 = 1.002002, alpha3 = 1.004012 (7 digits: half-unit
+  // 5e-7).
   EXPECT_NEAR(a[1], 1.002002, 5e-7);
   EXPECT_NEAR(a[2], 1.004012, 5e-7);
   // The closed form equals the recursion alpha_i = alpha_{i-1} / (2 - alpha_{i-1}).
@@ -112,7 +113,8 @@ TEST(Intsmc, AlternatingGainSetsGiveEachItsOwnLaw) {
   }
 }
 
-// Along the exact error flow, Eq. 5/14 make the sliding variable obey (spec §1.1, §1.2, Eq. 15)
+// Along the exact error flow, Eq. 5/14 make the sliding variable obey (docs/models.md, INTSMC; Eq.
+// 15)
 //   published, n >= 3:  sigma' = -c1 alpha1 |e^(n-1)|^(alpha1-1) K tanh(sigma/eps)
 //                       (guard inactive: |e^(n-1)| > eps_s; Eq. 15 with d = 0),
 //   non-singular / n=2: sigma' = -(1 + c1 alpha1 |e^(n-1)|^(alpha1-1)) K tanh(sigma/eps).

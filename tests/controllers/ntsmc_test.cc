@@ -23,7 +23,7 @@ TEST(Ntsmc, SecondOrderSurfaceAndReachingLaw) {
   for (const auto& e : std::vector<std::vector<double>>{{1.9, 0.4}, {-0.3, 0.7}, {0.2, -1.5}}) {
     const LawOutput out = law.CalcLaw(e.data(), 0.1, nullptr, g.data(), nullptr);
     EXPECT_NEAR(out.sliding, e[0] + SignedPower(e[1], 1.001) / 10, 1e-15);
-    // s' = (1/beta)(p/q)|e'|^(p/q-1) (d - K tanh(s/eps)) with d = 0 (spec §1.3).
+    // s' = (1/beta)(p/q)|e'|^(p/q-1) (d - K tanh(s/eps)) with d = 0 (docs/models.md, NTSMC).
     const double expected = 1.001 / 10 * AbsPower(e[1], 0.001) * -50 * std::tanh(out.sliding);
     EXPECT_NEAR(test::SlidingRateAlongFlow(law, g, e, {}, 0.1, kFlowStep), expected,
                 FlowTolerance(expected));

@@ -88,6 +88,31 @@ TEST(Docs, EveryRelativeLinkResolves) {
   EXPECT_GT(checked, 50);
 }
 
+// The plant specification smctune was written from is not in the repository: no source file,
+// config, plant file, test or committed report cites its sections (docs/models.md states the
+// models, docs/accuracy.md the numerical hazards).
+TEST(Docs, NothingInTheRepositoryCitesTheSpecification) {
+  static const std::regex citation(R"(\b[Ss]pec (§|[0-9]))");
+  const fs::path root(SMCTUNE_SOURCE_DIR);
+  int files = 0;
+  for (const std::string folder : {"src", "problems", "configs", "tests", "results"}) {
+    for (const auto& entry : fs::recursive_directory_iterator(root / folder)) {
+      const std::string ext = entry.path().extension().string();
+      if (!entry.is_regular_file() || entry.path().filename() == "docs_test.cc" ||
+          (ext != ".cc" && ext != ".h" && ext != ".ini" && ext != ".md" && ext != ".txt" &&
+           ext != "" && ext != ".in")) {
+        continue;
+      }
+      ++files;
+      const std::string text = test::ReadFile(entry.path().string());
+      std::smatch m;
+      EXPECT_FALSE(std::regex_search(text, m, citation))
+          << fs::relative(entry.path(), root).string() << ": " << m.str();
+    }
+  }
+  EXPECT_GT(files, 100);
+}
+
 TEST(Docs, TheReadmeIsAQuickStartAndNoPageCitesWhatTheRepositoryLacks) {
   EXPECT_LE(fs::file_size(fs::path(SMCTUNE_SOURCE_DIR) / "README.md"), 15000u);
   // A commit id: 7 to 40 hex digits with at least one letter and one digit, as a word.
@@ -286,7 +311,8 @@ TEST(Docs, TheNumbersQuotedFromResultsAreTheCommittedFiles) {
        {std::tuple<std::string, std::string, std::string>{"robot_2dof", "tuned_ntsmc", "its NTSMC "},
         {"hydraulic_axis", "tuned_intsmc", "INTSMC "},
         {"hydraulic_axis", "tuned_ntsmc", "its NTSMC "}}) {
-    const RunStatistics& runs = SetNamed(CommittedTuning(plant), set_name).runs.front();
+    const TuningResult tuning = CommittedTuning(plant);
+    const RunStatistics& runs = SetNamed(tuning, set_name).runs.front();
     const double ratio = (runs.failed_s / runs.failed) / (runs.ok_s / runs.ok);
     quotes("docs/tuning.md", words + std::to_string(runs.failed) + " of " +
                                  Grouped(runs.ok + runs.failed + runs.abandoned));

@@ -24,7 +24,8 @@ RandomAxisState Draw(std::mt19937& rng, const HydraulicAxis::Params& p) {
           20 * unit(rng) - 10};
 }
 
-// Spec §4.4 / §8: x3' of the 4-state model equals (-b x3 + phi(sgn u) u + psi)/(M + delta)
+// docs/models.md, hydraulic axis: x3' of the 4-state model equals (-b x3 + phi(sgn u) u + psi)/(M +
+// delta)
 // to round-off. Both sides sum about ten products of magnitude up to S = (|b x3| + |phi u| +
 // |psi|)/(M + delta), each with relative error ~eps, so |difference| <= 64 eps S.
 TEST(HydraulicAxis, ThirdOrderIdentityAtRandomStates) {
@@ -84,7 +85,8 @@ TEST(HydraulicAxis, OrificeRootGuardAndRegularisation) {
   EXPECT_NEAR(smooth.OrificeRoot(1e6) / 1000.0, 1.0, 2.6e-5);
 }
 
-// Spec §4.6: p1(0) = 2.2069 MPa, p2(0) = 4.1798 MPa for Pa = 0.9 MPa, 1.9309 / 3.6566 MPa for
+// Reference values of an independent implementation: p1(0) = 2.2069 MPa, p2(0) = 4.1798 MPa for Pa
+// = 0.9 MPa, 1.9309 / 3.6566 MPa for
 // Pa = 0.3 MPa (quoted to 5e-5 MPa), the same for any delta since x3(0) = 0.
 TEST(HydraulicAxis, InitialPressuresOfSteadyExtension) {
   for (double delta : {0.0, 60.0}) {

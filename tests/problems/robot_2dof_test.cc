@@ -91,7 +91,8 @@ TEST(Robot2Dof, ReferenceIsEquation18) {
     EXPECT_NEAR(out[5], 0.92 * std::cos(1.26 - t), 1e-14);
   }
   run.scenario.reference->Evaluate(0.0, 2, out);
-  // Spec §3.4: theta_d(0) = [-0.93215, 0.01033] (5 decimals).
+  // Reference value of an independent implementation: theta_d(0) = [-0.93215, 0.01033] (5
+  // decimals).
   EXPECT_NEAR(out[0], -0.93215, 5e-6);
   EXPECT_NEAR(out[3], 0.01033, 5e-6);
 }
@@ -111,7 +112,8 @@ TEST(Robot2Dof, DisturbanceWindowAndNominalModel) {
   EXPECT_DOUBLE_EQ(dynamic_cast<const Robot2Dof&>(*scaled.plants.nominal).params().m2, 0.8);
 }
 
-// Spec §3.3 / §8: both controllers cancel f and b exactly, so with plant and controller sharing
+// docs/models.md, robot: both controllers cancel f and b exactly, so with plant and controller
+// sharing
 // the model the joint errors do not depend on the E3/E4 typos; the torques do.
 // (1) Algebraically: the closed-loop accelerations are q'' = nu + d for both variants, equal to
 // round-off (eps times the torque-to-acceleration ratio, < 1e-12 here).

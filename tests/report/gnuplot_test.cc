@@ -47,8 +47,8 @@ TEST(FigureCsv, HeaderEightSignificantDigitsAndNanForMissing) {
 TEST(GnuplotScript, ReadsTheCsvBesideItAndLabelsEverySeries) {
   const std::string s = GnuplotScript(TwoPanels());
   EXPECT_THAT(s, HasSubstr("if (!exists(\"outfile\")) outfile = 'demo' . '.' . format"));
-  EXPECT_THAT(s, HasSubstr("set terminal pngcairo noenhanced size 1100,570"));
-  EXPECT_THAT(s, HasSubstr("set terminal svg noenhanced size 1100,570"));
+  EXPECT_THAT(s, HasSubstr("set terminal pngcairo noenhanced size 900,570"));
+  EXPECT_THAT(s, HasSubstr("set terminal svg noenhanced size 900,570"));
   EXPECT_THAT(s, HasSubstr("set multiplot layout 2,1 title 'Demo''s figure'"));
   EXPECT_THAT(s, HasSubstr("'demo.csv' using 1:2 with lines lc rgb '#1f77b4' dt 1"));
   EXPECT_THAT(s, HasSubstr("'demo.csv' using 1:3 with lines lc rgb '#d62728' dt 2"));

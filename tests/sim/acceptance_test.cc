@@ -1,10 +1,11 @@
-// The acceptance checks of spec §8 that need a closed-loop simulation (the algebraic ones are in
+// The acceptance checks (docs/accuracy.md, Acceptance) that need a closed-loop simulation (the
+// algebraic ones are in
 // tests/problems and tests/controllers).
 //
 // Tolerances. The spec quotes its RMSEs to three decimals, so the quoted value stands for an
 // interval of half a unit in the last digit (5e-4); our own numerical error at the default
 // tolerances (tests/sim/tolerances.h, from convergence_test.cc) is added. A reproduction outside
-// that interval would mean a model coded differently from the spec's.
+// that interval would mean a model coded differently from the reference implementation's.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -26,7 +27,7 @@ TEST(Acceptance, RobotIntsmcRmseOverTheWholeHorizon) {
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_NEAR(test::ErrorRmse(run, r, "e_q1", 0, 20), 0.211, Tolerance(0.211, "robot_2dof"));
   EXPECT_NEAR(test::ErrorRmse(run, r, "e_q2", 0, 20), 0.156, Tolerance(0.156, "robot_2dof"));
-  // Spec §3.8 also quotes 0.049 / 0.039 rad over 5-20 s.
+  // docs/accuracy.md also quotes 0.049 / 0.039 rad over 5-20 s.
   EXPECT_NEAR(test::ErrorRmse(run, r, "e_q1", 5, 20), 0.049, Tolerance(0.049, "robot_2dof"));
   EXPECT_NEAR(test::ErrorRmse(run, r, "e_q2", 5, 20), 0.039, Tolerance(0.039, "robot_2dof"));
 }
@@ -40,7 +41,8 @@ TEST(Acceptance, RobotNtsmcRmse) {
   EXPECT_NEAR(test::ErrorRmse(run, r, "e_q1", 5, 20), 0.064, Tolerance(0.064, "robot_2dof"));
 }
 
-// Spec §8: x_p RMSE about 0.018 m with continuous control; the 1 kHz hold raises it by about 4 %
+// docs/accuracy.md: x_p RMSE about 0.018 m with continuous control; the 1 kHz hold raises it by
+// about 4 %
 // and the NTSMC's by about 14 % (sampling, not the solver, causes the shift).
 TEST(Acceptance, HydraulicTrackingIntsmcAndTheEffectOfSampling) {
   const auto continuous = test::PaperRun("hydraulic_axis", "intsmc", "tracking",
@@ -55,7 +57,7 @@ TEST(Acceptance, HydraulicTrackingIntsmcAndTheEffectOfSampling) {
   const auto rs = test::SimulateRun(sampled);
   ASSERT_TRUE(rs.ok());
   EXPECT_NEAR(test::ErrorRmse(sampled, rs, "e_x_p", 0, 10), 0.019, Tolerance(0.019, "hydraulic_axis"));
-  // "about 4 %": the spec's own figures 0.018 -> 0.019 bound the ratio to [1.0, 1.1].
+  // "about 4 %": the reference figures 0.018 -> 0.019 bound the ratio to [1.0, 1.1].
   const double ratio = test::ErrorRmse(sampled, rs, "e_x_p", 0, 10) / xp_continuous;
   EXPECT_GT(ratio, 1.0);
   EXPECT_LT(ratio, 1.1);
@@ -72,7 +74,8 @@ TEST(Acceptance, HydraulicRegulationNeedsTheGuard) {
     EXPECT_EQ(r.t_reached, 0.0);
     EXPECT_THAT(r.message, ::testing::HasSubstr("singular_control at t = 0 s"));
   }
-  // With the guard it runs; |u| <= ~1.8 V and 2.1 MPa < p1, p2 < 11.9 MPa (spec §8).
+  // With the guard it runs; |u| <= ~1.8 V and 2.1 MPa < p1, p2 < 11.9 MPa (docs/models.md,
+  // hydraulic axis).
   const auto guarded = test::PaperRun("hydraulic_axis", "intsmc", "regulation");
   const auto r = test::SimulateRun(guarded);
   ASSERT_TRUE(r.ok()) << r.message;

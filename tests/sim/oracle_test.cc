@@ -1,6 +1,7 @@
-// Independent check of the CVODE results (spec §9): every plant x controller x scenario is
+// Independent check of the CVODE results (docs/accuracy.md): every plant x controller x scenario is
 // integrated by a fixed-step classical RK4 written here (the test's oracle, not product code)
-// and by CVODE Adams and BDF and ARKODE ERK; the RMSEs must agree within the oracle's own error estimate.
+// and by CVODE Adams and BDF and ARKODE ERK; the RMSEs must agree within the oracle's own error
+// estimate.
 
 #include <gtest/gtest.h>
 

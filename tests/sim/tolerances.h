@@ -17,9 +17,10 @@ namespace smctune::test {
 //   the same with ERK (one step per sample, the step
 //   set by the sample period, not by the tolerance):   ERK <= 1e-12
 // ERK's bound on the hold is rel_tol itself: each accepted step's error estimate is below it,
-// and with one step per sample tightening the tolerances hardly changes the steps. Adams (continuous
+// and with one step per sample tightening the tolerances hardly changes the steps. Adams
+// (continuous
 // control) and ERK (the hold) are what simulation.method = auto picks; BDF is the cross-check of
-// spec §9.
+// docs/accuracy.md.
 inline double DefaultToleranceBound(const std::string& plant, const std::string& method) {
   if (plant == "robot_2dof") return 1e-5;
   if (method == "erk") return 1e-6;

@@ -1,6 +1,7 @@
 // The accuracy guard's bookkeeping: relative differences, failures at one setting only, the bound,
-// merging groups, and the reference settings (Adams beside BDF, spec §9). The guard on real runs
-// is tested where it is used: tune_test (the tuning set, the BDF case of spec §9),
+// merging groups, and the reference settings (Adams beside BDF, docs/accuracy.md). The guard on
+// real runs
+// is tested where it is used: tune_test (the tuning set, the BDF case of docs/accuracy.md),
 // adversary_test (worst cases) and report_test (nominal tables, held-out set).
 
 #include "smctune/tuning/accuracy_guard.h"

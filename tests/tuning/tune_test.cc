@@ -737,7 +737,7 @@ TEST(Tune, SeveralLocalStartsBeginWithTheSingleStartAndKeepTheBest) {
 }
 
 // The tuned set is compared with the published one where the local stage chose it, at the local
-// stage's tolerances: at a loose tuning tolerance (BDF at rel_tol 1e-3 here; spec §9 makes
+// stage's tolerances: at a loose tuning tolerance (BDF at rel_tol 1e-3 here; docs/accuracy.md makes
 // 1e-6 as loose at stiff corners) the integration error can rank them the other way, and the
 // published gains used to be kept silently although the tuned ones are better.
 TEST(Tune, TheTunedSetIsComparedWithThePublishedOneAtTheLocalStagesTolerances) {
@@ -1220,7 +1220,8 @@ TEST(ScenarioList, MembersAreTheNominalPointThenTheListAsGiven) {
   refused({"scenario_set.extra=zeta=0.3"}, "unknown key scenario_set.extra");
 }
 
-// The accuracy guard on the case where BDF is silently wrong (spec §9: |x|^(alpha-1) with alpha
+// The accuracy guard on the case where BDF is silently wrong (docs/accuracy.md: |x|^(alpha-1) with
+// alpha
 // near 1 breaks difference-quotient Jacobians): hydraulic tracking, continuous control, gains
 // c = (1, 3, 2), alpha1 = 1.05, lambda = 4, K = 8. With CVODE's default Newton coefficient
 // (0.1) BDF at the default tolerances is off by about 4 % in the x RMSE and the guard flags it;
