@@ -4,6 +4,7 @@ project(smctune VERSION 0.1.0 LANGUAGES CXX)
 option(SMCTUNE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(SMCTUNE_BUILD_BENCHMARKS "Build the smctune_bench target (needs libbenchmark-dev)" ON)
 option(SMCTUNE_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+option(SMCTUNE_PYTHON "Build the Python module where pybind11-dev and python3-dev are found" ON)
 set(SMCTUNE_SANITIZE "" CACHE STRING
     "Sanitizers for every target, e.g. address,undefined or thread (see tests/sanitize/run)")
 include(CTest)
@@ -156,6 +157,34 @@ add_executable(smctune src/cli/main.cc)
 target_link_libraries(smctune PRIVATE smctune_cli)
 set_target_properties(smctune PROPERTIES INSTALL_RPATH_USE_LINK_PATH OFF)
 smctune_set_warnings(smctune)
+
+# --- The Python module `smctune` (pybind11 is used only in src/python/smctune_module.cc) ------
+# Debian's interpreter (its numpy and pytest), not one an environment manager put first on PATH.
+if(SMCTUNE_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python COMPONENTS Interpreter Development.Module QUIET)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(SMCTUNE_PYTHON AND pybind11_FOUND AND Python_FOUND)
+  pybind11_add_module(smctune_python MODULE src/python/smctune_module.cc)
+  target_link_libraries(smctune_python PRIVATE smctune_cli)
+  # The module is `smctune`, importable from build/python (tests) and installed into the
+  # prefix's site-packages (docs/python.md).
+  set_target_properties(smctune_python PROPERTIES OUTPUT_NAME smctune
+                        LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/python)
+  smctune_set_warnings(smctune_python)
+  set(SMCTUNE_PYTHON_DIR
+      ${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages)
+  install(TARGETS smctune_python LIBRARY DESTINATION ${SMCTUNE_PYTHON_DIR})
+  set(SMCTUNE_PYTHON_MODULE ON)
+  message(STATUS "smctune: the Python module (${Python_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
+else()
+  set(SMCTUNE_PYTHON_MODULE OFF)
+  message(STATUS "smctune: no Python module (install pybind11-dev python3-dev)")
+endif()
 
 # --- Installation: the executable, the library layers, their headers under smctune/<layer>/,
 # and the CMake package exporting smctune::smctune --------------------------------------------

@@ -116,6 +116,8 @@ if(NOT SMCTUNE_SANITIZE AND NOT SMCTUNE_FUZZ)
   add_test(NAME consumer_test
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/output/consumer
+                   "-DPYTHON=$<$<BOOL:${SMCTUNE_PYTHON_MODULE}>:${Python_EXECUTABLE}>"
+                   "-DPYTHON_DIR=${SMCTUNE_PYTHON_DIR}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
   set_tests_properties(consumer_test PROPERTIES TIMEOUT 600 LABELS install)
 endif()
@@ -141,3 +143,20 @@ foreach(target config plant_file gains_json)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+
+# The Python module's tests (pytest, Debian's python3-pytest), against the command line.
+if(SMCTUNE_PYTHON_MODULE)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest, numpy"
+                  RESULT_VARIABLE smctune_pytest_missing OUTPUT_QUIET ERROR_QUIET)
+  if(smctune_pytest_missing)
+    message(STATUS "smctune: the Python tests need python3-pytest and python3-numpy")
+  else()
+    add_test(NAME python_test
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python_test PROPERTIES
+      TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SMCTUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR};SMCTUNE_BIN=$<TARGET_FILE:smctune>")
+  endif()
+endif()
+

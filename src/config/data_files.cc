@@ -32,7 +32,14 @@ std::vector<fs::path> Folders(const char* sub) {
 std::string Resolve(const std::string& given, const char* sub,
                     const std::vector<std::string>& suffixes) {
   const fs::path path(given);
-  if (given.empty() || IsFile(path) || path.has_parent_path()) return given;
+  if (given.empty() || IsFile(path)) return given;
+  // "configs/NAME.ini" from another folder: the shipped file of that name.
+  if (path.is_relative() && *path.begin() == sub) {
+    for (const auto& dir : DataDirs()) {
+      if (IsFile(fs::path(dir) / path)) return (fs::path(dir) / path).lexically_normal().string();
+    }
+  }
+  if (path.has_parent_path()) return given;
   for (const auto& folder : Folders(sub)) {
     for (const auto& suffix : suffixes) {
       const fs::path candidate = folder / (given + suffix);

@@ -6,7 +6,9 @@
 // ./configs (./problems), then under each data folder: $SMCTUNE_DATA_DIR, the installed
 // <prefix>/share/smctune (found next to the running executable, then at the install prefix the
 // build was configured with), and the source tree the build came from. Configs are tried as
-// NAME, NAME.tune.ini and NAME.ini; plant files as NAME and NAME.plant.ini.
+// NAME, NAME.tune.ini and NAME.ini; plant files as NAME and NAME.plant.ini. A relative path
+// under configs/ (problems/) that does not exist from here, such as
+// "configs/robot_2dof_intsmc_tracking.ini", is the data folders' file of that path.
 
 #include <string>
 #include <vector>
@@ -16,8 +18,8 @@ namespace smctune {
 // The data folders that exist, in lookup order (each holds configs/ and problems/).
 std::vector<std::string> DataDirs();
 
-// `given` itself if it is an existing file or names a folder; else the first match of the
-// lookup above; else `given` (so that reading it reports the missing file as given).
+// `given` itself if it is an existing file; else the first match of the lookup above (a path
+// with a folder other than configs/ or problems/ is not looked up); else `given` (so that reading it reports the missing file as given).
 std::string ResolveConfigPath(const std::string& given);
 std::string ResolvePlantFilePath(const std::string& given);
 

@@ -3,7 +3,9 @@
 # it (it tunes the same config through the C++ API and compares with the CLI's gains.json, then
 # tunes an installed plant file found by name). From an empty folder, the installed `smctune`
 # finds its shipped config by name (`smctune tune robot_2dof`) and lists the installed plant files.
-# Variables: BUILD_DIR, SOURCE_DIR, WORK_DIR.
+# Where the Python module is built, the installed one runs a shipped config by name and by its
+# configs/ path from the empty folder too. Variables: BUILD_DIR, SOURCE_DIR, WORK_DIR; PYTHON
+# (the interpreter, empty without the module) and PYTHON_DIR (its folder under the prefix).
 set(prefix "${WORK_DIR}/prefix")
 set(evaluations 12)
 file(REMOVE_RECURSE "${WORK_DIR}")
@@ -42,3 +44,12 @@ run(${CMAKE_COMMAND} --build "${WORK_DIR}/build")
 run(${CMAKE_COMMAND} -E env "SMCTUNE_DATA_DIR=${prefix}/share/smctune"
     "${WORK_DIR}/build/consumer" "${SOURCE_DIR}" "${WORK_DIR}/cli/gains.json" ${evaluations}
     "${prefix}/share/smctune")
+if(PYTHON)
+  execute_process(
+    COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${prefix}/${PYTHON_DIR}" ${PYTHON} -c
+            "import smctune; a = smctune.simulate('robot_2dof_intsmc_tracking'); b = smctune.simulate('configs/robot_2dof_intsmc_tracking.ini'); assert a.ok and a.metrics == b.metrics, a.message; assert smctune.__file__.startswith('${prefix}'), smctune.__file__; assert smctune.load_run('robot_2dof_intsmc_tracking').source.startswith('${prefix}/share/smctune/'); print(a.metrics['rmse']['e_q1'])"
+    WORKING_DIRECTORY "${empty}" RESULT_VARIABLE code OUTPUT_VARIABLE printed ERROR_VARIABLE errors)
+  if(NOT code EQUAL 0)
+    message(FATAL_ERROR "the installed Python module failed (${code}):\n${printed}${errors}")
+  endif()
+endif()
