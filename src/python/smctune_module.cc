@@ -331,8 +331,14 @@ std::vector<std::string> GainKeys(const py::object& gains) {
                     " violates: gains are a dict {gain: value}, a GainSet or \"FILE[:SET]\"");
 }
 
+// simulate(..., raise_on_failure=True): a run that did not finish, as an exception.
+class SimulationFailed : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 PySimulation RunSimulation(const py::object& what, const py::object& gains, const py::dict& overrides,
-                      const py::object& scenario) {
+                      const py::object& scenario, bool raise_on_failure) {
   std::vector<std::string> keys;
   std::string path;
   if (py::isinstance<PyRun>(what)) {
@@ -366,6 +372,7 @@ PySimulation RunSimulation(const py::object& what, const py::object& gains, cons
     s.result = SimulateRun(*s.run);
     s.metrics = ComputeMetrics(s.result.trajectory, *s.run->plants.truth, s.run->window);
   }
+  if (raise_on_failure && !s.result.ok()) throw SimulationFailed(s.result.message);
   return s;
 }
 
@@ -402,6 +409,46 @@ py::dict Columns(const PySimulation& s) {
                   py::arg("u") = inputs, py::arg("u_cmd") = inputs, py::arg("sliding") = sliding);
 }
 
+std::vector<double> Values(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+// A tuned set's stages as dicts: the global and local stages, the polish, the searches.
+py::dict Stages(const GainSetResult& g) {
+  py::list searches;
+  for (const auto& r : g.searches) {
+    searches.append(py::dict(py::arg("seed") = r.seed, py::arg("budget") = r.budget,
+                             py::arg("evaluations") = r.evaluations,
+                             py::arg("global_cost") = r.global_cost, py::arg("cost") = r.cost));
+  }
+  return py::dict(
+      py::arg("global") = py::dict(py::arg("evaluations") = g.global.evaluations,
+                                   py::arg("cost") = g.global.cost, py::arg("status") = g.global.status),
+      py::arg("local") = py::dict(py::arg("run") = g.local_run, py::arg("iterations") = g.local.iterations,
+                                  py::arg("evaluations") = g.local.evaluations,
+                                  py::arg("start_cost") = g.local.start_cost,
+                                  py::arg("final_cost") = g.local.final_cost,
+                                  py::arg("accepted") = g.local.accepted),
+      py::arg("polish") = py::dict(py::arg("run") = g.polish.run, py::arg("algorithm") = g.polish.algorithm,
+                                   py::arg("evaluations") = g.polish.evaluations,
+                                   py::arg("start_cost") = g.polish.start_cost,
+                                   py::arg("final_cost") = g.polish.final_cost,
+                                   py::arg("accepted") = g.polish.accepted),
+      py::arg("searches") = searches, py::arg("agreed") = g.agreement.reached,
+      py::arg("spread") = g.agreement.spread, py::arg("evaluations") = g.evaluations,
+      py::arg("wall_time_s") = g.wall_time_s);
+}
+
+// d ln J / d ln g per gain, the singular values and the condition number at the tuned set.
+py::object Sensitivity(const GainSetResult& g) {
+  if (!g.sensitivity_run) return py::none();
+  py::dict per_gain;
+  for (std::size_t i = 0; i < g.gain_names.size(); ++i) {
+    per_gain[py::str(g.gain_names[i])] = g.sensitivity.log_sensitivity[static_cast<Eigen::Index>(i)];
+  }
+  return py::dict(py::arg("log_sensitivity") = per_gain,
+                  py::arg("singular_values") = Values(g.sensitivity.singular_values),
+                  py::arg("condition_number") = g.sensitivity.condition_number);
+}
+
 // The installed module lies in <prefix>/lib/pythonX.Y/site-packages: the shipped configs and
 // plant files are in <prefix>/share/smctune, where the smctune executable finds them next to
 // itself (data_files.h). The interpreter is not there, so the module names the folder in
@@ -432,6 +479,14 @@ PYBIND11_MODULE(smctune, m) {
   m.attr("__version__") = SmctuneVersion();
   FindInstalledData();
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  static py::exception<SimulationFailed> simulation_error(m, "SimulationError", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const SimulationFailed& e) {
+      simulation_error(e.what());
+    }
+  });
 
   py::class_<PyTuneConfig>(m, "TuneConfig",
                            "A validated tune config (load_config): what `smctune tune` builds.")
@@ -491,6 +546,11 @@ PYBIND11_MODULE(smctune, m) {
       .def_property_readonly("feasible",
                              [](const PyGainSet& g) { return FeasibleMembers(g.set->evaluation); })
       .def_property_readonly("failures", [](const PyGainSet& g) { return g.set->evaluation.failures; })
+      .def_property_readonly("stages", [](const PyGainSet& g) { return Stages(*g.set); },
+                             "a tuned set's global and local stages, polish and searches")
+      .def_property_readonly("sensitivity", [](const PyGainSet& g) { return Sensitivity(*g.set); },
+                             "d ln J / d ln g per gain, singular values, condition number (None: "
+                             "not computed)")
       .def("__repr__", [](const PyGainSet& g) {
         return "<smctune.GainSet " + g.set->name + " J=" + std::to_string(std::sqrt(g.set->evaluation.aggregate)) + ">";
       });
@@ -518,6 +578,21 @@ PYBIND11_MODULE(smctune, m) {
                                return labels;
                              })
       .def_property_readonly("wall_time_s", [](const PyTuneResult& r) { return r.result->wall_time_s; })
+      .def_property_readonly(
+          "pareto",
+          [](const PyTuneResult& r) {
+            py::list points;
+            for (const auto& p : r.result->pareto.points) {
+              points.append(py::dict(
+                  py::arg("controller") = p.controller, py::arg("gain_set") = p.gain_set,
+                  py::arg("factor") = p.factor, py::arg("gains") = Values(p.gains),
+                  py::arg("effort") = p.effort, py::arg("worst_score") = p.worst_score,
+                  py::arg("worst_rmse") = p.worst_rmse, py::arg("ok") = p.ok,
+                  py::arg("within_limit") = p.within_limit, py::arg("dominated") = p.dominated));
+            }
+            return points;
+          },
+          "the accuracy-effort sweep's points (effort relative to the reference)")
       .def("to_json", [](const PyTuneResult& r) { return TuningResultJson(*r.result); },
            "gains.json's text")
       .def(
@@ -583,10 +658,12 @@ PYBIND11_MODULE(smctune, m) {
       "Loads and validates a simulate config with {key: value} overrides.");
   m.def("simulate", &RunSimulation, py::arg("config") = py::none(), py::arg("gains") = py::none(),
         py::arg("overrides") = py::dict(), py::arg("scenario") = py::none(),
+        py::arg("raise_on_failure") = false,
         "One closed-loop run of a simulate config (a path or a Run), with gains ({gain: value}, "
         "a GainSet, or \"FILE[:SET]\" of a gains.json) and {key: value} overrides. Without a "
         "config, a GainSet or gains=\"FILE[:SET]\" runs the report's nominal case of that set "
-        "(`scenario`: which tuned scenario). The GIL is released while it runs.");
+        "(`scenario`: which tuned scenario). A run that does not finish has its status; with "
+        "raise_on_failure it raises smctune.SimulationError. The GIL is released while it runs.");
   m.def("tune", &RunTune, py::arg("config"), py::arg("observer") = py::none(),
         py::arg("threads") = py::none(),
         "Tunes a TuneConfig (load_config) as `smctune tune` does, without files. `observer` "

@@ -90,6 +90,15 @@ def test_gains_as_a_dict_and_from_a_gains_json(tmp_path):
     assert json.loads(tuned.summary_json())["gains"] == result.gain_set("tuned_intsmc").gains
 
 
+def test_a_run_that_fails_is_a_status_or_on_request_an_exception():
+    short = {**SHORT, "simulation.max_num_steps": 20}
+    r = smctune.simulate(ROBOT, overrides=short)
+    assert not r.ok and r.status == "too_much_work"
+    assert r.t.shape[0] < 1001  # up to where it stopped
+    with pytest.raises(smctune.SimulationError, match="too_much_work"):
+        smctune.simulate(ROBOT, overrides=short, raise_on_failure=True)
+
+
 def test_a_bad_key_raises_the_command_lines_message(tmp_path):
     with pytest.raises(ValueError) as e:
         smctune.load_config(DUFFING, {"global.max_evaluations": 0})
@@ -133,8 +142,18 @@ def test_a_small_tune_equals_the_command_lines_gains_json(tmp_path):
     assert done.returncode == 0, done.stderr
     stored = json.loads((tmp_path / "winner" / "summary.json").read_text())
     assert json.loads(ours.summary_json())["metrics"] == stored["metrics"]
-    # Saved, the result reports like a command-line tuning.
+    # Saved, it is the command's gains.json but for where it ran from and the wall times.
     result.save(str(tmp_path / "py"))
+    ours, theirs = (json.loads((tmp_path / d / "gains.json").read_text()) for d in ("py", "cli"))
+    for doc in (ours, theirs):
+        for key in ("timing", "config_source", "effective_config"):
+            doc.pop(key)
+    assert ours == theirs
+    tuned = result.gain_set("tuned_intsmc")
+    assert tuned.stages["global"]["evaluations"] > 0 and tuned.stages["local"]["run"]
+    assert set(tuned.sensitivity["log_sensitivity"]) == set(tuned.gains)
+    assert result.pareto == []  # the Duffing config sweeps no front
+    # Saved, the result reports like a command-line tuning.
     report = smctune.report(str(tmp_path / "py"))
     assert os.path.exists(report)
     assert smctune.load_gains(str(tmp_path / "py" / "gains.json")).gain_set().gains == \
