@@ -64,13 +64,18 @@ void Progress::OnStageEnd() {
 }
 
 void Progress::OnReportStep(const std::string& step, int done, int total) {
-  const std::string stage = plant_ + " report (" + step + ")";
+  OnStep(plant_ + " report (" + step + ")",
+         step == "figures"                                               ? "figures"
+         : step == "held-out members" || step == "adversarial cases" ? "gain sets"
+                                                                       : "steps",
+         done, total);
+}
+
+void Progress::OnStep(const std::string& stage, const char* unit, long done, long total) {
   if (stage != stage_) {
     if (!stage_.empty()) OnStageEnd();
     stage_ = stage;
-    unit_ = step == "figures"                                               ? "figures"
-            : step == "held-out members" || step == "adversarial cases" ? "gain sets"
-                                                                          : "steps";
+    unit_ = unit;
     budget_ = total;
     stage_first_ = done;  // counts start at this step
     start_ = Clock::now();

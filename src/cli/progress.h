@@ -23,6 +23,9 @@ class Progress final : public TuningObserver {
   // A step of `smctune report` (ReportProgress): "PLANT report (STEP): done/total UNIT", a line at
   // each step's start and then as OnEvaluation prints them.
   void OnReportStep(const std::string& step, int done, int total);
+  // Any other long step: "STAGE: done/total UNIT", a line as it starts and then as OnEvaluation
+  // prints them.
+  void OnStep(const std::string& stage, const char* unit, long done, long total);
 
  private:
   using Clock = std::chrono::steady_clock;

@@ -4,6 +4,7 @@
 #include <ostream>
 
 #include "smctune/cli/command_line.h"
+#include "smctune/cli/progress.h"
 #include "smctune/config/gain_set_run.h"
 #include "smctune/config/validation_runs.h"
 #include "smctune/core/ini_file.h"
@@ -43,6 +44,11 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
       "out", po::value<std::string>()->default_value("results/validate"), "output folder");
   const CommandLine cl = ParseCommand("validate", args, options, {});
   if (ShowHelp(cl, options, out)) return kExitOk;
+  Progress progress(err, "", false);
+  const auto on_runs = [&](const std::string& stage) -> ValidationProgress {
+    return [&progress, stage](int done, int total) { progress.OnStep(stage, "runs", done, total); };
+  };
+  const ValidationProgress on_run = on_runs("validate (runs, each also at 100x tighter tolerances)");
   CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");
   if (cl.vm.count("plant-file")) {
     if (cl.vm.count("plant")) throw ConfigError("smctune validate: give --plant or --plant-file, not both");
@@ -53,7 +59,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
       throw ConfigError("--plant-file = " + path + ": " + e.what());
     }
     const FolderLock lock = LockOutputFolder(cl.vm["out"].as<std::string>(), "--out");
-    return Write(ValidatePlantFile(path), cl.vm["out"].as<std::string>(), out, err);
+    return Write(ValidatePlantFile(path, on_runs("validate (runs)")), cl.vm["out"].as<std::string>(), out, err);
   }
   if (cl.vm.count("gains")) {
     const auto [file, set_name] = SplitGainSetSpec(cl.vm["gains"].as<std::string>());
@@ -70,7 +76,7 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
                         file + " is of plant " + result.plant);
     }
     const FolderLock lock = LockOutputFolder(cl.vm["out"].as<std::string>(), "--out");
-    return Write(ValidatePaperCases({result.plant}, &set, set.name + " of " + file),
+    return Write(ValidatePaperCases({result.plant}, &set, set.name + " of " + file, on_run),
                  cl.vm["out"].as<std::string>(), out, err);
   }
   std::vector<std::string> plants = PlantNames();
@@ -80,7 +86,8 @@ int ValidateCommand(const std::vector<std::string>& args, std::ostream& out, std
     plants = {name};
   }
   const FolderLock lock = LockOutputFolder(cl.vm["out"].as<std::string>(), "--out");
-  return Write(ValidatePaperCases(plants), cl.vm["out"].as<std::string>(), out, err);
+  return Write(ValidatePaperCases(plants, nullptr, "", on_run), cl.vm["out"].as<std::string>(), out,
+               err);
 }
 
 }  // namespace smctune

@@ -46,7 +46,9 @@ double RelativeChange(double value, double reference) {
 }  // namespace
 
 ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
-                                    const GainSetResult* gains, const std::string& label) {
+                                    const GainSetResult* gains, const std::string& label,
+                                    const ValidationProgress& given) {
+  const ValidationProgress progress = given ? given : [](int, int) {};
   // Load every run first: a bad case is a bug, found before anything is simulated or written.
   std::vector<ValidationCase> cases;
   std::vector<SweepCase> sweep_cases;
@@ -67,10 +69,13 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
     }
   }
   ValidationReport report;
+  const int total = static_cast<int>(cases.size() + sweep_cases.size());
+  progress(0, total);
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const ValidationCase& c = cases[i];
     const RunConfig& run = case_runs[i];
     const CheckedRun checked = SimulateChecked(run);
+    progress(static_cast<int>(i + 1), total);
     for (const SimulationResult* r : {&checked.result, &checked.tight}) {
       if (!r->ok()) {
         report.failures.push_back(c.plant + "/" + c.controller + "/" + c.scenario + ": " +
@@ -91,6 +96,7 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
   }
   for (std::size_t i = 0; i < sweep_cases.size(); ++i) {
     const CheckedRun checked = SimulateChecked(sweep_runs[i]);
+    progress(static_cast<int>(cases.size() + i + 1), total);
     SweepRow row{sweep_cases[i], {}, std::string(ToString(checked.result.status))};
     if (checked.result.ok() && !checked.tight.ok()) {
       row.status += " (" + std::string(ToString(checked.tight.status)) + " at 100x tighter)";
@@ -110,7 +116,8 @@ ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
   return report;
 }
 
-ValidationReport ValidatePlantFile(const std::string& path) {
+ValidationReport ValidatePlantFile(const std::string& path, const ValidationProgress& given) {
+  const ValidationProgress progress = given ? given : [](int, int) {};
   ValidationReport report;
   const PlantEntry& plant = LoadPlantFile(path);
   // Build every run first (nothing is written if one is invalid).
@@ -129,8 +136,11 @@ ValidationReport ValidatePlantFile(const std::string& path) {
                    "whole horizon ([published] values where the file gives them).\n\n"
                    "| controller | scenario | signal | published | reproduced | ratio |\n"
                    "|---|---|---|---|---|---|\n";
-  for (const auto& run : runs) {
+  progress(0, static_cast<int>(runs.size()));
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const RunConfig& run = runs[k];
     const SimulationResult result = SimulateRun(run);
+    progress(static_cast<int>(k + 1), static_cast<int>(runs.size()));
     if (!result.ok()) {
       report.failures.push_back(run.controller_name + "/" + run.scenario_name + ": " +
                                 result.message);

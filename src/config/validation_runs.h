@@ -3,6 +3,7 @@
 // changed assumptions), or a plant file's presets on its scenarios against its [published]
 // RMSEs. Every run is loaded (validated) before the first simulation.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,12 +24,15 @@ struct ValidationReport {
 // With `gains` (validate --gains): only the cases of its controller, run with its gains instead
 // of the presets, and no assumption sweeps (they explain the published gains' differences);
 // `label` names the set in validate.md.
+// `progress` (may be empty) is told (runs done, runs in all) as the runs start and finish.
+using ValidationProgress = std::function<void(int done, int total)>;
 ValidationReport ValidatePaperCases(const std::vector<std::string>& plants,
                                     const GainSetResult* gains = nullptr,
-                                    const std::string& label = "");
+                                    const std::string& label = "",
+                                    const ValidationProgress& progress = {});
 
 // Every preset of a plant file on every scenario, over the whole horizon. Throws ConfigError if
 // the file is invalid.
-ValidationReport ValidatePlantFile(const std::string& path);
+ValidationReport ValidatePlantFile(const std::string& path, const ValidationProgress& progress = {});
 
 }  // namespace smctune

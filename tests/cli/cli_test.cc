@@ -382,6 +382,8 @@ TEST(Cli, TheCommittedValidateTablesAreCurrent) {
   const std::string out = test::FreshOutputDir("cli_validate_current");
   const auto r = test::RunCliCaptured({"validate", "--out", out});
   ASSERT_EQ(r.code, 0) << r.err;
+  // Not a silent run: a progress line on stderr.
+  EXPECT_THAT(r.err, HasSubstr("validate (runs, each also at 100x tighter tolerances): 0/"));
   for (const char* file : {"validate.csv", "validate.md"}) {
     EXPECT_TRUE(ReadAll(out + "/" + file) ==
                 ReadAll(std::string(SMCTUNE_SOURCE_DIR) + "/results/validate/" + file))
