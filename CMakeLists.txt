@@ -100,7 +100,8 @@ smctune_layer(model src/model
   SOURCES src/model/controller.cc src/model/plant.cc src/model/plant_entry.cc src/model/reference.cc
   DEPENDS smctune_core)
 smctune_layer(controllers src/controllers
-  SOURCES src/controllers/controller_table.cc src/controllers/intsmc.cc src/controllers/ntsmc.cc
+  SOURCES src/controllers/baselines.cc src/controllers/controller_table.cc src/controllers/intsmc.cc
+          src/controllers/ntsmc.cc
   DEPENDS smctune_model)
 smctune_layer(problems problems
   SOURCES problems/declarative_plant.cc problems/hydraulic_axis.cc problems/plant_check.cc

@@ -59,6 +59,7 @@ smctune_add_test(expression_test core/expression_test.cc LINK smctune_core)
 smctune_add_test(reference_test model/reference_test.cc)
 smctune_add_test(intsmc_test controllers/intsmc_test.cc)
 smctune_add_test(ntsmc_test controllers/ntsmc_test.cc)
+smctune_add_test(baselines_test controllers/baselines_test.cc)
 smctune_add_test(controller_conformance_test controllers/controller_conformance_test.cc
                  LINK smctune_controllers)
 smctune_add_test(plant_conformance_test problems/plant_conformance_test.cc)

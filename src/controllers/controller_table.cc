@@ -1,5 +1,6 @@
 #include "smctune/controllers/controller_table.h"
 
+#include "smctune/controllers/baselines.h"
 #include "smctune/controllers/intsmc.h"
 #include "smctune/controllers/ntsmc.h"
 #include "smctune/core/config_error.h"
@@ -42,6 +43,9 @@ const std::vector<ControllerEntry>& ControllerTable() {
        "controller.surface is fixed)",
        &MakeIntsmcNs},
       {"ntsmc", "non-singular terminal SMC of Feng, Yu, Man (2002), the baseline", &Make<Ntsmc>},
+      {"smc_bl", "conventional SMC: linear surface, switching gain, boundary layer sat(s/phi)",
+       &Make<SmcBoundaryLayer>},
+      {"sta", "super-twisting algorithm (Levant 1993) on the linear surface", &Make<SuperTwisting>},
   };
   return table;
 }
