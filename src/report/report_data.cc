@@ -116,31 +116,44 @@ void CheckNominal(const TuningProblem& problem, const TuningOptions& options,
   });
 }
 
+// The normalisation of each tuned scenario's nominal member (the published INTSMC's RMSEs).
+std::map<std::string, std::vector<double>> NominalNormalisation(const TuningResult& tuned) {
+  std::map<std::string, std::vector<double>> normalisation;
+  for (const auto& m : tuned.members) {
+    if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
+  }
+  return normalisation;
+}
+
+// Every gain set's evaluation on `members` (scores, limits), with the accuracy guard of each if
+// it is on; `step` names the report step told to `progress` as each set finishes.
+void EvaluateEverySet(const TuningProblem& problem, const TuningOptions& tuning_options,
+                      const std::vector<ReportGainSet>& sets,
+                      const std::vector<TuningScenario>& members, const std::string& step,
+                      const ReportProgress& progress, std::vector<GainEvaluation>* evaluations,
+                      std::vector<AccuracyCheck>* accuracy) {
+  RobustObjectiveOptions options = problem.objective;
+  options.threads = tuning_options.threads;
+  for (const auto& g : sets) {
+    RobustObjective objective(*g.controller, members, g.space, problem.simulation, options);
+    evaluations->push_back(objective.Evaluate(g.result->gains));
+    if (tuning_options.accuracy_check) {
+      accuracy->push_back(CheckEvaluationAccuracy(problem, tuning_options, *g.controller, members,
+                                                  g.result->gains, evaluations->back()));
+    }
+    progress(step, static_cast<int>(evaluations->size()), static_cast<int>(sets.size()));
+  }
+}
+
 // The held-out set, normalised by the published INTSMC RMSE of each scenario's nominal member,
 // and every gain set's evaluation on it (no effort limits: scores only).
 HeldOutResult EvaluateHeldOut(const TuningProblem& problem, const TuningOptions& tuning_options,
                               const TuningResult& tuned, const std::vector<ReportGainSet>& sets,
                               const ReportProgress& progress) {
-  std::map<std::string, std::vector<double>> normalisation;
-  for (const auto& m : tuned.members) {
-    if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
-  }
   HeldOutResult held_out;
-  held_out.members = BuildHeldOutSet(problem, normalisation);
-  RobustObjectiveOptions options = problem.objective;
-  options.threads = tuning_options.threads;
-  for (const auto& g : sets) {
-    RobustObjective objective(*g.controller, held_out.members, g.space, problem.simulation,
-                              options);
-    held_out.evaluations.push_back(objective.Evaluate(g.result->gains));
-    if (tuning_options.accuracy_check) {
-      held_out.accuracy.push_back(CheckEvaluationAccuracy(problem, tuning_options, *g.controller,
-                                                          held_out.members, g.result->gains,
-                                                          held_out.evaluations.back()));
-    }
-    progress("held-out members", static_cast<int>(held_out.evaluations.size()),
-             static_cast<int>(sets.size()));
-  }
+  held_out.members = BuildHeldOutSet(problem, NominalNormalisation(tuned));
+  EvaluateEverySet(problem, tuning_options, sets, held_out.members, "held-out members", progress,
+                   &held_out.evaluations, &held_out.accuracy);
   return held_out;
 }
 
@@ -152,13 +165,9 @@ AdversarialCases EvaluateAdversarialCases(const TuningProblem& problem,
                                           const ReportProgress& progress) {
   AdversarialCases cases;
   if (tuned.adversarial.empty()) return cases;
-  std::map<std::string, std::vector<double>> normalisation;
-  for (const auto& m : tuned.members) {
-    if (m.nominal) normalisation.emplace(m.scenario, m.normalisation);
-  }
+  const auto normalisation = NominalNormalisation(tuned);
   for (const auto& f : tuned.adversarial.back().findings) {
-    const auto norm = normalisation.find(f.scenario);
-    if (norm == normalisation.end()) continue;  // not a tuned scenario of this result
+    if (normalisation.count(f.scenario) == 0) continue;  // not a tuned scenario of this result
     cases.findings.push_back(&f);
   }
   cases.members.resize(cases.findings.size());
@@ -167,19 +176,8 @@ AdversarialCases EvaluateAdversarialCases(const TuningProblem& problem,
     cases.members[static_cast<std::size_t>(k)] =
         WorstCaseMember(problem, f, normalisation.at(f.scenario));
   });
-  RobustObjectiveOptions options = problem.objective;
-  options.threads = tuning_options.threads;
-  for (const auto& g : sets) {
-    RobustObjective objective(*g.controller, cases.members, g.space, problem.simulation, options);
-    cases.evaluations.push_back(objective.Evaluate(g.result->gains));
-    if (tuning_options.accuracy_check) {
-      cases.accuracy.push_back(CheckEvaluationAccuracy(problem, tuning_options, *g.controller,
-                                                       cases.members, g.result->gains,
-                                                       cases.evaluations.back()));
-    }
-    progress("adversarial cases", static_cast<int>(cases.evaluations.size()),
-             static_cast<int>(sets.size()));
-  }
+  EvaluateEverySet(problem, tuning_options, sets, cases.members, "adversarial cases", progress,
+                   &cases.evaluations, &cases.accuracy);
   return cases;
 }
 
