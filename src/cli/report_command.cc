@@ -25,9 +25,12 @@
 
 namespace smctune {
 
-int ReportDirectory(const std::string& dir, bool quiet, std::ostream& out, std::ostream& err,
+int ReportDirectory(const std::string& given, bool quiet, std::ostream& out, std::ostream& err,
                     const std::vector<std::string>& imports) {
   const auto start = std::chrono::steady_clock::now();
+  // "results/x/" (a shell's completion) is the folder results/x: the report names it so.
+  std::string dir = given;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
   const std::string path = dir + "/gains.json";
   if (!std::filesystem::exists(path)) {
     throw ConfigError("smctune report: cannot read " + path + " (run `smctune tune` first)");

@@ -77,7 +77,8 @@ class ReportOnFixture : public ::testing::Test {
     // One folder per process: ctest runs each test of this suite as its own process, in
     // parallel, and each process writes the fixture's report once.
     dir_ = new std::string(ReportOfFixture("report_fixture_" + std::to_string(::getpid())));
-    result_ = new test::CliResult(test::RunCliCaptured({"report", *dir_}));
+    // With a trailing slash, as a shell completes it: the report names the folder without it.
+    result_ = new test::CliResult(test::RunCliCaptured({"report", *dir_ + "/"}));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -144,6 +145,8 @@ TEST_F(ReportOnFixture, ReportLeadsWithTheResultsCardThenNotesTablesAndFigures) 
   EXPECT_THAT(md, HasSubstr("| e_q1 (rad) | de_q1 (rad/s) | e_q2 (rad) | de_q2 (rad/s) |"));
   EXPECT_THAT(md, HasSubstr("condition number"));
   EXPECT_THAT(md, Not(HasSubstr("nan")));
+  EXPECT_THAT(md, HasSubstr("this report by `smctune report " + *dir_ + "`"));
+  EXPECT_THAT(md, HasSubstr("`smctune simulate --gains " + *dir_ + "/gains.json`"));
 }
 
 // The accuracy guard of the report's own numbers: the fixture (BDF) has every gain set's nominal
