@@ -207,6 +207,29 @@ TEST_F(ReportOnFixture, EveryGainSetIsScoredOnEachAdversarialCase) {
   EXPECT_THAT(md, Not(HasSubstr("disturbance_amplitude = 10, ")));
 }
 
+// An adversarial case bears on the choice where another set scores lower there than the set to
+// use: the committed robot tuning's INTSMC (J 0.946), imported beside the fixture's 12-evaluation
+// one (J 0.991), does so on every case, and the results card says so; the fixture alone has the
+// set to use lowest everywhere, a note.
+TEST(Report, AnAdversarialCaseWhereAnotherSetScoresLowerIsACardFinding) {
+  const std::string dir = ReportOfFixture("report_adversarial_" + std::to_string(::getpid()));
+  auto r = test::RunCliCaptured({"report", dir, "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::string md = test::ReadFile(dir + "/report.md");
+  EXPECT_THAT(md, HasSubstr("- Adversarial cases: tuned_intsmc scores lowest (to 0.1 %) on all 4 "
+                            "worst cases"));
+  EXPECT_THAT(md, Not(HasSubstr("Another set scores lower")));
+  r = test::RunCliCaptured({"report", dir, "--quiet", "--gains",
+                            std::string(SMCTUNE_SOURCE_DIR) + "/results/robot_2dof/gains.json:tuned_intsmc"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  md = test::ReadFile(dir + "/report.md");
+  const auto card = md.substr(0, md.find("## Notes"));
+  EXPECT_THAT(card, ::testing::ContainsRegex(
+                        "[0-9]\\. \\*\\*Another set scores lower than tuned_intsmc by more than "
+                        "0\\.1 % on 4 of 4 adversarial cases\\*\\*: imported_tuned_intsmc scores "));
+  EXPECT_THAT(md, Not(HasSubstr("tuned_intsmc scores lowest")));
+}
+
 TEST(AccuracyFindings, AFlaggedGroupIsABoldLineNamingTheSetTheNumbersAndTheNote) {
   AccuracyCheck ok, flagged;
   ok.bound = flagged.bound = 1e-3;
