@@ -97,7 +97,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "--set: global.explore_fraction = 1 violates: 0 < global.explore_fraction < 1"},
         BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc pid",
                 "--set: global.explore_controllers = intsmc pid violates: all, or controller names "
-                "(intsmc, intsmc_ns, ntsmc)"},
+                "(intsmc, intsmc_ns, ntsmc, smc_bl, sta)"},
         BadTune{"loose_local_tolerance", "local.rel_tol=0.01",
                 "local.rel_tol = 0.01 violates: 0 < local.rel_tol <= 1e-3"},
         BadTune{"zero_searches", "tune.searches=0",
