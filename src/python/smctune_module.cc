@@ -291,6 +291,14 @@ py::array View(const Eigen::VectorXd& v, py::handle owner) {
   return a;
 }
 
+// A Simulation property: the view of one of its trajectory's arrays (kept alive by the view).
+template <typename Array>
+auto TrajectoryView(Array Trajectory::*member) {
+  return [member](py::object self) {
+    return View(self.cast<const PySimulation&>().result.trajectory.*member, self);
+  };
+}
+
 py::dict MetricsDict(const PySimulation& s) {
   const Plant& plant = *s.run->plants.truth;
   py::dict rmse, effort;
@@ -618,13 +626,13 @@ PYBIND11_MODULE(smctune, m) {
       .def_property_readonly("ok", [](const PySimulation& s) { return s.result.ok(); })
       .def_property_readonly("message", [](const PySimulation& s) { return s.result.message; })
       .def_property_readonly("t_reached", [](const PySimulation& s) { return s.result.t_reached; })
-      .def_property_readonly("t", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.time, self); })
-      .def_property_readonly("states", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.states, self); })
-      .def_property_readonly("reference", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.reference, self); })
-      .def_property_readonly("errors", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.errors, self); })
-      .def_property_readonly("u", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.inputs, self); })
-      .def_property_readonly("u_cmd", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.commands, self); })
-      .def_property_readonly("sliding", [](py::object self) { return View(self.cast<const PySimulation&>().result.trajectory.sliding, self); })
+      .def_property_readonly("t", TrajectoryView(&Trajectory::time))
+      .def_property_readonly("states", TrajectoryView(&Trajectory::states))
+      .def_property_readonly("reference", TrajectoryView(&Trajectory::reference))
+      .def_property_readonly("errors", TrajectoryView(&Trajectory::errors))
+      .def_property_readonly("u", TrajectoryView(&Trajectory::inputs))
+      .def_property_readonly("u_cmd", TrajectoryView(&Trajectory::commands))
+      .def_property_readonly("sliding", TrajectoryView(&Trajectory::sliding))
       .def_property_readonly("columns", &Columns, "(name, SI unit) of every column, by array")
       .def_property_readonly("metrics", &MetricsDict,
                              "RMSE of every error state and the effort of every input, with units")
