@@ -101,6 +101,7 @@ smctune_layer(model src/model
   DEPENDS smctune_core)
 smctune_layer(controllers src/controllers
   SOURCES src/controllers/baselines.cc src/controllers/controller_table.cc src/controllers/intsmc.cc
+          src/controllers/pid.cc
           src/controllers/ntsmc.cc
   DEPENDS smctune_model)
 smctune_layer(problems problems

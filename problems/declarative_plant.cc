@@ -208,7 +208,8 @@ PlantEntry MakeDeclarativeEntry(std::shared_ptr<const DeclarativeModel> model) {
   e.file = model->source;
   e.chain_order = model->order;
   e.output_unit = model->outputs.empty() ? "" : model->outputs.front().unit;
-  e.num_inputs = static_cast<int>(model->inputs.size());
+  e.outputs = model->outputs;
+  e.inputs = model->inputs;
   e.make_plant = [model](const ParamValues& params, const ParamValues& truth) {
     return std::make_unique<DeclarativePlant>(model, params, truth);
   };

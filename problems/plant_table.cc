@@ -117,8 +117,9 @@ std::vector<PlantEntry> BuildTable() {
     PlantEntry e;
     e.name = "robot_2dof";
     e.chain_order = 2;      // joint angles, 2nd order (docs/models.md, NTSMC)
+    e.outputs = {{"q1", "rad"}, {"q2", "rad"}};
+    e.inputs = {{"tau1", "N*m"}, {"tau2", "N*m"}};  // joint torques
     e.output_unit = "rad";
-    e.num_inputs = 2;       // joint torques
     e.summary = "2-DoF planar manipulator, per-joint 2nd-order SMC (paper Eqs. 16-18)";
     e.params = Robot2Dof::ParamSpecs();
     e.truth = Robot2Dof::TruthSpecs();
@@ -144,8 +145,9 @@ std::vector<PlantEntry> BuildTable() {
     PlantEntry e;
     e.name = "hydraulic_axis";
     e.chain_order = 3;      // position, controlled in 3rd-order form (docs/models.md)
+    e.outputs = {{"x_p", "m"}};
+    e.inputs = {{"u", "V"}};  // valve command
     e.output_unit = "m";
-    e.num_inputs = 1;       // valve command
     e.summary = "valve-controlled single-rod cylinder, 3rd-order SMC (paper Eqs. 19-30)";
     e.params = HydraulicAxis::ParamSpecs();
     e.truth = HydraulicAxis::TruthSpecs();

@@ -88,6 +88,28 @@ double ErrorRmse(const RunConfig& run, const SimulationResult& result, const std
   return Rmse(result.trajectory.time, result.trajectory.errors.col(column), {start_s, end_s});
 }
 
+std::string WriteDoubleIntegratorPlant(const std::string& tag, const DoubleIntegratorSpec& spec) {
+  const std::string dir = FreshOutputDir(tag + "_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/double_integrator.plant.ini";
+  std::ofstream out(path);
+  out.precision(17);
+  out << "[plant]\nname = double_integrator\nsummary = y'' = u (test plant)\norder = 2\n"
+      << "[states]\nnames = y v\nunits = m m/s\nscales = 1 1\nlower = -100 -100\n"
+      << "upper = 100 100\n"
+      << "[inputs]\nnames = u\nunits = N\nlower = " << -spec.input_limit
+      << "\nupper = " << spec.input_limit << "\n"
+      << "[outputs]\nnames = y\nunits = m\n"
+      << "[dynamics]\ny = v\nv = u\n"
+      << "[chain]\ny.0 = y\ny.1 = v\n"
+      << "[control]\nf.y = 0\nb.y.u = 1\n"
+      << "[scenario.run]\nhorizon_s = " << spec.horizon_s << " s positive\n"
+      << "[reference]\ny.0 = " << spec.reference[0] << "\ny.1 = " << spec.reference[1]
+      << "\ny.2 = " << spec.reference[2] << "\n"
+      << "[initial]\ny = " << spec.y0 << "\nv = " << spec.v0 << "\n";
+  return path;
+}
+
 }  // namespace smctune::test
 
 namespace smctune::test {

@@ -195,7 +195,7 @@ int ListCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   for (const auto& c : ControllerTable()) {
     out << "  " << c.name << ": " << c.summary << "\n";
     for (int order : {2, 3}) {
-      const auto law = c.make(order, ControllerOptions{}, "y");
+      const auto law = c.make(GenericLawContext(order), ControllerOptions{});
       out << "    gains for chain order " << order << ":";
       for (const auto& g : law->gain_specs()) {
         out << " " << g.name << (g.unit == "1" ? "" : "[" + g.unit + "]");

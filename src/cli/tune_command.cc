@@ -265,8 +265,8 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
   po::options_description options(
       "smctune tune [CONFIG]... [--set KEY=VALUE]... [--out DIR] [--quiet] [--verbose]\n"
       "smctune tune --resume DIR... [--set tune.threads=N]\n\n"
-      "Tunes INTSMC and NTSMC robustly (NLopt global search, then Ceres refinement) and writes\n"
-      "DIR/gains.json. CONFIG is a path or the name of a shipped config (robot_2dof:\n"
+      "Tunes the config's laws (tune.controllers) robustly (NLopt global search, then Ceres\n"
+      "refinement) and writes DIR/gains.json. CONFIG is a path or the name of a shipped config (robot_2dof:\n"
       "./configs/robot_2dof.tune.ini, else the installed one). Without CONFIG: robot_2dof and\n"
       "hydraulic_axis into results/<plant>/ of the working folder.\n"
       "Every evaluation goes to DIR/journal.jsonl as it is made. Ctrl-C, SIGTERM or SIGHUP\n"
@@ -282,7 +282,8 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       "N: N global evaluations per search, every other simulation budget of the config (local "
       "iterations, polish, Pareto sweep, adversarial check) scaled by the same factor")(
       "out", po::value<std::string>(),
-      "output folder (one config) or parent of <plant>/ folders (several); default results/")(
+      "output folder (one config) or parent of <plant>/ folders (several); default results/ "
+      "(results/<plant>/<tune.folder> where a config sets tune.folder)")(
       "resume", po::value<std::vector<std::string>>()->composing(),
       "continue the interrupted run in DIR from DIR/journal.jsonl (its stored config; "
       "--set tune.threads=N only); ends as an uninterrupted run would")(
@@ -383,10 +384,11 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       }
     }
     for (const auto& config : loaded) {
-      std::string dir = "results/" + config.problem.plant->name;
+      const std::string below = config.folder.empty() ? "" : "/" + config.folder;
+      std::string dir = "results/" + config.problem.plant->name + below;
       if (cl.vm.count("out")) {
         dir = cl.vm["out"].as<std::string>();
-        if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
+        if (loaded.size() > 1) dir += "/" + config.problem.plant->name + below;
       }
       dirs.push_back(dir);
     }

@@ -124,7 +124,8 @@ std::vector<std::string> NominalRunKeys(const TuningResult& result, const std::s
   };
   for (const auto& e : WithBehaviourOfOlderFiles(result.effective_config)) {
     const bool option = e.key == "controller.smoothing_width" ||
-                        e.key == "controller.singularity_guard" || e.key == "controller.surface";
+                        e.key == "controller.singularity_guard" ||
+                        e.key == "controller.surface" || e.key == "controller.derivative_filter";
     const bool simulation = starts(e.key, "simulation.") && e.key != "simulation.method";
     if (starts(e.key, "plant.") || simulation || option) {
       keys.push_back(e.key + "=" + e.value);

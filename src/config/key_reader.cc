@@ -8,6 +8,47 @@
 
 namespace smctune {
 
+TextMap ReadConfigKeys(const std::string& path, std::map<std::string, std::string>* inherited) {
+  std::vector<IniText> files = {ReadIniText(path)};  // the config, its base, the base's base...
+  for (;;) {
+    const IniText& file = files.back();
+    const auto it = file.values.find("config.base");
+    if (it == file.values.end()) break;
+    const std::string& base = it->second;
+    const std::string shown = base.empty() ? "(empty)" : ShownValue(base);
+    const std::string given = file.path + ": config.base = " + shown + " violates: ";
+    if (base.empty() || base.find('/') != std::string::npos || base == "." || base == "..") {
+      throw ConfigError(given + "a file name in the same folder as " + file.path);
+    }
+    const std::string base_path = (std::filesystem::path(file.path).parent_path() / base).string();
+    for (const IniText& seen : files) {
+      if (std::filesystem::path(seen.path).filename() == base) {
+        throw ConfigError(given + "no config may be its own base (a cycle through " + seen.path +
+                          ")");
+      }
+    }
+    try {
+      files.push_back(ReadIniText(base_path));
+    } catch (const ConfigError& e) {
+      throw ConfigError(given + "the base config must be readable: " + e.what());
+    }
+  }
+  TextMap keys;
+  inherited->clear();
+  for (auto file = files.rbegin(); file != files.rend(); ++file) {
+    for (const auto& [key, value] : file->values) {
+      if (key == "config.base") continue;
+      keys[key] = value;
+      if (file + 1 == files.rend()) {
+        inherited->erase(key);
+      } else {
+        (*inherited)[key] = file->path;
+      }
+    }
+  }
+  return keys;
+}
+
 TextMap ParseOverrides(const std::vector<std::string>& overrides) {
   TextMap values;
   Violations v;

@@ -88,6 +88,12 @@ using TextMap = std::map<std::string, std::string>;
 TextMap ParseOverrides(const std::vector<std::string>& overrides);
 // The value of `key`, or `fallback` when absent.
 std::string Lookup(const TextMap& values, const std::string& key, const std::string& fallback);
+
+// The keys of the config at `path` over those of its base: `config.base = FILE` names a config
+// in the same folder whose keys this one's replace (a base may have a base of its own). Each key
+// read from a base goes into `inherited` with that base's path. Throws ConfigError naming the
+// file and config.base for a base that is missing, in another folder or in a cycle.
+TextMap ReadConfigKeys(const std::string& path, std::map<std::string, std::string>* inherited);
 // `path` relative to the working directory if it lies below it, else absolute.
 std::string PortablePath(const std::string& path);
 
@@ -106,10 +112,11 @@ class KeyReader {
   KeyReader(const std::string& path, const std::vector<std::string>& overrides,
             std::vector<std::string> sections)
       : source_(path.empty() ? "--set" : path), sections_(std::move(sections)) {
-    if (!path.empty()) given_ = ReadIniText(path).values;
+    if (!path.empty()) given_ = ReadConfigKeys(path, &from_base_);
     for (const auto& [key, value] : ParseOverrides(overrides)) {
       given_[key] = value;
       from_cli_.insert(key);
+      from_base_.erase(key);
     }
   }
   // Every declared key but the per-controller replacements (KeyDecl::inherited), after Load,
@@ -128,7 +135,9 @@ class KeyReader {
 
  protected:
   std::string Where(const std::string& key) const {
-    return from_cli_.count(key) ? "--set" : source_;
+    if (from_cli_.count(key) != 0) return "--set";
+    const auto base = from_base_.find(key);
+    return base != from_base_.end() ? base->second : source_;
   }
   // A message of rules checked after loading (one per line, naming the keys whose values broke
   // it: "scenario.x0_position = 1.5 violates ..."), each line prefixed with the source of those
@@ -143,7 +152,12 @@ class KeyReader {
         while (!word.empty() && (word.back() == ',' || word.back() == ':' || word.back() == ')')) {
           word.pop_back();
         }
-        if (from_cli_.count(word) != 0) where = "--set";
+        if (from_cli_.count(word) != 0) {
+          where = "--set";
+        } else if (const auto base = from_base_.find(word);
+                   base != from_base_.end() && where == source_) {
+          where = base->second;
+        }
       }
       out += (out.empty() ? "" : "\n") + where + ": " + line;
     }
@@ -280,12 +294,15 @@ class KeyReader {
     table_.Add({"controller.surface", std::string(ToString(defaults.surface)), false,
                 NamesOf<IntsmcSurface>()})
         .Doc("", "the INTSMC's surface for chain order 3 (the same for order 2)");
+    table_.Add({"controller.derivative_filter", FormatNumber(defaults.derivative_filter)})
+        .Doc("s", "the time constant of the PID's filter on the error rate");
   }
   ControllerOptions ReadControllerOptions() {
     ControllerOptions o;
     o.smoothing_width = Number("controller.smoothing_width");
     o.singularity_guard = Number("controller.singularity_guard");
     o.surface = Choice("controller.surface", o.surface, &ParseName<IntsmcSurface>);
+    o.derivative_filter = Number("controller.derivative_filter");
     AddSourced(FindViolations(o, "controller"));
     return o;
   }
@@ -302,6 +319,7 @@ class KeyReader {
   std::vector<std::string> sections_;
   TextMap given_;
   std::set<std::string> from_cli_;
+  std::map<std::string, std::string> from_base_;  // key -> the base config it was read from
   std::set<std::string> malformed_;
   KeyTable table_;
   Violations violations_;

@@ -73,13 +73,10 @@ RunConfig Loader::Load() {
 
   // The controller (its gains are keys too). Options first: they must be valid to build it.
   run.controller_options = ReadControllerOptions();
-  // The tracked output's unit names K's unit.
-  const std::string& y_unit = plant.output_unit;
-  const int order = plant.chain_order;
   ControllerOptions build_options = run.controller_options;
   if (!violations_.empty()) build_options = default_options;
   try {
-    run.controller = controller_entry->make(order, build_options, y_unit);
+    run.controller = controller_entry->make(LawContextOf(plant), build_options);
   } catch (const ConfigError& e) {
     throw ConfigError(Where("controller.name") + ": controller.name = " + controller_name +
                       " cannot control " + plant.name + ": " + e.what());

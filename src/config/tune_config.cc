@@ -166,6 +166,8 @@ void TuneLoader::DeclareTuning(const PlantEntry& plant) {
   const TuningOptions options;
   table_.Add({"tune.controllers", JoinWords(problem.controllers), false})
       .Doc("", "the laws tuned, in order");
+  table_.Add({"tune.folder", "", false})
+      .Doc("", "without --out, the results go to results/<plant>/<folder> (empty: results/<plant>)");
   // A plant file with a [scenario_set] samples it by default.
   const auto list = plant.recommended.find("tune.sampling");
   table_.Add({"tune.sampling",
@@ -336,11 +338,10 @@ void TuneLoader::DeclareStages() {
 
 // Search ranges of every controller that can drive this plant's chain order.
 void TuneLoader::DeclareBounds(const PlantEntry& plant) {
-  const int order = plant.chain_order;
-  const std::string& y_unit = plant.output_unit;
+  const LawContext context = LawContextOf(plant);
   for (const auto& entry : ControllerTable()) {
     try {
-      laws_[std::string(entry.name)] = entry.make(order, ControllerOptions{}, y_unit);
+      laws_[std::string(entry.name)] = entry.make(context, ControllerOptions{});
     } catch (const ConfigError&) {
       continue;  // this law does not support the plant's order
     }
@@ -487,6 +488,14 @@ void TuneLoader::ReadTuning() {
                              JoinNames(LawNames()));
     }
   }
+  config.folder = Text("tune.folder");
+  const bool simple_name =
+      std::all_of(config.folder.begin(), config.folder.end(),
+                  [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'; });
+  if (!simple_name) {
+    violations_.AddMessage(Where("tune.folder") + ": tune.folder = " + ShownValue(config.folder) +
+                           " violates: a folder name of letters, digits, _ and - (or empty)");
+  }
   config.problem.sampling = Choice("tune.sampling", problem.sampling, &ParseName<Sampling>);
   ReadScenarioList();
   config.problem.grid_points = static_cast<int>(Whole("tune.grid_points", 2, 100, problem.grid_points));
@@ -539,7 +548,7 @@ void TuneLoader::ReadTuning() {
     if (any) config.problem.requirements[scenario] = q;
   }
   config.options.threads = static_cast<int>(Whole("tune.threads", 1, 1024, options.threads));
-  const int inputs = config.problem.plant->num_inputs;
+  const int inputs = static_cast<int>(config.problem.plant->inputs.size());
   config.problem.max_abs_u = Limit("constraints.max_abs_u", inputs);
   config.problem.rms_u = Limit("constraints.rms_u", inputs);
   config.problem.total_variation_per_s = Limit("constraints.total_variation_per_s", inputs);

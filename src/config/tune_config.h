@@ -13,6 +13,7 @@ namespace smctune {
 
 struct TuneConfig {
   std::string source;  // the config file, or "--set"
+  std::string folder;  // tune.folder: the results' folder below results/<plant>/ ("": none)
   TuningProblem problem;
   TuningOptions options;
   std::vector<ConfigEntry> effective;  // every key with its final value, defaults included

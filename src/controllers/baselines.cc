@@ -49,11 +49,11 @@ SmcBoundaryLayer::SmcBoundaryLayer(int order, const ControllerOptions& options,
                     1e-3, 1e1, true, "phi > 0"});
 }
 
-LawOutput SmcBoundaryLayer::CalcLaw(const double* e, double yd_n, const double* /*z*/,
-                                    const double* gains, double* /*zdot*/) const {
+LawOutput SmcBoundaryLayer::CalcLaw(const LawPoint& point, const double* gains,
+                                    double* /*zdot*/) const {
   LawOutput out;
   double nu_s = 0;
-  Surface(e, yd_n, gains[0], &out.sliding, &nu_s);
+  Surface(point.e, point.yd[order_], gains[0], &out.sliding, &nu_s);
   out.nu = nu_s - gains[1] * std::clamp(out.sliding / gains[2], -1.0, 1.0);
   return out;
 }
@@ -72,20 +72,20 @@ SuperTwisting::SuperTwisting(int order, const ControllerOptions& options,
                     "k2 > 0 (above the perturbation's rate bound for robustness)"});
 }
 
-LawOutput SuperTwisting::CalcLaw(const double* e, double yd_n, const double* z,
-                                 const double* gains, double* zdot) const {
+LawOutput SuperTwisting::CalcLaw(const LawPoint& point, const double* gains,
+                                 double* zdot) const {
   LawOutput out;
   double nu_s = 0;
-  Surface(e, yd_n, gains[0], &out.sliding, &nu_s);
-  out.nu = nu_s - gains[1] * SignedPower(out.sliding, 0.5) + z[0];
+  Surface(point.e, point.yd[order_], gains[0], &out.sliding, &nu_s);
+  out.nu = nu_s - gains[1] * SignedPower(out.sliding, 0.5) + point.z[0];
   zdot[0] = -gains[2] * std::tanh(out.sliding / options_.smoothing_width);
   return out;
 }
 
-void SuperTwisting::CalcInternalDerivatives(const double* e, const double* /*z*/,
-                                            const double* gains, double* zdot) const {
+void SuperTwisting::CalcInternalDerivatives(const LawPoint& point, const double* gains,
+                                            double* zdot) const {
   double s = 0, nu_s = 0;
-  Surface(e, 0.0, gains[0], &s, &nu_s);
+  Surface(point.e, 0.0, gains[0], &s, &nu_s);
   zdot[0] = -gains[2] * std::tanh(s / options_.smoothing_width);
 }
 

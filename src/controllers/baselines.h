@@ -48,8 +48,8 @@ class SmcBoundaryLayer final : public LinearSurfaceLaw {
   SmcBoundaryLayer(int order, const ControllerOptions& options, const std::string& output_unit);
   std::string_view name() const override { return "smc_bl"; }
   int num_internal_states() const override { return 0; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                    double* zdot) const override;
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& point, const double* gains, double* zdot) const override;
 };
 
 class SuperTwisting final : public LinearSurfaceLaw {
@@ -57,10 +57,11 @@ class SuperTwisting final : public LinearSurfaceLaw {
   SuperTwisting(int order, const ControllerOptions& options, const std::string& output_unit);
   std::string_view name() const override { return "sta"; }
   int num_internal_states() const override { return 1; }
-  int internal_state_time_exponent() const override { return order_; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                    double* zdot) const override;
-  void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+  int internal_state_time_exponent(int /*state*/) const override { return order_; }
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& point, const double* gains, double* zdot) const override;
+  using Controller::CalcInternalDerivatives;
+  void CalcInternalDerivatives(const LawPoint& point, const double* gains,
                                double* zdot) const override;
 
  private:

@@ -1,5 +1,5 @@
 #pragma once
-// Options of the sliding-mode laws that are not tuned (config section [controller]).
+// Options of the control laws that are not tuned (config section [controller]).
 
 #include <string>
 #include <string_view>
@@ -28,6 +28,10 @@ struct ControllerOptions {
   double singularity_guard = 1e-9;
   // INTSMC surface for n >= 3 (config values: published, nonsingular).
   IntsmcSurface surface = IntsmcSurface::kPublished;
+  // T_f [s]: time constant of the PID's first-order filter on the measured error rate e'. It is
+  // an option, not a gain: without measurement noise in the simulation the tuner would drive it
+  // to its lower bound. Must be > 0.
+  double derivative_filter = 1e-3;
 };
 
 Violations FindViolations(const ControllerOptions& options, const std::string& section);

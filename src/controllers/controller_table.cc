@@ -3,6 +3,7 @@
 #include "smctune/controllers/baselines.h"
 #include "smctune/controllers/intsmc.h"
 #include "smctune/controllers/ntsmc.h"
+#include "smctune/controllers/pid.h"
 #include "smctune/core/config_error.h"
 #include "smctune/core/param_spec.h"
 
@@ -10,20 +11,24 @@ namespace smctune {
 namespace {
 
 template <typename T>
-std::unique_ptr<Controller> Make(int order, const ControllerOptions& options,
-                                 const std::string& output_unit) {
-  return std::make_unique<T>(order, options, output_unit);
+std::unique_ptr<Controller> Make(const LawContext& context, const ControllerOptions& options) {
+  return std::make_unique<T>(context.order, options, context.output_unit());
+}
+
+template <bool kFeedforward>
+std::unique_ptr<Controller> MakePid(const LawContext& context, const ControllerOptions& options) {
+  return std::make_unique<Pid>(context, options, kFeedforward);
 }
 
 // The INTSMC with the non-singular surface s = e^(n-2) + z (docs/models.md, INTSMC) as an entry of
 // its own,
 // so that a plant file can carry its preset ([preset.intsmc_ns]) and its gain sets are named
 // apart from the published surface's. For n = 2 both surfaces coincide.
-std::unique_ptr<Controller> MakeIntsmcNs(int order, const ControllerOptions& options,
-                                         const std::string& output_unit) {
+std::unique_ptr<Controller> MakeIntsmcNs(const LawContext& context,
+                                         const ControllerOptions& options) {
   ControllerOptions o = options;
   o.surface = IntsmcSurface::kNonsingular;
-  return std::make_unique<Intsmc>(order, o, output_unit, "intsmc_ns");
+  return std::make_unique<Intsmc>(context.order, o, context.output_unit(), "intsmc_ns");
 }
 
 }  // namespace
@@ -32,6 +37,7 @@ Violations FindViolations(const ControllerOptions& options, const std::string& s
   Violations v;
   v.RequirePositive(section + ".smoothing_width", options.smoothing_width);
   v.RequireNonNegative(section + ".singularity_guard", options.singularity_guard);
+  v.RequirePositive(section + ".derivative_filter", options.derivative_filter);
   return v;
 }
 
@@ -43,11 +49,22 @@ const std::vector<ControllerEntry>& ControllerTable() {
        "controller.surface is fixed)",
        &MakeIntsmcNs},
       {"ntsmc", "non-singular terminal SMC of Feng, Yu, Man (2002), the baseline", &Make<Ntsmc>},
+      {"pid", "PID on the tracking error, acting on the input directly (anti-windup)",
+       &MakePid<false>},
+      {"pid_ff", "the PID plus feedforward of the reference's derivatives", &MakePid<true>},
       {"smc_bl", "conventional SMC: linear surface, switching gain, boundary layer sat(s/phi)",
        &Make<SmcBoundaryLayer>},
       {"sta", "super-twisting algorithm (Levant 1993) on the linear surface", &Make<SuperTwisting>},
   };
   return table;
+}
+
+LawContext GenericLawContext(int order, const std::string& output_unit) {
+  LawContext context;
+  context.order = order;
+  context.outputs = {{"y", output_unit}};
+  context.inputs = {{"u", "u"}};
+  return context;
 }
 
 std::vector<std::string> ControllerNames() {

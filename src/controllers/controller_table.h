@@ -14,13 +14,16 @@ namespace smctune {
 struct ControllerEntry {
   std::string_view name;     // stable config name, lower_snake
   std::string_view summary;  // one line
-  // Builds the law for chain order n; throws ConfigError if the order is unsupported.
-  std::unique_ptr<Controller> (*make)(int order, const ControllerOptions& options,
-                                      const std::string& output_unit);
+  // Builds the law for the context's chain order and channels; throws ConfigError if the order
+  // is unsupported.
+  std::unique_ptr<Controller> (*make)(const LawContext& context, const ControllerOptions& options);
 };
 
 const std::vector<ControllerEntry>& ControllerTable();
 std::vector<std::string> ControllerNames();
+// A context of one channel with placeholder signals (y, u): for listings and tests that need a
+// law of a given order but no plant.
+LawContext GenericLawContext(int order, const std::string& output_unit = "y");
 // Throws ConfigError naming `key` and listing the valid names.
 const ControllerEntry& FindController(std::string_view name, const std::string& key);
 

@@ -107,15 +107,18 @@ double Integrand(int n, const double* e, const double* c, const double* alpha, d
 
 }  // namespace
 
-void Intsmc::CalcInternalDerivatives(const double* e, const double* /*z*/, const double* gains,
+void Intsmc::CalcInternalDerivatives(const LawPoint& point, const double* gains,
                                      double* zdot) const {
   const int n = order_;
+  const double* e = point.e;
   zdot[0] = Integrand(n, e, gains, CachedAlphas(gains[n], n), nullptr, nullptr);
 }
 
-LawOutput Intsmc::CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                          double* zdot) const {
+LawOutput Intsmc::CalcLaw(const LawPoint& point, const double* gains, double* zdot) const {
   const int n = order_;
+  const double* e = point.e;
+  const double* z = point.z;
+  const double yd_n = point.yd[n];
   const double* c = gains;  // c[0..n-1] = c1..cn
   const double alpha1 = gains[n];
   const double lambda = gains[n + 1];

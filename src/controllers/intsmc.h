@@ -42,11 +42,14 @@ class Intsmc final : public Controller {
   const std::vector<GainSpec>& gain_specs() const override { return specs_; }
   int num_internal_states() const override { return 1; }
   int sliding_time_exponent() const override { return nonsingular() ? order_ - 1 : 1; }
-  int internal_state_time_exponent() const override { return nonsingular() ? order_ - 2 : 0; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                    double* zdot) const override;
+  int internal_state_time_exponent(int /*state*/) const override {
+    return nonsingular() ? order_ - 2 : 0;
+  }
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& point, const double* gains, double* zdot) const override;
   // z' alone (no pow for the eps_s guard, no tanh): the held-input right-hand side.
-  void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+  using Controller::CalcInternalDerivatives;
+  void CalcInternalDerivatives(const LawPoint& point, const double* gains,
                                double* zdot) const override;
 
   // Upper admissible bound of alpha1 for chain order n: 2^n / (2^n - 1).

@@ -27,8 +27,9 @@ Ntsmc::Ntsmc(int order, const ControllerOptions& options, const std::string& out
                     true});
 }
 
-LawOutput Ntsmc::CalcLaw(const double* e, double yd_n, const double* /*z*/, const double* gains,
-                         double* /*zdot*/) const {
+LawOutput Ntsmc::CalcLaw(const LawPoint& point, const double* gains, double* /*zdot*/) const {
+  const double* e = point.e;
+  const double yd_n = point.yd[order_];
   const double beta = gains[0];
   const double p_over_q = gains[1];
   const double k0 = order_ == 3 ? gains[2] : 0.0;

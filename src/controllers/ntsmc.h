@@ -29,8 +29,8 @@ class Ntsmc final : public Controller {
   const std::vector<GainSpec>& gain_specs() const override { return specs_; }
   int num_internal_states() const override { return 0; }
   int sliding_time_exponent() const override { return order_ - 2; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                    double* zdot) const override;
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& point, const double* gains, double* zdot) const override;
 
  private:
   int order_;

@@ -1,6 +1,9 @@
 #include "smctune/model/controller.h"
 
+#include <array>
 #include <cmath>
+
+#include "smctune/core/config_error.h"
 
 namespace smctune {
 
@@ -27,9 +30,38 @@ Violations Controller::ValidateGains(const Gains& gains, const std::string& sect
   return v;
 }
 
+void Controller::CalcInternalDerivatives(const LawPoint& point, const double* gains,
+                                          double* zdot) const {
+  CalcLaw(point, gains, zdot);
+}
+
+namespace {
+
+constexpr int kMaxShorthandOrder = 16;
+
+LawPoint ShorthandPoint(const Controller& law, const double* e, const double* z,
+                        std::array<double, kMaxShorthandOrder + 1>& yd) {
+  SMCTUNE_CHECK(law.order() <= kMaxShorthandOrder);
+  LawPoint point;
+  point.e = e;
+  point.yd = yd.data();
+  point.z = z;
+  return point;
+}
+
+}  // namespace
+
+LawOutput Controller::CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
+                              double* zdot) const {
+  std::array<double, kMaxShorthandOrder + 1> yd{};
+  yd[static_cast<std::size_t>(order())] = yd_n;
+  return CalcLaw(ShorthandPoint(*this, e, z, yd), gains, zdot);
+}
+
 void Controller::CalcInternalDerivatives(const double* e, const double* z, const double* gains,
                                           double* zdot) const {
-  CalcLaw(e, 0.0, z, gains, zdot);
+  std::array<double, kMaxShorthandOrder + 1> yd{};
+  CalcInternalDerivatives(ShorthandPoint(*this, e, z, yd), gains, zdot);
 }
 
 }  // namespace smctune

@@ -1,15 +1,18 @@
 #pragma once
-// The controller interface: a per-channel sliding-mode law on the chain form.
+// The controller interface: a per-channel law on the chain form.
 //
 // A Controller is immutable; gains are passed in on every call. Internal states (such as the
 // INTSMC integral z) are declared by num_internal_states() and integrated by the simulator inside
 // the CVODE state vector: the controller only returns their derivatives.
 //
-// For channel i with chain order n, the law receives the error chain
+// For channel i with chain order n, the law receives (LawPoint) the error chain
 //   e[k] = y^(k) - y_d^(k),  k = 0..n-1,
-// the reference's n-th derivative y_d^(n), the channel's internal states z, and returns the
-// desired n-th derivative nu (the plant's nominal inverse turns it into u), the sliding variable
-// that the switching term acts on, and zdot.
+// the reference chain y_d^(k), k = 0..n, the channel's internal states z and its input range,
+// and returns the sliding variable that the switching term acts on, zdot, and either
+//   * the desired n-th derivative nu, which the plant's nominal inverse turns into u (the
+//     sliding-mode laws), or
+//   * the channel's input command u itself (commands_input(): a PID acting on the plant input,
+//     without a model).
 
 #include <Eigen/Core>
 #include <limits>
@@ -18,6 +21,7 @@
 #include <vector>
 
 #include "smctune/core/violations.h"
+#include "smctune/model/signal_info.h"
 
 namespace smctune {
 
@@ -41,8 +45,29 @@ struct GainSpec {
 using Gains = Eigen::VectorXd;  // ordered as gain_specs()
 
 struct LawOutput {
-  double nu = 0;       // desired y^(n)
-  double sliding = 0;  // the variable inside the switching term (sigma or s)
+  double nu = 0;       // desired y^(n); the input command u when commands_input()
+  double sliding = 0;  // the variable inside the switching term (sigma or s; a PID: e)
+};
+
+// What a law is built for: the plant's chain order and its channels' signals.
+struct LawContext {
+  int order = 2;
+  std::vector<SignalInfo> outputs;  // tracked outputs, one per channel
+  std::vector<SignalInfo> inputs;   // plant inputs, one per channel (channel i drives input i)
+  int channels() const { return static_cast<int>(outputs.size()); }
+  // The tracked output's SI unit (the sliding-mode laws name their gains' units with it).
+  const std::string& output_unit() const { return outputs.front().unit; }
+};
+
+// One channel's inputs to the law at one instant (pointers into the caller's storage).
+struct LawPoint {
+  int channel = 0;
+  const double* e = nullptr;   // order() entries, e^(k)
+  const double* yd = nullptr;  // order() + 1 entries, y_d^(k)
+  const double* z = nullptr;   // num_internal_states() entries
+  // The channel's input range (the nominal model's saturation limits; may be infinite).
+  double input_lower = -std::numeric_limits<double>::infinity();
+  double input_upper = std::numeric_limits<double>::infinity();
 };
 
 class Controller {
@@ -56,24 +81,32 @@ class Controller {
   // Units, for output headers: the sliding variable has the unit of y / s^k and an internal
   // state that of y / s^m, with k and m returned here.
   virtual int sliding_time_exponent() const = 0;
-  virtual int internal_state_time_exponent() const { return 0; }
+  virtual int internal_state_time_exponent(int /*state*/) const { return 0; }
+  // True when CalcLaw's nu is the input command itself (no nominal inverse).
+  virtual bool commands_input() const { return false; }
 
   // Checks each gain against its admissible range; keys are prefixed with `section`
   // (e.g. "controller"). One message per violated rule.
   Violations ValidateGains(const Gains& gains, const std::string& section) const;
 
-  // Evaluates the law for one channel. `e` has order() entries, `z` and `zdot` have
-  // num_internal_states() entries, `gains` has num_gains() entries. A non-finite nu means the law
-  // is singular at this point (the simulator reports it as such).
-  virtual LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
-                            double* zdot) const = 0;
+  // Evaluates the law for one channel. `gains` has num_gains() entries, `zdot` (written)
+  // num_internal_states(). A non-finite nu means the law is singular at this point (the
+  // simulator reports it as such).
+  virtual LawOutput CalcLaw(const LawPoint& point, const double* gains, double* zdot) const = 0;
 
   // The internal states' derivatives alone: what CalcLaw writes to zdot, bit for bit. The
   // simulator calls it in the right-hand side between the samples of a held input, where nu is
   // not used. The default evaluates the whole law; a law with internal states overrides it when
   // zdot is cheaper than nu.
-  virtual void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+  virtual void CalcInternalDerivatives(const LawPoint& point, const double* gains,
                                        double* zdot) const;
+
+  // Channel 0 with unlimited input, the reference chain zero but y_d^(n) = yd_n: a shorthand
+  // for the tests of the chain-form laws (which read only y_d^(n)).
+  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* gains,
+                    double* zdot) const;
+  void CalcInternalDerivatives(const double* e, const double* z, const double* gains,
+                               double* zdot) const;
 };
 
 }  // namespace smctune

@@ -23,12 +23,10 @@
 #include <string_view>
 #include <vector>
 
+#include "smctune/model/signal_info.h"
+
 namespace smctune {
 
-struct SignalInfo {
-  std::string name;  // lower_snake, used in CSV headers
-  std::string unit;  // SI unit in ASCII ("rad/s", "m/s^2", "N*m")
-};
 
 // Sizes and ranges of a plant, fixed at construction.
 struct PlantShape {

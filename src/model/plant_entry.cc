@@ -23,6 +23,14 @@ const GainPreset* PlantEntry::FindPreset(std::string_view controller,
   return nullptr;
 }
 
+LawContext LawContextOf(const PlantEntry& plant) {
+  LawContext context;
+  context.order = plant.chain_order;
+  context.outputs = plant.outputs;
+  context.inputs = plant.inputs;
+  return context;
+}
+
 PlantPair MakePlantPair(const PlantEntry& entry, const ParamValues& params,
                         const ParamValues& truth) {
   PlantPair pair;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "smctune/core/param_spec.h"
+#include "smctune/model/controller.h"
 #include "smctune/model/plant.h"
 #include "smctune/model/scenario.h"
 
@@ -69,15 +70,20 @@ struct PlantEntry {
   std::vector<PublishedRmse> published;  // plant files only ([published])
   // The plant file it was loaded from (empty for a compiled plant).
   std::string file;
-  // The chain order n of every instance, the SI unit of the tracked output y and the input count (what a
-  // controller is built for; checked against instances by the plant conformance tests).
+  // The chain order n, the tracked outputs and the inputs of every instance, and the SI unit of
+  // the (first) tracked output: what a controller is built for (checked against instances by the
+  // plant conformance tests).
   int chain_order = 0;
+  std::vector<SignalInfo> outputs;  // one per channel
+  std::vector<SignalInfo> inputs;   // one per channel
   std::string output_unit;
-  int num_inputs = 0;  // of every instance (also checked by the conformance tests)
 
   const ScenarioEntry& FindScenario(std::string_view scenario, const std::string& key) const;
   const GainPreset* FindPreset(std::string_view controller, std::string_view preset) const;
 };
+
+// What a controller for this plant is built for.
+LawContext LawContextOf(const PlantEntry& plant);
 
 // The closed-loop pair of one scenario: the controller's nominal model and the true plant.
 struct PlantPair {

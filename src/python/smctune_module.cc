@@ -397,7 +397,7 @@ py::dict Columns(const PySimulation& s) {
   for (const auto& y : shape.outputs) {
     for (int m = 0; m < controller.num_internal_states(); ++m) {
       states.append(pair("z" + std::to_string(m + 1) + "_" + y.name,
-                         PerSecondUnit(y.unit, controller.internal_state_time_exponent())));
+                         PerSecondUnit(y.unit, controller.internal_state_time_exponent(m))));
     }
   }
   for (const auto& y : shape.outputs) outputs.append(pair(y.name, y.unit));

@@ -7,6 +7,7 @@
 namespace smctune {
 std::string PerSecondUnit(const std::string& unit, int exponent) {
   if (exponent == 0) return unit;
+  if (exponent < 0) return unit + "*s" + (exponent < -1 ? "^" + std::to_string(-exponent) : "");
   return unit + "/s" + (exponent > 1 ? "^" + std::to_string(exponent) : "");
 }
 
@@ -38,7 +39,7 @@ std::vector<std::string> TrajectoryColumns(const Plant& plant, const Controller&
     for (int m = 0; m < controller.num_internal_states(); ++m) {
       columns.push_back(ColumnName(
           {"z" + std::to_string(m + 1) + "_" + y.name,
-           PerSecondUnit(y.unit, controller.internal_state_time_exponent())}));
+           PerSecondUnit(y.unit, controller.internal_state_time_exponent(m))}));
     }
   }
   for (const auto& y : shape.outputs) columns.push_back(ColumnName({y.name + "_ref", y.unit}));

@@ -13,7 +13,7 @@ namespace smctune {
 
 // "rad/s^2" -> "rad_per_s2", "N*m" -> "N_m"; "" or "1" -> no suffix.
 std::string UnitSuffix(const std::string& unit);
-// unit / s^exponent: ("rad", 2) -> "rad/s^2"; exponent 0 -> unit.
+// unit / s^exponent: ("rad", 2) -> "rad/s^2"; exponent 0 -> unit; ("rad", -1) -> "rad*s".
 std::string PerSecondUnit(const std::string& unit, int exponent);
 // name + "_" + UnitSuffix(unit).
 std::string ColumnName(const SignalInfo& signal);

@@ -62,14 +62,25 @@ void ClosedLoop::EvaluateErrors(double t, const double* y) {
   evaluated_ = true;
 }
 
+LawPoint ClosedLoop::Point(int channel, const double* y) const {
+  LawPoint point;
+  point.channel = channel;
+  point.e = errors_.data() + channel * order_;
+  point.yd = reference_.data() + channel * (order_ + 1);
+  point.z = y + nx_ + channel * nz_per_channel_;
+  // The controller's knowledge of its actuator: the nominal model's range.
+  point.input_lower = nominal_.shape().input_lower[channel];
+  point.input_upper = nominal_.shape().input_upper[channel];
+  return point;
+}
+
 ControlStatus ClosedLoop::EvaluateLaw(double t, const double* y) {
   EvaluateErrors(t, y);
   if (law_evaluated_) return law_status_;
   bool finite = true;
   for (int i = 0; i < channels_; ++i) {
-    const LawOutput out = controller_.CalcLaw(
-        errors_.data() + i * order_, reference_[i * (order_ + 1) + order_],
-        y + nx_ + i * nz_per_channel_, gains_.data(), zdot_.data() + i * nz_per_channel_);
+    const LawOutput out =
+        controller_.CalcLaw(Point(i, y), gains_.data(), zdot_.data() + i * nz_per_channel_);
     nu_[i] = out.nu;
     sliding_[i] = out.sliding;
     finite = finite && std::isfinite(out.nu);
@@ -84,8 +95,8 @@ void ClosedLoop::EvaluateInternalDerivatives(double t, const double* y) {
   EvaluateErrors(t, y);
   if (zdot_evaluated_) return;
   for (int i = 0; i < channels_; ++i) {
-    controller_.CalcInternalDerivatives(errors_.data() + i * order_, y + nx_ + i * nz_per_channel_,
-                                        gains_.data(), zdot_.data() + i * nz_per_channel_);
+    controller_.CalcInternalDerivatives(Point(i, y), gains_.data(),
+                                        zdot_.data() + i * nz_per_channel_);
   }
   zdot_evaluated_ = true;
 }
@@ -95,7 +106,11 @@ ControlStatus ClosedLoop::CalcControl(double t, const double* y, double* u) {
   if (law != ControlStatus::kOk) return law;
   const Eigen::Map<const Eigen::VectorXd> x(y, nx_);
   Eigen::Map<Eigen::VectorXd> u_out(u, channels_);
-  if (!nominal_.CalcInput(t, x, chain_, nu_, u_out)) return ControlStatus::kSingularInput;
+  if (controller_.commands_input()) {
+    u_out = nu_;
+  } else if (!nominal_.CalcInput(t, x, chain_, nu_, u_out)) {
+    return ControlStatus::kSingularInput;
+  }
   command_ = u_out;
   const auto& shape = truth_.shape();
   for (int j = 0; j < channels_; ++j) {

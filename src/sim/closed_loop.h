@@ -1,6 +1,6 @@
 #pragma once
 // The one closed-loop composition: true plant + controller (acting through the nominal plant's
-// inverse) + reference. Independent of any integrator, so the tests' fixed-step RK4 oracle and
+// inverse, or on the input directly when it commands_input()) + reference. Independent of any integrator, so the tests' fixed-step RK4 oracle and
 // the CVODE simulator integrate exactly the same right-hand side.
 //
 // Full state y = [x (plant states), z (controller states, channel-major)].
@@ -69,6 +69,9 @@ class ClosedLoop {
   const Eigen::VectorXd& command() const { return command_; }      // inputs
 
  private:
+  // Channel `channel`'s law inputs at the evaluated (t, y).
+  LawPoint Point(int channel, const double* y) const;
+
   const Plant& truth_;
   const Plant& nominal_;
   const Controller& controller_;

@@ -70,7 +70,7 @@ Gains PresetGains(const PlantEntry& plant, const Controller& controller) {
 
 std::unique_ptr<Controller> MakeTuningController(const TuningProblem& c, const std::string& name) {
   return FindController(name, "tune.controllers")
-      .make(c.plant->chain_order, c.controller_options, c.plant->output_unit);
+      .make(LawContextOf(*c.plant), c.controller_options);
 }
 
 }  // namespace smctune

@@ -257,10 +257,10 @@ Violations FindFieldViolations(const TuningProblem& c) {
     const std::size_t n = limit.values.size();
     std::vector<std::string> texts;
     for (double x : limit.values) texts.push_back(FormatNumber(x));
-    if (n != 1 && n != static_cast<std::size_t>(plant.num_inputs)) {
+    if (n != 1 && n != plant.inputs.size()) {
       v.Add(std::string("constraints.") + key, texts.empty() ? "(no values)" : JoinNames(texts),
             "published, none, or numbers: one for every input or one per input (" +
-                std::to_string(plant.num_inputs) + ")");
+                std::to_string(plant.inputs.size()) + ")");
     } else if (std::any_of(limit.values.begin(), limit.values.end(),
                            [](double x) { return !(x >= 0) || std::isnan(x); })) {
       v.Add(std::string("constraints.") + key, JoinNames(texts), "numbers >= 0");

@@ -44,8 +44,7 @@ int main(int argc, char** argv) {
   const PlantPair plants = MakePlantPair(robot, DefaultValues(robot.params), DefaultValues(robot.truth));
   const ScenarioEntry& tracking = robot.FindScenario("tracking", "scenario");
   const Scenario scenario = robot.make_scenario("tracking", DefaultValues(tracking.params), *plants.truth);
-  const auto intsmc = FindController("intsmc", "controller").make(robot.chain_order, ControllerOptions{},
-                                                                  robot.output_unit);
+  const auto intsmc = FindController("intsmc", "controller").make(LawContextOf(robot), ControllerOptions{});
   SimulationOptions simulation;
   simulation.method = IntegrationMethod::kAdams;  // the robot's recommended integrator
   const SimulationResult run = Simulate(*plants.truth, *plants.nominal, *intsmc,

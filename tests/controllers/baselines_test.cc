@@ -56,7 +56,7 @@ TEST(SuperTwisting, TheSurfaceAndItsIntegralObeyTheSuperTwistingLaw) {
   for (int n : {2, 3}) {
     const SuperTwisting law(n, options, "rad");
     ASSERT_EQ(law.num_internal_states(), 1);
-    EXPECT_EQ(law.internal_state_time_exponent(), n);
+    EXPECT_EQ(law.internal_state_time_exponent(0), n);
     for (int k = 0; k < 200; ++k) {
       const double e[3] = {u(rng), u(rng), u(rng)}, yd_n = u(rng), z = u(rng);
       const double gains[3] = {0.5 + std::abs(u(rng)), 0.1 + std::abs(u(rng)), 0.1 + std::abs(u(rng))};
@@ -73,51 +73,9 @@ TEST(SuperTwisting, TheSurfaceAndItsIntegralObeyTheSuperTwistingLaw) {
   }
 }
 
-// y'' = u, the reference at 0: e = y.
-constexpr const char* kDoubleIntegrator = R"(
-[plant]
-name = double_integrator
-summary = y'' = u (test plant)
-order = 2
-[states]
-names = y v
-units = m m/s
-scales = 1 1
-lower = -100 -100
-upper = 100 100
-[inputs]
-names = u
-units = N
-lower = -1000
-upper = 1000
-[outputs]
-names = y
-units = m
-[dynamics]
-y = v
-v = u
-[chain]
-y.0 = y
-y.1 = v
-[control]
-f.y = 0
-b.y.u = 1
-[scenario.hold]
-horizon_s = 5 s positive
-[reference]
-y.0 = 0
-y.1 = 0
-y.2 = 0
-[initial]
-y = 0.3
-v = -0.2
-)";
-
+// y'' = u from y = 0.3, y' = -0.2, the reference at 0: e = y.
 std::string DoubleIntegratorFile() {
-  const std::string dir = test::FreshOutputDir("baselines_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/double_integrator.plant.ini") << kDoubleIntegrator;
-  return dir + "/double_integrator.plant.ini";
+  return test::WriteDoubleIntegratorPlant("baselines", test::DoubleIntegratorSpec{});
 }
 
 SimulationResult RunLaw(const std::string& file, const std::vector<std::string>& law) {

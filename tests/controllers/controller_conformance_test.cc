@@ -35,8 +35,10 @@ using ::testing::StartsWith;
 
 // Orders 2 and 3 are the chain orders of the shipped plants (robot: 2, hydraulic axis and DC
 // motor: 3; `smctune list` builds every law for both without catching), so every controller must
-// support them. Higher orders are probed up to this bound and tested wherever make() succeeds.
+// support them. Higher orders are probed up to kMaxProbedOrder (the order contract) and tested
+// wherever make() succeeds up to kMaxTestedOrder (past intsmc's limit of 8; the PID has none).
 constexpr int kMaxProbedOrder = 32;
+constexpr int kMaxTestedOrder = 9;
 const char* const kOutputUnit = "m";
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -46,22 +48,39 @@ constexpr double kSentinel = -7.25;
 struct LawParam {
   std::string name;
   int order = 0;
+  int channels = 1;  // 2: a law with per-channel gains (the PID) must index its own block
 };
 
-std::string ParamName(const LawParam& p) { return p.name + "_order" + std::to_string(p.order); }
+std::string ParamName(const LawParam& p) {
+  return p.name + "_order" + std::to_string(p.order) +
+         (p.channels > 1 ? "_channels" + std::to_string(p.channels) : "");
+}
+
+// `channels` channels named y1, y2, ... in kOutputUnit, driven by inputs in "V".
+LawContext Context(int order, int channels, const std::string& unit) {
+  LawContext context;
+  context.order = order;
+  for (int c = 1; c <= channels; ++c) {
+    context.outputs.push_back({channels > 1 ? "y" + std::to_string(c) : "y", unit});
+    context.inputs.push_back({channels > 1 ? "u" + std::to_string(c) : "u", "V"});
+  }
+  return context;
+}
 void PrintTo(const LawParam& p, std::ostream* os) { *os << ParamName(p); }
 
 std::vector<LawParam> AllLaws() {
   std::vector<LawParam> laws;
   for (const auto& entry : ControllerTable()) {
-    for (int order = 2; order <= kMaxProbedOrder; ++order) {
+    for (int order = 2; order <= kMaxTestedOrder; ++order) {
       bool include = order <= 3;  // required: SetUp reports it if make() refuses
       try {
-        include = entry.make(order, ControllerOptions{}, kOutputUnit) != nullptr || include;
+        include = entry.make(Context(order, 1, kOutputUnit), ControllerOptions{}) != nullptr ||
+                  include;
       } catch (...) {
         // Unsupported (ControllerOrderContract checks that the exception is a ConfigError).
       }
       if (include) laws.push_back({std::string(entry.name), order});
+      if (include && order <= 3) laws.push_back({std::string(entry.name), order, 2});
     }
   }
   return laws;
@@ -115,16 +134,28 @@ double RandomComponent(std::mt19937& rng) {
 }
 
 struct LawInput {
+  int channel = 0;
   std::vector<double> e, z;
-  double yd_n = 0;
+  std::vector<double> yd;  // order + 1 entries
+  double input_lower = -kInf, input_upper = kInf;
   Gains gains;
 };
 
-LawInput RandomInput(const Controller& law, std::mt19937& rng) {
+// A random channel of `channels`; half of the points with a finite input range around 0 (which
+// a law that commands u, the PID, must respect in its anti-windup).
+LawInput RandomInput(const Controller& law, int channels, std::mt19937& rng) {
   LawInput in;
+  std::uniform_real_distribution<double> unit(0, 1);
+  in.channel = std::uniform_int_distribution<int>(0, channels - 1)(rng);
   for (int k = 0; k < law.order(); ++k) in.e.push_back(RandomComponent(rng));
   for (int k = 0; k < law.num_internal_states(); ++k) in.z.push_back(RandomComponent(rng));
-  in.yd_n = std::uniform_real_distribution<double>(-1, 1)(rng);
+  for (int k = 0; k <= law.order(); ++k) {
+    in.yd.push_back(std::uniform_real_distribution<double>(-1, 1)(rng));
+  }
+  if (unit(rng) < 0.5) {
+    in.input_lower = -10 * unit(rng);
+    in.input_upper = 10 * unit(rng);
+  }
   in.gains = RandomGains(law, rng);
   return in;
 }
@@ -132,11 +163,14 @@ LawInput RandomInput(const Controller& law, std::mt19937& rng) {
 std::string Describe(const LawInput& in) {
   std::ostringstream os;
   os.precision(17);
-  os << "e = [";
+  os << "channel " << in.channel << ", e = [";
   for (double v : in.e) os << " " << v;
   os << " ], z = [";
   for (double v : in.z) os << " " << v;
-  os << " ], yd_n = " << in.yd_n << ", gains = [ " << in.gains.transpose() << " ]";
+  os << " ], yd = [";
+  for (double v : in.yd) os << " " << v;
+  os << " ], input range [" << in.input_lower << ", " << in.input_upper << "], gains = [ "
+     << in.gains.transpose() << " ]";
   return os.str();
 }
 
@@ -145,6 +179,17 @@ struct LawResult {
   std::vector<double> zdot;  // num_internal_states() entries, then the sentinel
 };
 
+LawPoint PointOf(const LawInput& in, const std::vector<double>& z) {
+  LawPoint point;
+  point.channel = in.channel;
+  point.e = in.e.data();
+  point.yd = in.yd.data();
+  point.z = z.data();
+  point.input_lower = in.input_lower;
+  point.input_upper = in.input_upper;
+  return point;
+}
+
 // Calls the law with zdot poisoned by NaN (followed by kSentinel).
 LawResult Evaluate(const Controller& law, const LawInput& in) {
   LawResult r;
@@ -152,7 +197,7 @@ LawResult Evaluate(const Controller& law, const LawInput& in) {
   r.zdot.push_back(kSentinel);
   std::vector<double> z = in.z;
   z.push_back(kSentinel);  // so that z.data() is never null
-  const LawOutput out = law.CalcLaw(in.e.data(), in.yd_n, z.data(), in.gains.data(), r.zdot.data());
+  const LawOutput out = law.CalcLaw(PointOf(in, z), in.gains.data(), r.zdot.data());
   r.nu = out.nu;
   r.sliding = out.sliding;
   return r;
@@ -172,13 +217,14 @@ class ControllerConformance : public ::testing::TestWithParam<LawParam> {
   void SetUp() override {
     entry_ = &FindController(GetParam().name, "controller.name");
     try {
-      law_ = entry_->make(GetParam().order, ControllerOptions{}, kOutputUnit);
+      law_ = entry_->make(Context(GetParam().order, channels(), kOutputUnit), ControllerOptions{});
     } catch (const std::exception& ex) {
       FAIL() << ParamName(GetParam()) << ": make() threw: " << ex.what();
     }
     ASSERT_NE(law_, nullptr);
   }
   const Controller& law() const { return *law_; }
+  int channels() const { return GetParam().channels; }
 
   const ControllerEntry* entry_ = nullptr;
   std::unique_ptr<Controller> law_;
@@ -289,7 +335,7 @@ TEST_P(ControllerConformance, LawIsFiniteAndWritesEveryInternalRate) {
   std::mt19937 rng(20240611);
   std::vector<int> zero_count(static_cast<std::size_t>(n), 0);
   for (int trial = 0; trial < 200; ++trial) {
-    LawInput in = RandomInput(c, rng);
+    LawInput in = RandomInput(c, channels(), rng);
     if (trial == 0) {  // at rest on the reference: e = 0, z = 0 (the regulation start)
       std::fill(in.e.begin(), in.e.end(), 0.0);
       std::fill(in.z.begin(), in.z.end(), 0.0);
@@ -320,8 +366,8 @@ TEST_P(ControllerConformance, LawIsDeterministicReentrantAndThreadSafe) {
   std::mt19937 rng(4242);
   constexpr int kCases = 64;
   std::vector<LawInput> inputs, distractors;
-  for (int i = 0; i < kCases; ++i) inputs.push_back(RandomInput(c, rng));
-  for (int i = 0; i < kCases; ++i) distractors.push_back(RandomInput(c, rng));
+  for (int i = 0; i < kCases; ++i) inputs.push_back(RandomInput(c, channels(), rng));
+  for (int i = 0; i < kCases; ++i) distractors.push_back(RandomInput(c, channels(), rng));
   const std::vector<GainSpec> specs_before = c.gain_specs();
 
   std::vector<LawResult> serial;
@@ -337,14 +383,15 @@ TEST_P(ControllerConformance, LawIsDeterministicReentrantAndThreadSafe) {
   other.smoothing_width = 0.37;
   other.singularity_guard = 1e-6;
   other.surface = IntsmcSurface::kNonsingular;
-  const auto other_law = entry_->make(c.order(), other, "rad");
+  other.derivative_filter = 0.37;
+  const auto other_law = entry_->make(Context(c.order(), channels(), "rad"), other);
   for (int i = kCases - 1; i >= 0; --i) {
     Evaluate(c, distractors[i]);
     Evaluate(*other_law, inputs[i]);
     EXPECT_TRUE(BitIdentical(Evaluate(c, inputs[i]), serial[i])) << "interleaved, case " << i;
   }
   // A second instance built with the same arguments.
-  const auto twin = entry_->make(c.order(), ControllerOptions{}, kOutputUnit);
+  const auto twin = entry_->make(Context(c.order(), channels(), kOutputUnit), ControllerOptions{});
   for (int i = 0; i < kCases; ++i) {
     EXPECT_TRUE(BitIdentical(Evaluate(*twin, inputs[i]), serial[i])) << "twin, case " << i;
   }
@@ -399,19 +446,20 @@ TEST_P(ControllerConformance, InternalDerivativesAreTheLawsBitForBit) {
   other.smoothing_width = 0.37;
   other.singularity_guard = 1e-6;
   other.surface = IntsmcSurface::kNonsingular;
-  const auto other_law = entry_->make(law().order(), other, kOutputUnit);
+  other.derivative_filter = 0.37;
+  const auto other_law = entry_->make(Context(law().order(), channels(), kOutputUnit), other);
   for (const Controller* c : std::vector<const Controller*>{&law(), other_law.get()}) {
     std::mt19937 rng(777);
     const auto k = static_cast<std::size_t>(c->num_internal_states());
     for (int trial = 0; trial < 200; ++trial) {
-      LawInput in = RandomInput(*c, rng);
+      LawInput in = RandomInput(*c, channels(), rng);
       if (trial == 0) std::fill(in.e.begin(), in.e.end(), 0.0);
       const LawResult full = Evaluate(*c, in);
       std::vector<double> zdot(k, kNaN);
       zdot.push_back(kSentinel);
       std::vector<double> z = in.z;
       z.push_back(kSentinel);
-      c->CalcInternalDerivatives(in.e.data(), z.data(), in.gains.data(), zdot.data());
+      c->CalcInternalDerivatives(PointOf(in, z), in.gains.data(), zdot.data());
       SCOPED_TRACE("trial " + std::to_string(trial) + ": " + Describe(in));
       for (std::size_t j = 0; j <= k; ++j) {
         EXPECT_EQ(Bits(zdot[j]), Bits(full.zdot[j])) << "zdot[" << j << "]";
@@ -435,14 +483,15 @@ class ControllerOrderContract : public ::testing::TestWithParam<std::string> {
 
 TEST_P(ControllerOrderContract, OrdersBelowTwoThrowConfigError) {
   for (int order : {1, 0, -1}) {
-    EXPECT_THROW(entry().make(order, ControllerOptions{}, kOutputUnit), ConfigError)
+    EXPECT_THROW(entry().make(Context(order, 1, kOutputUnit), ControllerOptions{}), ConfigError)
         << "order " << order;
   }
 }
 
 TEST_P(ControllerOrderContract, ShippedPlantOrdersAreSupported) {
   for (int order : {2, 3}) {
-    EXPECT_NO_THROW(entry().make(order, ControllerOptions{}, kOutputUnit)) << "order " << order;
+    EXPECT_NO_THROW(entry().make(Context(order, 1, kOutputUnit), ControllerOptions{}))
+        << "order " << order;
   }
 }
 
@@ -450,9 +499,11 @@ TEST_P(ControllerOrderContract, EveryOrderBuildsOrThrowsConfigError) {
   int unsupported_above_three = 0;
   for (int order = -1; order <= kMaxProbedOrder; ++order) {
     try {
-      const auto law = entry().make(order, ControllerOptions{}, kOutputUnit);
+      const auto law = entry().make(Context(order, 1, kOutputUnit), ControllerOptions{});
       ASSERT_NE(law, nullptr) << "order " << order;
       EXPECT_EQ(law->order(), order);
+      // The supported orders are one interval [2, max]: no order is skipped.
+      EXPECT_EQ(unsupported_above_three, 0) << "order " << order << " builds after a gap";
     } catch (const ConfigError&) {
       unsupported_above_three += order > 3;
     } catch (const std::exception& ex) {
@@ -461,9 +512,8 @@ TEST_P(ControllerOrderContract, EveryOrderBuildsOrThrowsConfigError) {
       ADD_FAILURE() << "order " << order << ": not a std::exception";
     }
   }
-  // The probe reaches past every law's limit (e.g. 7 for ntsmc, 9 for intsmc), so the
-  // unsupported-order path above the shipped orders is exercised too.
-  EXPECT_GT(unsupported_above_three, 0);
+  // A law with an upper order limit (ntsmc, smc_bl, sta: 3; intsmc: 8) refuses every order above it; the PID
+  // has none (it uses e and e' only).
 }
 
 INSTANTIATE_TEST_SUITE_P(All, ControllerOrderContract, ::testing::ValuesIn(ControllerNames()),

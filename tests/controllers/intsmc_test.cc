@@ -205,9 +205,9 @@ TEST(Intsmc, TheNonSingularEntryFixesTheSurface) {
   published.surface = IntsmcSurface::kPublished;
   ControllerOptions nonsingular;
   nonsingular.surface = IntsmcSurface::kNonsingular;
-  const auto ns = FindController("intsmc_ns", "controller.name").make(3, published, "m");
-  const auto reference = FindController("intsmc", "controller.name").make(3, nonsingular, "m");
-  const auto other = FindController("intsmc", "controller.name").make(3, published, "m");
+  const auto ns = FindController("intsmc_ns", "controller.name").make(GenericLawContext(3, "m"), published);
+  const auto reference = FindController("intsmc", "controller.name").make(GenericLawContext(3, "m"), nonsingular);
+  const auto other = FindController("intsmc", "controller.name").make(GenericLawContext(3, "m"), published);
   EXPECT_EQ(ns->name(), "intsmc_ns");
   EXPECT_EQ(ns->gain_specs()[2].unit, reference->gain_specs()[2].unit);  // c3 in 1/s^2
   EXPECT_NE(ns->gain_specs()[2].unit, other->gain_specs()[2].unit);

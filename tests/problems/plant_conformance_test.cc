@@ -42,7 +42,16 @@ TEST_P(PlantConformance, ShapesAreConsistent) {
   const Plant& p = *pair_.truth;
   EXPECT_EQ(p.name(), entry_->name);
   EXPECT_EQ(p.chain_order(), entry_->chain_order);
-  EXPECT_EQ(p.num_inputs(), entry_->num_inputs);
+  ASSERT_EQ(p.shape().inputs.size(), entry_->inputs.size());
+  ASSERT_EQ(p.shape().outputs.size(), entry_->outputs.size());
+  for (std::size_t j = 0; j < entry_->inputs.size(); ++j) {
+    EXPECT_EQ(p.shape().inputs[j].name, entry_->inputs[j].name);
+    EXPECT_EQ(p.shape().inputs[j].unit, entry_->inputs[j].unit);
+  }
+  for (std::size_t i = 0; i < entry_->outputs.size(); ++i) {
+    EXPECT_EQ(p.shape().outputs[i].name, entry_->outputs[i].name);
+    EXPECT_EQ(p.shape().outputs[i].unit, entry_->outputs[i].unit);
+  }
   EXPECT_EQ(p.shape().outputs.front().unit, entry_->output_unit);
   EXPECT_EQ(scenario_.x0.size(), p.num_states());
   EXPECT_EQ(scenario_.reference->num_channels(), p.num_channels());

@@ -41,10 +41,10 @@ class IntegralFeedback final : public Controller {
   const std::vector<GainSpec>& gain_specs() const override { return specs_; }
   int num_internal_states() const override { return 1; }
   int sliding_time_exponent() const override { return 0; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double* z, const double* /*gains*/,
-                    double* zdot) const override {
-    zdot[0] = e[0] - 0.5 * z[0];
-    return {yd_n - 10.0 * e[0] - 5.0 * e[1] - e[2] - z[0], e[0]};
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& p, const double* /*gains*/, double* zdot) const override {
+    zdot[0] = p.e[0] - 0.5 * p.z[0];
+    return {p.yd[3] - 10.0 * p.e[0] - 5.0 * p.e[1] - p.e[2] - p.z[0], p.e[0]};
   }
 
  private:

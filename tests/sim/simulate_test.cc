@@ -75,9 +75,9 @@ class PdLaw final : public Controller {
   const std::vector<GainSpec>& gain_specs() const override { return specs_; }
   int num_internal_states() const override { return 0; }
   int sliding_time_exponent() const override { return 0; }
-  LawOutput CalcLaw(const double* e, double yd_n, const double*, const double* g,
-                    double*) const override {
-    return {yd_n - g[1] * e[1] - g[0] * e[0], e[0]};
+  using Controller::CalcLaw;
+  LawOutput CalcLaw(const LawPoint& p, const double* g, double*) const override {
+    return {p.yd[2] - g[1] * p.e[1] - g[0] * p.e[0], p.e[0]};
   }
 
  private:

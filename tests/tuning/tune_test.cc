@@ -95,9 +95,9 @@ INSTANTIATE_TEST_SUITE_P(
                 "global.explore = GN_MAGIC violates: valid choices are: none, GN_CRS2_LM"},
         BadTune{"exploration_takes_the_budget", "global.explore_fraction=1",
                 "--set: global.explore_fraction = 1 violates: 0 < global.explore_fraction < 1"},
-        BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc pid",
-                "--set: global.explore_controllers = intsmc pid violates: all, or controller names "
-                "(intsmc, intsmc_ns, ntsmc, smc_bl, sta)"},
+        BadTune{"exploration_for_an_unknown_controller", "global.explore_controllers=intsmc lqr",
+                "--set: global.explore_controllers = intsmc lqr violates: all, or controller names "
+                "(intsmc, intsmc_ns, ntsmc, pid, pid_ff, smc_bl, sta)"},
         BadTune{"loose_local_tolerance", "local.rel_tol=0.01",
                 "local.rel_tol = 0.01 violates: 0 < local.rel_tol <= 1e-3"},
         BadTune{"zero_searches", "tune.searches=0",
@@ -125,8 +125,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"cvar_level_one", "tune.cvar_level=1",
                 "tune.cvar_level = 1 violates: 0 < tune.cvar_level < 1"},
         BadTune{"zero_threads", "tune.threads=0", "tune.threads = 0 violates: a whole number in [1,"},
-        BadTune{"unknown_controller", "tune.controllers=intsmc pid",
-                "tune.controllers = intsmc pid violates: valid choices are: intsmc, intsmc_ns, ntsmc"},
+        BadTune{"unknown_controller", "tune.controllers=intsmc lqr",
+                "tune.controllers = intsmc lqr violates: valid choices are: intsmc, intsmc_ns, ntsmc"},
+        BadTune{"folder_not_a_name", "tune.folder=../elsewhere",
+                "--set: tune.folder = ../elsewhere violates: a folder name of letters, digits, _ "
+                "and - (or empty)"},
         BadTune{"uncertainty_range", "uncertainty.m2_scale=1.2 0.8",
                 "uncertainty.m2_scale = 1.2 0.8 violates: lower <= upper"},
         BadTune{"uncertainty_inadmissible", "uncertainty.m2_scale=-1 1.2",
