@@ -132,9 +132,6 @@ void AdversarialCaseLines(const ReportData& data, const GainSetResult* use,
   const std::vector<ReportGainSet>& sets = data.sets;
   const std::size_t n = cases.findings.size();
   const std::string of = " of " + std::to_string(n) + " adversarial cases";
-  const auto label = [&](std::size_t k) {
-    return cases.members[k].label + " (the worst case of " + cases.findings[k]->gain_set + ")";
-  };
   for (std::size_t g = 0; g < sets.size(); ++g) {
     const GainSetResult& set = *sets[g].result;
     const GainEvaluation& e = cases.evaluations[g];
@@ -167,7 +164,10 @@ void AdversarialCaseLines(const ReportData& data, const GainSetResult* use,
   while (sets[u].result != use) ++u;
   const auto& own = cases.evaluations[u].scenario_score;
   const double tolerance = data.score_tolerance;
-  std::vector<std::string> beaten;
+  // What beats the set to use on each case, cases at the same point (several sets' worst cases
+  // can coincide) merged into one entry naming every set they are the worst case of.
+  std::vector<std::string> beaten, beaten_whose;
+  std::size_t beaten_cases = 0;
   for (std::size_t k = 0; k < n; ++k) {
     std::size_t best = u;
     for (std::size_t g = 0; g < sets.size(); ++g) {
@@ -177,16 +177,34 @@ void AdversarialCaseLines(const ReportData& data, const GainSetResult* use,
     }
     const double a = own[k], b = cases.evaluations[best].scenario_score[k];
     if (best != u && (!std::isfinite(a) || b * (1 + tolerance) < a)) {
-      beaten.push_back(sets[best].result->name + " scores " + Sig(b) + " against " +
-                       (std::isfinite(a) ? Sig(a) + " (x" + Sig(a / b, 3) + ")" : "a failed run") +
-                       " on " + label(k));
+      ++beaten_cases;
+      const std::string text =
+          sets[best].result->name + " scores " + Sig(b) + " against " +
+          (std::isfinite(a) ? Sig(a) + " (x" + Sig(a / b, 3) + ")" : "a failed run") + " on " +
+          cases.members[k].label;
+      const auto same = std::find(beaten.begin(), beaten.end(), text);
+      if (same != beaten.end()) {
+        beaten_whose[static_cast<std::size_t>(same - beaten.begin())] +=
+            ", " + cases.findings[k]->gain_set;
+      } else {
+        beaten.push_back(text);
+        beaten_whose.push_back(cases.findings[k]->gain_set);
+      }
     }
+  }
+  for (std::size_t j = 0; j < beaten.size(); ++j) {
+    beaten[j] += " (the worst case of " + beaten_whose[j] + ")";
   }
   const std::string by = tolerance > 0 ? " by more than " + FormatSignificant(100 * tolerance, 2) +
                                              " %" : "";
   if (!beaten.empty()) {
     std::string line = "**Another set scores lower than " + use->name + by + " on " +
-                       std::to_string(beaten.size()) + of + "**:";
+                       std::to_string(beaten_cases) + of + "**";
+    if (beaten.size() < beaten_cases) {
+      line += " (" + std::to_string(beaten.size()) + " distinct point" +
+              (beaten.size() == 1 ? "" : "s") + ")";
+    }
+    line += ":";
     for (std::size_t k = 0; k < beaten.size(); ++k) line += (k ? "; " : " ") + beaten[k];
     card->push_back(line + ".");
   } else if (cases.evaluations[u].failures.empty() && cases.evaluations[u].breaks.empty()) {

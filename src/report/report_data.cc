@@ -1,6 +1,7 @@
 #include "smctune/report/report_data.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <map>
 
@@ -17,11 +18,22 @@ std::string Sig(double v, int digits = 4) {
   return std::isfinite(v) ? FormatSignificant(v, digits) : std::string("—");
 }
 
-// Line styles: a controller has one colour, published sets are dashed, tuned ones solid.
-void AssignStyle(ReportGainSet* run, int index) {
-  static const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"};
+// Line styles: a controller has one colour (the INTSMC blue, the NTSMC red, the others the rest
+// of the Tableau 10 palette in the order they first appear), published sets are dashed, tuned
+// ones solid. `others` is the list of those other controllers seen so far.
+void AssignStyle(ReportGainSet* run, std::vector<std::string>* others) {
+  static const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                                         "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f",
+                                         "#bcbd22", "#17becf"};
+  constexpr std::size_t kOthers = std::size(kPalette) - 2;
   const std::string& c = run->result->controller;
-  run->color = c == "intsmc" ? kPalette[0] : c == "ntsmc" ? kPalette[1] : kPalette[2 + index % 3];
+  if (c == "intsmc" || c == "ntsmc") {
+    run->color = kPalette[c == "intsmc" ? 0 : 1];
+  } else {
+    auto it = std::find(others->begin(), others->end(), c);
+    if (it == others->end()) it = others->insert(others->end(), c);
+    run->color = kPalette[2 + static_cast<std::size_t>(it - others->begin()) % kOthers];
+  }
   // An imported set (report --gains) dotted.
   run->dash = run->result->tuned ? 1 : run->result->name.rfind("imported_", 0) == 0 ? 3 : 2;
 }
@@ -29,6 +41,7 @@ void AssignStyle(ReportGainSet* run, int index) {
 std::vector<ReportGainSet> RebuildGainSets(const TuningProblem& problem,
                                            const TuningResult& tuned) {
   std::vector<ReportGainSet> runs;
+  std::vector<std::string> other_controllers;
   for (const auto& g : tuned.gain_sets) {
     ReportGainSet r;
     r.result = &g;
@@ -41,7 +54,7 @@ std::vector<ReportGainSet> RebuildGainSets(const TuningProblem& problem,
       throw ConfigError("gains.json: gain set " + g.name + " does not list the gains of " +
                         g.controller + " in their order (" + JoinNames(g.gain_names) + ")");
     }
-    AssignStyle(&r, static_cast<int>(runs.size()));
+    AssignStyle(&r, &other_controllers);
     runs.push_back(std::move(r));
   }
   return runs;

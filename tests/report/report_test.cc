@@ -226,7 +226,9 @@ TEST(Report, AnAdversarialCaseWhereAnotherSetScoresLowerIsACardFinding) {
   const auto card = md.substr(0, md.find("## Notes"));
   EXPECT_THAT(card, ::testing::ContainsRegex(
                         "[0-9]\\. \\*\\*Another set scores lower than tuned_intsmc by more than "
-                        "0\\.1 % on 4 of 4 adversarial cases\\*\\*: imported_tuned_intsmc scores "));
+                        "0\\.1 % on 4 of 4 adversarial cases\\*\\* \\(1 distinct point\\): "
+                        "imported_tuned_intsmc scores .* \\(the worst case of published_intsmc, "
+                        "published_ntsmc, tuned_intsmc, tuned_ntsmc\\)\\."));
   EXPECT_THAT(md, Not(HasSubstr("tuned_intsmc scores lowest")));
 }
 
