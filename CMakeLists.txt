@@ -43,7 +43,7 @@ endif()
 find_package(Ceres CONFIG REQUIRED)
 find_package(Boost 1.71 CONFIG REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.2 CONFIG REQUIRED)
-find_package(muparser CONFIG REQUIRED)  # plant-file expressions (src/core/expression.cc only)
+find_package(muparser CONFIG REQUIRED)  # plant-file expressions (src/smctune/core/expression.cc only)
 find_package(Threads REQUIRED)
 if(TARGET NLopt::nlopt_cxx)
   set(SMCTUNE_NLOPT_TARGET NLopt::nlopt_cxx)
@@ -69,9 +69,11 @@ endfunction()
 # Each third-party library is PRIVATE to the one layer that uses it.
 set(SMCTUNE_LAYER_ROOT "${CMAKE_CURRENT_BINARY_DIR}/layers")
 set(SMCTUNE_LAYERS "")
-function(smctune_layer layer folder)
+function(smctune_layer layer)
   cmake_parse_arguments(arg "" "" "SOURCES;SEES;DEPENDS;PRIVATE" ${ARGN})
   set(target smctune_${layer})
+  set(folder src/smctune/${layer})
+  list(TRANSFORM arg_SOURCES PREPEND "${folder}/")
   add_library(${target} STATIC ${arg_SOURCES})
   add_library(smctune::${layer} ALIAS ${target})
   set(root "${SMCTUNE_LAYER_ROOT}/${layer}")
@@ -87,57 +89,53 @@ function(smctune_layer layer folder)
   set_property(GLOBAL APPEND PROPERTY SMCTUNE_LAYER_FOLDERS "${layer}=${folder}")
 endfunction()
 
-smctune_layer(core src/core
-  SOURCES src/core/atomic_file.cc src/core/expression.cc src/core/ini_file.cc
-          src/core/native_library.cc src/core/parallel.cc src/core/param_spec.cc
-          src/core/subprocess.cc src/core/violations.cc
+smctune_layer(core
+  SOURCES atomic_file.cc expression.cc ini_file.cc native_library.cc parallel.cc param_spec.cc
+          subprocess.cc violations.cc
   DEPENDS Eigen3::Eigen Threads::Threads
   PRIVATE muparser::muparser Boost::program_options ${CMAKE_DL_LIBS})
 # Native plant files compile generated C++ with the compiler smctune was built with (or $SMCTUNE_CXX).
-set_source_files_properties(src/core/native_library.cc PROPERTIES
+set_source_files_properties(src/smctune/core/native_library.cc PROPERTIES
   COMPILE_DEFINITIONS "SMCTUNE_CXX_COMPILER=\"${CMAKE_CXX_COMPILER}\"")
-smctune_layer(model src/model
-  SOURCES src/model/controller.cc src/model/plant.cc src/model/plant_entry.cc src/model/reference.cc
+smctune_layer(model
+  SOURCES controller.cc plant.cc plant_entry.cc reference.cc
   DEPENDS smctune_core)
-smctune_layer(controllers src/controllers
-  SOURCES src/controllers/baselines.cc src/controllers/controller_table.cc src/controllers/intsmc.cc
-          src/controllers/pid.cc
-          src/controllers/ntsmc.cc
+smctune_layer(controllers
+  SOURCES baselines.cc controller_table.cc intsmc.cc pid.cc ntsmc.cc
   DEPENDS smctune_model)
-smctune_layer(problems problems
-  SOURCES problems/declarative_plant.cc problems/hydraulic_axis.cc problems/plant_check.cc
-          problems/plant_file.cc problems/plant_table.cc problems/robot_2dof.cc
+smctune_layer(problems
+  SOURCES declarative_plant.cc hydraulic_axis.cc plant_check.cc plant_file.cc plant_table.cc
+          robot_2dof.cc
   DEPENDS smctune_model)
-smctune_layer(sim src/sim
-  SOURCES src/sim/closed_loop.cc src/sim/simulation_options.cc src/sim/simulate.cc
+smctune_layer(sim
+  SOURCES closed_loop.cc simulation_options.cc simulate.cc
   DEPENDS smctune_model
   PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 # The vector kernels (sim/vector_kernels.h) repeat SUNDIALS' rounding only
 # without fused multiply-adds; GCC contracts none without FMA target flags, this says so.
-set_source_files_properties(src/sim/simulate.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-smctune_layer(optim src/optim
-  SOURCES src/optim/global_search.cc src/optim/local_refine.cc src/optim/sensitivity.cc
+set_source_files_properties(src/smctune/sim/simulate.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+smctune_layer(optim
+  SOURCES global_search.cc local_refine.cc sensitivity.cc
   DEPENDS smctune_core
   PRIVATE ${SMCTUNE_NLOPT_TARGET} Ceres::ceres)
-smctune_layer(objective src/objective
-  SOURCES src/objective/metrics.cc src/objective/robust_objective.cc
+smctune_layer(objective
+  SOURCES metrics.cc robust_objective.cc
   DEPENDS smctune_sim smctune_optim Threads::Threads)
-smctune_layer(tuning src/tuning
-  SOURCES src/tuning/accuracy_guard.cc src/tuning/adversary.cc src/tuning/pareto.cc src/tuning/scenario_set.cc src/tuning/search_space.cc
-          src/tuning/seed_study.cc src/tuning/tune.cc
-          src/tuning/tuning_problem.cc
+smctune_layer(tuning
+  SOURCES accuracy_guard.cc adversary.cc pareto.cc scenario_set.cc search_space.cc seed_study.cc
+          tune.cc tuning_problem.cc
   DEPENDS smctune_objective smctune_problems smctune_controllers)
-smctune_layer(report src/report
-  SOURCES src/report/findings.cc src/report/figures.cc src/report/gnuplot.cc src/report/html.cc src/report/journal_file.cc src/report/json_io.cc src/report/markdown.cc
-          src/report/report_data.cc src/report/trajectory_csv.cc src/report/validate.cc
+smctune_layer(report
+  SOURCES findings.cc figures.cc gnuplot.cc html.cc journal_file.cc json_io.cc markdown.cc
+          report_data.cc trajectory_csv.cc validate.cc
   DEPENDS smctune_tuning
   PRIVATE nlohmann_json::nlohmann_json Boost::headers)
-smctune_layer(config src/config
-  SOURCES src/config/data_files.cc src/config/gain_set_run.cc src/config/key_reader.cc
-          src/config/run_config.cc src/config/tune_config.cc src/config/validation_runs.cc
+smctune_layer(config
+  SOURCES data_files.cc gain_set_run.cc key_reader.cc run_config.cc tune_config.cc
+          validation_runs.cc
   DEPENDS smctune_report)
 # Where the shipped configs and plant files are found by name (data_files.h).
-set_source_files_properties(src/config/data_files.cc PROPERTIES COMPILE_DEFINITIONS
+set_source_files_properties(src/smctune/config/data_files.cc PROPERTIES COMPILE_DEFINITIONS
   "SMCTUNE_INSTALL_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/smctune\";SMCTUNE_SOURCE_DATA_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # The whole library as one target (what find_package(smctune) consumers link).
@@ -147,15 +145,14 @@ set_target_properties(smctune_lib PROPERTIES EXPORT_NAME smctune)
 target_link_libraries(smctune_lib INTERFACE smctune_config)
 
 # --- The command-line application (Boost.Program_options parses argv only here) -------------
-smctune_layer(cli src/cli
-  SOURCES src/cli/cli.cc src/cli/check_plant_command.cc src/cli/list_command.cc
-          src/cli/progress.cc src/cli/report_command.cc src/cli/seed_study_command.cc
-          src/cli/simulate_command.cc src/cli/stop_signals.cc
-          src/cli/tune_command.cc src/cli/validate_command.cc
+smctune_layer(cli
+  SOURCES cli.cc check_plant_command.cc list_command.cc progress.cc report_command.cc
+          seed_study_command.cc simulate_command.cc stop_signals.cc tune_command.cc
+          validate_command.cc
   DEPENDS smctune_config
   PRIVATE Boost::program_options)
 
-add_executable(smctune src/cli/main.cc)
+add_executable(smctune src/smctune/cli/main.cc)
 target_link_libraries(smctune PRIVATE smctune_cli)
 set_target_properties(smctune PROPERTIES INSTALL_RPATH_USE_LINK_PATH OFF)
 smctune_set_warnings(smctune)
@@ -198,7 +195,7 @@ install(TARGETS ${smctune_layer_targets} smctune_lib EXPORT smctuneTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS smctune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The shipped configs and plant files, in the repository's layout (a config names its plant file
-# as ../problems/NAME.plant.ini), found by name from any folder (src/config/data_files.h).
+# as ../problems/NAME.plant.ini), found by name from any folder (src/smctune/config/data_files.h).
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smctune/configs
         FILES_MATCHING PATTERN "*.ini")
 install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smctune/problems

@@ -1,5 +1,5 @@
 #pragma once
-// The typed config reader shared by the loaders (internal to src/config/): a table of declared
+// The typed config reader shared by the loaders (internal to src/smctune/config/): a table of declared
 // keys with their defaults, read from an INI file plus --set overrides (or a stored effective
 // config), collecting every violation with the source of the offending value.
 //

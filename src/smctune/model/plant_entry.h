@@ -2,7 +2,7 @@
 // A plant's table entry: what the config layer, the tuner and the report need to know about a
 // plant without building one (its parameter specs, scenarios, presets, chain order and tracked
 // output's unit), plus the factories that build instances. Compiled plants are listed in
-// problems/plant_table.cc; plant files build theirs in problems/plant_file.cc.
+// src/smctune/problems/plant_table.cc; plant files build theirs in src/smctune/problems/plant_file.cc.
 //
 // Each entry declares three parameter lists, all validated against their specs before anything
 // runs:

@@ -1,6 +1,6 @@
 #pragma once
 // The one explicit, sorted table of compiled plants (the extension point: one .h/.cc pair per
-// plant plus one entry in plant_table.cc). Plant files are loaded by problems/plant_file.h.
+// plant plus one entry in plant_table.cc). Plant files are loaded by src/smctune/problems/plant_file.h.
 
 #include <string>
 #include <string_view>

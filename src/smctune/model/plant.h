@@ -2,7 +2,7 @@
 // The plant interface.
 //
 // A Plant is one immutable physical model with fixed parameters. The closed loop uses two
-// instances of the same plant type (see src/sim/closed_loop.h):
+// instances of the same plant type (see src/smctune/sim/closed_loop.h):
 //   * the *truth* instance, built with the scenario's true parameters and disturbance, integrates
 //     the physics and provides the measurements (CalcDerivatives, CalcChainState);
 //   * the *nominal* instance, built with the nominal parameters, is the controller's model and

@@ -1,6 +1,6 @@
 #pragma once
 // A plant described by expressions instead of C++ (the plant-file route; the file format and its
-// loader are in src/cli/plant_file.h, the guide in docs/plant-files.md).
+// loader are in src/smctune/cli/plant_file.h, the guide in docs/plant-files.md).
 //
 // The model holds the compiled expressions; DeclarativePlant is one immutable instance of it
 // with fixed parameter values, evaluated through per-thread evaluators (ExpressionProgram), so
