@@ -100,9 +100,9 @@ std::string WriteDoubleIntegratorPlant(const std::string& tag, const DoubleInteg
       << "[inputs]\nnames = u\nunits = N\nlower = " << -spec.input_limit
       << "\nupper = " << spec.input_limit << "\n"
       << "[outputs]\nnames = y\nunits = m\n"
-      << "[dynamics]\ny = v\nv = u\n"
+      << "[dynamics]\ny = v\nv = " << spec.input_gain << "*u\n"
       << "[chain]\ny.0 = y\ny.1 = v\n"
-      << "[control]\nf.y = 0\nb.y.u = 1\n"
+      << "[control]\nf.y = 0\nb.y.u = " << spec.input_gain << "\n"
       << "[scenario.run]\nhorizon_s = " << spec.horizon_s << " s positive\n"
       << "[reference]\ny.0 = " << spec.reference[0] << "\ny.1 = " << spec.reference[1]
       << "\ny.2 = " << spec.reference[2] << "\n"

@@ -26,10 +26,11 @@ int SpawnSmctune(const std::vector<std::string>& args, const std::string& log = 
 // Waits for the child; its exit code, or 128 + the signal that ended it.
 int WaitExit(int pid);
 
-// Writes a plant file of the double integrator y'' = u (y in m, u in N within +-input_limit,
+// Writes a plant file of the double integrator y'' = b u (y in m, u in N within +-input_limit,
 // y(0) = y0, y'(0) = v0) tracking the reference y_d = `reference` (an expression of t with its
 // two derivatives) into a fresh folder named after `tag`; returns its path.
 struct DoubleIntegratorSpec {
+  double input_gain = 1;  // b: y'' = b u
   double input_limit = 1000;
   double y0 = 0.3, v0 = -0.2;
   std::string reference[3] = {"0", "0", "0"};  // y_d, y_d', y_d''

@@ -55,10 +55,12 @@ TEST(Pid, TheCommandAndStateRatesAreTheLawsOnEveryChannel) {
   const Pid pid(context, options, true);
   ASSERT_EQ(pid.num_gains(), 10);  // 2 x (kp ki kd kv ka)
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-2, 2), positive(0.1, 3);
-  for (int trial = 0; trial < 200; ++trial) {
+  std::uniform_real_distribution<double> u(-2, 2), positive(0.1, 3), integral(0.1, 300);
+  for (int trial = 0; trial < 400; ++trial) {
     std::vector<double> gains(10);
     for (double& g : gains) g = positive(rng);
+    // ki T_f above kp on some trials: the tracking time is then T_f.
+    gains[1] = gains[6] = integral(rng);
     const double e[2] = {u(rng), u(rng)}, yd[3] = {u(rng), u(rng), u(rng)};
     const double z[2] = {u(rng), u(rng)};
     LawPoint point;
@@ -66,6 +68,7 @@ TEST(Pid, TheCommandAndStateRatesAreTheLawsOnEveryChannel) {
     point.e = e;
     point.yd = yd;
     point.z = z;
+    point.input_direction = (trial / 2) % 2 == 0 ? 1.0 : -1.0;
     if (trial % 3 == 0) {
       point.input_lower = -0.5;
       point.input_upper = 0.7;
@@ -73,11 +76,14 @@ TEST(Pid, TheCommandAndStateRatesAreTheLawsOnEveryChannel) {
     double zdot[2];
     const LawOutput out = pid.CalcLaw(point, gains.data(), zdot);
     const double* g = gains.data() + 5 * point.channel;
-    const double command = -(g[0] * e[0] + g[1] * z[0] + g[2] * z[1]) + g[3] * yd[1] + g[4] * yd[2];
-    EXPECT_NEAR(out.nu, command, 1e-14 * 40);
+    const double d = point.input_direction;
+    const double command =
+        d * (-(g[0] * e[0] + g[1] * z[0] + g[2] * z[1]) + g[3] * yd[1] + g[4] * yd[2]);
+    // Sums of five products of numbers up to 300 * 2: rounding below 1e-12.
+    EXPECT_NEAR(out.nu, command, 1e-12);
     EXPECT_EQ(out.sliding, e[0]);
     const double excess = command - std::clamp(command, point.input_lower, point.input_upper);
-    EXPECT_NEAR(zdot[0], e[0] + excess / g[0], 1e-13 * 40);
+    EXPECT_NEAR(zdot[0], e[0] + d * excess / std::max(g[0], g[1] * 0.02), 1e-12);
     EXPECT_DOUBLE_EQ(zdot[1], (e[1] - z[1]) / 0.02);
   }
 }
@@ -155,6 +161,23 @@ TEST(Pid, SaturatedTheAntiWindupLoopMatchesAnIndependentIntegration) {
   // O(h^2 * |jump of u'|) ~ 1e-10 * 10; CVODE's part is ~1e-10 as above. 1e-7 leaves three
   // decades and fails an anti-windup term off by 1 % (which moves the states by ~2e-4).
   EXPECT_LT(worst, 1e-7) << worst;
+}
+
+// On y'' = -u the control direction is taken from the model: the same gains give the mirror
+// loop, the same y with the opposite input, bit for bit.
+TEST(Pid, ANegativeInputGainReversesTheActionAndMirrorsTheLoop) {
+  test::DoubleIntegratorSpec spec;
+  spec.input_limit = 0.5;  // saturating: the anti-windup acts in the mirrored loop too
+  spec.horizon_s = 4;
+  const SimulationResult positive =
+      RunPid(test::WriteDoubleIntegratorPlant("pid_positive", spec), kGains);
+  spec.input_gain = -1;
+  const SimulationResult negative =
+      RunPid(test::WriteDoubleIntegratorPlant("pid_negative", spec), kGains);
+  ASSERT_TRUE(positive.ok() && negative.ok()) << negative.message;
+  ASSERT_EQ(positive.trajectory.num_samples(), negative.trajectory.num_samples());
+  EXPECT_EQ(positive.trajectory.states, negative.trajectory.states);
+  EXPECT_EQ(positive.trajectory.inputs, -negative.trajectory.inputs);
 }
 
 // With ka = 1 = 1 / b, the feedforward alone is the exact inverse of y'' = u: from a start on

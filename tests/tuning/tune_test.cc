@@ -127,6 +127,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadTune{"zero_threads", "tune.threads=0", "tune.threads = 0 violates: a whole number in [1,"},
         BadTune{"unknown_controller", "tune.controllers=intsmc lqr",
                 "tune.controllers = intsmc lqr violates: valid choices are: intsmc, intsmc_ns, ntsmc"},
+        BadTune{"base_by_set", "config.base=robot_2dof.tune.ini",
+                "--set: config.base = robot_2dof.tune.ini violates: a base is named in a config "
+                "file's [config] section, not by --set"},
         BadTune{"folder_not_a_name", "tune.folder=../elsewhere",
                 "--set: tune.folder = ../elsewhere violates: a folder name of letters, digits, _ "
                 "and - (or empty)"},

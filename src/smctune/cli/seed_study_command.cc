@@ -80,11 +80,8 @@ int SeedStudyCommand(const std::vector<std::string>& args, std::ostream& out, st
   std::vector<std::string> dirs;
   for (const auto& path : configs) loaded.push_back(LoadTuneConfig(path, cl.Sets()));
   for (const auto& config : loaded) {
-    std::string dir = "results/" + config.problem.plant->name;
-    if (cl.Has("out")) {
-      dir = cl.vm["out"].as<std::string>();
-      if (loaded.size() > 1) dir += "/" + config.problem.plant->name;
-    }
+    const std::string dir = OutputFolder(config, cl.Has("out") ? cl.vm["out"].as<std::string>() : "",
+                                         loaded.size() > 1);
     for (const auto& earlier : dirs) {
       if (earlier == dir) {
         throw ConfigError("the configs violate: two would write " + dir + "/seed_study.json (the "

@@ -384,13 +384,8 @@ int TuneCommand(const std::vector<std::string>& args, std::ostream& out, std::os
       }
     }
     for (const auto& config : loaded) {
-      const std::string below = config.folder.empty() ? "" : "/" + config.folder;
-      std::string dir = "results/" + config.problem.plant->name + below;
-      if (cl.vm.count("out")) {
-        dir = cl.vm["out"].as<std::string>();
-        if (loaded.size() > 1) dir += "/" + config.problem.plant->name + below;
-      }
-      dirs.push_back(dir);
+      dirs.push_back(OutputFolder(config, cl.vm.count("out") ? cl.vm["out"].as<std::string>() : "",
+                                  loaded.size() > 1));
     }
     // Every output folder is checked before the first simulation (not after minutes of tuning).
     if (cl.vm.count("out")) CheckOutputFolder(cl.vm["out"].as<std::string>(), "--out");

@@ -83,6 +83,12 @@ std::string PortablePath(const std::string& path) {
 void KeyReader::CheckKnownKeys() {
   for (const auto& [key, value] : given_) {
     if (table_.Find(key) != nullptr) continue;
+    if (key == "config.base") {  // read by ReadConfigKeys from a file; --set cannot give it
+      violations_.AddMessage(Where(key) + ": config.base = " + ShownValue(Lookup(given_, key, "")) +
+                             " violates: a base is named in a config file's [config] section, "
+                             "not by --set");
+      continue;
+    }
     const std::string section = key.substr(0, key.find('.'));
     bool known_section = false;
     for (const auto& s : sections_) known_section = known_section || section == s;

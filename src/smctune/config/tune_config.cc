@@ -853,6 +853,13 @@ TuneConfig TuneLoader::Load() {
 
 }  // namespace
 
+std::string OutputFolder(const TuneConfig& config, const std::string& out, bool several) {
+  const std::string below =
+      config.problem.plant->name + (config.folder.empty() ? "" : "/" + config.folder);
+  if (out.empty()) return "results/" + below;
+  return several ? out + "/" + below : out;
+}
+
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides) {
   return TuneLoader(ResolveConfigPath(path), overrides).Load();
 }

@@ -19,6 +19,11 @@ struct TuneConfig {
   std::vector<ConfigEntry> effective;  // every key with its final value, defaults included
 };
 
+// Where a command writes the results of `config`: results/<plant>[/<tune.folder>] without --out
+// (`out` empty); with --out, `out` itself for one config and out/<plant>[/<tune.folder>] for
+// several (`several`).
+std::string OutputFolder(const TuneConfig& config, const std::string& out, bool several);
+
 // Loads and validates a tune config plus "KEY=VALUE" overrides (they win over the file).
 // Throws ConfigError with one line per violated rule.
 TuneConfig LoadTuneConfig(const std::string& path, const std::vector<std::string>& overrides);

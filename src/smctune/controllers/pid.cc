@@ -32,7 +32,10 @@ std::string FeedforwardName(int k) {
 }  // namespace
 
 Pid::Pid(const LawContext& context, const ControllerOptions& options, bool feedforward)
-    : order_(context.order), feedforward_(feedforward), options_(options) {
+    : order_(context.order),
+      channels_(context.channels()),
+      feedforward_(feedforward),
+      options_(options) {
   if (order_ < 2) {
     throw ConfigError(std::string(name()) + " supports chain orders >= 2 (it needs e'), got " +
                       std::to_string(order_));
@@ -66,12 +69,15 @@ LawOutput Pid::CalcLaw(const LawPoint& point, const double* gains, double* zdot)
   const double kp = g[0], ki = g[1], kd = g[2];
   const double e = point.e[0];
   const double xi = point.z[0], eta = point.z[1];
-  double u = -(kp * e + ki * xi + kd * eta);
+  double v = -(kp * e + ki * xi + kd * eta);
   if (feedforward_) {
-    for (int k = 1; k <= order_; ++k) u += g[2 + k] * point.yd[k];
+    for (int k = 1; k <= order_; ++k) v += g[2 + k] * point.yd[k];
   }
+  const double direction = point.input_direction;
+  const double u = direction * v;
   const double saturated = std::clamp(u, point.input_lower, point.input_upper);
-  zdot[0] = e + (u - saturated) / kp;
+  // Back-calculation with T_t = max(kp / ki, T_f): ki T_t = max(kp, ki T_f).
+  zdot[0] = e + direction * (u - saturated) / std::max(kp, ki * options_.derivative_filter);
   zdot[1] = (point.e[1] - eta) / options_.derivative_filter;
   LawOutput out;
   out.nu = u;

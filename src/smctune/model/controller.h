@@ -68,6 +68,9 @@ struct LawPoint {
   // The channel's input range (the nominal model's saturation limits; may be infinite).
   double input_lower = -std::numeric_limits<double>::infinity();
   double input_upper = std::numeric_limits<double>::infinity();
+  // The channel's control direction, +1 or -1: the sign with which its input acts on y^(n) in the
+  // controller's model at the run's start (what a law that commands the input acts through).
+  double input_direction = 1.0;
 };
 
 class Controller {
@@ -84,6 +87,8 @@ class Controller {
   virtual int internal_state_time_exponent(int /*state*/) const { return 0; }
   // True when CalcLaw's nu is the input command itself (no nominal inverse).
   virtual bool commands_input() const { return false; }
+  // The channel count the law was built for, where its gains are per channel (0: any count).
+  virtual int channels() const { return 0; }
 
   // Checks each gain against its admissible range; keys are prefixed with `section`
   // (e.g. "controller"). One message per violated rule.

@@ -8,8 +8,24 @@
 
 namespace smctune {
 
+Eigen::VectorXd InputDirections(const Plant& nominal, const Eigen::VectorXd& x0) {
+  const int channels = nominal.num_channels();
+  Eigen::VectorXd directions = Eigen::VectorXd::Ones(channels);
+  Eigen::VectorXd chain(channels * nominal.chain_order()), u0(channels), u1(channels);
+  nominal.CalcChainState(0.0, x0, chain);
+  Eigen::VectorXd nu = Eigen::VectorXd::Zero(channels);
+  if (!nominal.CalcInput(0.0, x0, chain, nu, u0)) return directions;
+  for (int i = 0; i < channels; ++i) {
+    nu.setZero();
+    nu[i] = 1.0;
+    if (nominal.CalcInput(0.0, x0, chain, nu, u1) && u1[i] < u0[i]) directions[i] = -1.0;
+  }
+  return directions;
+}
+
 ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controller& controller,
-                       const Gains& gains, const Reference& reference)
+                       const Gains& gains, const Reference& reference,
+                       Eigen::VectorXd input_directions)
     : truth_(truth),
       nominal_(nominal),
       controller_(controller),
@@ -24,6 +40,10 @@ ClosedLoop::ClosedLoop(const Plant& truth, const Plant& nominal, const Controlle
   SMCTUNE_CHECK(controller.order() == order_);
   SMCTUNE_CHECK(reference.num_channels() == channels_);
   SMCTUNE_CHECK(gains.size() == controller.num_gains());
+  SMCTUNE_CHECK(controller.channels() == 0 || controller.channels() == channels_);
+  input_directions_ = input_directions.size() == 0 ? Eigen::VectorXd::Ones(channels_)
+                                                   : std::move(input_directions);
+  SMCTUNE_CHECK(input_directions_.size() == channels_);
   chain_.resize(channels_ * order_);
   errors_.resize(channels_ * order_);
   sliding_.resize(channels_);
@@ -71,6 +91,7 @@ LawPoint ClosedLoop::Point(int channel, const double* y) const {
   // The controller's knowledge of its actuator: the nominal model's range.
   point.input_lower = nominal_.shape().input_lower[channel];
   point.input_upper = nominal_.shape().input_upper[channel];
+  point.input_direction = input_directions_[channel];
   return point;
 }
 

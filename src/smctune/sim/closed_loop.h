@@ -22,11 +22,20 @@ enum class ControlStatus {
   kSingularInput,  // the nominal inverse u = b^-1 (nu - f) does not exist or is not finite
 };
 
+// The control direction of each channel at the physical state x0 (at t = 0): +1 where raising
+// the desired y_i^(n) raises the nominal inverse's u_i (the input gain is positive), -1 where it
+// lowers it; +1 where the inverse does not exist at x0. What an engineer sets as a PID's direct or
+// reverse action, from the controller's model.
+Eigen::VectorXd InputDirections(const Plant& nominal, const Eigen::VectorXd& x0);
+
 class ClosedLoop {
  public:
   // All references must outlive the ClosedLoop. Sizes are checked (internal invariants).
+  // `input_directions`: each channel's control direction (+1 or -1) for a law that commands the
+  // input (LawPoint::input_direction, see InputDirections); empty: +1 on every channel.
   ClosedLoop(const Plant& truth, const Plant& nominal, const Controller& controller,
-             const Gains& gains, const Reference& reference);
+             const Gains& gains, const Reference& reference,
+             Eigen::VectorXd input_directions = Eigen::VectorXd());
 
   int num_states() const { return nx_ + nz_; }
   int num_plant_states() const { return nx_; }
@@ -78,6 +87,7 @@ class ClosedLoop {
   const Gains gains_;
   const Reference& reference_model_;
   int nx_, channels_, order_, nz_per_channel_, nz_;
+  Eigen::VectorXd input_directions_;
   Eigen::VectorXd chain_, errors_, sliding_, reference_, nu_, u_, command_, zdot_;
   // The (t, y) that chain_, errors_ and reference_ belong to (if evaluated_), and whether the
   // law (nu_, sliding_, law_status_) and zdot_ do too.

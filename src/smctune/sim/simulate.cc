@@ -488,7 +488,9 @@ class Run {
         scenario_(scenario),
         options_(options),
         sink_(sink),
-        loop_(truth, nominal, controller, gains, *scenario.reference) {}
+        loop_(truth, nominal, controller, gains, *scenario.reference,
+              controller.commands_input() ? InputDirections(nominal, scenario.x0)
+                                          : Eigen::VectorXd()) {}
 
   SimulationResult Execute();
 
