@@ -135,5 +135,26 @@ TEST(ClosedLoop, UnguardedEquation14IsSingularAtTheRegulationStart) {
   EXPECT_EQ(loop.CalcDerivatives(0.0, y.data(), nullptr, ydot.data()), ControlStatus::kSingularLaw);
 }
 
+// The control direction a PID acts through (docs/controllers.md): the sign of the nominal input
+// gain at each plant's default start, -1 exactly where a shipped plant's input lowers y^(n).
+TEST(InputDirections, AreNegativeExactlyOnThePlantsWhoseInputLowersTheOutput) {
+  const auto directions_of = [](const RunConfig& run) {
+    return InputDirections(*run.plants.nominal, run.scenario.x0);
+  };
+  EXPECT_EQ(directions_of(test::PaperRun("robot_2dof", "intsmc", "tracking")),
+            Eigen::VectorXd::Ones(2));
+  EXPECT_EQ(directions_of(test::PaperRun("hydraulic_axis", "intsmc", "tracking")),
+            Eigen::VectorXd::Ones(1));
+  for (const std::string& file : test::ShippedPlantFiles()) {
+    SCOPED_TRACE(file);
+    const RunConfig run = LoadRunConfig(
+        "", {"plant.file=" + std::string(SMCTUNE_SOURCE_DIR) + "/problems/" + file,
+             "controller.name=intsmc"});
+    const bool negative = file == "cart_pendulum.plant.ini" || file == "maglev.plant.ini";
+    EXPECT_EQ(directions_of(run),
+              Eigen::VectorXd::Constant(run.plants.nominal->num_channels(), negative ? -1 : 1));
+  }
+}
+
 }  // namespace
 }  // namespace smctune
