@@ -190,8 +190,9 @@ struct ReportedSet {
   std::vector<std::string> card;
   std::string robust_objective;
 };
-std::map<std::string, ReportedSet> Reported(const std::string& plant) {
-  const std::string md = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + "/results/" + plant + "/report.md");
+// `folder`: a results folder below results/ ("robot_2dof", "robot_2dof/baselines").
+std::map<std::string, ReportedSet> Reported(const std::string& folder) {
+  const std::string md = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + "/results/" + folder + "/report.md");
   std::map<std::string, ReportedSet> sets;
   for (auto row : TableAfter(md, "## Results")) {
     std::string name = row.front();
@@ -206,29 +207,40 @@ std::string WithoutUnit(const std::string& value) { return value.substr(0, value
 
 // The numbers docs/results.md quotes from the committed results are the committed reports'
 // (which the report tests tie to gains.json): the main job's tables and the example plants'.
+// The rows of a page's table after `heading`, each checked against the report of `folder`:
+// | gain set | J | robust objective | worst RMSE (one per output) | feasible members | held out |.
+int CheckQuotedRows(const std::string& page, const std::string& heading, const std::string& folder) {
+  const auto reported = Reported(folder);
+  int checked = 0;
+  for (const auto& row : TableAfter(page, heading)) {
+    SCOPED_TRACE(folder + " " + row.front());
+    EXPECT_EQ(row.size(), 6u);
+    if (row.size() != 6u || reported.count(row.front()) != 1u) {
+      ADD_FAILURE() << "no gain set " << row.front() << " in results/" << folder;
+      continue;
+    }
+    const ReportedSet& r = reported.at(row.front());
+    EXPECT_GE(r.card.size(), 6u) << "no results-card row";
+    if (r.card.size() < 6u) continue;
+    const std::size_t outputs = r.card.size() - 5;
+    std::string rmse;
+    for (std::size_t c = 1; c <= outputs; ++c) rmse += (c > 1 ? ", " : "") + WithoutUnit(r.card[c]);
+    EXPECT_EQ(row[1], r.card[outputs + 1]) << "J";
+    EXPECT_EQ(row[2], r.robust_objective) << "robust objective";
+    EXPECT_EQ(row[3], rmse) << "worst RMSE";
+    EXPECT_EQ(row[4], r.card[outputs + 2]) << "feasible members";
+    EXPECT_EQ(row[5], r.card[outputs + 3]) << "held out";
+    ++checked;
+  }
+  return checked;
+}
+
+// The numbers docs/results.md quotes from the committed results are the committed reports'
+// (which the report tests tie to gains.json): the main job's tables and the example plants'.
 TEST(Docs, TheResultsPageQuotesTheCommittedReports) {
   const std::string page = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + "/docs/results.md");
-  int checked = 0;
-  for (const auto& [heading, plant] : {std::pair<std::string, std::string>{"**Robot**", "robot_2dof"},
-                                       {"**Hydraulic axis**", "hydraulic_axis"}}) {
-    const auto reported = Reported(plant);
-    for (const auto& row : TableAfter(page, heading)) {
-      SCOPED_TRACE(plant + " " + row.front());
-      ASSERT_EQ(row.size(), 6u);
-      ASSERT_EQ(reported.count(row.front()), 1u);
-      const ReportedSet& r = reported.at(row.front());
-      ASSERT_GE(r.card.size(), 6u) << "no results-card row";
-      const std::size_t outputs = r.card.size() - 5;
-      std::string rmse;
-      for (std::size_t c = 1; c <= outputs; ++c) rmse += (c > 1 ? ", " : "") + WithoutUnit(r.card[c]);
-      EXPECT_EQ(row[1], r.card[outputs + 1]) << "J";
-      EXPECT_EQ(row[2], r.robust_objective) << "robust objective";
-      EXPECT_EQ(row[3], rmse) << "worst RMSE";
-      EXPECT_EQ(row[4], r.card[outputs + 2]) << "feasible members";
-      EXPECT_EQ(row[5], r.card[outputs + 3]) << "held out";
-      ++checked;
-    }
-  }
+  int checked = CheckQuotedRows(page, "**Robot**", "robot_2dof") +
+                CheckQuotedRows(page, "**Hydraulic axis**", "hydraulic_axis");
   const char* columns[] = {"published_intsmc", "published_ntsmc", "tuned_intsmc", "tuned_ntsmc"};
   for (const auto& row : TableAfter(page, "## Example plants")) {
     const std::string plant = row.front().substr(1, row.front().size() - 2);  // `name`
@@ -246,6 +258,14 @@ TEST(Docs, TheResultsPageQuotesTheCommittedReports) {
     }
   }
   EXPECT_GE(checked, 8 + 6 * 4);
+}
+
+// docs/controllers.md quotes the baseline study's committed reports: every law on both plants.
+TEST(Docs, TheBaselineStudyQuotesTheCommittedReports) {
+  const std::string page = test::ReadFile(std::string(SMCTUNE_SOURCE_DIR) + "/docs/controllers.md");
+  EXPECT_EQ(CheckQuotedRows(page, "**Robot**", "robot_2dof/baselines") +
+                CheckQuotedRows(page, "**Hydraulic axis**", "hydraulic_axis/baselines"),
+            2 * 8);  // published INTSMC and NTSMC, six tuned laws
 }
 
 std::string Committed(const std::string& path) {

@@ -59,6 +59,29 @@ nlohmann::json ReadJson(const std::string& path) {
   return nlohmann::json::parse(in);
 }
 
+// tune.folder: the results go below results/<plant>/ without --out (a working folder of the
+// test's own), and below DIR/<plant>/ with --out for several configs.
+TEST(TuneFolder, PlacesTheResultsBelowThePlantsFolder) {
+  const TuneConfig config = LoadTuneConfig(RobotConfig(), {"tune.folder=study"});
+  EXPECT_EQ(OutputFolder(config, "", false), "results/robot_2dof/study");
+  EXPECT_EQ(OutputFolder(config, "", true), "results/robot_2dof/study");
+  EXPECT_EQ(OutputFolder(config, "out", false), "out");
+  EXPECT_EQ(OutputFolder(config, "out", true), "out/robot_2dof/study");
+  EXPECT_EQ(OutputFolder(LoadTuneConfig(RobotConfig(), {}), "", false), "results/robot_2dof");
+
+  const std::string cwd = test::FreshOutputDir("tune_folder");
+  fs::create_directories(cwd);
+  const int code = test::WaitExit(test::SpawnSmctune(
+      {"tune", RobotConfig(), "--quiet", "--no-report", "--set", "tune.folder=study", "--set",
+       "tune.controllers=intsmc", "--set", "global.max_evaluations=3", "--set",
+       "local.max_iterations=1", "--set", "tune.searches=2", "--set", "adversarial.mode=off",
+       "--set", "tune.accuracy_check=false", "--set", "pareto.enabled=false"},
+      cwd + ".log", 0, cwd));
+  EXPECT_EQ(code, 0) << test::ReadFile(cwd + ".log");
+  EXPECT_TRUE(fs::exists(cwd + "/results/robot_2dof/study/gains.json"));
+  EXPECT_FALSE(fs::exists(cwd + "/results/robot_2dof/gains.json"));
+}
+
 struct BadTune {
   std::string name;
   std::string set;
