@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -30,9 +31,10 @@
 namespace smctune {
 namespace {
 
-nlohmann::json Stored(const std::string& plant) {
-  std::ifstream in(std::string(SMCTUNE_SOURCE_DIR) + "/results/" + plant + "/gains.json");
-  EXPECT_TRUE(in.good()) << "results/" << plant << "/gains.json is missing: run `smctune tune`";
+// `folder`: below results/ ("robot_2dof", or a study's "robot_2dof/baselines").
+nlohmann::json Stored(const std::string& folder) {
+  std::ifstream in(std::string(SMCTUNE_SOURCE_DIR) + "/results/" + folder + "/gains.json");
+  EXPECT_TRUE(in.good()) << "results/" << folder << "/gains.json is missing: run `smctune tune`";
   return nlohmann::json::parse(in);
 }
 
@@ -49,21 +51,24 @@ std::string ConfigOf(const std::string& plant) {
   return test::ConfigPath(plant + ".tune.ini");
 }
 
-class TuningRegression : public ::testing::TestWithParam<std::string> {};
-
 // 1. A run with zero global iterations beyond the start... is not possible with NLopt, so the
-// stored gains are re-evaluated through the same objective by a tune run whose search box is
-// the single stored point: every gain's bounds pinned to [g, g(1 + 1e-12)].
-TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
-  const auto doc = Stored(GetParam());
-  for (const char* name : {"tuned_intsmc", "tuned_ntsmc"}) {
-    const auto& set = GainSet(doc, name);
+// stored gains of each tuned set of results/<folder> are re-evaluated through the same objective
+// by a tune run of `config` whose search box is the single stored point: every gain's bounds
+// pinned to [g, g(1 + 1e-12)].
+void ExpectStoredGainsReproduce(const std::string& folder, const std::string& config,
+                                const std::string& plant) {
+  const auto doc = Stored(folder);
+  int checked = 0;
+  for (const auto& set : doc["gain_sets"]) {
+    const std::string name = set["name"];
+    if (name.rfind("tuned_", 0) != 0) continue;
     const std::string controller = set["controller"];
     // (A controller's own stages, [search.<controller>], win over [global] and [local]: pinned
-    // too.)
+    // too. The adversarial check and the guard do not change the objective: off.)
     const std::string own = "search." + controller + ".";
     std::vector<std::string> pins = {"tune.controllers=" + controller, "local.enabled=false",
                                      "global.max_evaluations=1", "pareto.enabled=false",
+                                     "adversarial.mode=off", "tune.accuracy_check=false",
                                      own + "local.enabled=false", own + "global.max_evaluations=1",
                                      own + "global.restarts=1", own + "global.explore=none"};
     for (const auto& [gain, value] : set["gains"].items()) {
@@ -71,8 +76,10 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
       pins.push_back("bounds." + controller + "." + gain + "=" + FormatNumber(g) + " " +
                      FormatNumber(g * (1 + 1e-12)));
     }
-    const std::string out = test::FreshOutputDir("regression_reproduce_" + GetParam() + name);
-    std::vector<std::string> args = {"tune", ConfigOf(GetParam()), "--out", out, "--quiet"};
+    std::string tag = folder + name;
+    std::replace(tag.begin(), tag.end(), '/', '_');
+    const std::string out = test::FreshOutputDir("regression_reproduce_" + tag);
+    std::vector<std::string> args = {"tune", config, "--out", out, "--quiet", "--no-report"};
     for (const auto& p : pins) {
       args.push_back("--set");
       args.push_back(p);
@@ -88,10 +95,26 @@ TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
     // tolerances: the convergence study's bound on every RMSE (DefaultToleranceBound), twice
     // for the cost 0.5 J^2. (Measured: 4.5e-6 relative on the robot's tuned INTSMC, a point the
     // local stage kept as the lowest it evaluated; 1e-6 had been assumed.)
-    const double bound = 2 * test::DefaultToleranceBound(
-                                 GetParam(), doc["effective_config"]["simulation.method"]);
+    const double bound =
+        2 * test::DefaultToleranceBound(plant, doc["effective_config"]["simulation.method"]);
     EXPECT_NEAR(reproduced, stored, bound * stored) << name;
+    ++checked;
   }
+  EXPECT_GE(checked, 2);
+}
+
+class TuningRegression : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TuningRegression, StoredGainsReproduceTheStoredObjective) {
+  ExpectStoredGainsReproduce(GetParam(), ConfigOf(GetParam()), GetParam());
+}
+
+// The baseline study (docs/controllers.md): every law's committed tuned set, the same way.
+class BaselineStudy : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BaselineStudy, StoredGainsReproduceTheStoredObjective) {
+  ExpectStoredGainsReproduce(GetParam() + "/baselines",
+                             test::ConfigPath(GetParam() + ".baselines.tune.ini"), GetParam());
 }
 
 // 2. The stored optimum came from the default budget; a tenth of its global and polish budgets
@@ -196,6 +219,9 @@ INSTANTIATE_TEST_SUITE_P(SeedPlants, TuningRegression,
                          ::testing::Values("robot_2dof", "hydraulic_axis"),
                          [](const auto& param_info) { return param_info.param; });
 INSTANTIATE_TEST_SUITE_P(PlantFiles, TuningRegression, ::testing::Values("duffing"),
+                         [](const auto& param_info) { return param_info.param; });
+INSTANTIATE_TEST_SUITE_P(SeedPlants, BaselineStudy,
+                         ::testing::Values("robot_2dof", "hydraulic_axis"),
                          [](const auto& param_info) { return param_info.param; });
 INSTANTIATE_TEST_SUITE_P(SeedPlants, CommittedResults,
                          ::testing::Values("robot_2dof", "hydraulic_axis"),
