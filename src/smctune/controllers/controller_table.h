@@ -21,7 +21,7 @@ struct ControllerEntry {
 
 const std::vector<ControllerEntry>& ControllerTable();
 std::vector<std::string> ControllerNames();
-// A context of one channel with placeholder signals (y, u): for listings and tests that need a
+// A context of one channel with generic signal names (y, u): for listings and tests that need a
 // law of a given order but no plant.
 LawContext GenericLawContext(int order, const std::string& output_unit = "y");
 // Throws ConfigError naming `key` and listing the valid names.
