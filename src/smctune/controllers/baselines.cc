@@ -46,7 +46,7 @@ SmcBoundaryLayer::SmcBoundaryLayer(int order, const ControllerOptions& options,
                     true, 1e-1, 1e3, true, "K > 0"});
   specs_.push_back({"phi", PerSecond(output_unit, order - 1),
                     "boundary-layer width: sgn(s) -> sat(s / phi)", 0.0, HUGE_VAL, true, true,
-                    1e-3, 1e1, true, "phi > 0"});
+                    1e-3, 1e3, true, "phi > 0"});
 }
 
 LawOutput SmcBoundaryLayer::CalcLaw(const LawPoint& point, const double* gains,
@@ -68,7 +68,7 @@ SuperTwisting::SuperTwisting(int order, const ControllerOptions& options,
                     "k1 > 0 (sufficient bounds depend on the perturbation: Moreno & Osorio "
                     "2012)"});
   specs_.push_back({"k2", PerSecond(output_unit, order + 1), "integral term v' = -k2 sgn(s)",
-                    0.0, HUGE_VAL, true, true, 1e-1, 1e3, true,
+                    0.0, HUGE_VAL, true, true, 1e-4, 1e3, true,
                     "k2 > 0 (above the perturbation's rate bound for robustness)"});
 }
 

@@ -51,7 +51,7 @@ Pid::Pid(const LawContext& context, const ControllerOptions& options, bool feedf
     specs_.push_back({"kp" + suffix, GainUnit(in, out, 0), "proportional gain" + of, 0.0, HUGE_VAL,
                       true, true, 1e-2, 1e6, true, "kp > 0"});
     specs_.push_back({"ki" + suffix, GainUnit(in, out, -1), "integral gain" + of, 0.0, HUGE_VAL,
-                      false, true, 1e-2, 1e7, true, "ki >= 0"});
+                      false, true, 1e-4, 1e7, true, "ki >= 0"});
     specs_.push_back({"kd" + suffix, GainUnit(in, out, 1), "derivative gain" + of, 0.0, HUGE_VAL,
                       false, true, 1e-4, 1e4, true, "kd >= 0"});
     if (!feedforward_) continue;
